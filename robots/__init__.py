@@ -1,0 +1,1 @@
+"""Robot description files shipped with dhkin (D-H tables and generated URDFs)."""

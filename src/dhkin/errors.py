@@ -1,0 +1,136 @@
+"""The exceptions dhkin raises.
+
+Every error is a :class:`DhkinError`. The subclasses carry the offending value and what was
+expected as attributes, so that callers can react to them without parsing messages, and they also
+derive from the matching built-in exception (``ValueError``, ``LookupError``) so that generic
+handlers keep working.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+from typing import Any
+
+__all__ = [
+    "DHTableError",
+    "DhkinError",
+    "InvalidInputError",
+    "UnknownFrameError",
+    "UnknownRobotError",
+    "UnreachableError",
+    "UnsupportedRobotError",
+]
+
+
+def _short(value: Any, limit: int = 120) -> str:
+    """A one-line, bounded ``repr`` of ``value`` for error messages."""
+    text = repr(value).replace("\n", " ")
+    text = " ".join(text.split())
+    return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
+class DhkinError(Exception):
+    """Base class of every error raised by dhkin."""
+
+
+class InvalidInputError(DhkinError, ValueError):
+    """An argument has the wrong type, shape or value.
+
+    Attributes:
+        argument: the name of the argument, as the caller spelled it.
+        value: the offending value.
+        expected: what would have been accepted, in words.
+    """
+
+    def __init__(self, argument: str, value: Any, expected: str, detail: str = "") -> None:
+        self.argument = argument
+        self.value = value
+        self.expected = expected
+        message = f"{argument}: got {_short(value)}, expected {expected}"
+        if detail:
+            message += f" ({detail})"
+        super().__init__(message)
+
+
+class DHTableError(DhkinError, ValueError):
+    """A Denavit–Hartenberg table file is missing a field or has a bad one.
+
+    Attributes:
+        source: the file (or ``"<table>"``) the table came from.
+        field: the dotted name of the field, e.g. ``joint[2].alpha``.
+        value: the offending value (``None`` when the field is missing).
+        expected: what would have been accepted.
+    """
+
+    def __init__(self, source: str, field: str, value: Any, expected: str) -> None:
+        self.source = source
+        self.field = field
+        self.value = value
+        self.expected = expected
+        got = "missing" if value is None else f"got {_short(value)}"
+        super().__init__(f"{source}: {field}: {got}, expected {expected}")
+
+
+class UnknownRobotError(DhkinError, LookupError):
+    """A robot name is neither a known robot nor an existing file.
+
+    Attributes:
+        name: the name asked for.
+        known: the names that are known.
+    """
+
+    def __init__(self, name: str, known: Iterable[str]) -> None:
+        self.name = name
+        self.known = tuple(known)
+        super().__init__(
+            f"robot: unknown robot {name!r}; known robots are {', '.join(self.known)}, "
+            "or give the path of a .toml D-H table or a .urdf file"
+        )
+
+    def __str__(self) -> str:  # LookupError would otherwise quote the message
+        return str(self.args[0])
+
+
+class UnknownFrameError(DhkinError, LookupError):
+    """A frame name is not in the model.
+
+    Attributes:
+        frame: the name asked for.
+        known: the frame names of the model.
+    """
+
+    def __init__(self, frame: str, known: Iterable[str]) -> None:
+        self.frame = frame
+        self.known = tuple(known)
+        super().__init__(f"frame: unknown frame {frame!r}; the model has {', '.join(self.known)}")
+
+    def __str__(self) -> str:
+        return str(self.args[0])
+
+
+class UnsupportedRobotError(DhkinError):
+    """The robot is outside the class a solver handles (e.g. no spherical wrist).
+
+    Attributes:
+        robot: the robot's name.
+        reason: which structural condition failed.
+    """
+
+    def __init__(self, robot: str, reason: str) -> None:
+        self.robot = robot
+        self.reason = reason
+        super().__init__(f"robot {robot!r} is not supported here: {reason}")
+
+
+class UnreachableError(DhkinError):
+    """No joint vector reaches the target pose (within the joint limits, if asked).
+
+    Attributes:
+        reason: ``"out_of_reach"`` or ``"outside_limits"``.
+        detail: a sentence for people.
+    """
+
+    def __init__(self, reason: str, detail: str) -> None:
+        self.reason = reason
+        self.detail = detail
+        super().__init__(detail)

@@ -1,0 +1,49 @@
+"""Shared fixtures and the one pose-comparison helper of the test suite.
+
+Tolerances: FK paths that compute the same product in a different order agree to rounding,
+a few 1e-16 per operation over six links; 1e-12 (m and unitless rotation entries) leaves two
+orders of magnitude of headroom while still catching any modelling error (a wrong sign, a
+swapped offset or a unit slip shows up at 1e-3 or above).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import dhkin
+
+ROOT = Path(__file__).resolve().parents[1]
+M710_DIR = ROOT / "robots" / "m710ic50"
+FK_ATOL = 1e-12
+
+
+def assert_pose_close(a: np.ndarray, b: np.ndarray, atol: float = FK_ATOL) -> None:
+    """Homogeneous transforms (or stacks of them) equal entry-wise within ``atol``."""
+    a, b = np.asarray(a), np.asarray(b)
+    assert a.shape == b.shape, f"shapes differ: {a.shape} vs {b.shape}"
+    err = np.abs(a - b).max() if a.size else 0.0
+    assert err <= atol, f"max |difference| {err:.3e} > {atol:.1e}"
+
+
+def random_q(robot: dhkin.Robot, n: int, seed: int = 0) -> np.ndarray:
+    """``n`` joint vectors uniform in the robot's limit box [rad]."""
+    rng = np.random.default_rng(seed)
+    return rng.uniform(robot.lower, robot.upper, size=(n, robot.n))
+
+
+@pytest.fixture(scope="session")
+def m710() -> dhkin.Robot:
+    return dhkin.load("m710ic50")
+
+
+@pytest.fixture(scope="session")
+def ur5() -> dhkin.Robot:
+    return dhkin.load("ur5")
+
+
+@pytest.fixture(scope="session")
+def panda() -> dhkin.Robot:
+    return dhkin.load("panda")

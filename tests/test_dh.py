@@ -1,0 +1,200 @@
+"""D-H tables: the file format, the unit conversion and the raw D-H product."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from conftest import M710_DIR, assert_pose_close
+from dhkin.dh import DHTable, link_transform, load_table, table_from_arrays
+from dhkin.errors import DHTableError, InvalidInputError
+
+# The paper's Table 2, "derived formula" column (ERRATA item 3: rounded; compare within 5e-4).
+TABLE2 = np.array(
+    [
+        [0.2920, 0.7643, 0.5749, 0.1648],
+        [-0.7644, -0.1744, 0.6204, 0.1490],
+        [0.5749, -0.6204, 0.5336, 2.3721],
+        [0, 0, 0, 1],
+    ]
+)
+TABLE2_Q = np.array([0.5236, 2.0944, 0.5236, 0.5236, 0.5236, 0.5236])  # rad, as printed
+
+
+def _rz(t: float) -> np.ndarray:
+    c, s = math.cos(t), math.sin(t)
+    return np.array([[c, -s, 0, 0], [s, c, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1.0]])
+
+
+def _rx(t: float) -> np.ndarray:
+    c, s = math.cos(t), math.sin(t)
+    return np.array([[1, 0, 0, 0], [0, c, -s, 0], [0, s, c, 0], [0, 0, 0, 1.0]])
+
+
+def _tz(d: float) -> np.ndarray:
+    T = np.eye(4)
+    T[2, 3] = d
+    return T
+
+
+def _tx(a: float) -> np.ndarray:
+    T = np.eye(4)
+    T[0, 3] = a
+    return T
+
+
+def elementary_product(table: DHTable, q: np.ndarray) -> np.ndarray:
+    """The D-H product from elementary rotations and translations, one joint at a time."""
+    T = np.eye(4)
+    for j, qi in zip(table.joints, q):
+        theta = qi + j.theta_offset
+        if table.convention == "standard":
+            T = T @ _rz(theta) @ _tz(j.d) @ _tx(j.a) @ _rx(j.alpha)
+        else:
+            T = T @ _rx(j.alpha) @ _tx(j.a) @ _rz(theta) @ _tz(j.d)
+    return T
+
+
+@pytest.fixture(scope="module")
+def table() -> DHTable:
+    return load_table(M710_DIR / "dh.toml")
+
+
+def test_file_is_converted_to_si(table: DHTable) -> None:
+    np.testing.assert_array_equal(table.a, [0.15, 0.87, 0.17, 0, 0, 0])
+    np.testing.assert_array_equal(table.d, [0.56, -0.18, 0.177, 1.016, 0, 0.175])
+    np.testing.assert_allclose(np.degrees(table.alpha), [90, 0, 90, 90, -90, 0], atol=1e-12)
+    np.testing.assert_allclose(np.degrees(table.lower), [-180, -90, -160, -360, -125, -360])
+    np.testing.assert_allclose(np.degrees(table.upper), [180, 135, 280, 360, 125, 360])
+    # ERRATA item 12: 175, 175, 175, 250, 250, 355 deg/s
+    np.testing.assert_allclose(
+        table.velocity, [3.0543, 3.0543, 3.0543, 4.3633, 4.3633, 6.1959], atol=5e-5
+    )
+    assert table.convention == "standard"
+    assert "Table 1" in table.source and "ROS-Industrial" in table.velocity_source
+    np.testing.assert_allclose(np.degrees(table.configurations["check"]), [30, 120, 30, 30, 30, 30])
+
+
+def test_table2_reproduced_within_its_rounding(table: DHTable) -> None:
+    T = table.fk(TABLE2_Q)
+    assert np.abs(T - TABLE2).max() < 5e-4
+    # and at the exact 30/120 deg the same holds (the printed q is itself rounded)
+    assert np.abs(table.fk(table.configurations["check"]) - TABLE2).max() < 5e-4
+
+
+@pytest.mark.parametrize("convention", ["standard", "modified"])
+def test_link_transform_is_the_elementary_product(convention: str) -> None:
+    rng = np.random.default_rng(1)
+    for _ in range(200):
+        alpha, a, d, theta = rng.uniform(-4, 4, size=4)
+        expected = (
+            _rz(theta) @ _tz(d) @ _tx(a) @ _rx(alpha)
+            if convention == "standard"
+            else _rx(alpha) @ _tx(a) @ _rz(theta) @ _tz(d)
+        )
+        assert_pose_close(link_transform(alpha, a, d, theta, convention), expected)
+
+
+def test_standard_matrix_is_the_corrected_eq2() -> None:
+    """ERRATA item 2: entries (1,3) = sθ·sα and (2,3) = −cθ·sα."""
+    theta, alpha = 0.7, 1.1
+    T = link_transform(alpha, 0.3, 0.2, theta)
+    assert T[0, 2] == pytest.approx(math.sin(theta) * math.sin(alpha))
+    assert T[1, 2] == pytest.approx(-math.cos(theta) * math.sin(alpha))
+
+
+def test_vectorised_product_equals_elementary_product(table: DHTable) -> None:
+    rng = np.random.default_rng(2)
+    q = rng.uniform(table.lower, table.upper, size=(1000, 6))
+    batch = table.fk(q)
+    assert batch.shape == (1000, 4, 4)
+    for qi, Ti in zip(q, batch):
+        assert_pose_close(Ti, elementary_product(table, qi))
+
+
+def test_table_from_arrays_and_offsets() -> None:
+    t = table_from_arrays(
+        "demo",
+        alpha=[0.3, -1.2],
+        a=[0.5, 0.2],
+        d=[0.1, -0.4],
+        lower=[-3, -3],
+        upper=[3, 3],
+        theta_offset=[0.25, -0.5],
+        convention="modified",
+    )
+    q = np.array([0.4, -1.0])
+    assert_pose_close(t.fk(q), elementary_product(t, q))
+    assert t.n == 2 and t.convention == "modified"
+
+
+GOOD = """
+[robot]
+name = "tiny"
+convention = "standard"
+[units]
+length = "mm"
+angle = "deg"
+[[joint]]
+alpha = 90
+a = 100
+d = 200
+lower = -90
+upper = 90
+"""
+
+
+def _write(tmp_path: Path, text: str) -> Path:
+    path = tmp_path / "t.toml"
+    path.write_text(text)
+    return path
+
+
+def test_minimal_file_loads(tmp_path: Path) -> None:
+    t = load_table(_write(tmp_path, GOOD))
+    assert t.joints[0].a == pytest.approx(0.1) and t.joints[0].name == "joint_1"
+    assert t.joints[0].velocity is None and math.isnan(t.velocity[0])
+
+
+@pytest.mark.parametrize(
+    ("edit", "match"),
+    [
+        (("a = 100\n", ""), r"joint\[0\]\.a: missing, expected a number"),
+        (("a = 100", 'a = "long"'), r"joint\[0\]\.a: got 'long', expected a finite number"),
+        (('length = "mm"', 'length = "furlong"'), r"units\.length: got 'furlong', expected one of"),
+        (('angle = "deg"', 'angle = "grad"'), r"units\.angle: got 'grad'"),
+        (('convention = "standard"', 'convention = "craig"'), r"robot\.convention: got 'craig'"),
+        (("lower = -90", "lower = 120"), r"joint\[0\]\.lower: got 120, expected lower < upper"),
+        (("a = 100", "a = true"), r"joint\[0\]\.a: got True, expected a finite number"),
+        (("a = 100", "a = nan"), r"joint\[0\]\.a: got nan"),
+        (('name = "tiny"', 'name = ""'), r"robot\.name: missing"),
+        (("[[joint]]", "[[joint]]\nvelocity = -5"), r"joint\[0\]\.velocity: got -5"),
+        (("[units]", "[configurations]\nhome = [1, 2]\n[units]"), r"configurations\.home"),
+    ],
+)
+def test_bad_fields_name_field_value_and_expectation(
+    tmp_path: Path, edit: tuple[str, str], match: str
+) -> None:
+    old, new = edit
+    assert old in GOOD
+    with pytest.raises(DHTableError, match=match):
+        load_table(_write(tmp_path, GOOD.replace(old, new, 1)))
+
+
+def test_missing_and_malformed_files(tmp_path: Path) -> None:
+    with pytest.raises(DHTableError, match="expected a readable file"):
+        load_table(tmp_path / "absent.toml")
+    with pytest.raises(DHTableError, match="expected valid TOML"):
+        load_table(_write(tmp_path, "[robot\nname="))
+    with pytest.raises(DHTableError, match=r"joint: missing, expected one or more \[\[joint\]\]"):
+        load_table(_write(tmp_path, '[robot]\nname="x"\nconvention="standard"\n'))
+
+
+def test_bad_q_for_the_raw_product(table: DHTable) -> None:
+    with pytest.raises(InvalidInputError, match=r"q: got .* expected a finite joint vector"):
+        table.fk([0.0] * 5)
+    with pytest.raises(InvalidInputError, match="NaN or inf"):
+        table.fk([0, 0, 0, np.nan, 0, 0])
