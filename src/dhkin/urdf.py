@@ -1,0 +1,220 @@
+"""D-H table → URDF.
+
+The URDF is built as an lxml element tree, not from string templates. Each revolute joint rotates
+about its own ``z`` axis; the constant part of each D-H row goes into the origin of the *next*
+joint, so that the URDF's joint frames are the D-H frames:
+
+* standard D-H: joint i's origin is row i−1's ``Tz(d)·Rz(offset)·Tx(a)·Rx(α)`` (identity for
+  joint 1); a fixed ``flange`` joint carries the last row, so ``T_base_flange`` equals the D-H
+  product ``T_0n``.
+* modified D-H: joint i's origin is row i's ``Rx(α)·Tx(a)·Tz(d)·Rz(offset)``; the ``flange`` is
+  the frame of the last joint.
+
+Every link gets simple visual geometry so that a viewer shows an arm: a cylinder along each
+non-zero ``d`` and ``a`` offset, a housing cylinder on each joint axis, a base block, and a
+distinct colour per link. Limits are written in [rad] and [rad/s]. urdfdom and yourdfpy reject a
+``<limit>`` without ``effort`` and ``velocity``, so an unknown speed limit is written as
+:data:`UNKNOWN_VELOCITY` with a comment beside it, and an unknown torque as ``effort="0"``.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from pathlib import Path
+
+import numpy as np
+from lxml import etree
+
+from dhkin._atomic import atomic_write_text
+from dhkin.dh import DHTable
+from dhkin.transforms import rot_x, rot_z, rpy_from_matrix
+
+__all__ = ["BASE_LINK", "FLANGE_FRAME", "UNKNOWN_VELOCITY", "table_to_urdf", "write_urdf"]
+
+FLANGE_FRAME = "flange"
+BASE_LINK = "base_link"
+UNKNOWN_VELOCITY = 10.0  # [rad/s], written when the table gives no speed limit
+
+# Distinct colours (RGBA), base first: dark grey base, then a bright sequence along the arm.
+PALETTE: tuple[tuple[float, float, float, float], ...] = (
+    (0.25, 0.25, 0.27, 1.0),  # base: graphite
+    (0.95, 0.77, 0.06, 1.0),  # link 1: yellow
+    (0.90, 0.38, 0.08, 1.0),  # link 2: orange
+    (0.16, 0.50, 0.73, 1.0),  # link 3: blue
+    (0.15, 0.68, 0.38, 1.0),  # link 4: green
+    (0.56, 0.27, 0.68, 1.0),  # link 5: purple
+    (0.75, 0.22, 0.17, 1.0),  # link 6: red
+    (0.60, 0.60, 0.62, 1.0),  # flange: light grey
+)
+
+
+def _fmt(x: float) -> str:
+    """Shortest round-trip text of ``x``; values within 1e-14 of 0 are written ``0``."""
+    x = float(x)
+    if abs(x) < 1e-14:
+        return "0"
+    text = repr(x)
+    return text[:-2] if text.endswith(".0") else text
+
+
+def _vec(values: object, digits: int | None = None) -> str:
+    """Space-separated numbers; visuals pass ``digits=6`` (µm) to keep the file readable."""
+    array = np.asarray(values, dtype=float).ravel()
+    if digits is not None:
+        array = np.round(array, digits)
+    return " ".join(_fmt(v) for v in array)
+
+
+def _next_origin(table: DHTable, k: int) -> tuple[np.ndarray, np.ndarray, list[np.ndarray]]:
+    """From link k (0 = base) to the next joint (or the flange for k = n).
+
+    Returns the origin's translation, its rotation, and the polyline of points [m] in link k's
+    frame that the visual follows from link k's origin to that next origin.
+    """
+    n = table.n
+    if table.convention == "standard":
+        if k == 0:
+            return np.zeros(3), np.eye(3), []
+        j = table.joints[k - 1]
+        c, s = math.cos(j.theta_offset), math.sin(j.theta_offset)
+        p_d = np.array([0.0, 0.0, j.d])
+        p_a = np.array([j.a * c, j.a * s, j.d])
+        return p_a, rot_z(j.theta_offset) @ rot_x(j.alpha), [np.zeros(3), p_d, p_a]
+    if k == n:
+        return np.zeros(3), np.eye(3), []
+    j = table.joints[k]
+    p_a = np.array([j.a, 0.0, 0.0])
+    p_d = p_a + rot_x(j.alpha) @ np.array([0.0, 0.0, j.d])
+    return p_d, rot_x(j.alpha) @ rot_z(j.theta_offset), [np.zeros(3), p_a, p_d]
+
+
+def _origin(parent: etree._Element, xyz: np.ndarray, R: np.ndarray) -> None:
+    etree.SubElement(parent, "origin", xyz=_vec(xyz), rpy=_vec(rpy_from_matrix(R)))
+
+
+def _cylinder(
+    link: etree._Element, name: str, p0: np.ndarray, p1: np.ndarray, radius: float, material: str
+) -> None:
+    """A visual cylinder of ``radius`` [m] from p0 to p1 (link frame)."""
+    u = p1 - p0
+    length = float(np.linalg.norm(u))
+    if length < 1e-9:
+        return
+    ux, uy, uz = u / length
+    pitch = math.atan2(math.hypot(ux, uy), uz)
+    yaw = math.atan2(uy, ux) if math.hypot(ux, uy) > 1e-12 else 0.0
+    visual = etree.SubElement(link, "visual", name=name)
+    etree.SubElement(visual, "origin", xyz=_vec((p0 + p1) / 2, 6), rpy=_vec((0.0, pitch, yaw), 6))
+    geometry = etree.SubElement(visual, "geometry")
+    etree.SubElement(geometry, "cylinder", radius=_vec(radius, 6), length=_vec(length, 6))
+    etree.SubElement(visual, "material", name=material)
+
+
+def _box(
+    link: etree._Element, name: str, center: np.ndarray, size: np.ndarray, material: str
+) -> None:
+    visual = etree.SubElement(link, "visual", name=name)
+    etree.SubElement(visual, "origin", xyz=_vec(center, 6), rpy="0 0 0")
+    geometry = etree.SubElement(visual, "geometry")
+    etree.SubElement(geometry, "box", size=_vec(size, 6))
+    etree.SubElement(visual, "material", name=material)
+
+
+def _reach(table: DHTable) -> float:
+    return float(np.sum(np.abs(table.a)) + np.sum(np.abs(table.d)))
+
+
+def table_to_urdf(table: DHTable, link_radius: float | None = None) -> str:
+    """The URDF text of ``table``: revolute joints, a fixed ``flange`` frame, simple visuals.
+
+    Args:
+        table: the D-H table.
+        link_radius: radius of the link cylinders [m]; default 3 % of the summed link offsets.
+
+    Returns:
+        the URDF document (UTF-8 text, deterministic: the same table gives the same bytes).
+    """
+    radius = link_radius if link_radius is not None else round(0.03 * _reach(table), 3)
+    radius = max(radius, 0.005)
+    n = table.n
+    robot = etree.Element("robot", name=table.name)
+    robot.append(
+        etree.Comment(
+            f" Generated by dhkin from the {table.convention} D-H table of "
+            f"{table.title or table.name}. Do not edit: regenerate with `dhkin urdf`. "
+        )
+    )
+    materials = [f"{table.name}_link{k}" if k else f"{table.name}_base" for k in range(n + 2)]
+    materials[-1] = f"{table.name}_flange"
+    for k, name in enumerate(materials):
+        material = etree.SubElement(robot, "material", name=name)
+        etree.SubElement(material, "color", rgba=_vec(PALETTE[k % len(PALETTE)]))
+
+    link_names = [BASE_LINK] + [f"link_{k}" for k in range(1, n + 1)]
+    for k, link_name in enumerate(link_names):
+        link = etree.SubElement(robot, "link", name=link_name)
+        r = radius * (1.0 - 0.35 * k / max(n, 1))  # links taper towards the tip
+        if k == 0:
+            _box(
+                link,
+                "base_block",
+                np.array([0.0, 0.0, 1.25 * radius]),
+                np.array([6 * radius, 6 * radius, 2.5 * radius]),
+                materials[0],
+            )
+        else:  # housing on this link's joint axis (its z axis)
+            _cylinder(
+                link,
+                f"{link_name}_housing",
+                np.array([0.0, 0.0, -1.2 * r]),
+                np.array([0.0, 0.0, 1.2 * r]),
+                1.25 * r,
+                materials[k],
+            )
+        _, _, points = _next_origin(table, k)
+        for s, (p0, p1) in enumerate(itertools.pairwise(points)):
+            _cylinder(link, f"{link_name}_segment{s}", p0, p1, r, materials[k])
+
+    for i, j in enumerate(table.joints, start=1):
+        joint = etree.SubElement(robot, "joint", name=j.name, type="revolute")
+        xyz, R, _ = _next_origin(table, i - 1)
+        _origin(joint, xyz, R)
+        etree.SubElement(joint, "parent", link=link_names[i - 1])
+        etree.SubElement(joint, "child", link=link_names[i])
+        etree.SubElement(joint, "axis", xyz="0 0 1")
+        velocity = UNKNOWN_VELOCITY if j.velocity is None else j.velocity
+        if j.velocity is None:
+            joint.append(etree.Comment(" speed limit unknown: placeholder value "))
+        etree.SubElement(
+            joint,
+            "limit",
+            lower=_fmt(j.lower),
+            upper=_fmt(j.upper),
+            effort=_fmt(j.effort or 0.0),
+            velocity=_fmt(velocity),
+        )
+
+    flange = etree.SubElement(robot, "link", name=FLANGE_FRAME)
+    _cylinder(
+        flange,
+        "flange_plate",
+        np.array([0.0, 0.0, -0.3 * radius]),
+        np.zeros(3),
+        0.9 * radius,
+        materials[-1],
+    )
+    joint = etree.SubElement(robot, "joint", name=f"{FLANGE_FRAME}_joint", type="fixed")
+    xyz, R, _ = _next_origin(table, n)
+    _origin(joint, xyz, R)
+    etree.SubElement(joint, "parent", link=link_names[n])
+    etree.SubElement(joint, "child", link=FLANGE_FRAME)
+
+    etree.indent(robot, space="  ")
+    body = etree.tostring(robot, encoding="unicode", pretty_print=True)
+    return '<?xml version="1.0" encoding="utf-8"?>\n' + body
+
+
+def write_urdf(table: DHTable, path: str | Path, link_radius: float | None = None) -> Path:
+    """Write ``table_to_urdf(table)`` to ``path`` atomically; returns the path."""
+    return atomic_write_text(path, table_to_urdf(table, link_radius))
