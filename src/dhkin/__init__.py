@@ -1,0 +1,46 @@
+"""dhkin: from a Denavit–Hartenberg table to a URDF, a Pinocchio model and forward kinematics.
+
+Quick start::
+
+    import dhkin
+    robot = dhkin.load("m710ic50")
+    T_base_flange = robot.fk(robot.configuration("check"))
+"""
+
+from dhkin.dh import DHJoint, DHTable, load_table
+from dhkin.errors import (
+    DhkinError,
+    DHTableError,
+    InvalidInputError,
+    UnknownFrameError,
+    UnknownRobotError,
+    UnreachableError,
+    UnsupportedRobotError,
+)
+from dhkin.registry import load, robot_names
+from dhkin.robot import LimitReport, LimitViolation, Robot, SingularityReport
+from dhkin.urdf import table_to_urdf, write_urdf
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "DHJoint",
+    "DHTable",
+    "DHTableError",
+    "DhkinError",
+    "InvalidInputError",
+    "LimitReport",
+    "LimitViolation",
+    "Robot",
+    "SingularityReport",
+    "UnknownFrameError",
+    "UnknownRobotError",
+    "UnreachableError",
+    "UnsupportedRobotError",
+    "__version__",
+    "load",
+    "load_table",
+    "robot_names",
+    "table_to_urdf",
+    "write_urdf",
+]

@@ -1,0 +1,136 @@
+"""The robots dhkin knows by name, and :func:`load`.
+
+* ``m710ic50``: the FANUC M-710iC/50 from its D-H table (``robots/m710ic50``, shipped inside the
+  package): URDF generated from the table, ``flange`` tip frame, the paper's configurations.
+* ``ur5``, ``panda``: from example-robot-data (their own URDFs and meshes, Pinocchio-loaded); the
+  Panda's two finger joints are locked, leaving the 7-joint arm.
+
+A path to a ``.toml`` D-H table or to a ``.urdf`` file loads that robot instead.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+
+from dhkin.dh import DHTable, load_table
+from dhkin.errors import DHTableError, InvalidInputError, UnknownRobotError
+from dhkin.robot import Robot
+from dhkin.urdf import FLANGE_FRAME, table_to_urdf
+
+__all__ = ["embedded_file", "from_table", "from_urdf", "load", "robot_names"]
+
+EMBEDDED: tuple[str, ...] = ("m710ic50",)
+
+
+def embedded_file(name: str, filename: str) -> Path:
+    """Path of a file shipped with the embedded robot ``name`` (e.g. ``"dh.toml"``)."""
+    path = Path(str(resources.files("dhkin.robots") / name / filename))
+    if not path.is_file():
+        raise UnknownRobotError(name, robot_names())
+    return path
+
+
+def _geometry_loader(model: pin.Model, urdf: str) -> Callable[[], Any]:
+    def build() -> Any:
+        return pin.buildGeomFromUrdfString(model, urdf, pin.GeometryType.VISUAL)
+
+    return build
+
+
+def from_table(table: DHTable, urdf: str | None = None) -> Robot:
+    """A :class:`Robot` from a D-H table; its URDF is generated unless given."""
+    text = urdf if urdf is not None else table_to_urdf(table)
+    model = pin.buildModelFromXML(text)
+    return Robot(
+        table.name,
+        model,
+        FLANGE_FRAME,
+        dh=table,
+        urdf=text,
+        configurations=table.configurations,
+        velocity_limit=table.velocity,
+        visual_loader=_geometry_loader(model, text),
+        title=table.title,
+    )
+
+
+def from_urdf(path: str | Path, tip_frame: str | None = None) -> Robot:
+    """A :class:`Robot` from a URDF file; the tip defaults to the last frame of the chain."""
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise InvalidInputError(
+            "path", str(path), "a readable URDF file", exc.strerror or ""
+        ) from exc
+    try:
+        model = pin.buildModelFromXML(text)
+    except (RuntimeError, ValueError) as exc:
+        raise InvalidInputError(
+            "path", str(path), "a URDF that Pinocchio can parse", str(exc)
+        ) from exc
+    tip = tip_frame or (FLANGE_FRAME if model.existFrame(FLANGE_FRAME) else model.frames[-1].name)
+    return Robot(path.stem, model, tip, urdf=text, visual_loader=_geometry_loader(model, text))
+
+
+def _load_m710ic50() -> Robot:
+    table = load_table(embedded_file("m710ic50", "dh.toml"))
+    urdf = embedded_file("m710ic50", "m710ic50.urdf").read_text(encoding="utf-8")
+    return from_table(table, urdf)
+
+
+def _example_robot(name: str, tip: str, locked: tuple[str, ...] = ()) -> Robot:
+    import example_robot_data  # imported here: loading it costs ~0.3 s
+
+    wrapper = example_robot_data.load(name)
+    model, visual, q0 = wrapper.model, wrapper.visual_model, np.array(wrapper.q0)
+    if locked:
+        ids = [model.getJointId(j) for j in locked]
+        model, visual = pin.buildReducedModel(model, visual, ids, q0)
+        keep = [model.names[i] for i in range(1, model.njoints)]
+        q0 = np.array([q0[wrapper.model.idx_qs[wrapper.model.getJointId(j)]] for j in keep])
+    return Robot(name, model, tip, configurations={"home": q0}, visual_loader=lambda: visual)
+
+
+_LOADERS: dict[str, Callable[[], Robot]] = {
+    "m710ic50": _load_m710ic50,
+    "ur5": lambda: _example_robot("ur5", "tool0"),
+    "panda": lambda: _example_robot(
+        "panda", "panda_hand_tcp", ("panda_finger_joint1", "panda_finger_joint2")
+    ),
+}
+
+
+def robot_names() -> tuple[str, ...]:
+    """The names :func:`load` accepts."""
+    return tuple(_LOADERS)
+
+
+def load(name_or_path: str | Path) -> Robot:
+    """Load a robot by name (:func:`robot_names`) or from a ``.toml`` D-H table / ``.urdf`` file.
+
+    Raises:
+        UnknownRobotError: neither a known name nor an existing file; the message lists the names.
+        DHTableError: the D-H file is malformed.
+        InvalidInputError: the argument is not a string or path, or the URDF does not parse.
+    """
+    if not isinstance(name_or_path, (str, Path)):
+        raise InvalidInputError("name_or_path", name_or_path, "a robot name or a file path")
+    key = str(name_or_path)
+    if key in _LOADERS:
+        return _LOADERS[key]()
+    path = Path(key)
+    if path.is_file():
+        suffix = path.suffix.lower()
+        if suffix == ".toml":
+            return from_table(load_table(path))
+        if suffix == ".urdf":
+            return from_urdf(path)
+        raise DHTableError(key, "file", suffix or path.name, "a .toml D-H table or a .urdf file")
+    raise UnknownRobotError(key, robot_names())

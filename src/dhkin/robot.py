@@ -1,0 +1,394 @@
+"""The :class:`Robot`: a Pinocchio model with forward kinematics, Jacobians, limits, singularities.
+
+Conventions (see also the README):
+
+* ``q`` is a joint vector in [rad] (revolute joints), shape ``(n,)``, or a batch ``(N, n)``.
+* ``T_base_flange`` is the 4×4 homogeneous transform of the tip frame (``flange`` for robots built
+  from a D-H table) in the base frame (Pinocchio's world), lengths in [m].
+* Jacobians are geometric, 6×n, of the tip frame's origin, expressed in axes aligned with the base
+  (Pinocchio's ``LOCAL_WORLD_ALIGNED``): rows 0–2 linear velocity [m/s], rows 3–5 angular
+  velocity [rad/s], per unit joint speed.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+
+from dhkin._validate import FloatArray, joint_vector
+from dhkin.dh import DHTable
+from dhkin.errors import InvalidInputError, UnknownFrameError
+
+__all__ = [
+    "SINGULARITY_KINDS",
+    "ArmStructure",
+    "LimitReport",
+    "LimitViolation",
+    "Robot",
+    "SingularityReport",
+]
+
+SINGULARITY_KINDS: tuple[str, ...] = ("wrist", "elbow", "shoulder")
+
+
+@dataclass(frozen=True)
+class LimitViolation:
+    """One joint outside its range.
+
+    Attributes:
+        joint: joint name.
+        index: joint index (0-based).
+        value: the joint value [rad].
+        lower: lower limit [rad].
+        upper: upper limit [rad].
+        excess: how far outside the range [rad], > 0.
+    """
+
+    joint: str
+    index: int
+    value: float
+    lower: float
+    upper: float
+    excess: float
+
+    def __str__(self) -> str:
+        side = "above upper" if self.value > self.upper else "below lower"
+        bound = self.upper if self.value > self.upper else self.lower
+        return (
+            f"{self.joint} = {np.degrees(self.value):.4f} deg is {np.degrees(self.excess):.4f} deg "
+            f"{side} limit {np.degrees(bound):.4f} deg"
+        )
+
+
+@dataclass(frozen=True)
+class LimitReport:
+    """The result of :meth:`Robot.check_limits`.
+
+    Attributes:
+        ok: every joint is within its range (with the tolerance given).
+        violations: one entry per joint outside its range, in joint order.
+    """
+
+    ok: bool
+    violations: tuple[LimitViolation, ...]
+
+    def __bool__(self) -> bool:
+        return self.ok
+
+    def __str__(self) -> str:
+        if self.ok:
+            return "all joints within limits"
+        return "; ".join(str(v) for v in self.violations)
+
+
+@dataclass(frozen=True)
+class SingularityReport:
+    """What :meth:`Robot.singularities` found at one configuration.
+
+    Attributes:
+        singular_values: of the 6×n Jacobian, descending (mixed units: see the module docstring).
+        manipulability: Yoshikawa's ``sqrt(det(J·Jᵀ))``.
+        condition_number: ``σ_max / σ_min`` (``inf`` when singular to machine precision).
+        kinds: which singularities hold, a subset of ``("wrist", "elbow", "shoulder")``; for a robot
+            whose structure is not classified, ``("unclassified",)`` when rank deficient.
+        measures: the distance to each kind, zero at the singularity: ``wrist`` is
+            ``|sin|`` of the angle between the J4 and J6 axes (θ5 = 0 for the M-710iC/50);
+            ``elbow`` is the distance [m] of the wrist centre from the plane of the J2 and J3 axes
+            (arm stretched or folded); ``shoulder`` is the distance [m] of the wrist centre from
+            the plane through the J1 axis parallel to the J2 axis (wrist centre over the J1 axis,
+            up to the lateral offset).
+        tolerance: the threshold the measures were compared with.
+    """
+
+    singular_values: FloatArray
+    manipulability: float
+    condition_number: float
+    kinds: tuple[str, ...]
+    measures: Mapping[str, float] = field(default_factory=dict)
+    tolerance: float = 0.0
+
+    @property
+    def singular(self) -> bool:
+        """True when any kind holds."""
+        return bool(self.kinds)
+
+
+@dataclass(frozen=True)
+class ArmStructure:
+    """Structural facts of a 6R arm read off its joint axes (independent of q).
+
+    Attributes:
+        spherical_wrist: the last three axes meet in one point.
+        parallel_23: the J2 and J3 axes are parallel.
+        lateral_offset: signed distance [m] along the J2 axis between the J1 axis and the plane of
+            the arm (``d2 + d3`` for the M-710iC/50 table).
+    """
+
+    spherical_wrist: bool
+    parallel_23: bool
+    lateral_offset: float
+
+
+def _axes_world(model: pin.Model, data: pin.Data, q: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """Unit directions ``(n, 3)`` and points ``(n, 3)`` of every revolute axis, world frame [m]."""
+    J = pin.computeJointJacobians(model, data, q)  # WORLD: column = (v at world origin, ω)
+    v, w = J[:3, :].T, J[3:, :].T
+    norms = np.linalg.norm(w, axis=1, keepdims=True)
+    u = w / norms
+    points = np.cross(u, v / norms)  # closest point of the axis to the world origin
+    return u, points
+
+
+def _closest_points(
+    p1: FloatArray, u1: FloatArray, p2: FloatArray, u2: FloatArray
+) -> tuple[FloatArray, FloatArray]:
+    """Closest points of two lines ``p + t·u`` (unit u); for parallel lines, p1 and its foot."""
+    w0 = p1 - p2
+    b = float(u1 @ u2)
+    denom = 1.0 - b * b
+    d, e = float(u1 @ w0), float(u2 @ w0)
+    if denom < 1e-12:
+        return p1, p2 + e * u2
+    s = (b * e - d) / denom
+    t = (e - b * d) / denom
+    return p1 + s * u1, p2 + t * u2
+
+
+class Robot:
+    """A serial robot: a Pinocchio model plus the data dhkin adds to it.
+
+    Build one with :func:`dhkin.load`. Attributes:
+
+    * ``name``: the robot's identifier.
+    * ``model``, ``data``: Pinocchio's model and a data buffer for it.
+    * ``tip_frame``: the frame that :meth:`fk` and :meth:`jacobian` use by default.
+    * ``dh``: the :class:`~dhkin.dh.DHTable` the robot came from, or ``None``.
+    * ``urdf``: the URDF text the model was built from, or ``None``.
+    * ``configurations``: named joint vectors [rad].
+    """
+
+    def __init__(
+        self,
+        name: str,
+        model: pin.Model,
+        tip_frame: str,
+        *,
+        dh: DHTable | None = None,
+        urdf: str | None = None,
+        configurations: Mapping[str, Any] | None = None,
+        velocity_limit: Any = None,
+        visual_loader: Callable[[], Any] | None = None,
+        title: str = "",
+    ) -> None:
+        self.name = name
+        self.title = title or name
+        self.model = model
+        self.data = model.createData()
+        self.dh = dh
+        self.urdf = urdf
+        self._visual_loader = visual_loader
+        if not model.existFrame(tip_frame):
+            raise UnknownFrameError(tip_frame, self.frame_names)
+        self.tip_frame = tip_frame
+        self._tip_id = model.getFrameId(tip_frame)
+        if model.nq != model.nv:
+            raise InvalidInputError(
+                "model",
+                f"nq={model.nq}, nv={model.nv}",
+                "a model with nq == nv (no free-flyer or"
+                " continuous joints; use revolute joints with wide limits)",
+            )
+        self.n = int(model.nq)
+        self.joint_names: tuple[str, ...] = tuple(model.names[1:])
+        self.lower: FloatArray = np.array(model.lowerPositionLimit, dtype=np.float64)
+        self.upper: FloatArray = np.array(model.upperPositionLimit, dtype=np.float64)
+        vel = model.velocityLimit if velocity_limit is None else velocity_limit
+        self.velocity_limit: FloatArray = np.array(vel, dtype=np.float64)
+        configs = {
+            k: joint_vector(v, self.n, f"configurations[{k!r}]", batch=False)
+            for k, v in (configurations or {}).items()
+        }
+        self.configurations: dict[str, FloatArray] = configs
+        self._structure: ArmStructure | None = None
+
+    # ------------------------------------------------------------------ names and checks
+    @property
+    def frame_names(self) -> tuple[str, ...]:
+        """Every frame name of the model."""
+        return tuple(f.name for f in self.model.frames)
+
+    def __repr__(self) -> str:
+        return f"Robot({self.name!r}, n={self.n}, tip_frame={self.tip_frame!r})"
+
+    def configuration(self, name: str) -> FloatArray:
+        """The named joint vector [rad]; raises listing the known names."""
+        if name not in self.configurations:
+            raise InvalidInputError(
+                "configuration", name, f"one of {', '.join(sorted(self.configurations))}"
+            )
+        return self.configurations[name].copy()
+
+    def _frame_id(self, frame: str | None) -> int:
+        if frame is None:
+            return self._tip_id
+        if not isinstance(frame, str) or not self.model.existFrame(frame):
+            raise UnknownFrameError(str(frame), self.frame_names)
+        return self.model.getFrameId(frame)
+
+    def check_limits(self, q: Any, tol: float = 0.0) -> LimitReport:
+        """Which joints of ``q`` [rad], shape ``(n,)``, lie outside ``[lower − tol, upper + tol]``.
+
+        ``tol`` is in [rad]. The report names each joint and by how much it is outside.
+        """
+        q = joint_vector(q, self.n, batch=False)
+        violations = []
+        for i, value in enumerate(q):
+            excess = max(self.lower[i] - value, value - self.upper[i])
+            if excess > tol:
+                violations.append(
+                    LimitViolation(
+                        self.joint_names[i],
+                        i,
+                        float(value),
+                        float(self.lower[i]),
+                        float(self.upper[i]),
+                        float(excess),
+                    )
+                )
+        return LimitReport(not violations, tuple(violations))
+
+    def within_limits(self, q: Any, tol: float = 0.0) -> np.ndarray:
+        """Boolean mask: ``q`` ``(n,)`` → scalar, ``(N, n)`` → ``(N,)``."""
+        q = joint_vector(q, self.n)
+        return np.all((q >= self.lower - tol) & (q <= self.upper + tol), axis=-1)
+
+    # ------------------------------------------------------------------ kinematics
+    def fk(self, q: Any, frame: str | None = None) -> FloatArray:
+        """Forward kinematics ``T_base_frame``.
+
+        Args:
+            q: joint vector [rad], ``(n,)`` or ``(N, n)``. Values outside the joint limits are
+                computed all the same (use :meth:`check_limits` to know).
+            frame: frame name; default :attr:`tip_frame`.
+
+        Returns:
+            ``(4, 4)`` or ``(N, 4, 4)``, lengths in [m]. Single poses come from Pinocchio's frame
+            placement; batches of the tip frame of a D-H robot from the vectorised D-H product
+            (equal to Pinocchio's to rounding, which the test suite checks).
+        """
+        q = joint_vector(q, self.n)
+        fid = self._frame_id(frame)
+        if q.ndim == 2:
+            if self.dh is not None and fid == self._tip_id and self.tip_frame == "flange":
+                return self.dh.fk(q)
+            return (
+                np.stack([self._placement(qi, fid) for qi in q]) if len(q) else np.zeros((0, 4, 4))
+            )
+        return self._placement(q, fid)
+
+    def _placement(self, q: FloatArray, fid: int) -> FloatArray:
+        pin.framesForwardKinematics(self.model, self.data, q)
+        return self.data.oMf[fid].homogeneous.copy()
+
+    def jacobian(self, q: Any, frame: str | None = None) -> FloatArray:
+        """Geometric Jacobian of ``frame`` (default the tip) at ``q`` [rad], world-aligned axes.
+
+        Returns:
+            ``(6, n)`` (or ``(N, 6, n)`` for a batch): rows 0–2 map joint speeds [rad/s] to the
+            frame origin's linear velocity [m/s], rows 3–5 to its angular velocity [rad/s].
+        """
+        q = joint_vector(q, self.n)
+        fid = self._frame_id(frame)
+        if q.ndim == 2:
+            return (
+                np.stack([self.jacobian(qi, frame) for qi in q])
+                if len(q)
+                else np.zeros((0, 6, self.n))
+            )
+        return pin.computeFrameJacobian(
+            self.model, self.data, q, fid, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+        ).copy()
+
+    def manipulability(self, q: Any, frame: str | None = None) -> float:
+        """Yoshikawa's manipulability ``sqrt(det(J·Jᵀ))`` at ``q`` [rad], shape ``(n,)``."""
+        J = self.jacobian(joint_vector(q, self.n, batch=False), frame)
+        return float(np.prod(np.linalg.svd(J, compute_uv=False)[: min(J.shape)]))
+
+    # ------------------------------------------------------------------ structure and singularities
+    @property
+    def structure(self) -> ArmStructure | None:
+        """The arm's :class:`ArmStructure` for a 6R chain, ``None`` for other chains."""
+        if self.n != 6:
+            return None
+        if self._structure is None:
+            q = 0.5 * (np.clip(self.lower, -3, 3) + np.clip(self.upper, -3, 3)) + 0.1234
+            u, p = _axes_world(self.model, self.data, q)
+            c45, c54 = _closest_points(p[3], u[3], p[4], u[4])
+            c46, c64 = _closest_points(p[3], u[3], p[5], u[5])
+            spherical = bool(
+                np.linalg.norm(c45 - c54) < 1e-9
+                and np.linalg.norm(c46 - c64) < 1e-9
+                and np.linalg.norm(c45 - c46) < 1e-9
+            )
+            parallel = bool(np.linalg.norm(np.cross(u[1], u[2])) < 1e-9)
+            # the wrist centre's offset along the J2 axis, measured from the J1 axis
+            offset = float(u[1] @ (c45 - p[0])) if parallel else 0.0
+            self._structure = ArmStructure(spherical, parallel, offset)
+        return self._structure
+
+    def wrist_center(self, q: Any) -> FloatArray:
+        """``p_base_wrist``: the meeting point [m] of the J4, J5, J6 axes (spherical wrist only)."""
+        q = joint_vector(q, self.n, batch=False)
+        s = self.structure
+        if s is None or not s.spherical_wrist:
+            raise InvalidInputError("robot", self.name, "a 6R arm with a spherical wrist")
+        u, p = _axes_world(self.model, self.data, q)
+        c1, c2 = _closest_points(p[3], u[3], p[4], u[4])
+        return 0.5 * (c1 + c2)
+
+    def singularities(
+        self, q: Any, tol: float = 1e-3, frame: str | None = None
+    ) -> SingularityReport:
+        """Singular values, manipulability and the kind of singularity at ``q`` [rad], ``(n,)``.
+
+        Args:
+            q: joint vector [rad].
+            tol: a kind holds when its measure (see :class:`SingularityReport`) is below ``tol``
+                (unitless for the wrist, [m] for elbow and shoulder); for unclassified robots,
+                when ``σ_min < tol``.
+            frame: frame of the Jacobian; default the tip.
+        """
+        q = joint_vector(q, self.n, batch=False)
+        J = self.jacobian(q, frame)
+        sv = np.linalg.svd(J, compute_uv=False)
+        rank_n = min(J.shape)
+        manip = float(np.prod(sv[:rank_n]))
+        cond = float(sv[0] / sv[rank_n - 1]) if sv[rank_n - 1] > 1e-15 * sv[0] else float("inf")
+        s = self.structure
+        measures: dict[str, float] = {}
+        if s is not None and s.spherical_wrist and s.parallel_23:
+            u, p = _axes_world(self.model, self.data, q)
+            wc = self.wrist_center(q)
+            measures["wrist"] = float(np.linalg.norm(np.cross(u[3], u[5])))
+            n_arm = np.cross(u[1], p[2] - p[1])  # normal of the plane of the J2 and J3 axes
+            n_arm /= np.linalg.norm(n_arm)
+            measures["elbow"] = float(abs(n_arm @ (wc - p[1])))
+            n_sh = np.cross(u[0], u[1])
+            if np.linalg.norm(n_sh) > 1e-9:
+                n_sh /= np.linalg.norm(n_sh)
+                measures["shoulder"] = float(abs(n_sh @ (wc - p[0])))
+            kinds = tuple(k for k in SINGULARITY_KINDS if measures.get(k, np.inf) < tol)
+        else:
+            kinds = ("unclassified",) if sv[rank_n - 1] < tol else ()
+        return SingularityReport(sv, manip, cond, kinds, measures, tol)
+
+    # ------------------------------------------------------------------ visuals
+    def visual_model(self) -> Any:
+        """Pinocchio's visual ``GeometryModel`` of the robot (built on first use)."""
+        if self._visual_loader is None:
+            raise InvalidInputError("robot", self.name, "a robot loaded with visual geometry")
+        return self._visual_loader()

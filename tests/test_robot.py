@@ -1,0 +1,200 @@
+"""Robot: FK against the raw D-H product, Jacobians against finite differences, singularities."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+import dhkin
+from conftest import assert_pose_close, random_q
+from test_dh import TABLE2, elementary_product
+
+
+def test_table2_from_pinocchio(m710: dhkin.Robot) -> None:
+    T = m710.fk(m710.configuration("check"))
+    assert np.abs(T - TABLE2).max() < 5e-4
+
+
+def test_fk_equals_independent_dh_product(m710: dhkin.Robot) -> None:
+    q = random_q(m710, 1000, seed=10)
+    worst = max(np.abs(m710.fk(qi) - elementary_product(m710.dh, qi)).max() for qi in q)
+    assert worst < 1e-12
+
+
+def test_batch_fk_equals_single_pinocchio_fk(m710: dhkin.Robot, ur5: dhkin.Robot) -> None:
+    for robot in (m710, ur5):
+        q = random_q(robot, 200, seed=11)
+        batch = robot.fk(q)
+        assert batch.shape == (200, 4, 4)
+        assert_pose_close(batch, np.stack([robot.fk(qi) for qi in q]))
+    assert m710.fk(np.zeros((0, 6))).shape == (0, 4, 4)
+
+
+def test_fk_of_another_frame(m710: dhkin.Robot) -> None:
+    q = m710.configuration("home")
+    T3 = m710.fk(q, frame="link_3")
+    # link_3's frame is D-H frame 2 rotated by q3: the product of the first two rows times Rz(q3)
+    links = m710.dh.link_transforms(q)
+    c, s = math.cos(q[2]), math.sin(q[2])
+    Rz = np.array([[c, -s, 0, 0], [s, c, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1.0]])
+    assert_pose_close(T3, links[0] @ links[1] @ Rz)
+    with pytest.raises(dhkin.UnknownFrameError, match="unknown frame 'nope'.*flange"):
+        m710.fk(q, frame="nope")
+
+
+def _fd_jacobian(robot: dhkin.Robot, q: np.ndarray, h: float = 1e-6) -> np.ndarray:
+    """Central differences of the tip pose: linear rows from positions, angular from log(R+ R-ᵀ)."""
+    J = np.zeros((6, robot.n))
+    for i in range(robot.n):
+        dq = np.zeros(robot.n)
+        dq[i] = h
+        Tp, Tm = robot.fk(q + dq), robot.fk(q - dq)
+        J[:3, i] = (Tp[:3, 3] - Tm[:3, 3]) / (2 * h)
+        J[3:, i] = pin.log3(Tp[:3, :3] @ Tm[:3, :3].T) / (2 * h)
+    return J
+
+
+@pytest.mark.parametrize("name", ["m710", "ur5", "panda"])
+def test_jacobian_matches_finite_differences(name: str, request: pytest.FixtureRequest) -> None:
+    robot = request.getfixturevalue(name)
+    worst = 0.0
+    for q in random_q(robot, 50, seed=12):
+        J = robot.jacobian(q)
+        assert J.shape == (6, robot.n)
+        worst = max(worst, np.abs(J - _fd_jacobian(robot, q)).max())
+    assert worst <= 1e-6
+
+
+def test_batch_jacobian_and_manipulability(m710: dhkin.Robot) -> None:
+    q = random_q(m710, 5, seed=13)
+    Js = m710.jacobian(q)
+    assert Js.shape == (5, 6, 6)
+    for qi, Ji in zip(q, Js):
+        np.testing.assert_array_equal(Ji, m710.jacobian(qi))
+        assert m710.manipulability(qi) == pytest.approx(
+            math.sqrt(np.linalg.det(Ji @ Ji.T)), rel=1e-9
+        )
+
+
+# ---- singularities: configurations derived by hand from Table 1 --------------------------------
+A1, A2, A3, D4 = 0.15, 0.87, 0.17, 1.016
+THETA3_STRETCHED = math.atan2(D4, A3)  # forearm vector (a3, -d4) rotated by θ3 lies along x2
+THETA3_FOLDED = THETA3_STRETCHED + math.pi
+# shoulder at θ2 = 90°: radial coordinate a1 - a3·sin θ3 + d4·cos θ3 = 0
+_R, _PHI = math.hypot(A3, D4), math.atan2(A3, D4)
+THETA3_SHOULDER = math.acos(-A1 / _R) - _PHI
+
+
+def _sigma_min(robot: dhkin.Robot, q: np.ndarray) -> float:
+    return float(np.linalg.svd(robot.jacobian(q), compute_uv=False)[-1])
+
+
+@pytest.mark.parametrize(
+    ("q_deg", "kind"),
+    [
+        ((10, 70, 40, 20, 0, 30), "wrist"),
+        ((10, 70, math.degrees(THETA3_STRETCHED), 20, 50, 30), "elbow"),
+        ((10, 70, math.degrees(THETA3_FOLDED), 20, 50, 30), "elbow"),
+        ((10, 90, math.degrees(THETA3_SHOULDER), 20, 50, 30), "shoulder"),
+    ],
+)
+def test_singularity_kinds(m710: dhkin.Robot, q_deg: tuple[float, ...], kind: str) -> None:
+    q = np.radians(q_deg)
+    assert m710.check_limits(q).ok
+    report = m710.singularities(q)
+    assert report.kinds == (kind,)
+    assert report.measures[kind] < 1e-9
+    # the independent check: the Jacobian really loses rank there
+    assert _sigma_min(m710, q) < 1e-9
+    assert report.manipulability < 1e-9 and report.condition_number > 1e8
+    # and 3 degrees away on the joint that causes it, it no longer does
+    joint = {"wrist": 4, "elbow": 2, "shoulder": 2}[kind]
+    q_off = q.copy()
+    q_off[joint] += math.radians(3)
+    assert m710.singularities(q_off).kinds == ()
+    assert _sigma_min(m710, q_off) > 1e-3
+
+
+def test_named_configurations_are_regular(m710: dhkin.Robot) -> None:
+    for name in ("home", "check"):
+        q = m710.configuration(name)
+        assert m710.check_limits(q).ok
+        assert m710.singularities(q).kinds == ()
+        assert _sigma_min(m710, q) > 1e-2
+    assert m710.singularities(np.zeros(6)).kinds == ("wrist",)  # ERRATA item 11
+
+
+def test_structure_of_the_arm(m710: dhkin.Robot, ur5: dhkin.Robot, panda: dhkin.Robot) -> None:
+    s = m710.structure
+    assert s.spherical_wrist and s.parallel_23
+    assert s.lateral_offset == pytest.approx(-0.003, abs=1e-12)  # d2 + d3
+    assert not ur5.structure.spherical_wrist
+    assert panda.structure is None  # 7 joints
+    assert ur5.singularities(ur5.configuration("home")).kinds == ("unclassified",)
+
+
+def test_wrist_center_is_the_dh_frame_4_origin(m710: dhkin.Robot) -> None:
+    for q in random_q(m710, 20, seed=14):
+        links = m710.dh.link_transforms(q)
+        T04 = links[0] @ links[1] @ links[2] @ links[3]
+        np.testing.assert_allclose(m710.wrist_center(q), T04[:3, 3], atol=1e-12)
+
+
+def test_check_limits_names_joint_and_excess(m710: dhkin.Robot) -> None:
+    q = np.radians([0, 150, 0, 0, -130, 0])
+    report = m710.check_limits(q)
+    assert not report.ok and not report
+    assert [v.joint for v in report.violations] == ["J2", "J5"]
+    assert report.violations[0].excess == pytest.approx(math.radians(15))
+    assert report.violations[1].excess == pytest.approx(math.radians(5))
+    assert "J2 = 150.0000 deg is 15.0000 deg above upper limit 135.0000 deg" in str(report)
+    # fk still computes it: geometry allows it
+    assert_pose_close(m710.fk(q), elementary_product(m710.dh, q))
+    assert m710.check_limits(q, tol=math.radians(20)).ok
+    mask = m710.within_limits(np.stack([q, m710.configuration("home")]))
+    assert mask.tolist() == [False, True]
+
+
+@pytest.mark.parametrize(
+    ("q", "match"),
+    [
+        (
+            [0.0] * 5,
+            r"q: got \[0\.0, 0\.0, 0\.0, 0\.0, 0\.0\], expected a finite joint vector of "
+            r"shape \(6,\).* \(shape is \(5,\)\)",
+        ),
+        (np.zeros((2, 7)), r"shape is \(2, 7\)"),
+        (np.zeros((2, 3, 6)), r"shape is \(2, 3, 6\)"),
+        ([0, 0, np.nan, 0, 0, 0], "contains NaN or inf"),
+        ([0, 0, np.inf, 0, 0, 0], "contains NaN or inf"),
+        ("0 0 0 0 0 0", "a string is not a number"),
+        ([0, 0, "x", 0, 0, 0], "not numeric"),
+        (None, "not numeric|shape is"),
+    ],
+)
+def test_bad_q_raises_typed_error(m710: dhkin.Robot, q: object, match: str) -> None:
+    for method in (m710.fk, m710.jacobian, m710.check_limits, m710.singularities):
+        with pytest.raises(dhkin.InvalidInputError, match=match):
+            method(q)
+
+
+def test_unknown_configuration_lists_known(m710: dhkin.Robot) -> None:
+    with pytest.raises(dhkin.InvalidInputError, match="expected one of check, home"):
+        m710.configuration("ready")
+
+
+def test_other_robots_keep_their_frames(ur5: dhkin.Robot, panda: dhkin.Robot) -> None:
+    assert ur5.tip_frame == "tool0" and ur5.n == 6
+    assert panda.tip_frame == "panda_hand_tcp" and panda.n == 7
+    assert panda.joint_names == tuple(f"panda_joint{i}" for i in range(1, 8))
+    assert panda.check_limits(panda.configuration("home")).ok
+    # cross-check: fk equals Pinocchio's own framePlacement on a fresh data
+    for robot in (ur5, panda):
+        q = random_q(robot, 1, seed=15)[0]
+        data = robot.model.createData()
+        pin.forwardKinematics(robot.model, data, q)
+        oMf = pin.updateFramePlacement(robot.model, data, robot.model.getFrameId(robot.tip_frame))
+        assert_pose_close(robot.fk(q), oMf.homogeneous)
