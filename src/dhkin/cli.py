@@ -1,0 +1,180 @@
+"""The ``dhkin`` command.
+
+Angles on the command line are in degrees unless ``--rad`` is given; lengths are printed in
+millimetres for people and in metres in ``--json`` output. Every error prints one line
+(``dhkin: error: …``) and exits with status 2; nothing prints a traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from dhkin import __version__
+from dhkin.errors import DhkinError, InvalidInputError
+
+EXIT_ERROR = 2
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str) -> None:  # one line, exit 2, like every other error
+        self.exit(EXIT_ERROR, f"dhkin: error: {message}\n")
+
+
+def _angles(values: Sequence[str], rad: bool, argument: str = "q") -> np.ndarray:
+    try:
+        q = np.array([float(v) for v in values], dtype=float)
+    except ValueError as exc:
+        raise InvalidInputError(argument, list(values), "numbers (joint angles)") from exc
+    return q if rad else np.radians(q)
+
+
+def _robot_and_q(args: argparse.Namespace) -> tuple[Any, np.ndarray]:
+    from dhkin.registry import load
+
+    robot = load(args.robot)
+    if args.config is not None and args.q:
+        raise InvalidInputError("q", args.q, "either joint angles or --config, not both")
+    if args.config is not None:
+        return robot, robot.configuration(args.config)
+    if not args.q:
+        names = ", ".join(sorted(robot.configurations)) or "none"
+        raise InvalidInputError(
+            "q",
+            [],
+            f"{robot.n} joint angles ({'rad' if args.rad else 'deg'}) or --config NAME "
+            f"(known: {names})",
+        )
+    q = _angles(args.q, args.rad)
+    if q.shape != (robot.n,):
+        unit = "rad" if args.rad else "deg"
+        raise InvalidInputError("q", args.q, f"{robot.n} joint angles in {unit} for {robot.name}")
+    return robot, q
+
+
+def _cmd_fk(args: argparse.Namespace) -> int:
+    from dhkin.transforms import rpy_from_matrix
+
+    robot, q = _robot_and_q(args)
+    T = robot.fk(q, frame=args.frame)
+    T = np.where(np.abs(T) < 5e-13, 0.0, T)  # no "-0.000000" in the printout
+    frame = args.frame or robot.tip_frame
+    rpy = np.array(rpy_from_matrix(T[:3, :3]))
+    limits = robot.check_limits(q)
+    report = robot.singularities(q) if args.frame is None else None
+    if args.json:
+        out = {
+            "robot": robot.name,
+            "frame": frame,
+            "q_rad": q.tolist(),
+            f"T_base_{frame}": T.tolist(),
+            "position_m": T[:3, 3].tolist(),
+            "rpy_rad": rpy.tolist(),
+            "within_limits": limits.ok,
+            "limit_violations": [
+                {"joint": v.joint, "value_rad": v.value, "excess_rad": v.excess}
+                for v in limits.violations
+            ],
+        }
+        if report is not None:
+            out["manipulability"] = report.manipulability
+            out["singularities"] = list(report.kinds)
+        print(json.dumps(out, indent=2))
+        return 0
+    print(f"{robot.title} ({robot.name}): frame {frame!r} in the base frame")
+    print("q [deg]: " + "  ".join(f"{v:.4f}" for v in np.degrees(q)))
+    print(f"T_base_{frame} (rotation, translation [m]):")
+    for row in T:
+        print("  " + "  ".join(f"{v: .6f}" for v in row))
+    x, y, z = T[:3, 3] * 1000.0
+    print(f"position [mm]: x {x:.3f}  y {y:.3f}  z {z:.3f}")
+    r, p, w = np.degrees(rpy)
+    print(
+        f"orientation [deg], R = Rz(yaw)·Ry(pitch)·Rx(roll): roll {r:.4f}  pitch {p:.4f}"
+        f"  yaw {w:.4f}"
+    )
+    print(f"joint limits: {limits}")
+    if report is not None:
+        kinds = ", ".join(report.kinds) or "none"
+        print(f"manipulability: {report.manipulability:.6g}   singular: {kinds}")
+    return 0
+
+
+def _cmd_urdf(args: argparse.Namespace) -> int:
+    from dhkin.dh import load_table
+    from dhkin.urdf import table_to_urdf, write_urdf
+
+    table = load_table(args.table)
+    if args.output is None:
+        sys.stdout.write(table_to_urdf(table, args.link_radius))
+        return 0
+    path = write_urdf(table, args.output, args.link_radius)
+    print(f"wrote {path} ({table.n} joints, {table.convention} D-H, tip frame 'flange')")
+    return 0
+
+
+def _cmd_robots(args: argparse.Namespace) -> int:
+    from dhkin.registry import robot_names
+
+    for name in robot_names():
+        print(name)
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of the ``dhkin`` command."""
+    parser = _Parser(prog="dhkin", description="D-H tables, URDF and kinematics of serial robots.")
+    parser.add_argument("--version", action="version", version=f"dhkin {__version__}")
+    sub = parser.add_subparsers(
+        dest="command", required=True, metavar="COMMAND", parser_class=_Parser
+    )
+
+    p = sub.add_parser("fk", help="forward kinematics: the tip pose for joint angles")
+    p.add_argument("q", nargs="*", help="joint angles, degrees unless --rad")
+    p.add_argument(
+        "--robot", default="m710ic50", help="robot name or .toml/.urdf path (default m710ic50)"
+    )
+    p.add_argument("--config", help="a named configuration instead of angles (e.g. home, check)")
+    p.add_argument("--frame", help="frame to report (default the robot's tip frame)")
+    p.add_argument("--rad", action="store_true", help="angles are in radians")
+    p.add_argument("--json", action="store_true", help="machine-readable output (SI units)")
+    p.set_defaults(func=_cmd_fk)
+
+    p = sub.add_parser("urdf", help="write the URDF of a D-H table file")
+    p.add_argument("table", type=Path, help="D-H table (.toml)")
+    p.add_argument("-o", "--output", type=Path, help="output file (default: standard output)")
+    p.add_argument(
+        "--link-radius", type=float, default=None, help="radius of the visual link cylinders [m]"
+    )
+    p.set_defaults(func=_cmd_urdf)
+
+    p = sub.add_parser("robots", help="list the robots known by name")
+    p.set_defaults(func=_cmd_robots)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the ``dhkin`` command; returns the exit status."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return int(args.func(args))
+    except DhkinError as exc:
+        print(f"dhkin: error: {exc}", file=sys.stderr)
+        return EXIT_ERROR
+    except KeyboardInterrupt:
+        print("dhkin: interrupted", file=sys.stderr)
+        return 130
+    except BrokenPipeError:  # `dhkin fk ... | head`: the reader left; not an error of ours
+        sys.stderr.close()
+        return 0
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,108 @@
+"""The dhkin command, run as a subprocess exactly as users run it."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import dhkin
+from conftest import M710_DIR
+from test_dh import TABLE2
+
+
+def run(*args: str, cwd: Path | None = None) -> subprocess.CompletedProcess[str]:
+    return subprocess.run(
+        [sys.executable, "-m", "dhkin.cli", *args],
+        capture_output=True,
+        text=True,
+        cwd=cwd,
+        timeout=120,
+    )
+
+
+def test_entry_point_is_installed() -> None:
+    exe = Path(sys.executable).with_name("dhkin")
+    result = subprocess.run([str(exe), "--version"], capture_output=True, text=True, timeout=60)
+    assert result.returncode == 0 and result.stdout.strip() == f"dhkin {dhkin.__version__}"
+
+
+def test_fk_human_output_reproduces_table2() -> None:
+    result = run("fk", "30", "120", "30", "30", "30", "30")
+    assert result.returncode == 0, result.stderr
+    lines = result.stdout.splitlines()
+    assert lines[0].startswith("FANUC M-710iC/50 (m710ic50): frame 'flange'")
+    matrix = np.array([[float(v) for v in line.split()] for line in lines[3:7]])
+    assert np.abs(matrix - TABLE2).max() < 5e-4
+    assert "position [mm]: x 164.707  y 149.076  z 2371.685" in result.stdout
+    assert "joint limits: all joints within limits" in result.stdout
+    assert "singular: none" in result.stdout
+
+
+def test_fk_json_equals_the_api(m710: dhkin.Robot) -> None:
+    result = run("fk", "--json", "--rad", "0.1", "1.2", "-0.3", "0.4", "0.5", "-2")
+    assert result.returncode == 0, result.stderr
+    out = json.loads(result.stdout)
+    q = np.array([0.1, 1.2, -0.3, 0.4, 0.5, -2])
+    np.testing.assert_allclose(out["T_base_flange"], m710.fk(q), atol=1e-12)
+    assert out["within_limits"] is True and out["singularities"] == []
+
+
+def test_fk_named_configuration_and_limit_report() -> None:
+    result = run("fk", "--config", "home", "--json")
+    assert json.loads(result.stdout)["q_rad"] == pytest.approx(np.radians([0, 90, 0, 0, 90, 0]))
+    result = run("fk", "0", "150", "0", "0", "90", "0")
+    assert result.returncode == 0
+    assert "J2 = 150.0000 deg is 15.0000 deg above upper limit 135.0000 deg" in result.stdout
+
+
+def test_fk_other_robot() -> None:
+    result = run("fk", "--robot", "ur5", "--config", "home", "--json")
+    assert result.returncode == 0, result.stderr
+    assert json.loads(result.stdout)["frame"] == "tool0"
+
+
+def test_urdf_command_writes_the_committed_file(tmp_path: Path) -> None:
+    out = tmp_path / "m.urdf"
+    result = run("urdf", str(M710_DIR / "dh.toml"), "-o", str(out))
+    assert result.returncode == 0, result.stderr
+    assert out.read_bytes() == (M710_DIR / "m710ic50.urdf").read_bytes()
+    stdout = run("urdf", str(M710_DIR / "dh.toml"))
+    assert stdout.stdout.encode() == out.read_bytes()
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (("fk", "1", "2", "3"), "q: got ['1', '2', '3'], expected 6 joint angles in deg"),
+        (("fk", "1", "2", "3", "4", "5", "x"), "expected numbers (joint angles)"),
+        (("fk", "--robot", "r2d2", "0"), "unknown robot 'r2d2'; known robots are m710ic50"),
+        (("fk",), "expected 6 joint angles (deg) or --config NAME (known: check, home)"),
+        (("fk", "--config", "ready"), "configuration: got 'ready', expected one of check, home"),
+        (("fk", "--frame", "hand", "--config", "home"), "unknown frame 'hand'"),
+        (("urdf", "missing.toml"), "missing.toml: file: missing, expected a readable file"),
+        (("teleport",), "invalid choice: 'teleport'"),
+    ],
+)
+def test_errors_are_one_line_without_traceback(
+    args: tuple[str, ...], message: str, tmp_path: Path
+) -> None:
+    result = run(*args, cwd=tmp_path)
+    assert result.returncode == 2
+    assert result.stdout == ""
+    assert result.stderr.count("\n") == 1 and result.stderr.startswith("dhkin: error: ")
+    assert message in result.stderr
+    assert "Traceback" not in result.stderr
+
+
+def test_bad_table_field_on_the_command_line(tmp_path: Path) -> None:
+    bad = tmp_path / "bad.toml"
+    bad.write_text((M710_DIR / "dh.toml").read_text().replace('length = "mm"', 'length = "in"'))
+    result = run("urdf", str(bad), "-o", str(tmp_path / "out.urdf"))
+    assert result.returncode == 2
+    assert "units.length: got 'in', expected one of m, cm, mm" in result.stderr
+    assert not (tmp_path / "out.urdf").exists()
