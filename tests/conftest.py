@@ -8,10 +8,12 @@ swapped offset or a unit slip shows up at 1e-3 or above).
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 import numpy as np
 import pytest
+from hypothesis import settings
 
 import dhkin
 
@@ -47,3 +49,9 @@ def ur5() -> dhkin.Robot:
 @pytest.fixture(scope="session")
 def panda() -> dhkin.Robot:
     return dhkin.load("panda")
+
+
+# Property tests: reproducible in CI (a fixed sequence of examples), exploratory elsewhere.
+settings.register_profile("ci", derandomize=True, print_blob=True)
+if os.environ.get("CI") == "true":
+    settings.load_profile("ci")

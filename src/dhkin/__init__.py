@@ -17,6 +17,7 @@ from dhkin.errors import (
     UnreachableError,
     UnsupportedRobotError,
 )
+from dhkin.ik import IKBatch, IKSolutions
 from dhkin.registry import load, robot_names
 from dhkin.robot import LimitReport, LimitViolation, Robot, SingularityReport
 from dhkin.urdf import table_to_urdf, write_urdf
@@ -28,6 +29,8 @@ __all__ = [
     "DHTable",
     "DHTableError",
     "DhkinError",
+    "IKBatch",
+    "IKSolutions",
     "InvalidInputError",
     "LimitReport",
     "LimitViolation",

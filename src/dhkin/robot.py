@@ -19,9 +19,11 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
-from dhkin._validate import FloatArray, joint_vector
+from dhkin._validate import FloatArray, joint_vector, transform
 from dhkin.dh import DHTable
-from dhkin.errors import InvalidInputError, UnknownFrameError
+from dhkin.errors import InvalidInputError, UnknownFrameError, UnsupportedRobotError
+from dhkin.ik.analytic import AnalyticIK, IKBatch, IKSolutions
+from dhkin.ik.numeric import NumericIKResult, solve_dls
 
 __all__ = [
     "SINGULARITY_KINDS",
@@ -214,6 +216,7 @@ class Robot:
         }
         self.configurations: dict[str, FloatArray] = configs
         self._structure: ArmStructure | None = None
+        self._ik: AnalyticIK | None = None
 
     # ------------------------------------------------------------------ names and checks
     @property
@@ -385,6 +388,84 @@ class Robot:
         else:
             kinds = ("unclassified",) if sv[rank_n - 1] < tol else ()
         return SingularityReport(sv, manip, cond, kinds, measures, tol)
+
+    # ------------------------------------------------------------------ inverse kinematics
+    @property
+    def ik_solver(self) -> AnalyticIK:
+        """The closed-form solver (built on first use).
+
+        Raises:
+            UnsupportedRobotError: the robot has no D-H table with its tip at ``flange``, or the
+                table is outside the solver's class (the message says which condition fails).
+                :meth:`ik_numeric` works for every robot.
+        """
+        if self._ik is None:
+            if self.dh is None or self.tip_frame != "flange":
+                raise UnsupportedRobotError(
+                    self.name,
+                    "closed-form IK needs a D-H table with the tip at 'flange'; use ik_numeric",
+                )
+            self._ik = AnalyticIK(self.dh)
+        return self._ik
+
+    def ik_all(self, T: Any, q_seed: Any = None) -> FloatArray:
+        """Every joint vector within the limits that reaches ``T_base_flange`` ``T`` (4×4, [m]).
+
+        Args:
+            T: target pose.
+            q_seed: [rad] where a joint is free (θ5 = 0: q4; wrist centre on the J1 axis: q1),
+                its value is taken from here (default 0).
+
+        Returns:
+            ``(k, 6)`` [rad]: distinct, ordered by branch then by ascending 2π variant; ``(0, 6)``
+            when out of reach or reachable only outside the limits. Includes the 2π variants of
+            joints whose range exceeds 360°. See :meth:`ik_solutions` for branch names and flags.
+        """
+        return self.ik_solver.all(T, q_seed)
+
+    def ik_solutions(self, T: Any, q_seed: Any = None) -> IKSolutions:
+        """:meth:`ik_all` with each row's branch, its name and its singularity flags."""
+        return self.ik_solver.solutions(T, q_seed)
+
+    def ik(self, T: Any, q_near: Any, weights: Any = None) -> FloatArray:
+        """The in-limit solution nearest to ``q_near`` [rad], ``(6,)``.
+
+        The distance is ``sqrt(Σ wᵢ·(qᵢ − q_nearᵢ)²)`` with ``weights`` (default all 1).
+
+        Raises:
+            UnreachableError: ``reason`` ``"out_of_reach"`` or ``"outside_limits"``.
+        """
+        return self.ik_solver.nearest(T, q_near, weights)
+
+    def ik_batch(self, T: Any, q_seed: Any = None) -> IKBatch:
+        """The 8 canonical branches of each pose of ``T`` ``(N, 4, 4)``; unpacks as ``q, valid``.
+
+        ``q`` is ``(N, 8, 6)`` [rad] in (−π, π], ``valid`` ``(N, 8)``; the result also carries
+        ``in_limits`` and ``flags`` (see :class:`~dhkin.ik.IKBatch`).
+        """
+        return self.ik_solver.batch(T, q_seed)
+
+    def ik_numeric(
+        self, T: Any, q0: Any = None, frame: str | None = None, **options: Any
+    ) -> NumericIKResult:
+        """Damped-least-squares IK of ``frame`` (default the tip) for any robot.
+
+        Args:
+            T: target ``T_base_frame`` (4×4, [m]).
+            q0: start [rad]; default the ``home`` configuration, else the middle of the limits.
+            frame: frame to place.
+            **options: passed to :func:`dhkin.ik.numeric.solve_dls` (tolerances, restarts, ...).
+
+        Returns:
+            a :class:`~dhkin.ik.numeric.NumericIKResult` with ``success`` and the residuals.
+        """
+        T = transform(T, "T")
+        if q0 is None:
+            q0 = self.configurations.get(
+                "home", 0.5 * (np.clip(self.lower, -4, 4) + np.clip(self.upper, -4, 4))
+            )
+        q0 = joint_vector(q0, self.n, "q0", batch=False)
+        return solve_dls(self.model, self._frame_id(frame), T, q0, **options)
 
     # ------------------------------------------------------------------ visuals
     def visual_model(self) -> Any:
