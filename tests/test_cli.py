@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -106,3 +107,56 @@ def test_bad_table_field_on_the_command_line(tmp_path: Path) -> None:
     assert result.returncode == 2
     assert "units.length: got 'in', expected one of m, cm, mm" in result.stderr
     assert not (tmp_path / "out.urdf").exists()
+
+
+def test_ik_lists_every_solution_with_branches(m710: dhkin.Robot) -> None:
+    result = run("ik", "--config", "check", "--near", "30", "120", "30", "30", "30", "30")
+    assert result.returncode == 0, result.stderr
+    assert (
+        "32 solution(s) within the joint limits (8 of 8 branches reach the pose)" in result.stdout
+    )
+    rows = [line for line in result.stdout.splitlines() if re.match(r"\s*\*?\s*\d+\s+\w+/", line)]
+    assert len(rows) == 32
+    marked = [line for line in rows if line.lstrip().startswith("*")]
+    assert len(marked) == 1 and "front/up/noflip" in marked[0]
+    assert [float(v) for v in marked[0].split()[-6:]] == [30.0, 120.0, 30.0, 30.0, 30.0, 30.0]
+
+
+def test_ik_json_from_position_and_rpy(m710: dhkin.Robot) -> None:
+    result = run("ik", "--xyz", "1166", "3", "1425", "--rpy", "180", "0", "180", "--json")
+    assert result.returncode == 0, result.stderr
+    out = json.loads(result.stdout)
+    T = np.array(out["T_base_flange"])
+    np.testing.assert_allclose(T[:3, 3], [1.166, 0.003, 1.425])
+    for q in out["solutions_rad"]:
+        np.testing.assert_allclose(m710.fk(q), T, atol=1e-9)
+    assert out["n_branches"] == 8 and len(out["branches"]) == len(out["solutions_rad"])
+
+
+def test_ik_out_of_reach_and_numeric() -> None:
+    result = run("ik", "--xyz", "3", "0", "0", "--m", "--rpy", "0", "0", "0")
+    assert result.returncode == 1
+    assert "no solution: out of reach" in result.stdout
+    result = run(
+        "ik", "--robot", "ur5", "--numeric", "--from-q", "10", "20", "30", "40", "50", "60"
+    )
+    assert result.returncode == 0, result.stderr
+    assert "numeric" in result.stdout and "residual" in result.stdout
+    result = run("ik", "--robot", "ur5", "--config", "home")
+    assert result.returncode == 2 and "closed-form IK needs a D-H table" in result.stderr
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (("ik",), "pose: got None, expected exactly one of --xyz"),
+        (("ik", "--xyz", "1", "2", "3"), "orientation: missing|expected one of --rpy"),
+        (("ik", "--config", "check", "--xyz", "1", "2", "3"), "expected exactly one of"),
+        (("ik", "--xyz", "1", "2", "3", "--matrix", *["2"] * 9), "not orthonormal"),
+    ],
+)
+def test_ik_bad_input(args: tuple[str, ...], message: str) -> None:
+    result = run(*args)
+    assert result.returncode == 2
+    assert re.search(message, result.stderr), result.stderr
+    assert "Traceback" not in result.stderr

@@ -106,6 +106,101 @@ def _cmd_fk(args: argparse.Namespace) -> int:
     return 0
 
 
+def _target_pose(args: argparse.Namespace, robot: Any) -> np.ndarray:
+    from dhkin.transforms import matrix_from_rpy
+
+    given = [x for x in ("xyz", "config", "from_q") if getattr(args, x) is not None]
+    if len(given) != 1:
+        raise InvalidInputError(
+            "pose",
+            given or None,
+            "exactly one of --xyz (with --rpy or --matrix), --config, --from-q",
+        )
+    if args.config is not None:
+        return robot.fk(robot.configuration(args.config))
+    if args.from_q is not None:
+        q = _angles(args.from_q, args.rad, "--from-q")
+        if q.shape != (robot.n,):
+            raise InvalidInputError("--from-q", args.from_q, f"{robot.n} joint angles")
+        return robot.fk(q)
+    p = np.array(args.xyz, dtype=float) / (1.0 if args.m else 1000.0)
+    if (args.rpy is None) == (args.matrix is None):
+        raise InvalidInputError("orientation", None, "one of --rpy R P Y or --matrix (9 numbers)")
+    if args.rpy is not None:
+        roll, pitch, yaw = _angles(args.rpy, args.rad, "--rpy")
+        R = matrix_from_rpy(roll, pitch, yaw)
+    else:
+        R = np.array(args.matrix, dtype=float).reshape(3, 3)
+    T = np.eye(4)
+    T[:3, :3], T[:3, 3] = R, p
+    return T
+
+
+def _cmd_ik(args: argparse.Namespace) -> int:
+    from dhkin.ik import flag_names
+    from dhkin.registry import load
+    from dhkin.transforms import rpy_from_matrix
+
+    robot = load(args.robot)
+    T = _target_pose(args, robot)
+    near = None
+    if args.near is not None:
+        near = _angles(args.near, args.rad, "--near")
+    if args.numeric:
+        res = robot.ik_numeric(T, q0=near)
+        rows = res.q[None, :] if res.success else np.zeros((0, robot.n))
+        names = ["numeric"] * len(rows)
+        flags = [f"residual {res.position_error:.2e} m, {res.rotation_error:.2e} rad"] * len(rows)
+        n_branches = None
+    else:
+        sol = robot.ik_solutions(T, q_seed=near)
+        rows, names = sol.q, list(sol.branch_names)
+        flags = [", ".join(flag_names(f)) for f in sol.flags]
+        n_branches = sol.n_branches
+    pick = None
+    if near is not None and len(rows):
+        pick = int(np.argmin(np.linalg.norm(rows - near, axis=1)))
+    if args.json:
+        out = {
+            "robot": robot.name,
+            "T_base_flange": T.tolist(),
+            "n_branches": n_branches,
+            "solutions_rad": rows.tolist(),
+            "branches": names,
+            "flags": flags,
+            "nearest_index": pick,
+        }
+        print(json.dumps(out, indent=2))
+        return 0 if len(rows) else 1
+    x, y, z = T[:3, 3] * 1000.0
+    r, p, w = np.degrees(rpy_from_matrix(T[:3, :3]))
+    print(f"{robot.title} ({robot.name}): target flange pose")
+    print(f"  position [mm]: x {x:.3f}  y {y:.3f}  z {z:.3f}")
+    print(
+        f"  orientation [deg], R = Rz(yaw)·Ry(pitch)·Rx(roll): roll {r:.4f}  pitch {p:.4f}"
+        f"  yaw {w:.4f}"
+    )
+    if not len(rows):
+        why = "out of reach" if n_branches == 0 else "reachable only outside the joint limits"
+        if args.numeric:
+            why = "numeric IK did not converge"
+        print(f"no solution: {why}")
+        return 1
+    reach = f" ({n_branches} of 8 branches reach the pose)" if n_branches is not None else ""
+    print(f"{len(rows)} solution(s) within the joint limits{reach}; angles in degrees:")
+    labels = [n if len(n) <= 9 else f"q{i}" for i, n in enumerate(robot.joint_names, start=1)]
+    header = "    #  branch             " + "".join(f"{n:>10}" for n in labels)
+    print(header + "  flags")
+    for i, (q, name, flag) in enumerate(zip(rows, names, flags), start=1):
+        mark = "*" if pick is not None and i - 1 == pick else " "
+        deg = np.degrees(q)
+        cells = "".join(f"{v:10.4f}" for v in np.where(np.abs(deg) < 5e-5, 0.0, deg))
+        print(f"  {mark}{i:2d}  {name:<17}{cells}  {flag}")
+    if pick is not None:
+        print(f"* nearest to --near (joint distance {np.linalg.norm(rows[pick] - near):.6f} rad)")
+    return 0
+
+
 def _cmd_urdf(args: argparse.Namespace) -> int:
     from dhkin.dh import load_table
     from dhkin.urdf import table_to_urdf, write_urdf
@@ -145,6 +240,41 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--rad", action="store_true", help="angles are in radians")
     p.add_argument("--json", action="store_true", help="machine-readable output (SI units)")
     p.set_defaults(func=_cmd_fk)
+
+    p = sub.add_parser("ik", help="inverse kinematics: every joint solution of a flange pose")
+    p.add_argument("--robot", default="m710ic50", help="robot name or .toml/.urdf path")
+    p.add_argument(
+        "--xyz",
+        nargs=3,
+        type=float,
+        metavar=("X", "Y", "Z"),
+        help="flange position, mm (or m with --m)",
+    )
+    p.add_argument(
+        "--rpy",
+        nargs=3,
+        metavar=("ROLL", "PITCH", "YAW"),
+        help="orientation R = Rz(yaw)·Ry(pitch)·Rx(roll), degrees unless --rad",
+    )
+    p.add_argument(
+        "--matrix",
+        nargs=9,
+        type=float,
+        metavar="R",
+        help="orientation as a rotation matrix, 9 numbers row by row",
+    )
+    p.add_argument("--config", help="the pose of a named configuration (e.g. check)")
+    p.add_argument("--from-q", nargs="+", metavar="Q", help="the pose of these joint angles")
+    p.add_argument("--near", nargs="+", metavar="Q", help="mark the solution nearest these angles")
+    p.add_argument("--m", action="store_true", help="--xyz is in metres")
+    p.add_argument("--rad", action="store_true", help="angles are in radians")
+    p.add_argument(
+        "--numeric",
+        action="store_true",
+        help="damped least squares instead of the closed form (any robot)",
+    )
+    p.add_argument("--json", action="store_true", help="machine-readable output (SI units)")
+    p.set_defaults(func=_cmd_ik)
 
     p = sub.add_parser("urdf", help="write the URDF of a D-H table file")
     p.add_argument("table", type=Path, help="D-H table (.toml)")
