@@ -1,0 +1,175 @@
+"""Closed-form IK of the M-710iC/50: dhkin against EAIK and py-opw-kinematics, side by side.
+
+Run:  pip install -e ".[bench]" && python benchmarks/bench_ik.py [--n 10000]
+
+All solvers get the same poses: the flange poses of N joint vectors drawn uniformly in the joint
+limits (seed 0). Reported:
+
+* batch throughput: dhkin ``ik_batch`` (8 canonical branches per pose, compiled, 2 threads on
+  this machine) against EAIK ``IK_batched`` (its default 4 worker threads and 1 thread);
+  py-opw-kinematics ``batch_inverse`` returns one solution per pose, so it is listed apart;
+* single-pose latency: dhkin ``ik_all`` (every in-limit solution, 2π variants included) and
+  ``ik_batch`` of one pose, EAIK ``IK``, py-opw-kinematics ``inverse``;
+* what each returns: rows per pose, rows that do not reach the pose (checked with Pinocchio,
+  1e-9 m / rad), and how often the original joint vector is missing (up to 2π).
+
+The ratios are dhkin over the other (throughput: > 1 is faster; latency: < 1 is faster).
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import statistics
+import time
+
+import numpy as np
+import pinocchio as pin
+
+import dhkin
+
+
+def _timeit(fn, repeat: int) -> float:
+    """Median seconds of one call over ``repeat`` calls, in 5 rounds."""
+    rounds = []
+    for _ in range(5):
+        t = time.perf_counter()
+        for _ in range(repeat):
+            fn()
+        rounds.append((time.perf_counter() - t) / repeat)
+    return statistics.median(rounds)
+
+
+def _reaches(robot, data, fid, q, T) -> bool:
+    pin.framesForwardKinematics(robot.model, data, np.asarray(q, dtype=float))
+    M = data.oMf[fid]
+    pos = np.linalg.norm(M.translation - T[:3, 3])
+    rot = np.linalg.norm(pin.log3(M.rotation.T @ T[:3, :3]))
+    return pos <= 1e-9 and rot <= 1e-9
+
+
+def _has(rows, q) -> bool:
+    if len(rows) == 0:
+        return False
+    d = np.angle(np.exp(1j * (np.asarray(rows) - q)))  # up to 2π
+    return bool(np.abs(d).max(axis=1).min() < 1e-6)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--n", type=int, default=10_000, help="number of poses")
+    args = parser.parse_args()
+
+    from eaik.IK_DH import DhRobot
+    from py_opw_kinematics import KinematicModel, Robot
+    from scipy.spatial.transform import RigidTransform
+
+    robot = dhkin.load("m710ic50")
+    table = robot.dh
+    eaik = DhRobot(table.alpha, table.a, table.d)
+    opw = Robot(
+        KinematicModel(
+            a1=0.15, a2=-0.17, b=0.003, c1=0.56, c2=0.87, c3=1.016, c4=0.175,
+            offsets=(0, -math.pi / 2, -math.pi / 2, 0, 0, math.pi),
+            flip_axes=(False, True, True, False, False, False),
+        ),
+        degrees=False,
+    )  # fmt: skip
+
+    rng = np.random.default_rng(0)
+    Q = rng.uniform(robot.lower, robot.upper, size=(args.n, 6))
+    T = np.ascontiguousarray(robot.fk(Q))
+    T_list = list(T)
+    T_rigid = RigidTransform.from_matrix(T)
+    T0 = T[0]
+
+    # warm up every path (compilation, caches)
+    robot.ik_batch(T[:10])
+    robot.ik_all(T0)
+    eaik.IK_batched(T_list[:10])
+    eaik.IK(T0)
+    opw.inverse(RigidTransform.from_matrix(T0))
+
+    rows = []
+    t_batch = _timeit(lambda: robot.ik_batch(T), 1)
+    t_eaik4 = _timeit(lambda: eaik.IK_batched(T_list), 1)
+    t_eaik1 = _timeit(lambda: eaik.IK_batched(T_list, num_worker_threads=1), 1)
+    t_opwb = _timeit(lambda: opw.batch_inverse(T_rigid), 1)
+    rows.append(("batch: dhkin ik_batch (8 branches)", args.n / t_batch, None))
+    rows.append(("batch: EAIK IK_batched, 4 threads", args.n / t_eaik4, t_batch / t_eaik4))
+    rows.append(("batch: EAIK IK_batched, 1 thread", args.n / t_eaik1, t_batch / t_eaik1))
+    rows.append(("batch: opw batch_inverse (1 solution)", args.n / t_opwb, t_batch / t_opwb))
+
+    rigid0 = RigidTransform.from_matrix(T0)
+    one = T[:1].copy()
+    t_all = _timeit(lambda: robot.ik_all(T0), 20_000)
+    t_one = _timeit(lambda: robot.ik_batch(one), 20_000)
+    t_eaik = _timeit(lambda: eaik.IK(T0), 20_000)
+    t_opw = _timeit(lambda: opw.inverse(rigid0), 2_000)
+
+    print(f"poses: {args.n} (M-710iC/50, uniform in the joint limits, seed 0)\n")
+    print(f"{'batch throughput':44s} {'poses/s':>12s} {'dhkin speed-up':>16s}")
+    for name, rate, ratio in rows:
+        extra = "" if ratio is None else f"{1 / ratio:15.2f}x"
+        print(f"{name:44s} {rate:12.0f} {extra:>16s}")
+    print(f"\n{'single-pose latency':44s} {'us':>12s} {'dhkin / other':>16s}")
+    print(f"{'dhkin ik_all (every in-limit solution)':44s} {t_all * 1e6:12.2f}")
+    print(f"{'dhkin ik_batch of one pose':44s} {t_one * 1e6:12.2f}")
+    print(f"{'EAIK IK':44s} {t_eaik * 1e6:12.2f} {t_all / t_eaik:15.2f}x")
+    print(f"{'py-opw-kinematics inverse':44s} {t_opw * 1e6:12.2f} {t_all / t_opw:15.2f}x")
+
+    # what they return, on the first 2000 poses
+    m = min(args.n, 2000)
+    data = robot.model.createData()
+    fid = robot.model.getFrameId("flange")
+    keys = (
+        "dhkin ik_all",
+        "dhkin ik_batch",
+        "EAIK IK",
+        "EAIK IK, is_LS rows dropped",
+        "opw inverse",
+    )
+    stats = {k: [0, 0, 0] for k in keys}
+    for i in range(m):
+        batch = robot.ik_batch(T[i : i + 1])
+        e = eaik.IK(T[i])
+        out = {
+            "dhkin ik_all": robot.ik_all(T[i]),
+            "dhkin ik_batch": batch.q[0][batch.valid[0]],
+            "EAIK IK": e.Q,
+            "EAIK IK, is_LS rows dropped": e.Q[~np.asarray(e.is_LS, dtype=bool)],
+            "opw inverse": np.array(opw.inverse(RigidTransform.from_matrix(T[i]))),
+        }
+        for key, sol in out.items():
+            sol = np.asarray(sol).reshape(-1, 6)
+            stats[key][0] += len(sol)
+            stats[key][1] += sum(not _reaches(robot, data, fid, q, T[i]) for q in sol)
+            stats[key][2] += not _has(sol, Q[i])
+    print(f"\n{'returned, over ' + str(m) + ' poses':44s} {'rows/pose':>10s} {'not solutions':>14s}"
+          f" {'original missing':>17s}")  # fmt: skip
+    for key, (n_rows, bad, missing) in stats.items():
+        print(f"{key:44s} {n_rows / m:10.2f} {bad:14d} {missing:17d}")
+
+    # boundary poses: arm stretched (J3 = atan2(d4, a3)) and wrist singular (J5 = 0)
+    special = {
+        "arm stretched": np.array([0.3, 1.1, math.atan2(1.016, 0.17), 0.5, 0.7, -0.4]),
+        "wrist singular (J5 = 0)": np.array([0.3, 1.1, 0.4, 0.5, 0.0, -0.4]),
+    }
+    print(
+        f"\n{'boundary poses: rows that reach the pose':44s} {'dhkin':>8s} {'EAIK':>8s} {'opw':>8s}"
+    )
+    for name, q in special.items():
+        Ts = robot.fk(q)
+        counts = []
+        e = eaik.IK(Ts)
+        for sol in (
+            robot.ik_all(Ts),
+            e.Q[~np.asarray(e.is_LS, dtype=bool)],
+            np.array(opw.inverse(RigidTransform.from_matrix(Ts))).reshape(-1, 6),
+        ):
+            counts.append(sum(_reaches(robot, data, fid, s, Ts) for s in np.asarray(sol)))
+        print(f"{name:44s} {counts[0]:8d} {counts[1]:8d} {counts[2]:8d}")
+
+
+if __name__ == "__main__":
+    main()
