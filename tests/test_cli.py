@@ -160,3 +160,31 @@ def test_ik_bad_input(args: tuple[str, ...], message: str) -> None:
     assert result.returncode == 2
     assert re.search(message, result.stderr), result.stderr
     assert "Traceback" not in result.stderr
+
+
+def test_plan_writes_metrics_plots_and_csv(tmp_path: Path) -> None:
+    result = run("plan", "--out", str(tmp_path / "out"), "--rate", "50")
+    assert result.returncode == 0, result.stderr
+    assert "4 waypoints, durations 2, 2, 2 s; joint 2" in result.stdout
+    assert "time_optimal_353" in result.stdout and "C1,C1" in result.stdout
+    files = {p.name for p in (tmp_path / "out").iterdir()}
+    assert {"cubic.csv", "hybrid_353.json", "hybrid_353_joint2.png", "comparison_joint2.png",
+            "time_optimal_353_at_limits.csv"} <= files  # fmt: skip
+    png = (tmp_path / "out" / "comparison_joint2.png").read_bytes()
+    assert png[:8] == b"\x89PNG\r\n\x1a\n" and len(png) > 20_000
+    header = (tmp_path / "out" / "cubic.csv").read_text().splitlines()[0]
+    assert "J2 velocity [deg/s]" in header
+
+
+def test_plan_from_a_file_and_bad_files(tmp_path: Path) -> None:
+    path = tmp_path / "w.csv"
+    path.write_text("# two points [deg]\nJ1,J2,J3,J4,J5,J6\n0,90,0,0,90,0\n30,60,10,0,45,90\n")
+    result = run("plan", "--waypoints", str(path), "--method", "quintic", "--durations", "1.5",
+                 "--out", str(tmp_path / "o"))  # fmt: skip
+    assert result.returncode == 0, result.stderr
+    assert "2 waypoints, durations 1.5 s" in result.stdout
+    path.write_text("0,90,0\n")
+    result = run("plan", "--waypoints", str(path), "--out", str(tmp_path / "o"))
+    assert result.returncode == 2 and "6 angles per row" in result.stderr
+    result = run("plan", "--durations", "2", "0", "2", "--out", str(tmp_path / "o"))
+    assert result.returncode == 2 and "durations: got" in result.stderr

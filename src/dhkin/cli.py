@@ -201,6 +201,81 @@ def _cmd_ik(args: argparse.Namespace) -> int:
     return 0
 
 
+def _read_waypoints(spec: str) -> np.ndarray:
+    """Waypoints [deg] from ``table5`` or a CSV file (rows = points, '#' comments)."""
+    from dhkin.traj.compare import TABLE5_DEG
+
+    if spec == "table5":
+        return TABLE5_DEG.copy()
+    path = Path(spec)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise InvalidInputError("--waypoints", spec, "'table5' or a readable CSV file") from exc
+    rows = []
+    for number, line in enumerate(text.splitlines(), start=1):
+        line = line.split("#", 1)[0].strip()
+        if not line or any(c.isalpha() for c in line):
+            continue  # blank, comment or header
+        try:
+            rows.append([float(v) for v in line.replace(";", ",").split(",")])
+        except ValueError as exc:
+            raise InvalidInputError(f"{spec} line {number}", line, "numbers [deg]") from exc
+    if not rows or len({len(r) for r in rows}) != 1:
+        raise InvalidInputError("--waypoints", spec, "rows of the same number of angles [deg]")
+    return np.array(rows)
+
+
+def _cmd_plan(args: argparse.Namespace) -> int:
+    from dhkin.plots import plot_comparison, plot_joint, save_png
+    from dhkin.registry import load
+    from dhkin.traj.compare import TABLE5_DURATIONS, compare_methods
+    from dhkin.traj.metrics import comparison_table
+
+    robot = load(args.robot)
+    w = np.radians(_read_waypoints(args.waypoints))
+    if w.shape[1] != robot.n:
+        raise InvalidInputError("--waypoints", args.waypoints, f"{robot.n} angles per row")
+    n_seg = len(w) - 1
+    durations = TABLE5_DURATIONS[:1].repeat(n_seg) if args.durations is None else args.durations
+    methods = ("cubic", "quintic", "hybrid_353") if args.method == "all" else (args.method,)
+    result = compare_methods(w, np.broadcast_to(durations, (n_seg,)), robot.limits(), methods,
+                             robot.joint_names)  # fmt: skip
+    joint = args.joint - 1
+    if not 0 <= joint < robot.n:
+        raise InvalidInputError("--joint", args.joint, f"a joint number 1…{robot.n}")
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    written = []
+    for name, traj in result.planned.items():
+        written.append(save_png(plot_joint(traj, joint, limits=robot.limits()),
+                                out / f"{name}_joint{joint + 1}.png"))  # fmt: skip
+        written.append(traj.to_csv(out / f"{name}.csv", rate=args.rate, unit="deg"))
+        written.append(traj.to_json(out / f"{name}.json"))
+    for name, traj in result.scaled.items():
+        written.append(traj.to_csv(out / f"{name}_at_limits.csv", rate=args.rate, unit="deg"))
+    written.append(save_png(plot_comparison(list(result.planned.values()), joint),
+                            out / f"comparison_joint{joint + 1}.png"))  # fmt: skip
+    written.append(save_png(plot_comparison(list(result.scaled.values()), joint,
+                                            title="time-scaled to the limits"),
+                            out / f"comparison_at_limits_joint{joint + 1}.png"))  # fmt: skip
+    dur = ", ".join(f"{d:g}" for d in result.durations)
+    print(f"{len(w)} waypoints, durations {dur} s; joint {joint + 1} (peaks in deg, continuity at "
+          "each via: C1 = acceleration jumps, C2 = acceleration continuous)")  # fmt: skip
+    planned = [result.metrics[(m, "planned")] for m in result.planned]
+    print(comparison_table(planned, joint))
+    for name, chk in result.planned_checks.items():
+        print(f"  {name}: {'within limits' if chk.ok else 'EXCEEDS: ' + str(chk.worst)}")
+    print("\ntime-scaled onto the limits (shortest plan of each method; acceleration and jerk "
+          "limits assumed):")  # fmt: skip
+    scaled = [result.metrics[(m, "scaled")] for m in result.scaled]
+    print(comparison_table(scaled, joint))
+    print("(|j| is the peak within segments; where the continuity is C1 the acceleration jumps at "
+          "the via, an unbounded jerk)")  # fmt: skip
+    print(f"\nwrote {len(written)} files to {out}/")
+    return 0
+
+
 def _cmd_urdf(args: argparse.Namespace) -> int:
     from dhkin.dh import load_table
     from dhkin.urdf import table_to_urdf, write_urdf
@@ -275,6 +350,25 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--json", action="store_true", help="machine-readable output (SI units)")
     p.set_defaults(func=_cmd_ik)
+
+    p = sub.add_parser("plan", help="joint trajectories through waypoints: metrics, plots, CSV")
+    p.add_argument("--robot", default="m710ic50", help="robot name or .toml/.urdf path")
+    p.add_argument(
+        "--waypoints",
+        default="table5",
+        help="CSV of joint angles in degrees, one row per point, or 'table5' (default)",
+    )
+    p.add_argument("--method", default="all", choices=["all", "cubic", "quintic", "hybrid_353"])
+    p.add_argument(
+        "--durations",
+        nargs="+",
+        type=float,
+        help="segment durations [s] (default 2 s each, as chosen for Table 5)",
+    )
+    p.add_argument("--joint", type=int, default=2, help="joint to plot and tabulate (1-based)")
+    p.add_argument("--rate", type=float, default=100.0, help="CSV sample rate [Hz]")
+    p.add_argument("--out", default="dhkin-plan", help="output folder")
+    p.set_defaults(func=_cmd_plan)
 
     p = sub.add_parser("urdf", help="write the URDF of a D-H table file")
     p.add_argument("table", type=Path, help="D-H table (.toml)")

@@ -43,6 +43,8 @@ UnitFactor = tuple[float, float]
 LENGTH_UNITS: dict[str, UnitFactor] = {"m": (1.0, 1.0), "cm": (1.0, 100.0), "mm": (1.0, 1000.0)}
 ANGLE_UNITS: dict[str, UnitFactor] = {"rad": (1.0, 1.0), "deg": (math.pi, 180.0)}
 VELOCITY_UNITS: dict[str, UnitFactor] = {"rad/s": (1.0, 1.0), "deg/s": (math.pi, 180.0)}
+ACCELERATION_UNITS: dict[str, UnitFactor] = {"rad/s^2": (1.0, 1.0), "deg/s^2": (math.pi, 180.0)}
+JERK_UNITS: dict[str, UnitFactor] = {"rad/s^3": (1.0, 1.0), "deg/s^3": (math.pi, 180.0)}
 EFFORT_UNITS: dict[str, UnitFactor] = {"N*m": (1.0, 1.0), "N.m": (1.0, 1.0), "Nm": (1.0, 1.0)}
 
 
@@ -60,6 +62,8 @@ class DHJoint:
         upper: upper position limit of q [rad].
         velocity: speed limit [rad/s], or ``None`` when unknown.
         effort: torque limit [N·m], or ``None`` when unknown.
+        acceleration: acceleration limit [rad/s²], or ``None`` when unknown.
+        jerk: jerk limit [rad/s³], or ``None`` when unknown.
     """
 
     name: str
@@ -71,6 +75,8 @@ class DHJoint:
     upper: float = math.pi
     velocity: float | None = None
     effort: float | None = None
+    acceleration: float | None = None
+    jerk: float | None = None
 
 
 @dataclass(frozen=True)
@@ -84,6 +90,7 @@ class DHTable:
         title: a human name (``"FANUC M-710iC/50"``).
         source: where the table comes from.
         velocity_source: where the velocity limits come from.
+        limits_source: where the acceleration and jerk limits come from (``"assumed: …"``).
         configurations: named joint vectors [rad], e.g. ``"home"``.
         notes: free text carried from the file.
     """
@@ -94,6 +101,7 @@ class DHTable:
     title: str = ""
     source: str = ""
     velocity_source: str = ""
+    limits_source: str = ""
     configurations: Mapping[str, FloatArray] = field(default_factory=dict)
     notes: str = ""
 
@@ -135,12 +143,24 @@ class DHTable:
         """Upper joint limits [rad], shape ``(n,)``."""
         return self._column("upper")
 
+    def _optional(self, key: str) -> FloatArray:
+        values = [getattr(j, key) for j in self.joints]
+        return np.array([np.nan if v is None else v for v in values], dtype=np.float64)
+
     @property
     def velocity(self) -> FloatArray:
         """Joint speed limits [rad/s], shape ``(n,)``; NaN where unknown."""
-        return np.array(
-            [np.nan if j.velocity is None else j.velocity for j in self.joints], dtype=np.float64
-        )
+        return self._optional("velocity")
+
+    @property
+    def acceleration(self) -> FloatArray:
+        """Joint acceleration limits [rad/s²], shape ``(n,)``; NaN where unknown."""
+        return self._optional("acceleration")
+
+    @property
+    def jerk(self) -> FloatArray:
+        """Joint jerk limits [rad/s³], shape ``(n,)``; NaN where unknown."""
+        return self._optional("jerk")
 
     def link_transforms(self, q: Any) -> FloatArray:
         """The D-H link transforms ``T_{i-1,i}`` at joint angles ``q``.
@@ -263,6 +283,8 @@ def table_from_dict(doc: Mapping[str, Any], source: str = "<table>") -> DHTable:
     angle = _unit(doc, source, "angle", ANGLE_UNITS, "rad")
     speed = _unit(doc, source, "velocity", VELOCITY_UNITS, "rad/s")
     effort = _unit(doc, source, "effort", EFFORT_UNITS, "N*m")
+    accel = _unit(doc, source, "acceleration", ACCELERATION_UNITS, "rad/s^2")
+    jerk_unit = _unit(doc, source, "jerk", JERK_UNITS, "rad/s^3")
 
     def si(value: float | None, unit: UnitFactor) -> float | None:
         return None if value is None else value * unit[0] / unit[1]
@@ -280,6 +302,8 @@ def table_from_dict(doc: Mapping[str, Any], source: str = "<table>") -> DHTable:
             raise DHTableError(source, f"{path}.name", jname, "a non-empty string")
         vel = _number(raw, source, path, "velocity", required=False)
         eff = _number(raw, source, path, "effort", required=False)
+        acc = _number(raw, source, path, "acceleration", required=False)
+        jrk = _number(raw, source, path, "jerk", required=False)
         offset = _number(raw, source, path, "theta_offset", required=False) or 0.0
         joint = DHJoint(
             name=jname,
@@ -291,11 +315,14 @@ def table_from_dict(doc: Mapping[str, Any], source: str = "<table>") -> DHTable:
             upper=si(_number(raw, source, path, "upper"), angle),
             velocity=si(vel, speed),
             effort=si(eff, effort),
+            acceleration=si(acc, accel),
+            jerk=si(jrk, jerk_unit),
         )
         if not joint.lower < joint.upper:
             raise DHTableError(source, f"{path}.lower", raw.get("lower"), "lower < upper")
-        if joint.velocity is not None and joint.velocity <= 0:
-            raise DHTableError(source, f"{path}.velocity", vel, "a speed > 0")
+        for key, raw_value in (("velocity", vel), ("acceleration", acc), ("jerk", jrk)):
+            if raw_value is not None and raw_value <= 0:
+                raise DHTableError(source, f"{path}.{key}", raw_value, f"a {key} limit > 0")
         joints.append(joint)
     names = [j.name for j in joints]
     if len(set(names)) != len(names):
@@ -321,6 +348,7 @@ def table_from_dict(doc: Mapping[str, Any], source: str = "<table>") -> DHTable:
         title=_text(robot, source, "title"),
         source=_text(robot, source, "source"),
         velocity_source=_text(robot, source, "velocity_source"),
+        limits_source=_text(robot, source, "limits_source"),
         configurations=configs,
         notes=_text(robot, source, "notes"),
     )

@@ -24,6 +24,7 @@ from dhkin.dh import DHTable
 from dhkin.errors import InvalidInputError, UnknownFrameError, UnsupportedRobotError
 from dhkin.ik.analytic import AnalyticIK, IKBatch, IKSolutions
 from dhkin.ik.numeric import NumericIKResult, solve_dls
+from dhkin.traj.limits import JointLimits
 
 __all__ = [
     "SINGULARITY_KINDS",
@@ -268,6 +269,18 @@ class Robot:
         """Boolean mask: ``q`` ``(n,)`` → scalar, ``(N, n)`` → ``(N,)``."""
         q = joint_vector(q, self.n)
         return np.all((q >= self.lower - tol) & (q <= self.upper + tol), axis=-1)
+
+    def limits(self) -> JointLimits:
+        """Speed limits [rad/s] and, where the robot data has them, acceleration [rad/s²] and
+        jerk [rad/s³] limits, with their sources (``"assumed: …"`` where nobody publishes them).
+        """
+        sources = {"velocity": self.dh.velocity_source if self.dh else "URDF <limit velocity>"}
+        acc = jerk = None
+        if self.dh is not None and np.all(np.isfinite(self.dh.acceleration)):
+            acc, sources["acceleration"] = self.dh.acceleration, self.dh.limits_source
+        if self.dh is not None and np.all(np.isfinite(self.dh.jerk)):
+            jerk, sources["jerk"] = self.dh.jerk, self.dh.limits_source
+        return JointLimits.create(self.velocity_limit, acc, jerk, sources)
 
     # ------------------------------------------------------------------ kinematics
     def fk(self, q: Any, frame: str | None = None) -> FloatArray:

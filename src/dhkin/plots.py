@@ -1,0 +1,100 @@
+"""Matplotlib figures of trajectories (and, with :mod:`dhkin.workspace`, of workspaces).
+
+Figures are built with the object API (no pyplot state) and saved atomically as PNG. Angles are
+shown in degrees, labelled.
+"""
+
+from __future__ import annotations
+
+import io
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
+
+from dhkin._atomic import atomic_write_bytes
+from dhkin.errors import InvalidInputError
+from dhkin.traj.limits import JointLimits
+from dhkin.traj.trajectory import Trajectory
+
+__all__ = ["plot_comparison", "plot_joint", "save_png"]
+
+_LABELS = (
+    "position [deg]",
+    "velocity [deg/s]",
+    "acceleration [deg/s²]",
+    "jerk [deg/s³]",
+)
+
+
+def save_png(fig: Figure, path: str | Path, dpi: int = 110) -> Path:
+    """Render ``fig`` to PNG and write it atomically."""
+    FigureCanvasAgg(fig)
+    buffer = io.BytesIO()
+    fig.savefig(buffer, format="png", dpi=dpi)
+    return atomic_write_bytes(path, buffer.getvalue())
+
+
+def _check_joint(traj: Trajectory, joint: int) -> None:
+    if not isinstance(joint, (int, np.integer)) or not 0 <= joint < traj.n_joints:
+        raise InvalidInputError("joint", joint, f"a joint index 0…{traj.n_joints - 1}")
+
+
+def plot_joint(
+    traj: Trajectory,
+    joint: int,
+    title: str | None = None,
+    limits: JointLimits | None = None,
+    rate: float = 500.0,
+) -> Figure:
+    """Position, velocity, acceleration and jerk of one joint over time (the paper's Fig. 6–8).
+
+    Breakpoints are marked with dotted lines; ``limits`` draws ±limit bands.
+    """
+    _check_joint(traj, joint)
+    s = traj.sample_at_rate(rate)
+    fig = Figure(figsize=(7.0, 8.0), layout="constrained")
+    axes = fig.subplots(4, 1, sharex=True)
+    values = (s.q, s.qd, s.qdd, s.qddd)
+    lim = limits.by_order() if limits is not None else {}
+    for order, (ax, v) in enumerate(zip(axes, values)):
+        ax.plot(s.t, np.degrees(v[:, joint]), color="C0", lw=1.6)
+        for b in traj.breakpoints[1:-1]:
+            ax.axvline(b, color="0.6", ls=":", lw=1)
+        if order in lim:
+            bound = np.degrees(lim[order][joint])
+            ax.axhline(bound, color="C3", ls="--", lw=1)
+            ax.axhline(-bound, color="C3", ls="--", lw=1)
+        ax.set_ylabel(_LABELS[order])
+        ax.grid(alpha=0.3)
+    axes[-1].set_xlabel("time [s]")
+    name = traj.joint_names[joint]
+    fig.suptitle(title or f"{traj.method}: joint {name}")
+    return fig
+
+
+def plot_comparison(
+    trajectories: Sequence[Trajectory], joint: int, title: str | None = None, rate: float = 500.0
+) -> Figure:
+    """The four derivatives of one joint for several trajectories, overlaid."""
+    if not trajectories:
+        raise InvalidInputError("trajectories", [], "one or more trajectories")
+    for traj in trajectories:
+        _check_joint(traj, joint)
+    fig = Figure(figsize=(7.5, 8.5), layout="constrained")
+    axes = fig.subplots(4, 1, sharex=True)
+    for i, traj in enumerate(trajectories):
+        s = traj.sample_at_rate(rate)
+        for order, ax in enumerate(axes):
+            v = (s.q, s.qd, s.qdd, s.qddd)[order][:, joint]
+            ax.plot(s.t, np.degrees(v), color=f"C{i}", lw=1.5,
+                    label=f"{traj.method} ({traj.duration:.2f} s)")  # fmt: skip
+    for order, ax in enumerate(axes):
+        ax.set_ylabel(_LABELS[order])
+        ax.grid(alpha=0.3)
+    axes[0].legend(loc="best", fontsize="small")
+    axes[-1].set_xlabel("time [s]")
+    fig.suptitle(title or f"joint {trajectories[0].joint_names[joint]}: methods compared")
+    return fig

@@ -1,0 +1,158 @@
+"""Cartesian straight lines of the flange, turned into joint space on one IK branch.
+
+The flange moves along the segment between two poses with its orientation slerped, both on a
+quintic time scaling ``s(t)`` (at rest, zero acceleration at both ends). Each sample is solved by
+the closed-form IK on the branch of the start configuration, with every joint kept on the 2π
+variant nearest the previous sample; the samples are joined by a C² cubic spline at rest at both
+ends. Leaving the workspace, leaving the joint limits or coming within ``singular_tol`` of a
+singularity raises an error that says where along the line it happens.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+import pinocchio as pin
+from scipy.interpolate import CubicSpline
+
+from dhkin._validate import FloatArray, joint_vector, positive_scalar, transform
+from dhkin.errors import DhkinError, UnreachableError
+from dhkin.ik.analytic import BRANCH_NAMES, flag_names
+from dhkin.traj.trajectory import Trajectory
+
+if TYPE_CHECKING:
+    from dhkin.robot import Robot
+
+__all__ = ["CartesianPath", "SingularPathError", "cartesian_line", "line_poses"]
+
+
+class SingularPathError(DhkinError):
+    """The line passes through (or too near) a singularity.
+
+    Attributes:
+        kind: ``"wrist"``, ``"elbow"`` or ``"shoulder"``.
+        fraction: where along the line, 0 at the start and 1 at the end.
+    """
+
+    def __init__(self, kind: str, fraction: float, detail: str) -> None:
+        self.kind = kind
+        self.fraction = fraction
+        super().__init__(detail)
+
+
+@dataclass(frozen=True)
+class CartesianPath:
+    """A straight flange line in joint space.
+
+    Attributes:
+        trajectory: the joint trajectory (``method="cartesian_line"``).
+        t: sample times [s], ``(k,)``; ``q``: joint samples [rad] ``(k, 6)`` (exact IK).
+        T_base_flange: the sampled poses ``(k, 4, 4)`` on the line.
+        branch: the IK branch name followed.
+        max_deviation: [m] largest distance of the flange from the line, checked halfway
+            between samples (the spline interpolates in joint space).
+    """
+
+    trajectory: Trajectory
+    t: FloatArray
+    q: FloatArray
+    T_base_flange: FloatArray
+    branch: str
+    max_deviation: float
+
+
+def _quintic_scaling(u: FloatArray) -> FloatArray:
+    return u**3 * (10.0 - 15.0 * u + 6.0 * u**2)
+
+
+def line_poses(T_start: FloatArray, T_end: FloatArray, s: FloatArray) -> FloatArray:
+    """Poses at fractions ``s`` (k,) of the line: position lerped, orientation slerped."""
+    R0, R1 = T_start[:3, :3], T_end[:3, :3]
+    w = pin.log3(R0.T @ R1)
+    out = np.repeat(np.eye(4)[None], len(s), axis=0)
+    for i, si in enumerate(s):
+        out[i, :3, :3] = R0 @ pin.exp3(si * w)
+        out[i, :3, 3] = T_start[:3, 3] + si * (T_end[:3, 3] - T_start[:3, 3])
+    return out
+
+
+def _distance_to_segment(p: FloatArray, a: FloatArray, b: FloatArray) -> FloatArray:
+    d = b - a
+    L2 = float(d @ d)
+    u = np.clip(((p - a) @ d) / L2, 0.0, 1.0) if L2 > 0 else np.zeros(len(p))
+    return np.linalg.norm(p - (a + u[:, None] * d), axis=1)
+
+
+def cartesian_line(
+    robot: Robot,
+    T_end: Any,
+    duration: float,
+    q_start: Any,
+    samples_per_second: float = 200.0,
+    singular_tol: float = 1e-3,
+) -> CartesianPath:
+    """The flange from its pose at ``q_start`` straight to ``T_end`` in ``duration`` [s].
+
+    Args:
+        robot: a robot with closed-form IK.
+        T_end: target ``T_base_flange`` (4×4, [m]).
+        duration: [s].
+        q_start: start configuration [rad]; its IK branch is followed.
+        samples_per_second: IK samples per second (at least 20 in all).
+        singular_tol: the path may not come closer than this to a singularity (the measures of
+            :meth:`Robot.singularities`: |sin| between J4 and J6 axes, distances in [m]).
+
+    Raises:
+        UnreachableError: the line leaves the workspace or the joint limits (``reason`` says which
+            and the message says where).
+        SingularPathError: it passes within ``singular_tol`` of a singularity.
+    """
+    T_end = transform(T_end, "T_end")
+    duration = positive_scalar(duration, "duration", "s")
+    rate = positive_scalar(samples_per_second, "samples_per_second", "Hz")
+    q0 = joint_vector(q_start, robot.n, "q_start", batch=False)
+    T_start = robot.fk(q0)
+    start = robot.ik_solutions(T_start, q_seed=q0)
+    k0 = int(np.argmin(np.abs(start.q - q0).max(axis=1)))
+    branch = int(start.branch[k0])
+    k = max(20, int(np.ceil(duration * rate))) + 1
+    t = np.linspace(0.0, duration, k)
+    s = _quintic_scaling(t / duration)
+    poses = line_poses(T_start, T_end, s)
+    batch = robot.ik_batch(poses, q_seed=q0)
+    q = np.empty((k, robot.n))
+    q[0] = q0
+    for i in range(1, k):
+        where = f"at {100 * s[i]:.1f} % of the line (t = {t[i]:.3f} s)"
+        if not batch.valid[i, branch]:
+            raise UnreachableError("out_of_reach", f"the line leaves the workspace {where}")
+        if batch.flags[i, branch]:
+            names = ", ".join(flag_names(batch.flags[i, branch]))
+            raise SingularPathError(names.split("_")[0], float(s[i]), f"{names} {where}")
+        qi = batch.q[i, branch]
+        qi = qi + 2 * np.pi * np.round((q[i - 1] - qi) / (2 * np.pi))  # nearest 2π variant
+        q[i] = qi
+        if not robot.check_limits(qi, tol=1e-9).ok:
+            raise UnreachableError(
+                "outside_limits", f"the line leaves the joint limits {where}: "
+                f"{robot.check_limits(qi)}"
+            )  # fmt: skip
+        report = robot.singularities(qi, tol=singular_tol)
+        if report.kinds:
+            kind = report.kinds[0]
+            raise SingularPathError(
+                kind, float(s[i]),
+                f"the line passes within {singular_tol:g} of a {kind} singularity {where} "
+                f"({kind} measure {report.measures[kind]:.3g})",
+            )  # fmt: skip
+    spline = CubicSpline(t, q, bc_type="clamped")
+    c = np.zeros((k - 1, 6, robot.n))
+    for p in range(4):
+        c[:, p, :] = spline.c[3 - p]
+    traj = Trajectory.trusted(t.copy(), c, "cartesian_line", robot.joint_names)
+    mid = 0.5 * (t[1:] + t[:-1])
+    p_mid = robot.fk(traj.evaluate(mid))[:, :3, 3]
+    deviation = float(_distance_to_segment(p_mid, T_start[:3, 3], T_end[:3, 3]).max())
+    return CartesianPath(traj, t, q, poses, BRANCH_NAMES[branch], deviation)

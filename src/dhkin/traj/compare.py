@@ -1,0 +1,95 @@
+"""The paper's comparison, as a function: each method at given durations, then at its limits.
+
+Used by ``dhkin plan``, ``dhkin demo`` and the trajectory notebook.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from dhkin._validate import FloatArray
+from dhkin.errors import InvalidInputError
+from dhkin.traj.limits import JointLimits, LimitCheck, check
+from dhkin.traj.metrics import Metrics, metrics
+from dhkin.traj.polynomial import cubic_through, hybrid_353, quintic_through, waypoints_array
+from dhkin.traj.timing import scale_to_limits, time_optimal_353
+from dhkin.traj.trajectory import Trajectory
+
+__all__ = ["METHOD_NAMES", "TABLE5_DEG", "TABLE5_DURATIONS", "Comparison", "compare_methods"]
+
+# The paper's Table 5 [deg], one row per point. It gives no durations; 2 s per segment is ours.
+TABLE5_DEG = np.array(
+    [
+        [0.0, 90.0, 0.0, 0.0, 90.0, 0.0],
+        [45.0, 60.0, -20.0, 0.0, 40.0, 120.0],
+        [0.0, 110.0, -40.0, 0.0, -110.0, 240.0],
+        [0.0, 90.0, -10.0, 0.0, -100.0, 360.0],
+    ]
+)
+TABLE5_DURATIONS = np.array([2.0, 2.0, 2.0])  # [s], chosen (the paper gives none)
+METHOD_NAMES = ("cubic", "quintic", "hybrid_353")
+_PLANNERS = {"cubic": cubic_through, "quintic": quintic_through, "hybrid_353": hybrid_353}
+
+
+@dataclass(frozen=True)
+class Comparison:
+    """Every method through the same waypoints.
+
+    Attributes:
+        waypoints: ``(k, n)`` [rad].
+        durations: the segment durations used for :attr:`planned` [s].
+        planned: method → trajectory at those durations.
+        planned_checks: method → the limit check of the planned trajectory.
+        scaled: method → the trajectory uniformly time-scaled onto the limits, plus
+            ``"time_optimal_353"``.
+        metrics: ``(method, "planned" | "scaled")`` → :class:`~dhkin.traj.metrics.Metrics`.
+        limits: the limits used.
+    """
+
+    waypoints: FloatArray
+    durations: FloatArray
+    planned: dict[str, Trajectory]
+    planned_checks: dict[str, LimitCheck]
+    scaled: dict[str, Trajectory]
+    metrics: dict[tuple[str, str], Metrics]
+    limits: JointLimits
+
+
+def compare_methods(
+    waypoints: Any,
+    durations: Any,
+    limits: JointLimits,
+    methods: tuple[str, ...] = METHOD_NAMES,
+    joint_names: tuple[str, ...] | None = None,
+) -> Comparison:
+    """Plan ``waypoints`` [rad] with each method at ``durations`` [s], check and scale them.
+
+    The 3-5-3 needs exactly 4 points; with other counts it (and the time optimum) is skipped.
+    ``joint_names`` label the trajectories' joints.
+    """
+    w = waypoints_array(waypoints)
+    unknown = [m for m in methods if m not in _PLANNERS]
+    if unknown:
+        raise InvalidInputError("methods", unknown, f"names among {', '.join(_PLANNERS)}")
+    d = np.broadcast_to(np.asarray(durations, dtype=float), (len(w) - 1,)).copy()
+    planned, checks, scaled, table = {}, {}, {}, {}
+    for name in methods:
+        if name == "hybrid_353" and len(w) != 4:
+            continue
+        traj = _PLANNERS[name](w, d)
+        if joint_names is not None:
+            traj = traj.with_joint_names(joint_names)
+        planned[name], checks[name] = traj, check(traj, limits)
+        scaled[name] = scale_to_limits(traj, limits).trajectory
+        table[(name, "planned")] = metrics(traj, w)
+        table[(name, "scaled")] = metrics(scaled[name], w)
+    if len(w) == 4:
+        best = time_optimal_353(w, limits.velocity, limits.acceleration, limits.jerk)
+        if joint_names is not None:
+            best = best.with_joint_names(joint_names)
+        scaled["time_optimal_353"] = best
+        table[("time_optimal_353", "scaled")] = metrics(best, w)
+    return Comparison(w, d, planned, checks, scaled, table, limits)

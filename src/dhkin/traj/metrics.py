@@ -1,0 +1,111 @@
+"""Comparison metrics of joint trajectories: peaks, continuity at breakpoints, overshoot."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from dhkin._validate import FloatArray
+from dhkin.traj.limits import peaks
+from dhkin.traj.polynomial import waypoints_array
+from dhkin.traj.trajectory import Trajectory
+
+__all__ = ["Metrics", "comparison_table", "extremes", "metrics"]
+
+
+def extremes(traj: Trajectory) -> tuple[FloatArray, FloatArray]:
+    """Exact minimum and maximum position [rad] of each joint over the whole trajectory."""
+    c = traj.derivative_coefficients(0)
+    lo = np.full(traj.n_joints, np.inf)
+    hi = np.full(traj.n_joints, -np.inf)
+    P = np.polynomial.polynomial
+    for k, h in enumerate(traj.durations):
+        for j in range(traj.n_joints):
+            poly = np.trim_zeros(c[k, :, j], "b")
+            tau = [0.0, float(h)]
+            if len(poly) > 2:
+                r = P.polyroots(P.polyder(poly))
+                tau += [x.real for x in r if abs(x.imag) < 1e-9 and 0 < x.real < h]
+            values = P.polyval(np.array(tau), poly) if len(poly) else np.zeros(len(tau))
+            lo[j], hi[j] = min(lo[j], values.min()), max(hi[j], values.max())
+    return lo, hi
+
+
+@dataclass(frozen=True)
+class Metrics:
+    """What :func:`metrics` measured (SI units: rad, s).
+
+    Attributes:
+        method: the planner's name.
+        duration: total time [s].
+        peak_velocity, peak_acceleration, peak_jerk: exact peaks per joint, ``(n,)``.
+        jumps: ``(m − 1, 4, n)``: at each interior breakpoint, the jump of position, velocity,
+            acceleration and jerk (right limit minus left limit).
+        continuity: per interior breakpoint, the highest k such that derivatives 0…k are all
+            continuous (2 = "C2": position, velocity, acceleration), −1 if the position jumps.
+        overshoot: ``(n,)`` [rad] how far each joint leaves the range of its waypoints (0 if not).
+    """
+
+    method: str
+    duration: float
+    peak_velocity: FloatArray
+    peak_acceleration: FloatArray
+    peak_jerk: FloatArray
+    jumps: FloatArray
+    continuity: tuple[int, ...]
+    overshoot: FloatArray
+
+
+def metrics(traj: Trajectory, waypoints: Any = None, tol: float = 1e-9) -> Metrics:
+    """Peaks, continuity class at each breakpoint and overshoot of ``traj``.
+
+    Args:
+        traj: the trajectory.
+        waypoints: ``(k, n)`` [rad] for the overshoot; default the positions at the breakpoints.
+        tol: a jump is a discontinuity above ``tol`` times the derivative's peak (or 1e-12).
+    """
+    pk = [np.array([p.value for p in peaks(traj, k)]) for k in range(4)]
+    m = traj.n_segments
+    jumps = np.zeros((max(m - 1, 0), 4, traj.n_joints))
+    continuity = []
+    for i in range(1, m):
+        h = traj.durations[i - 1]
+        for k in range(4):
+            c = traj.derivative_coefficients(k)
+            left = np.polynomial.polynomial.polyval(h, c[i - 1])  # (n,)
+            right = c[i, 0]
+            jumps[i - 1, k] = right - left
+        cls = -1
+        for k in range(4):
+            scale = np.maximum(pk[k], 1e-12)
+            if np.all(np.abs(jumps[i - 1, k]) <= tol * scale + 1e-12):
+                cls = k
+            else:
+                break
+        continuity.append(cls)
+    if waypoints is None:
+        w = np.vstack([traj.evaluate(traj.breakpoints[:-1]), traj.evaluate(traj.duration)])
+    else:
+        w = waypoints_array(waypoints)
+    lo, hi = extremes(traj)
+    over = np.maximum(0.0, np.maximum(hi - w.max(axis=0), w.min(axis=0) - lo))
+    return Metrics(traj.method, traj.duration, pk[1], pk[2], pk[3], jumps, tuple(continuity), over)
+
+
+def comparison_table(results: list[Metrics], joint: int | None = None) -> str:
+    """A plain-text table for people, in degrees: one row per method (one joint, or the worst)."""
+    rows = [
+        f"{'method':18s} {'T [s]':>8s} {'|v| [deg/s]':>12s} {'|a| [deg/s^2]':>14s} "
+        f"{'|j| [deg/s^3]':>14s} {'continuity':>12s} {'overshoot [deg]':>16s}"
+    ]
+    for r in results:
+        pick = (lambda a: a[joint]) if joint is not None else np.max
+        cont = ",".join("C" + str(c) if c >= 0 else "jump" for c in r.continuity) or "-"
+        rows.append(
+            f"{r.method:18s} {r.duration:8.3f} {np.degrees(pick(r.peak_velocity)):12.2f} "
+            f"{np.degrees(pick(r.peak_acceleration)):14.2f} {np.degrees(pick(r.peak_jerk)):14.1f} "
+            f"{cont:>12s} {np.degrees(pick(r.overshoot)):16.3f}"
+        )
+    return "\n".join(rows)

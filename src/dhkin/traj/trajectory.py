@@ -1,0 +1,258 @@
+"""The one joint-trajectory type: piecewise polynomials in time, vector-valued.
+
+A :class:`Trajectory` holds breakpoints ``t_0 = 0 < t_1 < … < t_m`` [s] and, per segment k, the
+power-basis coefficients in *local* time ``τ = t − t_k``:
+``q(t) = Σ_i coefficients[k, i, :] · τ^i`` [rad], degree ≤ 5. Every planner of
+:mod:`dhkin.traj` returns one, so sampling, limits, metrics, plots and export work the same way.
+
+Sample times outside ``[0, duration]`` raise :class:`~dhkin.errors.InvalidInputError` (times within
+1e-12 s of either end are clamped to it): a trajectory does not say where the robot is before it
+starts or after it ends.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from dhkin._atomic import atomic_write_text
+from dhkin._validate import FloatArray, as_float_array, positive_scalar, require_finite
+from dhkin.errors import InvalidInputError
+
+__all__ = ["ORDER_NAMES", "ORDER_UNITS", "Sample", "Trajectory"]
+
+ORDER_NAMES = ("position", "velocity", "acceleration", "jerk")
+ORDER_UNITS = ("rad", "rad/s", "rad/s^2", "rad/s^3")
+TIME_TOL = 1e-12  # [s]
+
+
+@dataclass(frozen=True)
+class Sample:
+    """Samples of a trajectory: times ``t`` (k,) [s]; ``q``, ``qd``, ``qdd``, ``qddd`` (k, n)."""
+
+    t: FloatArray
+    q: FloatArray
+    qd: FloatArray
+    qdd: FloatArray
+    qddd: FloatArray
+
+
+def _derivative(coefficients: FloatArray) -> FloatArray:
+    """Coefficients of d/dτ, same shape (the top one becomes 0)."""
+    deg = coefficients.shape[1]
+    out = np.zeros_like(coefficients)
+    out[:, : deg - 1, :] = coefficients[:, 1:, :] * np.arange(1, deg)[None, :, None]
+    return out
+
+
+class Trajectory:
+    """A piecewise-polynomial joint trajectory.
+
+    Args:
+        breakpoints: ``(m + 1,)`` strictly increasing times [s], starting at 0.
+        coefficients: ``(m, d + 1, n)`` power-basis coefficients in local time, d ≤ 5 (see the
+            module docstring).
+        method: a short name of the planner (``"cubic"``, ``"hybrid_353"``, …).
+        joint_names: optional names of the n joints (used in exports).
+    """
+
+    def __init__(
+        self,
+        breakpoints: Any,
+        coefficients: Any,
+        method: str = "",
+        joint_names: tuple[str, ...] | None = None,
+    ) -> None:
+        b = as_float_array(breakpoints, "breakpoints", "increasing times [s] starting at 0")
+        c = as_float_array(coefficients, "coefficients", "an (m, d + 1, n) array")
+        if b.ndim != 1 or len(b) < 2 or abs(b[0]) > 0 or np.any(np.diff(b) <= 0):
+            raise InvalidInputError("breakpoints", breakpoints, "strictly increasing times from 0")
+        if c.ndim != 3 or c.shape[0] != len(b) - 1 or not 1 <= c.shape[1] <= 6:
+            raise InvalidInputError(
+                "coefficients", c.shape, f"shape ({len(b) - 1}, d + 1 ≤ 6, n) for {len(b)} breaks"
+            )
+        require_finite(c, coefficients, "coefficients", "finite numbers")
+        pad = np.zeros((c.shape[0], 6, c.shape[2]))
+        pad[:, : c.shape[1], :] = c
+        self._set(b, pad, method, joint_names)
+
+    def _set(self, b: FloatArray, c: FloatArray, method: str,
+             joint_names: tuple[str, ...] | None) -> None:  # fmt: skip
+        self.breakpoints: FloatArray = b
+        self.coefficients: FloatArray = c
+        self.method = method
+        self.n_joints = int(c.shape[2])
+        self.joint_names = joint_names or tuple(f"q{i + 1}" for i in range(self.n_joints))
+        self._derivatives: list[FloatArray] = [c]
+
+    @classmethod
+    def trusted(cls, breakpoints: FloatArray, coefficients: FloatArray, method: str = "",
+                joint_names: tuple[str, ...] | None = None) -> Trajectory:  # fmt: skip
+        """A trajectory from arrays the caller has already checked: float breakpoints from 0,
+        strictly increasing, and finite ``(m, 6, n)`` coefficients (the planners use this)."""
+        traj = cls.__new__(cls)
+        traj._set(breakpoints, coefficients, method, joint_names)
+        return traj
+
+    # ------------------------------------------------------------------ shape
+    @property
+    def duration(self) -> float:
+        """Total duration [s]."""
+        return float(self.breakpoints[-1])
+
+    @property
+    def durations(self) -> FloatArray:
+        """Segment durations [s], ``(m,)``."""
+        return np.diff(self.breakpoints)
+
+    @property
+    def n_segments(self) -> int:
+        """Number of polynomial segments."""
+        return len(self.breakpoints) - 1
+
+    def derivative_coefficients(self, order: int) -> FloatArray:
+        """Local power-basis coefficients ``(m, 6, n)`` of the ``order``-th derivative (0–3)."""
+        while len(self._derivatives) <= order:
+            self._derivatives.append(_derivative(self._derivatives[-1]))
+        return self._derivatives[order]
+
+    def __repr__(self) -> str:
+        return (
+            f"Trajectory({self.method or 'piecewise'}, {self.n_segments} segment(s), "
+            f"{self.n_joints} joint(s), duration {self.duration:.6g} s)"
+        )
+
+    # ------------------------------------------------------------------ evaluation
+    def _times(self, t: Any) -> FloatArray:
+        expected = f"times within [0, {self.duration:.6g}] s"
+        array = as_float_array(t, "t", expected)
+        require_finite(array, t, "t", expected)
+        if array.ndim > 1:
+            raise InvalidInputError("t", t, "a scalar or a 1-D array of times [s]")
+        low, high = -TIME_TOL, self.duration + TIME_TOL
+        if np.any(array < low) or np.any(array > high):
+            bad = array[(array < low) | (array > high)].ravel()[0]
+            raise InvalidInputError("t", float(bad), expected, "outside the trajectory")
+        return np.clip(array, 0.0, self.duration)
+
+    def evaluate(self, t: Any, order: int = 0) -> FloatArray:
+        """The ``order``-th derivative (0 position [rad] … 3 jerk [rad/s³]) at times ``t`` [s].
+
+        Returns ``(n,)`` for a scalar ``t``, ``(k, n)`` for ``k`` times. At a breakpoint the
+        value of the segment that starts there is used (the last segment at the end).
+        """
+        if order not in (0, 1, 2, 3):
+            raise InvalidInputError("order", order, "0, 1, 2 or 3")
+        times = self._times(t)
+        flat = np.atleast_1d(times)
+        k = np.clip(np.searchsorted(self.breakpoints, flat, side="right") - 1, 0,
+                    self.n_segments - 1)  # fmt: skip
+        tau = (flat - self.breakpoints[k])[:, None]
+        c = self.derivative_coefficients(order)[k]  # (len, 6, n)
+        value = c[:, 5, :]
+        for i in range(4, -1, -1):
+            value = value * tau + c[:, i, :]
+        return value[0] if times.ndim == 0 else value
+
+    def sample(self, t: Any) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """``(q, qd, qdd)`` at times ``t`` [s], each ``(len(t), n)`` (``(n,)`` for a scalar)."""
+        return self.evaluate(t, 0), self.evaluate(t, 1), self.evaluate(t, 2)
+
+    def jerk(self, t: Any) -> FloatArray:
+        """Jerk [rad/s³] at times ``t`` [s]."""
+        return self.evaluate(t, 3)
+
+    def at_time(self, t: float) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """``(q, qd, qdd)`` at one time ``t`` [s], each ``(n,)``."""
+        value = as_float_array(t, "t", "one time [s]")
+        if value.ndim != 0:
+            raise InvalidInputError("t", t, "one time [s]; use sample() for several")
+        return self.sample(value)
+
+    def times(self, rate: float) -> FloatArray:
+        """Sample times [s] at ``rate`` [Hz]: ``0, 1/rate, …`` and the end point ``duration``."""
+        rate = positive_scalar(rate, "rate", "Hz")
+        n = int(np.floor(self.duration * rate + 1e-9))
+        t = np.arange(n + 1) / rate
+        if self.duration - t[-1] > TIME_TOL:
+            t = np.append(t, self.duration)
+        return t
+
+    def sample_at_rate(self, rate: float) -> Sample:
+        """Samples at a fixed control rate [Hz] (e.g. 1000), the end point included."""
+        t = self.times(rate)
+        return Sample(t, *(self.evaluate(t, k) for k in range(4)))
+
+    # ------------------------------------------------------------------ transformations
+    def scaled(self, factor: float) -> Trajectory:
+        """The same path ``factor`` times slower (durations × factor; v ÷ factor, a ÷ factor²…)."""
+        factor = positive_scalar(factor, "factor", "unitless")
+        powers = factor ** -np.arange(6)
+        return Trajectory.trusted(
+            self.breakpoints * factor,
+            self.coefficients * powers[None, :, None],
+            self.method,
+            self.joint_names,
+        )
+
+    def with_joint_names(self, names: tuple[str, ...]) -> Trajectory:
+        """The same trajectory with ``names`` for its joints (used in exports and plots)."""
+        names = tuple(names)
+        if len(names) != self.n_joints:
+            raise InvalidInputError("names", names, f"{self.n_joints} joint names")
+        return Trajectory.trusted(self.breakpoints, self.coefficients, self.method, names)
+
+    # ------------------------------------------------------------------ export
+    def _table(self, rate: float, unit: str) -> tuple[list[str], FloatArray]:
+        s = self.sample_at_rate(rate)
+        factor = np.degrees(1.0) if unit == "deg" else 1.0
+        u = ORDER_UNITS if unit == "rad" else ("deg", "deg/s", "deg/s^2", "deg/s^3")
+        header = ["t [s]"]
+        for name, units in zip(ORDER_NAMES, u):
+            header += [f"{j} {name} [{units}]" for j in self.joint_names]
+        data = np.column_stack([s.t, s.q * factor, s.qd * factor, s.qdd * factor, s.qddd * factor])
+        return header, data
+
+    def to_csv(self, path: str | Path, rate: float = 1000.0, unit: str = "rad") -> Path:
+        """Write samples at ``rate`` [Hz] as CSV; the header names each column with its unit.
+
+        ``unit`` is ``"rad"`` (SI, default) or ``"deg"``. The file is written atomically.
+        """
+        if unit not in ("rad", "deg"):
+            raise InvalidInputError("unit", unit, "'rad' or 'deg'")
+        header, data = self._table(rate, unit)
+        buffer = io.StringIO()
+        writer = csv.writer(buffer, lineterminator="\n")
+        writer.writerow(header)
+        writer.writerows([[repr(float(v)) for v in row] for row in data])
+        return atomic_write_text(path, buffer.getvalue())
+
+    def to_dict(self) -> dict[str, Any]:
+        """The exact trajectory (breakpoints and coefficients) with its units, JSON-ready."""
+        return {
+            "format": "dhkin.trajectory/1",
+            "method": self.method,
+            "joint_names": list(self.joint_names),
+            "units": {"time": "s", "position": "rad", "coefficients": "rad/s^i for tau^i"},
+            "basis": "q(t) = sum_i coefficients[k][i][j] * (t - breakpoints[k])**i",
+            "breakpoints": self.breakpoints.tolist(),
+            "coefficients": self.coefficients.tolist(),
+        }
+
+    def to_json(self, path: str | Path) -> Path:
+        """Write :meth:`to_dict` as JSON, atomically."""
+        return atomic_write_text(path, json.dumps(self.to_dict(), indent=1) + "\n")
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> Trajectory:
+        """Inverse of :meth:`to_dict`."""
+        if not isinstance(data, dict) or data.get("format") != "dhkin.trajectory/1":
+            raise InvalidInputError("data", type(data).__name__, "a dhkin.trajectory/1 mapping")
+        return cls(data["breakpoints"], data["coefficients"], data.get("method", ""),
+                   tuple(data.get("joint_names") or ()) or None)  # fmt: skip

@@ -1,0 +1,67 @@
+"""Cartesian straight lines: on the line, on one branch, and honest errors."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+import dhkin
+from dhkin.traj.cartesian import SingularPathError, cartesian_line
+
+
+def test_line_is_straight_and_on_one_branch(m710: dhkin.Robot) -> None:
+    q0 = m710.configuration("home")
+    T0 = m710.fk(q0)
+    T1 = T0.copy()
+    T1[:3, 3] += [-0.3, 0.5, -0.4]
+    T1[:3, :3] = T0[:3, :3] @ pin.exp3(np.array([0.2, -0.1, 0.4]))
+    path = cartesian_line(m710, T1, 2.0, q0)
+    assert path.branch == "front/up/noflip"
+    np.testing.assert_allclose(path.q[0], q0, atol=1e-12)
+    np.testing.assert_allclose(m710.fk(path.q), path.T_base_flange, atol=1e-9)
+    np.testing.assert_allclose(path.T_base_flange[-1], T1, atol=1e-12)
+    # the sampled positions lie on the segment, ordered along it
+    a, b = T0[:3, 3], T1[:3, 3]
+    p = path.T_base_flange[:, :3, 3]
+    u = (p - a) @ (b - a) / ((b - a) @ (b - a))
+    np.testing.assert_allclose(p, a + u[:, None] * (b - a), atol=1e-12)
+    assert np.all(np.diff(u) >= -1e-15)
+    # the joint trajectory passes through the samples, at rest at both ends; between samples
+    # the flange stays within a micrometre of the line
+    traj = path.trajectory
+    np.testing.assert_allclose(traj.evaluate(path.t), path.q, atol=1e-12)
+    np.testing.assert_allclose(traj.evaluate(0.0, 1), 0, atol=1e-12)
+    np.testing.assert_allclose(traj.evaluate(traj.duration, 1), 0, atol=1e-12)
+    assert path.max_deviation < 1e-6
+    # continuity: no joint jumps between samples
+    assert np.abs(np.diff(path.q, axis=0)).max() < 0.05
+
+
+def test_line_leaving_the_workspace(m710: dhkin.Robot) -> None:
+    q0 = m710.configuration("home")
+    T1 = m710.fk(q0)
+    T1[:3, 3] += [2.0, 0.0, 0.0]
+    with pytest.raises(dhkin.UnreachableError, match=r"leaves the workspace at .* % of the line"):
+        cartesian_line(m710, T1, 2.0, q0)
+
+
+def test_line_through_the_wrist_singularity(m710: dhkin.Robot) -> None:
+    # from J5 = +20° to J5 = -20° along a straight line: the wrist passes θ5 = 0
+    qa = np.radians([0, 90, 0, 30, 20, 0])
+    qb = np.radians([0, 90, 0, 30, -20, 0])
+    with pytest.raises(SingularPathError, match="wrist") as info:
+        cartesian_line(m710, m710.fk(qb), 2.0, qa)
+    assert info.value.kind == "wrist" and 0 < info.value.fraction < 1
+
+
+def test_bad_arguments(m710: dhkin.Robot) -> None:
+    q0 = m710.configuration("home")
+    with pytest.raises(dhkin.InvalidInputError, match="duration: got -1"):
+        cartesian_line(m710, m710.fk(q0), -1, q0)
+    with pytest.raises(dhkin.InvalidInputError, match="T_end: got"):
+        cartesian_line(m710, np.eye(3), 1.0, q0)
+    with pytest.raises(dhkin.InvalidInputError, match="q_start: got"):
+        cartesian_line(m710, m710.fk(q0), 1.0, [0, math.nan, 0, 0, 0, 0])

@@ -1,0 +1,274 @@
+"""Trajectories: boundary conditions, the 3-5-3 system, exact limits, time optimality, export."""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+from scipy.optimize import differential_evolution
+
+import dhkin
+from dhkin.traj import (
+    JointLimits,
+    Trajectory,
+    check,
+    cubic,
+    cubic_through,
+    hybrid_353,
+    hybrid_353_system,
+    peaks,
+    quintic,
+    quintic_through,
+    scale_to_limits,
+    time_optimal_353,
+)
+from dhkin.traj._kernel353 import shortest_total
+from dhkin.traj.metrics import extremes, metrics
+from dhkin.traj.timing import min_duration_353
+
+TABLE5 = np.radians(
+    [
+        [0, 90, 0, 0, 90, 0],
+        [45, 60, -20, 0, 40, 120],
+        [0, 110, -40, 0, -110, 240],
+        [0, 90, -10, 0, -100, 360],
+    ]
+)
+VMAX = np.radians([175, 175, 175, 250, 250, 355])
+AMAX = VMAX / 0.4
+JMAX = AMAX / 0.1
+
+
+def numeric_derivative(traj: Trajectory, t: np.ndarray, order: int, h: float = 1e-5) -> np.ndarray:
+    return (traj.evaluate(t + h, order - 1) - traj.evaluate(t - h, order - 1)) / (2 * h)
+
+
+def test_cubic_and_quintic_meet_their_boundary_conditions() -> None:
+    rng = np.random.default_rng(60)
+    for _ in range(50):
+        q0, qf, v0, vf, a0, af = rng.uniform(-2, 2, size=(6, 6))
+        T = rng.uniform(0.2, 5)
+        c = cubic(q0, qf, T, v0, vf)
+        np.testing.assert_allclose(c.evaluate(0.0), q0, atol=1e-12)
+        np.testing.assert_allclose(c.evaluate(T), qf, atol=1e-10)
+        np.testing.assert_allclose(c.evaluate(0.0, 1), v0, atol=1e-12)
+        np.testing.assert_allclose(c.evaluate(T, 1), vf, atol=1e-10)
+        q = quintic(q0, qf, T, v0, vf, a0, af)
+        for order, (start, end) in enumerate(((q0, qf), (v0, vf), (a0, af))):
+            np.testing.assert_allclose(q.evaluate(0.0, order), start, atol=1e-10)
+            np.testing.assert_allclose(q.evaluate(T, order), end, atol=1e-8)
+    # at rest, the paper's eq. (12) as corrected: a3 = −2(qf − q0)/T³
+    c = cubic(0.0, 1.0, 2.0)
+    assert c.coefficients[0, 2, 0] == pytest.approx(3 / 4) and c.coefficients[0, 3, 0] == -2 / 8
+
+
+def test_derivatives_are_derivatives() -> None:
+    traj = hybrid_353(TABLE5, [1.5, 2.0, 1.7])
+    t = np.linspace(0.01, traj.duration - 0.01, 97)
+    t = t[np.min(np.abs(t[:, None] - traj.breakpoints[None, 1:-1]), axis=1) > 1e-3]
+    for order in (1, 2, 3):
+        np.testing.assert_allclose(
+            traj.evaluate(t, order), numeric_derivative(traj, t, order), rtol=1e-6, atol=1e-5
+        )
+
+
+def test_hybrid_353_solves_the_14_conditions() -> None:
+    rng = np.random.default_rng(61)
+    for _ in range(20):
+        T = rng.uniform(0.3, 4.0, 3)
+        w = rng.uniform(-3, 3, size=(4, 6))
+        A, names = hybrid_353_system(T)
+        assert A.shape == (14, 14) and len(names) == 14
+        traj = hybrid_353(w, T)
+        for j in range(6):
+            b = np.zeros(14)
+            b[:6] = [w[0, j], w[1, j], w[1, j], w[2, j], w[2, j], w[3, j]]
+            x = np.linalg.solve(A, b)
+            ours = np.concatenate([traj.coefficients[0, :4, j], traj.coefficients[1, :, j],
+                                   traj.coefficients[2, :4, j]])  # fmt: skip
+            np.testing.assert_allclose(ours, x, rtol=1e-9, atol=1e-9)
+        m = metrics(traj, w)
+        assert m.continuity == (2, 2)  # position, velocity and acceleration continuous
+        for order in (1, 2):
+            np.testing.assert_allclose(traj.evaluate(0.0, order), 0, atol=1e-12)
+            np.testing.assert_allclose(traj.evaluate(traj.duration, order), 0, atol=1e-9)
+        np.testing.assert_allclose(traj.evaluate(traj.breakpoints), w, atol=1e-9)
+
+
+def test_multi_segment_planners_stop_at_vias() -> None:
+    c = cubic_through(TABLE5, [2, 3, 2])
+    q = quintic_through(TABLE5, 2.0)
+    np.testing.assert_allclose(c.evaluate(c.breakpoints), TABLE5, atol=1e-12)
+    np.testing.assert_allclose(c.evaluate(c.breakpoints, 1), 0, atol=1e-12)
+    np.testing.assert_allclose(q.evaluate(q.breakpoints, 2), 0, atol=1e-10)
+    assert metrics(c).continuity == (1, 1)  # the paper's Figure 6: acceleration jumps
+    assert metrics(q).continuity == (2, 2)  # Figure 7: acceleration continuous, jerk jumps
+    assert np.all(np.abs(metrics(q).jumps[:, 3]).max(axis=1) > 0)
+
+
+def test_exact_peaks_bound_dense_sampling() -> None:
+    for traj in (cubic_through(TABLE5, 2), quintic_through(TABLE5, 2), hybrid_353(TABLE5, 2)):
+        t = np.linspace(0, traj.duration, 200_001)
+        t = np.sort(
+            np.concatenate([t, traj.breakpoints, traj.breakpoints[1:] - 1e-12])
+        )  # both sides
+        for order in (1, 2, 3):
+            exact = np.array([p.value for p in peaks(traj, order)])
+            sampled = np.abs(traj.evaluate(t, order)).max(axis=0)
+            assert np.all(exact >= sampled - 1e-12)
+            np.testing.assert_allclose(exact, sampled, rtol=1e-6, atol=1e-9)
+        lo, hi = extremes(traj)
+        q = traj.evaluate(t)
+        np.testing.assert_allclose(lo, q.min(axis=0), atol=1e-9)
+        np.testing.assert_allclose(hi, q.max(axis=0), atol=1e-9)
+
+
+def test_check_reports_the_worst_violation() -> None:
+    limits = JointLimits.create(VMAX, AMAX, JMAX)
+    fast = hybrid_353(TABLE5, [0.5, 0.5, 0.5])
+    result = check(fast, limits)
+    assert not result.ok and result.violations
+    worst = result.worst
+    t = np.linspace(0, fast.duration, 100_001)
+    t = np.sort(np.concatenate([t, fast.breakpoints, fast.breakpoints[1:] - 1e-12]))
+    value = np.abs(fast.evaluate(t, worst.order)[:, worst.joint]).max()
+    assert worst.value == pytest.approx(value, rel=1e-6)
+    # the peak is at worst.time (from one side, where the jerk jumps at a breakpoint)
+    sides = [fast.evaluate(min(max(worst.time + d, 0), fast.duration), worst.order)[worst.joint]
+             for d in (-1e-12, 0.0)]  # fmt: skip
+    assert max(abs(v) for v in sides) == pytest.approx(worst.value, rel=1e-9)
+    assert "joint" in str(result) and "%" in str(result)
+
+
+@pytest.mark.parametrize("method", ["cubic", "quintic", "hybrid_353"])
+def test_uniform_scaling_lands_on_the_limit(method: str) -> None:
+    limits = JointLimits.create(VMAX, AMAX, JMAX)
+    planner = {"cubic": cubic_through, "quintic": quintic_through, "hybrid_353": hybrid_353}[method]
+    traj = planner(TABLE5, [1.0, 1.0, 1.0])
+    scaled = scale_to_limits(traj, limits)
+    result = check(scaled.trajectory, limits)
+    assert result.ok
+    assert result.worst.ratio == pytest.approx(1.0, abs=1e-9)
+    assert scaled.binding.ratio == pytest.approx(1.0, abs=1e-9)
+    assert scaled.trajectory.duration == pytest.approx(3.0 * scaled.factor)
+    # the same path: positions at scaled times coincide
+    t = np.linspace(0, traj.duration, 50)
+    np.testing.assert_allclose(scaled.trajectory.evaluate(t * scaled.factor), traj.evaluate(t),
+                               atol=1e-10)  # fmt: skip
+
+
+def test_time_optimal_353_beats_every_global_search() -> None:
+    limits = JointLimits.create(VMAX, AMAX, JMAX)
+    best = time_optimal_353(TABLE5, VMAX, AMAX, JMAX)
+    assert best.method == "time_optimal_353"
+    result = check(best, limits)
+    assert result.ok and result.worst.ratio == pytest.approx(1.0, abs=1e-9)
+    # brute force over the simplex of ratios (step 1/300)
+    m = 300
+    grid = np.array([(i, m - i - k, k) for i in range(1, m) for k in range(1, m - i)]) / m
+    brute = min_duration_353(TABLE5, grid, limits).min()
+    assert best.duration <= brute * (1 + 1e-12)
+
+    # differential evolution over the raw durations (feasibility: λ(T) ≤ 1, the compiled
+    # objective, itself checked against the exact limit check below)
+    lims = (limits.velocity, limits.acceleration, limits.jerk)
+
+    def cost(T: np.ndarray) -> float:
+        return float(T.sum() + 1e3 * max(0.0, shortest_total(TABLE5, T, *lims) - 1.0))
+
+    de = differential_evolution(cost, [(0.05, 6.0)] * 3, seed=0, tol=1e-13, maxiter=1000)
+    assert check(hybrid_353(TABLE5, de.x), limits).worst.ratio <= 1 + 1e-9
+    assert best.duration <= de.x.sum() * (1 + 1e-9)
+    assert best.duration == pytest.approx(de.x.sum(), rel=1e-6)  # and DE agrees with it
+
+
+def test_compiled_objective_equals_exact_scaling() -> None:
+    """min_duration_353 (compiled peaks) against scale_to_limits (numpy polynomial roots)."""
+    limits = JointLimits.create(VMAX, AMAX, JMAX)
+    rng = np.random.default_rng(63)
+    for w in (TABLE5, rng.uniform(-2, 2, size=(4, 6))):
+        ratios = rng.dirichlet([2, 2, 2], size=40)
+        fast = min_duration_353(w, ratios, limits)
+        exact = [scale_to_limits(hybrid_353(w, r), limits).trajectory.duration for r in ratios]
+        np.testing.assert_allclose(fast, exact, rtol=1e-10)
+
+
+def test_time_optimal_without_jerk_and_other_waypoints() -> None:
+    rng = np.random.default_rng(62)
+    for _ in range(3):
+        w = rng.uniform(-2, 2, size=(4, 6))
+        best = time_optimal_353(w, VMAX, AMAX)
+        limits = JointLimits.create(VMAX, AMAX)
+        assert check(best, limits).ok
+        m = 120
+        grid = np.array([(i, m - i - k, k) for i in range(1, m) for k in range(1, m - i)]) / m
+        assert best.duration <= min_duration_353(w, grid, limits).min() * (1 + 1e-12)
+
+
+def test_sampling_export_and_round_trip(tmp_path: Path) -> None:
+    traj = hybrid_353(TABLE5, [2, 2, 2])
+    q, qd, qdd = traj.sample(np.array([0.0, 1.0, 6.0]))
+    assert q.shape == qd.shape == qdd.shape == (3, 6)
+    q1, _, _ = traj.at_time(1.0)
+    np.testing.assert_array_equal(q1, q[1])
+    s = traj.sample_at_rate(1000)
+    assert len(s.t) == 6001 and s.t[-1] == 6.0 and s.qddd.shape == (6001, 6)
+    path = traj.to_csv(tmp_path / "traj.csv", rate=100, unit="deg")
+    lines = path.read_text().splitlines()
+    assert lines[0].startswith("t [s],q1 position [deg]") and "q6 jerk [deg/s^3]" in lines[0]
+    assert len(lines) == 602
+    row = np.array([float(v) for v in lines[101].split(",")])
+    np.testing.assert_allclose(row[1:7], np.degrees(traj.evaluate(1.0)), atol=1e-9)
+    traj.to_json(tmp_path / "traj.json")
+    back = Trajectory.from_dict(json.loads((tmp_path / "traj.json").read_text()))
+    np.testing.assert_array_equal(back.coefficients, traj.coefficients)
+    assert back.method == "hybrid_353"
+
+
+def test_scaled_is_slower_by_the_factor() -> None:
+    traj = quintic_through(TABLE5, 1.0)
+    slow = traj.scaled(2.0)
+    np.testing.assert_allclose(slow.evaluate(1.0, 1), traj.evaluate(0.5, 1) / 2, atol=1e-12)
+    np.testing.assert_allclose(slow.evaluate(1.0, 3), traj.evaluate(0.5, 3) / 8, atol=1e-9)
+
+
+def test_robot_limits_are_marked_assumed(m710: dhkin.Robot) -> None:
+    limits = m710.limits()
+    np.testing.assert_allclose(np.degrees(limits.velocity), [175, 175, 175, 250, 250, 355])
+    np.testing.assert_allclose(limits.acceleration, limits.velocity / 0.4)
+    assert limits.sources["acceleration"].startswith("assumed")
+    assert "ROS-Industrial" in limits.sources["velocity"]
+
+
+@pytest.mark.parametrize(
+    ("call", "match"),
+    [
+        (lambda: hybrid_353(TABLE5[:3], [1, 1, 1]), r"exactly 4 rows \(3 row\(s\)\)"),
+        (lambda: hybrid_353(TABLE5, [1, 1]), r"3 finite segment duration"),
+        (lambda: cubic_through(TABLE5[:1], 1), r"at least 2 rows"),
+        (lambda: quintic_through(TABLE5, [1, -1, 1]), "durations: got"),
+        (lambda: quintic_through(TABLE5, [1, np.inf, 1]), "durations: got"),
+        (lambda: cubic_through(np.where(TABLE5 > 1, np.nan, TABLE5), 1), "NaN or inf"),
+        (lambda: cubic([0, 0], [1, 1, 1], 1.0), "qf: got"),
+        (lambda: quintic(0, 1, 0.0), "durations: got"),
+        (lambda: hybrid_353(TABLE5, 1).evaluate(3.5), r"t: got 3.5, expected times within"),
+        (lambda: hybrid_353(TABLE5, 1).evaluate(-0.1), "outside the trajectory"),
+        (lambda: JointLimits.create([1, 0, 1]), "velocity: got"),
+        (lambda: JointLimits.create([1, 1], acceleration=[1, -2]), "acceleration: got"),
+        (lambda: time_optimal_353(TABLE5, VMAX[:5], AMAX), "vmax: got|acceleration: got"),
+        (lambda: check(hybrid_353(TABLE5, 1), JointLimits.create([1.0, 1.0])), "limits for 6"),
+        (lambda: hybrid_353(TABLE5, 1).to_csv("/nonexistent/x.csv"), "existing folder"),
+    ],
+)
+def test_bad_input(call, match: str) -> None:
+    with pytest.raises(dhkin.InvalidInputError, match=match):
+        call()
+
+
+def test_end_time_is_clamped_within_tolerance() -> None:
+    traj = hybrid_353(TABLE5, 1)
+    np.testing.assert_array_equal(traj.evaluate(3.0 + 1e-13), traj.evaluate(3.0))
+    assert math.isclose(traj.duration, 3.0)
