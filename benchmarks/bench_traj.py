@@ -23,8 +23,8 @@ import time
 import numpy as np
 
 import dhkin
+from dhkin.paper import TABLE5_DEG
 from dhkin.traj import check, hybrid_353, time_optimal_353
-from dhkin.traj.compare import TABLE5_DEG
 
 
 def _timeit(fn, repeat: int) -> float:

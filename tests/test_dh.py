@@ -11,17 +11,7 @@ import pytest
 from conftest import M710_DIR, assert_pose_close
 from dhkin.dh import DHTable, link_transform, load_table, table_from_arrays
 from dhkin.errors import DHTableError, InvalidInputError
-
-# The paper's Table 2, "derived formula" column (ERRATA item 3: rounded; compare within 5e-4).
-TABLE2 = np.array(
-    [
-        [0.2920, 0.7643, 0.5749, 0.1648],
-        [-0.7644, -0.1744, 0.6204, 0.1490],
-        [0.5749, -0.6204, 0.5336, 2.3721],
-        [0, 0, 0, 1],
-    ]
-)
-TABLE2_Q = np.array([0.5236, 2.0944, 0.5236, 0.5236, 0.5236, 0.5236])  # rad, as printed
+from dhkin.paper import TABLE2, TABLE2_Q
 
 
 def _rz(t: float) -> np.ndarray:

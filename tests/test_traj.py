@@ -11,6 +11,7 @@ import pytest
 from scipy.optimize import differential_evolution
 
 import dhkin
+from dhkin.paper import TABLE5_DEG
 from dhkin.traj import (
     JointLimits,
     Trajectory,
@@ -29,14 +30,7 @@ from dhkin.traj._kernel353 import shortest_total
 from dhkin.traj.metrics import extremes, metrics
 from dhkin.traj.timing import min_duration_353
 
-TABLE5 = np.radians(
-    [
-        [0, 90, 0, 0, 90, 0],
-        [45, 60, -20, 0, 40, 120],
-        [0, 110, -40, 0, -110, 240],
-        [0, 90, -10, 0, -100, 360],
-    ]
-)
+TABLE5 = np.radians(TABLE5_DEG)
 VMAX = np.radians([175, 175, 175, 250, 250, 355])
 AMAX = VMAX / 0.4
 JMAX = AMAX / 0.1

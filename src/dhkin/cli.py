@@ -203,7 +203,7 @@ def _cmd_ik(args: argparse.Namespace) -> int:
 
 def _read_waypoints(spec: str) -> np.ndarray:
     """Waypoints [deg] from ``table5`` or a CSV file (rows = points, '#' comments)."""
-    from dhkin.traj.compare import TABLE5_DEG
+    from dhkin.paper import TABLE5_DEG
 
     if spec == "table5":
         return TABLE5_DEG.copy()
@@ -227,9 +227,10 @@ def _read_waypoints(spec: str) -> np.ndarray:
 
 
 def _cmd_plan(args: argparse.Namespace) -> int:
+    from dhkin.paper import TABLE5_DURATIONS
     from dhkin.plots import plot_comparison, plot_joint, save_png
     from dhkin.registry import load
-    from dhkin.traj.compare import TABLE5_DURATIONS, compare_methods
+    from dhkin.traj.compare import compare_methods
     from dhkin.traj.metrics import comparison_table
 
     robot = load(args.robot)
@@ -273,6 +274,13 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     print("(|j| is the peak within segments; where the continuity is C1 the acceleration jumps at "
           "the via, an unbounded jerk)")  # fmt: skip
     print(f"\nwrote {len(written)} files to {out}/")
+    return 0
+
+
+def _cmd_demo(args: argparse.Namespace) -> int:
+    from dhkin.demo import run_demo
+
+    run_demo(args.out, live=args.live, hold=args.hold)
     return 0
 
 
@@ -350,6 +358,17 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--json", action="store_true", help="machine-readable output (SI units)")
     p.set_defaults(func=_cmd_ik)
+
+    p = sub.add_parser("demo", help="the whole job on the embedded M-710iC/50")
+    p.add_argument("--out", default="dhkin-demo", help="output folder (default ./dhkin-demo)")
+    p.add_argument("--live", action="store_true", help="also stream the plan to a browser viewer")
+    p.add_argument(
+        "--hold",
+        type=float,
+        default=0.0,
+        help="with --live, keep the viewer open this long after streaming [s]",
+    )
+    p.set_defaults(func=_cmd_demo)
 
     p = sub.add_parser("plan", help="joint trajectories through waypoints: metrics, plots, CSV")
     p.add_argument("--robot", default="m710ic50", help="robot name or .toml/.urdf path")

@@ -12,6 +12,7 @@ import numpy as np
 
 from dhkin._validate import FloatArray
 from dhkin.errors import InvalidInputError
+from dhkin.paper import TABLE5_DEG, TABLE5_DURATIONS
 from dhkin.traj.limits import JointLimits, LimitCheck, check
 from dhkin.traj.metrics import Metrics, metrics
 from dhkin.traj.polynomial import cubic_through, hybrid_353, quintic_through, waypoints_array
@@ -20,16 +21,6 @@ from dhkin.traj.trajectory import Trajectory
 
 __all__ = ["METHOD_NAMES", "TABLE5_DEG", "TABLE5_DURATIONS", "Comparison", "compare_methods"]
 
-# The paper's Table 5 [deg], one row per point. It gives no durations; 2 s per segment is ours.
-TABLE5_DEG = np.array(
-    [
-        [0.0, 90.0, 0.0, 0.0, 90.0, 0.0],
-        [45.0, 60.0, -20.0, 0.0, 40.0, 120.0],
-        [0.0, 110.0, -40.0, 0.0, -110.0, 240.0],
-        [0.0, 90.0, -10.0, 0.0, -100.0, 360.0],
-    ]
-)
-TABLE5_DURATIONS = np.array([2.0, 2.0, 2.0])  # [s], chosen (the paper gives none)
 METHOD_NAMES = ("cubic", "quintic", "hybrid_353")
 _PLANNERS = {"cubic": cubic_through, "quintic": quintic_through, "hybrid_353": hybrid_353}
 
