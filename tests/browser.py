@@ -1,0 +1,102 @@
+"""Headless Chromium for the viewer tests (Debian's chromium, driven by Playwright).
+
+The tests skip with a reason when no Chromium is installed, and fail instead when CI=true.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import tempfile
+from collections.abc import Iterator
+from contextlib import contextmanager
+from typing import Any
+
+import numpy as np
+import pytest
+
+CHROMIUM_ARGS = [
+    "--headless",
+    "--no-sandbox",
+    "--enable-unsafe-swiftshader",
+    "--disable-gpu",
+    "--no-first-run",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+]
+
+
+def chromium_path() -> str:
+    path = shutil.which("chromium") or shutil.which("chromium-browser")
+    if path is None:
+        if os.environ.get("CI") == "true":
+            pytest.fail("CI=true but no chromium: .ci/run must apt-get install chromium")
+        pytest.skip("no chromium found (apt-get install chromium) - browser tests skipped")
+    return path
+
+
+@contextmanager
+def browser_page(width: int = 800, height: int = 600) -> Iterator[Any]:
+    try:
+        from playwright.sync_api import sync_playwright
+    except ImportError:
+        if os.environ.get("CI") == "true":
+            pytest.fail("CI=true but playwright is not installed (pip install -e '.[test]')")
+        pytest.skip("playwright not installed - browser tests skipped")
+    exe = chromium_path()
+    with tempfile.TemporaryDirectory() as profile, sync_playwright() as p:
+        ctx = p.chromium.launch_persistent_context(
+            profile, executable_path=exe, args=CHROMIUM_ARGS, headless=True,
+            viewport={"width": width, "height": height},
+        )  # fmt: skip
+        try:
+            yield ctx.new_page()
+        finally:
+            ctx.close()
+
+
+def wait_for_robot(page: Any, n_visuals: int, timeout_ms: int = 60_000) -> None:
+    """Wait until the robot's visual meshes are in the meshcat scene."""
+    page.wait_for_function(
+        """(n) => {
+            if (typeof viewer === 'undefined' || !viewer.scene_tree) return false;
+            const v = viewer.scene_tree.find(['meshcat', 'dhkin', 'robot', 'visuals']);
+            let meshes = 0;
+            v.object.traverse(o => { if (o.isMesh) meshes += 1; });
+            return meshes >= n;
+        }""",
+        arg=n_visuals,
+        timeout=timeout_ms,
+    )
+
+
+def flange_in_page(page: Any, t: float | None = None) -> np.ndarray:
+    """T_base_flange as the page has it (relative to meshcat's z-up root), after seeking to t."""
+    m = page.evaluate(
+        """(t) => {
+            if (t !== null) {  // hold the clock, then jump: seek() applies to playing actions
+                if (!viewer.animator.playing) viewer.animator.play();
+                viewer.animator.pause();
+                viewer.animator.seek(t);
+            }
+            viewer.scene.updateMatrixWorld(true);
+            const root = viewer.scene_tree.find(['meshcat']).object;
+            const f = viewer.scene_tree.find(['meshcat', 'dhkin', 'frames', 'flange']).object;
+            const inv = root.matrixWorld.clone().invert();
+            return Array.from(inv.multiply(f.matrixWorld).elements);
+        }""",
+        t,
+    )
+    return np.array(m).reshape(4, 4).T  # three.js stores column-major
+
+
+def colour_fraction(png: bytes, rgb: tuple[int, int, int], tol: int = 40) -> float:
+    """Fraction of pixels within ``tol`` of ``rgb`` (any shade from lighting counts nearby)."""
+    import io
+
+    from matplotlib.image import imread
+
+    img = imread(io.BytesIO(png), format="png")[:, :, :3] * 255.0
+    d = np.abs(img - np.array(rgb, dtype=float)).max(axis=2)
+    return float((d < tol).mean())

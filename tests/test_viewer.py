@@ -1,0 +1,130 @@
+"""The meshcat viewer: loopback-only servers that stop, and what a browser really shows."""
+
+from __future__ import annotations
+
+import os
+import socket
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import psutil
+import pytest
+
+import dhkin
+from browser import browser_page, colour_fraction, flange_in_page, wait_for_robot
+from dhkin.paper import TABLE5_DEG
+from dhkin.traj import time_optimal_353
+from dhkin.viewer import Viewer, export_html
+
+DOCS = Path(__file__).resolve().parents[1] / "docs"
+# link colours of the generated URDF (robots/m710ic50), as 0-255 RGB, lit shades vary
+YELLOW, ORANGE, BLUE, GREEN = (242, 196, 15), (230, 97, 20), (41, 128, 186), (38, 173, 97)
+FLOAT32 = 2e-6  # meshcat sends float32 transforms
+
+
+def _listening(pid: int) -> list[tuple[str, int]]:
+    proc = psutil.Process(pid)
+    return [(c.laddr.ip, c.laddr.port) for c in proc.net_connections(kind="inet")
+            if c.status == psutil.CONN_LISTEN]  # fmt: skip
+
+
+def test_server_listens_on_loopback_only_and_stops(m710: dhkin.Robot) -> None:
+    viewer = Viewer(m710)
+    pid = viewer._server.pid
+    addresses = _listening(pid)
+    assert addresses, "the server listens on nothing"
+    assert {ip for ip, _ in addresses} == {"127.0.0.1"}, addresses
+    web_port = int(viewer.url.split(":")[2].split("/")[0])
+    assert ("127.0.0.1", web_port) in addresses
+    assert viewer.url.startswith("http://127.0.0.1:")
+    viewer.close()
+    time.sleep(0.2)
+    assert not psutil.pid_exists(pid) or psutil.Process(pid).status() == psutil.STATUS_ZOMBIE
+    with pytest.raises(ConnectionRefusedError):
+        socket.create_connection(("127.0.0.1", web_port), timeout=1).close()
+
+
+def test_port_in_use_moves_to_the_next(m710: dhkin.Robot) -> None:
+    with Viewer(m710) as first:
+        port = int(first.url.split(":")[2].split("/")[0])
+        with Viewer(m710) as second:
+            other = int(second.url.split(":")[2].split("/")[0])
+            assert other != port and other > port
+
+
+def test_servers_stop_at_interpreter_exit() -> None:
+    code = ("import dhkin; from dhkin.viewer import Viewer; v = Viewer(dhkin.load('m710ic50')); "
+            "print('PID', v._server.pid, flush=True)")  # fmt: skip
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr
+    pid = int(out.stdout.split("PID")[1].split()[0])
+    for _ in range(50):
+        if not psutil.pid_exists(pid):
+            break
+        time.sleep(0.1)
+    assert not psutil.pid_exists(pid)
+
+
+def test_viewer_bad_input(m710: dhkin.Robot) -> None:
+    with Viewer(m710) as viewer:
+        with pytest.raises(dhkin.InvalidInputError, match="q: got"):
+            viewer.show([0, 0])
+        with pytest.raises(dhkin.InvalidInputError, match="points"):
+            viewer.trace("x", np.zeros((1, 3)))
+        with pytest.raises(dhkin.InvalidInputError, match="T: got"):
+            viewer.triad("x", np.eye(3))
+
+
+def _check_colours(png: bytes) -> None:
+    for name, rgb in (("yellow", YELLOW), ("orange", ORANGE), ("blue", BLUE), ("green", GREEN)):
+        assert colour_fraction(png, rgb) > 2e-4, f"no {name} link in the picture"
+
+
+def test_live_page_shows_the_pose(m710: dhkin.Robot, tmp_path: Path) -> None:
+    q = m710.configuration("check")
+    n_visuals = len(m710.visual_model().geometryObjects)
+    with Viewer(m710) as viewer, browser_page() as page:
+        viewer.show(q)
+        page.goto(viewer.url)
+        wait_for_robot(page, n_visuals)
+        page.wait_for_timeout(500)
+        np.testing.assert_allclose(flange_in_page(page), m710.fk(q), atol=FLOAT32)
+        # a live update reaches the page
+        q2 = m710.configuration("home")
+        viewer.show(q2)
+        page.wait_for_timeout(800)
+        np.testing.assert_allclose(flange_in_page(page), m710.fk(q2), atol=FLOAT32)
+        png = page.screenshot()
+    _check_colours(png)
+    if os.environ.get("DHKIN_UPDATE_DOCS"):
+        (DOCS / "viewer-live.png").write_bytes(png)
+
+
+def test_exported_html_plays_the_plan_offline(m710: dhkin.Robot, tmp_path: Path) -> None:
+    w = np.radians(TABLE5_DEG)
+    limits = m710.limits()
+    traj = time_optimal_353(w, limits.velocity, limits.acceleration, limits.jerk)
+    path = export_html(m710, traj, tmp_path / "plan.html")
+    html = path.read_text()
+    assert "<script" in html and "http://" not in html.split("<body>")[0]
+    n_visuals = len(m710.visual_model().geometryObjects)
+    shots = []
+    with browser_page() as page:
+        page.route("http*://**", lambda route: route.abort())  # offline: no network at all
+        page.goto(path.as_uri())
+        wait_for_robot(page, n_visuals)
+        duration = page.evaluate("() => viewer.animator.duration")
+        assert duration == pytest.approx(traj.duration, abs=1 / 30)
+        for t in (0.0, 1.0, 2.0, 3.5, traj.times(30.0)[-2]):
+            expected = m710.fk(traj.evaluate(t))
+            np.testing.assert_allclose(flange_in_page(page, t), expected, atol=FLOAT32)
+            page.wait_for_timeout(200)
+            shots.append(page.screenshot())
+    for png in shots:
+        _check_colours(png)
+    assert len({hash(s) for s in shots}) == len(shots)  # the robot moved between instants
+    if os.environ.get("DHKIN_UPDATE_DOCS"):
+        (DOCS / "viewer-plan-t2s.png").write_bytes(shots[2])
