@@ -188,3 +188,27 @@ def test_plan_from_a_file_and_bad_files(tmp_path: Path) -> None:
     assert result.returncode == 2 and "6 angles per row" in result.stderr
     result = run("plan", "--durations", "2", "0", "2", "--out", str(tmp_path / "o"))
     assert result.returncode == 2 and "durations: got" in result.stderr
+
+
+def test_demo_runs_the_whole_job(tmp_path: Path) -> None:
+    out = tmp_path / "demo"
+    result = run("demo", "--out", str(out))
+    assert result.returncode == 0, result.stderr
+    text = result.stdout
+    assert "reproduces Table 2 within 4.1e-04" in text
+    assert "IK of that pose: 32 solutions within the joint limits on 8 branches" in text
+    assert "Table 4: rows 11, 13 reach the pose; the other 14 do not" in text
+    assert "time_optimal_353 4.151 s" in text
+    assert "[4/4] writing plots" in result.stderr and "done in" in result.stderr
+    files = {p.name for p in out.iterdir()}
+    assert {"playback.html", "comparison_J2.png", "time_optimal_353.csv", "cubic.json",
+            "quintic_J2.png", "hybrid_353.csv"} <= files  # fmt: skip
+    html = (out / "playback.html").read_text()
+    assert html.lstrip().startswith("<!DOCTYPE html>") and "MeshCat" in html
+
+
+def test_demo_live_prints_a_loopback_url(tmp_path: Path) -> None:
+    result = run("demo", "--out", str(tmp_path / "d"), "--live")
+    assert result.returncode == 0, result.stderr
+    assert re.search(r"live viewer: http://127\.0\.0\.1:\d+/static/", result.stdout)
+    assert "[5/5] streaming" in result.stderr

@@ -1,0 +1,148 @@
+"""``dhkin demo``: the whole job on the embedded FANUC M-710iC/50.
+
+1. FK at the paper's check configuration against its Table 2;
+2. the complete IK solution set of that pose, and the verdict on the paper's Table 4;
+3. the Table 5 motion with the paper's three methods (2 s per segment, our choice), each
+   time-scaled onto the limits, and the time-optimal 3-5-3;
+4. plots (PNG), samples (CSV, units in the header), exact trajectories (JSON) and an offline HTML
+   playback written to the output folder; with ``live``, the plan streamed to a browser viewer.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any, TextIO
+
+import numpy as np
+import pinocchio as pin
+
+from dhkin.paper import TABLE2, TABLE4, TABLE5_DEG, TABLE5_DURATIONS
+from dhkin.registry import load
+
+__all__ = ["run_demo"]
+
+
+class _Progress:
+    """Numbered steps with their wall time, on stderr (stdout keeps the summary)."""
+
+    def __init__(self, total: int, stream: TextIO) -> None:
+        self.total, self.step, self.stream = total, 0, stream
+        self.start = time.perf_counter()
+
+    def __call__(self, label: str, fn: Callable[[], Any]) -> Any:
+        self.step += 1
+        self.stream.write(f"[{self.step}/{self.total}] {label} ...")
+        self.stream.flush()
+        t = time.perf_counter()
+        out = fn()
+        self.stream.write(f" {time.perf_counter() - t:.2f} s\n")
+        self.stream.flush()
+        return out
+
+
+def _pose_error(robot: Any, q: np.ndarray, T: np.ndarray) -> tuple[float, float]:
+    Tq = robot.fk(q)
+    return (float(np.linalg.norm(Tq[:3, 3] - T[:3, 3])),
+            float(np.linalg.norm(pin.log3(Tq[:3, :3].T @ T[:3, :3]))))  # fmt: skip
+
+
+def run_demo(out: str | Path = "dhkin-demo", live: bool = False, hold: float = 0.0,
+             stream: TextIO | None = None) -> dict[str, Any]:  # fmt: skip
+    """Run the demo, write its files to ``out`` and print a summary; returns the key figures."""
+    from dhkin.plots import plot_comparison, plot_joint, save_png
+    from dhkin.traj.compare import compare_methods
+    from dhkin.traj.metrics import comparison_table
+    from dhkin.viewer import Viewer, export_html
+
+    log = stream or sys.stderr
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    progress = _Progress(5 if live else 4, log)
+    robot = progress("loading the M-710iC/50 (D-H table -> URDF -> Pinocchio)",
+                     lambda: load("m710ic50"))  # fmt: skip
+    figures: dict[str, Any] = {}
+
+    # 1. forward kinematics against Table 2
+    q_check = robot.configuration("check")
+    T = robot.fk(q_check)
+    figures["table2_max_deviation"] = float(np.abs(T - TABLE2).max())
+    figures["table2_fk_vs_dh_product"] = float(np.abs(T - robot.dh.fk(q_check)).max())
+
+    # 2. every IK solution, and Table 4 row by row
+    def ik() -> Any:
+        sol = robot.ik_solutions(T)
+        verdict = [_pose_error(robot, q, T) for q in TABLE4]
+        return sol, verdict
+
+    sol, verdict = progress("inverse kinematics of the Table 2 pose", ik)
+    worst = max(max(_pose_error(robot, q, T)) for q in sol.q)
+    true_rows = [i + 1 for i, (p, r) in enumerate(verdict) if p < 2e-4 and r < 1e-4]
+    figures.update(ik_solutions=len(sol), ik_branches=sol.n_branches, ik_worst_error=worst,
+                   table4_true_rows=true_rows)  # fmt: skip
+
+    # 3. the Table 5 motion
+    w = np.radians(TABLE5_DEG)
+    limits = robot.limits()
+    result = progress("planning Table 5: cubic, quintic, 3-5-3, time scaling, time optimum",
+                      lambda: compare_methods(w, TABLE5_DURATIONS, limits,
+                                              joint_names=robot.joint_names))  # fmt: skip
+    figures["durations_at_limits"] = {k: v.duration for k, v in result.scaled.items()}
+
+    # 4. files
+    def write() -> list[Path]:
+        files = []
+        for name, traj in result.planned.items():
+            files.append(save_png(plot_joint(traj, 1, limits=limits), out / f"{name}_J2.png"))
+            files.append(traj.to_csv(out / f"{name}.csv", rate=100.0, unit="deg"))
+            files.append(traj.to_json(out / f"{name}.json"))
+        best = result.scaled["time_optimal_353"]
+        files.append(best.to_csv(out / "time_optimal_353.csv", rate=100.0, unit="deg"))
+        files.append(best.to_json(out / "time_optimal_353.json"))
+        files.append(save_png(plot_comparison(list(result.planned.values()), 1),
+                              out / "comparison_J2.png"))  # fmt: skip
+        files.append(save_png(plot_comparison(list(result.scaled.values()), 1,
+                                              title="J2, time-scaled onto the limits"),
+                              out / "comparison_at_limits_J2.png"))  # fmt: skip
+        files.append(export_html(robot, best, out / "playback.html"))
+        return files
+
+    files = progress("writing plots, CSV, JSON and the offline HTML playback", write)
+    figures["files"] = [str(f) for f in files]
+
+    # the summary
+    print("dhkin demo: FANUC M-710iC/50 (the paper's standard D-H table)")
+    print(f"  FK at q = (30, 120, 30, 30, 30, 30) deg reproduces Table 2 within "
+          f"{figures['table2_max_deviation']:.1e} (the table's rounding); Pinocchio vs the raw "
+          f"D-H product: {figures['table2_fk_vs_dh_product']:.1e}")  # fmt: skip
+    print(f"  IK of that pose: {len(sol)} solutions within the joint limits on {sol.n_branches} "
+          f"branches, worst error {worst:.1e} (m / rad)")  # fmt: skip
+    print(f"  Table 4: rows {', '.join(map(str, true_rows))} reach the pose; the other "
+          f"{len(TABLE4) - len(true_rows)} do not")  # fmt: skip
+    print("  Table 5, J2, 2 s per segment (peaks in deg):")
+    print("    " + comparison_table([result.metrics[(m, "planned")] for m in result.planned], 1)
+          .replace("\n", "\n    "))  # fmt: skip
+    print("  time-scaled onto the limits (acceleration and jerk limits assumed):")
+    print("    " + "  ".join(f"{k} {v:.3f} s" for k, v in figures["durations_at_limits"].items()))
+    print(f"  wrote {len(files)} files to {out}/ (open {out / 'playback.html'} in a browser)")
+
+    if live:
+        best = result.scaled["time_optimal_353"]
+
+        def stream_live() -> int:
+            viewer = Viewer(robot)
+            print(f"  live viewer: {viewer.url}", flush=True)
+            viewer.flange_trace(best)
+            frames = viewer.stream(best, rate=60.0)
+            figures["live_url"] = viewer.url
+            if hold > 0:
+                time.sleep(hold)
+            viewer.close()
+            return frames
+
+        figures["live_frames"] = progress("streaming the time-optimal plan to the browser",
+                                          stream_live)  # fmt: skip
+    log.write(f"done in {time.perf_counter() - progress.start:.2f} s\n")
+    return figures
