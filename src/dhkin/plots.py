@@ -9,6 +9,7 @@ from __future__ import annotations
 import io
 from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
@@ -19,7 +20,7 @@ from dhkin.errors import InvalidInputError
 from dhkin.traj.limits import JointLimits
 from dhkin.traj.trajectory import Trajectory
 
-__all__ = ["plot_comparison", "plot_joint", "save_png"]
+__all__ = ["plot_comparison", "plot_joint", "plot_reachability", "plot_workspace", "save_png"]
 
 _LABELS = (
     "position [deg]",
@@ -97,4 +98,49 @@ def plot_comparison(
     axes[0].legend(loc="best", fontsize="small")
     axes[-1].set_xlabel("time [s]")
     fig.suptitle(title or f"joint {trajectories[0].joint_names[joint]}: methods compared")
+    return fig
+
+
+def plot_workspace(points: Any, title: str = "workspace", max_points: int = 60_000) -> Figure:
+    """The paper's Figure 5: a 3-D view and the X-Y, X-Z and Y-Z projections of ``points`` [m]
+    (shown in mm; at most ``max_points`` drawn, an even subsample)."""
+    P = np.asarray(points, dtype=float)
+    if P.ndim != 2 or P.shape[1] != 3 or len(P) == 0:
+        raise InvalidInputError("points", P.shape, "a (k, 3) array of positions [m]")
+    P = P[:: max(1, len(P) // max_points)] * 1000.0
+    fig = Figure(figsize=(10.0, 8.5), layout="constrained")
+    ax3 = fig.add_subplot(2, 2, 1, projection="3d")
+    ax3.scatter(P[:, 0], P[:, 1], P[:, 2], s=0.2, c=P[:, 2], cmap="viridis", alpha=0.4)
+    ax3.set_xlabel("x [mm]")
+    ax3.set_ylabel("y [mm]")
+    ax3.set_zlabel("z [mm]")
+    ax3.set_title("(a) 3-D")
+    for k, (i, j, name) in enumerate(((0, 1, "X-Y"), (0, 2, "X-Z"), (1, 2, "Y-Z")), start=2):
+        ax = fig.add_subplot(2, 2, k)
+        ax.scatter(P[:, i], P[:, j], s=0.2, c=P[:, 2 if name != "X-Y" else 0], cmap="viridis",
+                   alpha=0.3, rasterized=True)  # fmt: skip
+        ax.set_aspect("equal")
+        ax.set_xlabel(f"{'xyz'[i]} [mm]")
+        ax.set_ylabel(f"{'xyz'[j]} [mm]")
+        ax.set_title(f"({'abcd'[k - 1]}) {name} plane")
+        ax.grid(alpha=0.3)
+    fig.suptitle(title)
+    return fig
+
+
+def plot_reachability(centers: Any, fraction: Any, voxel: float, title: str = "") -> Figure:
+    """The dexterous workspace: reachable-orientation fraction on the X-Z slice through y = 0."""
+    C = np.asarray(centers, dtype=float)
+    f = np.asarray(fraction, dtype=float)
+    sl = np.abs(C[:, 1]) < voxel / 2 + 1e-12
+    fig = Figure(figsize=(7.0, 6.0), layout="constrained")
+    ax = fig.add_subplot(1, 1, 1)
+    sc = ax.scatter(C[sl, 0] * 1000, C[sl, 2] * 1000, c=f[sl], cmap="magma", vmin=0, vmax=1,
+                    marker="s", s=(voxel * 120) ** 2)  # fmt: skip
+    fig.colorbar(sc, ax=ax, label="fraction of orientations reachable")
+    ax.set_aspect("equal")
+    ax.set_xlabel("x [mm]")
+    ax.set_ylabel("z [mm]")
+    ax.set_title(title or f"reachability map, slice y = 0 (voxel {voxel * 1000:.0f} mm)")
+    ax.grid(alpha=0.3)
     return fig

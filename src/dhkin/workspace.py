@@ -1,0 +1,297 @@
+"""Workspace analysis: Monte Carlo flange positions, reach statistics, a reachability map.
+
+* :func:`sample`: flange positions [m] of joint vectors drawn uniformly in the limit box, through
+  a compiled position-only D-H product (a million samples in a fraction of a second).
+* :func:`reach_statistics`: maximum reach, z range, and the radius of the reach sphere about the
+  J2 axis (the largest distance of the flange from the J2 axis's shoulder point).
+* :func:`reachability_map`: per voxel, the fraction of a fixed set of flange orientations that
+  the closed-form IK reaches within the joint limits (the dexterous workspace where it is 1).
+
+Randomness is chunked: chunk k of the samples uses ``SeedSequence(seed).spawn(...)[k]``, so the
+result for a seed is the same whether the chunks run here or on a ``dask.distributed`` cluster
+(pass ``client=``), which runs them with a bounded number of chunks in flight.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numba import njit
+
+from dhkin._validate import FloatArray, positive_scalar
+from dhkin.dh import DHTable
+from dhkin.errors import InvalidInputError, UnsupportedRobotError
+from dhkin.robot import Robot
+
+__all__ = [
+    "CHUNK",
+    "ReachStatistics",
+    "ReachabilityMap",
+    "orientation_set",
+    "reach_statistics",
+    "reachability_map",
+    "sample",
+]
+
+CHUNK = 1 << 17  # samples per chunk (fixed: it defines the random stream of a seed)
+MAX_IN_FLIGHT = 8  # chunks submitted to a cluster at once
+
+
+@njit(cache=True, nogil=True)
+def _positions(alpha, a, d, offset, standard, Q, out):  # pragma: no cover - compiled
+    """Flange positions (k, 3) of joint vectors Q (k, n) by the D-H product (compiled)."""
+    n = Q.shape[1]
+    ca, sa = np.cos(alpha), np.sin(alpha)
+    for k in range(Q.shape[0]):
+        R00, R01, R02, R10, R11, R12, R20, R21, R22 = 1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0
+        px = py = pz = 0.0
+        for i in range(n):
+            ct, st = math.cos(Q[k, i] + offset[i]), math.sin(Q[k, i] + offset[i])
+            if standard:
+                L00, L01, L02, L03 = ct, -st * ca[i], st * sa[i], a[i] * ct
+                L10, L11, L12, L13 = st, ct * ca[i], -ct * sa[i], a[i] * st
+                L20, L21, L22, L23 = 0.0, sa[i], ca[i], d[i]
+            else:
+                L00, L01, L02, L03 = ct, -st, 0.0, a[i]
+                L10, L11, L12, L13 = st * ca[i], ct * ca[i], -sa[i], -sa[i] * d[i]
+                L20, L21, L22, L23 = st * sa[i], ct * sa[i], ca[i], ca[i] * d[i]
+            px += R00 * L03 + R01 * L13 + R02 * L23
+            py += R10 * L03 + R11 * L13 + R12 * L23
+            pz += R20 * L03 + R21 * L13 + R22 * L23
+            R00, R01, R02 = (R00 * L00 + R01 * L10 + R02 * L20, R00 * L01 + R01 * L11 + R02 * L21,
+                             R00 * L02 + R01 * L12 + R02 * L22)  # fmt: skip
+            R10, R11, R12 = (R10 * L00 + R11 * L10 + R12 * L20, R10 * L01 + R11 * L11 + R12 * L21,
+                             R10 * L02 + R11 * L12 + R12 * L22)  # fmt: skip
+            R20, R21, R22 = (R20 * L00 + R21 * L10 + R22 * L20, R20 * L01 + R21 * L11 + R22 * L21,
+                             R20 * L02 + R21 * L12 + R22 * L22)  # fmt: skip
+        out[k, 0], out[k, 1], out[k, 2] = px, py, pz
+
+
+def _table(robot: Robot) -> DHTable:
+    if robot.dh is None or robot.tip_frame != "flange":
+        raise UnsupportedRobotError(robot.name, "workspace sampling needs a D-H robot")
+    return robot.dh
+
+
+def _chunk_q(table: DHTable, seed_seq: np.random.SeedSequence, size: int) -> FloatArray:
+    rng = np.random.default_rng(seed_seq)
+    return rng.uniform(table.lower, table.upper, size=(size, table.n))
+
+
+def _sample_chunk(table: DHTable, seed_seq: np.random.SeedSequence, size: int) -> FloatArray:
+    """One chunk of flange positions (runs locally or on a dask worker)."""
+    Q = _chunk_q(table, seed_seq, size)
+    out = np.empty((size, 3))
+    _positions(table.alpha, table.a, table.d, table.theta_offset,
+               table.convention == "standard", Q, out)  # fmt: skip
+    return out
+
+
+def _chunks(n: int, seed: int) -> list[tuple[int, int, np.random.SeedSequence]]:
+    count = max(1, math.ceil(n / CHUNK))
+    seqs = np.random.SeedSequence(seed).spawn(count)
+    return [(k * CHUNK, min(CHUNK, n - k * CHUNK), seqs[k]) for k in range(count)]
+
+
+Progress = Callable[[int, int], None]
+
+
+def _run(
+    tasks: list[tuple[Any, ...]], fn: Callable[..., FloatArray], client: Any,
+    progress: Progress | None,
+) -> Iterator[tuple[int, FloatArray]]:  # fmt: skip
+    """Yield ``(index, result)`` of ``fn(*task)`` for every task, locally or on ``client``."""
+    total = len(tasks)
+    if client is None:
+        for i, task in enumerate(tasks):
+            yield i, fn(*task)
+            if progress:
+                progress(i + 1, total)
+        return
+    from distributed import as_completed
+
+    pending = iter(enumerate(tasks))
+    futures = {}
+    for i, task in itertools.islice(pending, MAX_IN_FLIGHT):  # a bounded window in flight
+        futures[client.submit(fn, *task, pure=False)] = i
+    queue = as_completed(list(futures))
+    for done, future in enumerate(queue, start=1):
+        i = futures.pop(future)
+        yield i, future.result()
+        future.release()
+        if progress:
+            progress(done, total)
+        nxt = next(pending, None)
+        if nxt is not None:
+            f = client.submit(fn, *nxt[1], pure=False)
+            futures[f] = nxt[0]
+            queue.add(f)
+
+
+def sample(robot: Robot, n: int, seed: int = 0, client: Any = None,
+           progress: Callable[[int, int], None] | None = None) -> FloatArray:  # fmt: skip
+    """``n`` Monte Carlo flange positions [m], ``(n, 3)``, joints uniform in their limits.
+
+    Args:
+        robot: a D-H robot.
+        n: number of samples.
+        seed: the random stream (the same result locally and on a cluster).
+        client: a ``dask.distributed.Client`` to run the chunks on, or ``None``.
+        progress: called as ``progress(done, total)`` after each chunk.
+    """
+    if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 1:
+        raise InvalidInputError("n", n, "a whole number of samples ≥ 1")
+    table = _table(robot)
+    out = np.empty((int(n), 3))
+    chunks = _chunks(int(n), seed)
+    tasks = [(table, seq, size) for _, size, seq in chunks]
+    for i, result in _run(tasks, _sample_chunk, client, progress):
+        start = chunks[i][0]
+        out[start : start + len(result)] = result
+    return out
+
+
+@dataclass(frozen=True)
+class ReachStatistics:
+    """Reach figures of a Monte Carlo sample (SI units).
+
+    Attributes:
+        n: samples.
+        max_reach: largest ``|p|`` from the base origin [m].
+        z_min, z_max: flange height range [m].
+        radius_min, radius_max: smallest and largest horizontal distance from the J1 axis [m].
+        shoulder_sphere: largest distance of the flange from the J2 axis's shoulder point [m].
+    """
+
+    n: int
+    max_reach: float
+    z_min: float
+    z_max: float
+    radius_min: float
+    radius_max: float
+    shoulder_sphere: float
+
+    def table(self) -> str:
+        """The figures for people, in millimetres."""
+        rows = [
+            ("samples", f"{self.n}"),
+            ("max reach from the base origin [mm]", f"{1000 * self.max_reach:.1f}"),
+            ("z range [mm]", f"{1000 * self.z_min:.1f} … {1000 * self.z_max:.1f}"),
+            (
+                "horizontal radius from J1 [mm]",
+                f"{1000 * self.radius_min:.1f} … {1000 * self.radius_max:.1f}",
+            ),
+            ("reach sphere about the J2 axis [mm]", f"{1000 * self.shoulder_sphere:.1f}"),
+        ]
+        return "\n".join(f"{k:40s} {v}" for k, v in rows)
+
+
+def _stats_chunk(table: DHTable, seq: np.random.SeedSequence, size: int) -> FloatArray:
+    Q = _chunk_q(table, seq, size)
+    p = np.empty((size, 3))
+    _positions(table.alpha, table.a, table.d, table.theta_offset,
+               table.convention == "standard", Q, p)  # fmt: skip
+    # the J2 axis point of standard D-H: origin of frame 1 = Rz(q1)·(a1, 0, d1)
+    th1 = Q[:, 0] + table.theta_offset[0]
+    j = table.joints[0]
+    if table.convention == "standard":
+        c = np.column_stack([j.a * np.cos(th1), j.a * np.sin(th1), np.full(size, j.d)])
+    else:
+        c = np.zeros((size, 3))
+    r = np.hypot(p[:, 0], p[:, 1])
+    return np.array([
+        np.linalg.norm(p, axis=1).max(), p[:, 2].min(), p[:, 2].max(), r.min(), r.max(),
+        np.linalg.norm(p - c, axis=1).max(),
+    ])  # fmt: skip
+
+
+def reach_statistics(robot: Robot, n: int, seed: int = 0, client: Any = None) -> ReachStatistics:
+    """:class:`ReachStatistics` of ``n`` samples (the same samples as :func:`sample`)."""
+    if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 1:
+        raise InvalidInputError("n", n, "a whole number of samples ≥ 1")
+    table = _table(robot)
+    tasks = [(table, seq, size) for _, size, seq in _chunks(int(n), seed)]
+    parts = np.array([r for _, r in _run(tasks, _stats_chunk, client, None)])
+    return ReachStatistics(int(n), parts[:, 0].max(), parts[:, 1].min(), parts[:, 2].max(),
+                           parts[:, 3].min(), parts[:, 4].max(), parts[:, 5].max())  # fmt: skip
+
+
+# ------------------------------------------------------------------ reachability map
+def orientation_set(count: int = 32) -> FloatArray:
+    """``count`` flange orientations ``(count, 3, 3)``: tool z axes on a Fibonacci sphere, each
+    with a fixed twist (deterministic)."""
+    i = np.arange(count) + 0.5
+    z = 1.0 - 2.0 * i / count
+    phi = np.pi * (1.0 + 5.0**0.5) * i
+    r = np.sqrt(1.0 - z * z)
+    axes = np.column_stack([r * np.cos(phi), r * np.sin(phi), z])
+    out = np.empty((count, 3, 3))
+    for k, zk in enumerate(axes):
+        helper = np.array([1.0, 0.0, 0.0]) if abs(zk[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
+        x = np.cross(helper, zk)
+        x /= np.linalg.norm(x)
+        out[k] = np.column_stack([x, np.cross(zk, x), zk])
+    return out
+
+
+@dataclass(frozen=True)
+class ReachabilityMap:
+    """Per voxel, the fraction of the orientation set reachable within the joint limits.
+
+    Attributes:
+        centers: voxel centres ``(v, 3)`` [m].
+        fraction: ``(v,)`` in [0, 1].
+        voxel: edge length [m].
+        n_orientations: size of the orientation set.
+    """
+
+    centers: FloatArray
+    fraction: FloatArray
+    voxel: float
+    n_orientations: int
+
+    @property
+    def dexterous(self) -> FloatArray:
+        """Centres [m] of the voxels where every orientation is reachable."""
+        return self.centers[self.fraction >= 1.0]
+
+
+def _reach_chunk(table: DHTable, centers: FloatArray, rotations: FloatArray) -> FloatArray:
+    from dhkin.ik.analytic import AnalyticIK
+
+    solver = AnalyticIK(table)
+    m = len(rotations)
+    T = np.zeros((len(centers) * m, 4, 4))
+    T[:, :3, :3] = np.tile(rotations, (len(centers), 1, 1))
+    T[:, :3, 3] = np.repeat(centers, m, axis=0)
+    T[:, 3, 3] = 1.0
+    reach = solver.batch(T).in_limits.any(axis=1)
+    return reach.reshape(len(centers), m).mean(axis=1)
+
+
+def reachability_map(robot: Robot, voxel: float = 0.2, n_orientations: int = 32,
+                     client: Any = None, progress: Callable[[int, int], None] | None = None,
+                     ) -> ReachabilityMap:  # fmt: skip
+    """The reachability map on a grid of ``voxel`` [m] over the reach sphere's bounding box."""
+    voxel = positive_scalar(voxel, "voxel", "m")
+    table = _table(robot)
+    robot.ik_solver  # noqa: B018 - raises UnsupportedRobotError early for robots outside the class
+    j = table.joints  # a bound on the reach about the shoulder (the class of the closed form)
+    reach = (abs(j[0].a) + abs(j[1].a) + math.hypot(j[2].a, j[3].d) + abs(j[5].d)
+             + abs(j[1].d + j[2].d) + voxel)  # fmt: skip
+    axis = np.arange(-reach, reach + voxel / 2, voxel)
+    zaxis = axis + j[0].d
+    g = np.stack(np.meshgrid(axis, axis, zaxis, indexing="ij"), axis=-1).reshape(-1, 3)
+    g = g[np.linalg.norm(g - [0.0, 0.0, j[0].d], axis=1) <= reach]
+    rotations = orientation_set(n_orientations)
+    size = 256
+    tasks = [(table, g[i : i + size], rotations) for i in range(0, len(g), size)]
+    fraction = np.empty(len(g))
+    for i, result in _run(tasks, _reach_chunk, client, progress):
+        fraction[i * size : i * size + len(result)] = result
+    return ReachabilityMap(g, fraction, voxel, n_orientations)

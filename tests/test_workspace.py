@@ -1,0 +1,139 @@
+"""Workspace: Monte Carlo samples against FK, statistics, reachability, and the dask path."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+import dhkin
+from conftest import random_q
+from dhkin import workspace as W
+
+
+def test_samples_are_fk_of_uniform_joint_vectors(m710: dhkin.Robot) -> None:
+    P = W.sample(m710, 5000, seed=3)
+    assert P.shape == (5000, 3)
+    # the same stream of joint vectors through Pinocchio's FK
+    q = W._chunk_q(m710.dh, np.random.SeedSequence(3).spawn(1)[0], 5000)
+    assert m710.within_limits(q).all()
+    np.testing.assert_allclose(P, m710.fk(q)[:, :3, 3], atol=1e-12)
+    # and the compiled product matches Pinocchio on arbitrary q too (modified D-H included)
+    out = np.empty((200, 3))
+    Q = random_q(m710, 200, seed=4)
+    W._positions(m710.dh.alpha, m710.dh.a, m710.dh.d, m710.dh.theta_offset, True, Q, out)
+    np.testing.assert_allclose(out, m710.fk(Q)[:, :3, 3], atol=1e-12)
+
+
+def test_modified_convention_positions() -> None:
+    from dhkin.dh import table_from_arrays
+    from dhkin.registry import from_table
+
+    rng = np.random.default_rng(5)
+    table = table_from_arrays(
+        "mod", rng.uniform(-2, 2, 6), rng.uniform(-0.5, 0.5, 6), rng.uniform(-0.5, 0.5, 6),
+        [-3] * 6, [3] * 6, convention="modified", theta_offset=rng.uniform(-1, 1, 6),
+    )  # fmt: skip
+    robot = from_table(table)
+    Q = rng.uniform(-3, 3, (100, 6))
+    out = np.empty((100, 3))
+    W._positions(table.alpha, table.a, table.d, table.theta_offset, False, Q, out)
+    np.testing.assert_allclose(out, robot.fk(Q)[:, :3, 3], atol=1e-12)
+
+
+def test_seeded_and_chunk_independent(m710: dhkin.Robot) -> None:
+    a = W.sample(m710, W.CHUNK + 10, seed=7)
+    b = W.sample(m710, W.CHUNK + 10, seed=7)
+    np.testing.assert_array_equal(a, b)
+    assert not np.array_equal(a, W.sample(m710, W.CHUNK + 10, seed=8))
+    # a prefix of the same seed is the same samples
+    np.testing.assert_array_equal(W.sample(m710, 100, seed=7), a[:100])
+
+
+def test_reach_statistics_against_geometry(m710: dhkin.Robot) -> None:
+    s = W.reach_statistics(m710, 200_000, seed=1)
+    P = W.sample(m710, 200_000, seed=1)
+    assert s.max_reach == pytest.approx(np.linalg.norm(P, axis=1).max())
+    assert s.z_max == pytest.approx(P[:, 2].max()) and s.z_min == pytest.approx(P[:, 2].min())
+    # the shoulder sphere cannot exceed a2 + |(a3, d4)| + d6 plus the lateral offset d2 + d3
+    bound = 0.87 + math.hypot(0.17, 1.016) + 0.175
+    assert bound - 0.02 < s.shoulder_sphere <= math.hypot(bound, 0.003) + 1e-12
+    assert "reach sphere about the J2 axis [mm]" in s.table()
+
+
+def test_reachability_map_agrees_with_ik_all(m710: dhkin.Robot) -> None:
+    rmap = W.reachability_map(m710, voxel=0.4, n_orientations=8)
+    assert rmap.fraction.min() >= 0 and rmap.fraction.max() <= 1
+    assert (rmap.fraction > 0).any() and (rmap.fraction == 0).any()
+    rotations = W.orientation_set(8)
+    np.testing.assert_allclose(np.einsum("kji,kjl->kil", rotations, rotations),
+                               np.broadcast_to(np.eye(3), (8, 3, 3)), atol=1e-12)  # fmt: skip
+    rng = np.random.default_rng(9)
+    for v in rng.choice(len(rmap.centers), 30, replace=False):
+        hits = 0
+        for R in rotations:
+            T = np.eye(4)
+            T[:3, :3], T[:3, 3] = R, rmap.centers[v]
+            hits += len(m710.ik_all(T)) > 0
+        assert rmap.fraction[v] == pytest.approx(hits / 8)
+
+
+def test_unsupported_and_bad_input(ur5: dhkin.Robot, m710: dhkin.Robot) -> None:
+    with pytest.raises(dhkin.UnsupportedRobotError, match="needs a D-H robot"):
+        W.sample(ur5, 10)
+    with pytest.raises(dhkin.InvalidInputError, match="n: got 0"):
+        W.sample(m710, 0)
+    with pytest.raises(dhkin.InvalidInputError, match="voxel: got -1"):
+        W.reachability_map(m710, voxel=-1)
+
+
+@pytest.fixture(scope="module")
+def client():
+    distributed = pytest.importorskip("distributed")
+    cluster = distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                       host="127.0.0.1", dashboard_address=None)  # fmt: skip
+    c = distributed.Client(cluster)
+    yield c
+    c.close()
+    cluster.close()
+
+
+def test_local_cluster_gives_the_same_result(m710: dhkin.Robot, client) -> None:
+    n = 3 * W.CHUNK + 123
+    local = W.sample(m710, n, seed=11)
+    seen = []
+    remote = W.sample(m710, n, seed=11, client=client, progress=lambda d, t: seen.append((d, t)))
+    np.testing.assert_array_equal(remote, local)
+    assert seen[-1] == (4, 4)
+    assert W.reach_statistics(m710, n, 11, client) == W.reach_statistics(m710, n, 11)
+    a = W.reachability_map(m710, voxel=0.5, n_orientations=6, client=client)
+    b = W.reachability_map(m710, voxel=0.5, n_orientations=6)
+    np.testing.assert_array_equal(a.fraction, b.fraction)
+
+
+def test_workspace_command_local_and_on_the_cluster(tmp_path, client) -> None:
+    import subprocess
+    import sys
+
+    def run(*extra: str) -> subprocess.CompletedProcess[str]:
+        return subprocess.run(
+            [sys.executable, "-m", "dhkin.cli", "workspace", "--n", "20000", "--voxel", "0.5",
+             "--orientations", "6", *extra], capture_output=True, text=True, timeout=300,
+        )  # fmt: skip
+
+    local = run("--out", str(tmp_path / "a"))
+    remote = run("--out", str(tmp_path / "b"), "--scheduler", client.scheduler.address)
+    for result in (local, remote):
+        assert result.returncode == 0, result.stderr
+        assert "reach sphere about the J2 axis [mm]" in result.stdout
+        assert "sampling     [" in result.stderr and "reachability [" in result.stderr
+    strip = [
+        line for line in local.stdout.splitlines() if "time" not in line and "wrote" not in line
+    ]
+    assert strip == [line for line in remote.stdout.splitlines()
+                     if "time" not in line and "wrote" not in line]  # fmt: skip
+    for folder in ("a", "b"):
+        assert (tmp_path / folder / "workspace.png").stat().st_size > 20_000
+    bad = run("--out", str(tmp_path / "c"), "--scheduler", "tcp://127.0.0.1:1", "--timeout", "2")
+    assert bad.returncode == 2 and "--scheduler: got 'tcp://127.0.0.1:1'" in bad.stderr
