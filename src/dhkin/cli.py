@@ -284,6 +284,72 @@ def _cmd_demo(args: argparse.Namespace) -> int:
     return 0
 
 
+class _Bar:
+    """A one-line progress bar on stderr."""
+
+    def __init__(self, label: str) -> None:
+        self.label = label
+
+    def __call__(self, done: int, total: int) -> None:
+        width = 30
+        filled = int(width * done / total)
+        end = "\n" if done == total else ""
+        sys.stderr.write(f"\r{self.label} [{'#' * filled}{'.' * (width - filled)}] "
+                         f"{done}/{total}{end}")  # fmt: skip
+        sys.stderr.flush()
+
+
+def _cmd_workspace(args: argparse.Namespace) -> int:
+    import time
+
+    from dhkin import workspace
+    from dhkin.plots import plot_reachability, plot_workspace, save_png
+    from dhkin.registry import load
+
+    robot = load(args.robot)
+    client = None
+    if args.scheduler:
+        try:
+            from distributed import Client
+        except ImportError as exc:
+            raise InvalidInputError("--scheduler", args.scheduler,
+                                    "dask.distributed installed: pip install 'dhkin[distributed]'"
+                                    ) from exc  # fmt: skip
+        try:
+            client = Client(args.scheduler, timeout=args.timeout)
+        except (OSError, TimeoutError) as exc:
+            raise InvalidInputError("--scheduler", args.scheduler,
+                                    "the address of a running dask scheduler") from exc  # fmt: skip
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    try:
+        t = time.perf_counter()
+        points = workspace.sample(robot, args.n, args.seed, client, _Bar("sampling    "))
+        t_sample = time.perf_counter() - t
+        stats = workspace.reach_statistics(robot, args.n, args.seed, client)
+        rmap = workspace.reachability_map(robot, args.voxel, args.orientations, client,
+                                          _Bar("reachability"))  # fmt: skip
+    finally:
+        if client is not None:
+            client.close()
+    files = [
+        save_png(
+            plot_workspace(points, f"{robot.title}: workspace, {args.n} samples"),
+            out / "workspace.png",
+        ),
+        save_png(
+            plot_reachability(rmap.centers, rmap.fraction, rmap.voxel), out / "reachability.png"
+        ),
+    ]
+    print(stats.table())
+    print(f"{'sampling time [s]':40s} {t_sample:.3f}")
+    print(f"{'voxels (reachable / dexterous)':40s} {int((rmap.fraction > 0).sum())} / "
+          f"{len(rmap.dexterous)} of {len(rmap.centers)}, {rmap.voxel * 1000:.0f} mm, "
+          f"{rmap.n_orientations} orientations")  # fmt: skip
+    print(f"wrote {', '.join(str(f) for f in files)}")
+    return 0
+
+
 def _cmd_urdf(args: argparse.Namespace) -> int:
     from dhkin.dh import load_table
     from dhkin.urdf import table_to_urdf, write_urdf
@@ -369,6 +435,17 @@ def build_parser() -> argparse.ArgumentParser:
         help="with --live, keep the viewer open this long after streaming [s]",
     )
     p.set_defaults(func=_cmd_demo)
+
+    p = sub.add_parser("workspace", help="Monte Carlo workspace, reach statistics, reachability")
+    p.add_argument("--robot", default="m710ic50", help="robot name or .toml path (D-H robots)")
+    p.add_argument("--n", type=int, default=1_000_000, help="number of samples")
+    p.add_argument("--seed", type=int, default=0, help="random seed")
+    p.add_argument("--voxel", type=float, default=0.15, help="reachability voxel edge [m]")
+    p.add_argument("--orientations", type=int, default=32, help="orientations per voxel")
+    p.add_argument("--scheduler", help="address of a dask scheduler (tcp://host:port)")
+    p.add_argument("--timeout", type=float, default=10.0, help="scheduler connect timeout [s]")
+    p.add_argument("--out", default="dhkin-workspace", help="output folder")
+    p.set_defaults(func=_cmd_workspace)
 
     p = sub.add_parser("plan", help="joint trajectories through waypoints: metrics, plots, CSV")
     p.add_argument("--robot", default="m710ic50", help="robot name or .toml/.urdf path")
