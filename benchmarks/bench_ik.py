@@ -20,24 +20,12 @@ from __future__ import annotations
 
 import argparse
 import math
-import statistics
-import time
 
 import numpy as np
 import pinocchio as pin
 
 import dhkin
-
-
-def _timeit(fn, repeat: int) -> float:
-    """Median seconds of one call over ``repeat`` calls, in 5 rounds."""
-    rounds = []
-    for _ in range(5):
-        t = time.perf_counter()
-        for _ in range(repeat):
-            fn()
-        rounds.append((time.perf_counter() - t) / repeat)
-    return statistics.median(rounds)
+from timing import median_time
 
 
 def _reaches(robot, data, fid, q, T) -> bool:
@@ -91,10 +79,10 @@ def main() -> None:
     opw.inverse(RigidTransform.from_matrix(T0))
 
     rows = []
-    t_batch = _timeit(lambda: robot.ik_batch(T), 1)
-    t_eaik4 = _timeit(lambda: eaik.IK_batched(T_list), 1)
-    t_eaik1 = _timeit(lambda: eaik.IK_batched(T_list, num_worker_threads=1), 1)
-    t_opwb = _timeit(lambda: opw.batch_inverse(T_rigid), 1)
+    t_batch = median_time(lambda: robot.ik_batch(T), 1)
+    t_eaik4 = median_time(lambda: eaik.IK_batched(T_list), 1)
+    t_eaik1 = median_time(lambda: eaik.IK_batched(T_list, num_worker_threads=1), 1)
+    t_opwb = median_time(lambda: opw.batch_inverse(T_rigid), 1)
     rows.append(("batch: dhkin ik_batch (8 branches)", args.n / t_batch, None))
     rows.append(("batch: EAIK IK_batched, 4 threads", args.n / t_eaik4, t_batch / t_eaik4))
     rows.append(("batch: EAIK IK_batched, 1 thread", args.n / t_eaik1, t_batch / t_eaik1))
@@ -102,10 +90,10 @@ def main() -> None:
 
     rigid0 = RigidTransform.from_matrix(T0)
     one = T[:1].copy()
-    t_all = _timeit(lambda: robot.ik_all(T0), 20_000)
-    t_one = _timeit(lambda: robot.ik_batch(one), 20_000)
-    t_eaik = _timeit(lambda: eaik.IK(T0), 20_000)
-    t_opw = _timeit(lambda: opw.inverse(rigid0), 2_000)
+    t_all = median_time(lambda: robot.ik_all(T0), 20_000)
+    t_one = median_time(lambda: robot.ik_batch(one), 20_000)
+    t_eaik = median_time(lambda: eaik.IK(T0), 20_000)
+    t_opw = median_time(lambda: opw.inverse(rigid0), 2_000)
 
     print(f"poses: {args.n} (M-710iC/50, uniform in the joint limits, seed 0)\n")
     print(f"{'batch throughput':44s} {'poses/s':>12s} {'dhkin speed-up':>16s}")

@@ -17,24 +17,13 @@ duration each method yields. Ratios are ruckig / dhkin (> 1: dhkin faster or sho
 from __future__ import annotations
 
 import itertools
-import statistics
-import time
 
 import numpy as np
 
 import dhkin
 from dhkin.paper import TABLE5_DEG
 from dhkin.traj import check, hybrid_353, time_optimal_353
-
-
-def _timeit(fn, repeat: int) -> float:
-    rounds = []
-    for _ in range(5):
-        t = time.perf_counter()
-        for _ in range(repeat):
-            fn()
-        rounds.append((time.perf_counter() - t) / repeat)
-    return statistics.median(rounds)
+from timing import median_time
 
 
 def main() -> None:
@@ -75,13 +64,13 @@ def main() -> None:
     t_ruckig_stop = ruckig_plan(stop_states)
     t_ruckig_via = ruckig_plan(vias)
 
-    plan = _timeit(lambda: hybrid_353(w, [2.0, 2.0, 2.0]), 20_000)
+    plan = median_time(lambda: hybrid_353(w, [2.0, 2.0, 2.0]), 20_000)
     traj = hybrid_353(w, [2.0, 2.0, 2.0])
-    sample = _timeit(lambda: traj.sample_at_rate(1000.0), 200)
-    optimal = _timeit(lambda: time_optimal_353(w, limits.velocity, limits.acceleration,
+    sample = median_time(lambda: traj.sample_at_rate(1000.0), 200)
+    optimal = median_time(lambda: time_optimal_353(w, limits.velocity, limits.acceleration,
                                                limits.jerk), 50)  # fmt: skip
-    r_stop = _timeit(lambda: ruckig_plan(stop_states), 2_000)
-    r_via = _timeit(lambda: ruckig_plan(vias), 2_000)
+    r_stop = median_time(lambda: ruckig_plan(stop_states), 2_000)
+    r_via = median_time(lambda: ruckig_plan(vias), 2_000)
 
     print("Table 5 waypoints, 6 joints, M-710iC/50 limits (acceleration and jerk assumed)\n")
     print(f"{'time per plan':52s} {'us':>10s}")
