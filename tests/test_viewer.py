@@ -78,6 +78,16 @@ def test_viewer_bad_input(m710: dhkin.Robot) -> None:
             viewer.triad("x", np.eye(3))
 
 
+def _settled(page, expected: np.ndarray, timeout: float = 15.0) -> np.ndarray:
+    """The page's flange pose once it matches ``expected`` (messages take a moment), or the last."""
+    deadline = time.monotonic() + timeout
+    while True:
+        seen = flange_in_page(page)
+        if np.abs(seen - expected).max() <= FLOAT32 or time.monotonic() > deadline:
+            return seen
+        page.wait_for_timeout(100)
+
+
 def _check_colours(png: bytes) -> None:
     for name, rgb in (("yellow", YELLOW), ("orange", ORANGE), ("blue", BLUE), ("green", GREEN)):
         assert colour_fraction(png, rgb) > 2e-4, f"no {name} link in the picture"
@@ -90,13 +100,11 @@ def test_live_page_shows_the_pose(m710: dhkin.Robot, tmp_path: Path) -> None:
         viewer.show(q)
         page.goto(viewer.url)
         wait_for_robot(page, n_visuals)
-        page.wait_for_timeout(500)
-        np.testing.assert_allclose(flange_in_page(page), m710.fk(q), atol=FLOAT32)
+        np.testing.assert_allclose(_settled(page, m710.fk(q)), m710.fk(q), atol=FLOAT32)
         # a live update reaches the page
         q2 = m710.configuration("home")
         viewer.show(q2)
-        page.wait_for_timeout(800)
-        np.testing.assert_allclose(flange_in_page(page), m710.fk(q2), atol=FLOAT32)
+        np.testing.assert_allclose(_settled(page, m710.fk(q2)), m710.fk(q2), atol=FLOAT32)
         png = page.screenshot()
     _check_colours(png)
     if os.environ.get("DHKIN_UPDATE_DOCS"):

@@ -57,12 +57,14 @@ def start_server(timeout: float = 30.0) -> tuple[subprocess.Popen[bytes], str, s
     )
     urls: dict[str, str] = {}
     deadline = time.monotonic() + timeout
-    assert proc.stdout is not None  # Popen(stdout=PIPE) always has it
+    stdout = proc.stdout
+    if stdout is None:  # pragma: no cover - Popen(stdout=PIPE) always has one
+        raise ViewerError("the meshcat server has no output to read its URLs from")
     while len(urls) < 2:
         if time.monotonic() > deadline or proc.poll() is not None:
             _stop(proc)
             raise ViewerError(f"the meshcat server did not start (exit code {proc.poll()})")
-        line = proc.stdout.readline().decode("utf-8", "replace").strip()
+        line = stdout.readline().decode("utf-8", "replace").strip()
         match = re.match(r"(zmq_url|web_url)=(\S+)", line)
         if match:
             urls[match.group(1)] = match.group(2)
