@@ -68,11 +68,20 @@ def test_wheel_ships_robot_data_and_loads(tmp_path: Path) -> None:
         timeout=300,
     )
     assert install.returncode == 0, install.stderr[-2000:]
-    # a fresh interpreter whose only dhkin is the installed wheel (dependencies from this venv)
+    # every package of the source tree is in the wheel
+    packages = {p.parent.relative_to(ROOT / "src").as_posix() for p in
+                (ROOT / "src" / "dhkin").rglob("__init__.py")}  # fmt: skip
+    assert packages <= {n.rsplit("/", 1)[0] for n in names}, packages
+    # a fresh interpreter whose only dhkin is the installed wheel (dependencies from this venv;
+    # an editable install's finder would still answer for submodules the wheel lacks, so every
+    # dhkin module loaded must come from the wheel)
     code = (
         "import sys; sys.path.insert(0, sys.argv[1]); import dhkin; "
-        "assert dhkin.__file__.startswith(sys.argv[1]), dhkin.__file__; "
-        "r = dhkin.load('m710ic50'); print(r.fk(r.configuration('check'))[2, 3])"
+        "import dhkin.ik, dhkin.traj, dhkin.viewer, dhkin.workspace, dhkin.cli, dhkin.demo; "
+        "r = dhkin.load('m710ic50'); print(r.fk(r.configuration('check'))[2, 3]); "
+        "bad = [m.__name__ for n, m in sys.modules.items() if n.startswith('dhkin') "
+        "and not (getattr(m, '__file__', None) or sys.argv[1]).startswith(sys.argv[1])]; "
+        "assert not bad, bad"
     )
     result = subprocess.run(
         [sys.executable, "-I", "-c", code, str(target)],
