@@ -15,6 +15,7 @@ import pytest
 
 import dhkin
 from browser import browser_page, colour_fraction, flange_in_page, wait_for_robot
+from dhkin import workspace
 from dhkin.paper import TABLE5_DEG
 from dhkin.traj import time_optimal_353
 from dhkin.viewer import Viewer, export_html
@@ -105,6 +106,21 @@ def test_live_page_shows_the_pose(m710: dhkin.Robot, tmp_path: Path) -> None:
         q2 = m710.configuration("home")
         viewer.show(q2)
         np.testing.assert_allclose(_settled(page, m710.fk(q2)), m710.fk(q2), atol=FLOAT32)
+        # a workspace point cloud and a target triad arrive as scene objects
+        cloud = workspace.sample(m710, 1000, seed=0)
+        viewer.points("workspace", cloud)
+        viewer.triad("target", m710.fk(q))
+        page.wait_for_function(
+            """() => { const n = viewer.scene_tree.find(['meshcat', 'dhkin', 'points',
+                                                          'workspace', '<object>']);
+                       return n.object && n.object.geometry
+                              && n.object.geometry.attributes.position.count === 1000; }""",
+            timeout=15_000,
+        )
+        pos = page.evaluate("""() => Array.from(viewer.scene_tree.find(['meshcat', 'dhkin',
+            'points', 'workspace', '<object>']).object.geometry.attributes.position.array
+            .slice(0, 6))""")  # fmt: skip
+        np.testing.assert_allclose(np.reshape(pos, (2, 3)), cloud[:2], atol=1e-6)
         png = page.screenshot()
     _check_colours(png)
     if os.environ.get("DHKIN_UPDATE_DOCS"):
