@@ -10,6 +10,10 @@ version plans state to state, so it is given the three segments in turn:
 * "through 3-5-3 via states": the positions, velocities and accelerations that dhkin's
   time-optimal 3-5-3 has at the two vias, so both pass through the same states.
 
+toppra re-times the *path* of the time-optimal 3-5-3 (a spline through 200 of its samples) under
+the velocity and acceleration limits; it has no jerk limit, so its duration is a lower bound for
+that path.
+
 Reported: time per plan, 1 kHz sampling of a plan, ``time_optimal_353``, and the total motion
 duration each method yields. Ratios are ruckig / dhkin (> 1: dhkin faster or shorter).
 """
@@ -59,6 +63,28 @@ def main() -> None:
             total += out.duration
         return total
 
+    import toppra
+    import toppra.algorithm
+    import toppra.constraint
+
+    toppra.setup_logging("WARNING")
+    ss = np.linspace(0.0, best.duration, 200)
+    path = toppra.SplineInterpolator(ss, best.evaluate(ss))
+    constraints = [
+        toppra.constraint.JointVelocityConstraint(np.column_stack([-limits.velocity,
+                                                                   limits.velocity])),
+        toppra.constraint.JointAccelerationConstraint(np.column_stack([-limits.acceleration,
+                                                                       limits.acceleration])),
+    ]  # fmt: skip
+
+    def toppra_plan() -> float:
+        grid = np.linspace(0.0, best.duration, 1001)
+        algo = toppra.algorithm.TOPPRA(constraints, path, gridpoints=grid,
+                                       parametrizer="ParametrizeConstAccel")  # fmt: skip
+        return float(algo.compute_trajectory().duration)
+
+    t_toppra = toppra_plan()
+
     zero = np.zeros(n)
     stop_states = [(q, zero, zero) for q in w]
     t_ruckig_stop = ruckig_plan(stop_states)
@@ -71,6 +97,7 @@ def main() -> None:
                                                limits.jerk), 50)  # fmt: skip
     r_stop = median_time(lambda: ruckig_plan(stop_states), 2_000)
     r_via = median_time(lambda: ruckig_plan(vias), 2_000)
+    tp = median_time(toppra_plan, 5)
 
     print("Table 5 waypoints, 6 joints, M-710iC/50 limits (acceleration and jerk assumed)\n")
     print(f"{'time per plan':52s} {'us':>10s}")
@@ -79,11 +106,13 @@ def main() -> None:
     print(f"{'dhkin time_optimal_353':52s} {optimal * 1e6:10.2f}")
     print(f"{'ruckig, 3 segments, stop at vias':52s} {r_stop * 1e6:10.2f}")
     print(f"{'ruckig, 3 segments, through the 3-5-3 via states':52s} {r_via * 1e6:10.2f}")
+    print(f"{'toppra, path of the 3-5-3, 1001 grid points':52s} {tp * 1e6:10.2f}")
     print(f"\nratio ruckig (through vias) / dhkin hybrid_353 plan: {r_via / plan:.2f}")
     print(f"\n{'motion duration under the same limits':52s} {'s':>10s}")
     print(f"{'dhkin time_optimal_353 (C2, jerk-limited)':52s} {best.duration:10.4f}")
     print(f"{'ruckig, stop at vias (jerk-limited)':52s} {t_ruckig_stop:10.4f}")
     print(f"{'ruckig, through the 3-5-3 via states':52s} {t_ruckig_via:10.4f}")
+    print(f"{'toppra along the 3-5-3 path (no jerk limit)':52s} {t_toppra:10.4f}")
     print(f"durations: 3-5-3 segments {np.round(best.durations, 4).tolist()}")
 
 

@@ -135,6 +135,11 @@ def test_check_reports_the_worst_violation() -> None:
              for d in (-1e-12, 0.0)]  # fmt: skip
     assert max(abs(v) for v in sides) == pytest.approx(worst.value, rel=1e-9)
     assert "joint" in str(result) and "%" in str(result)
+    per_joint = result.per_joint()
+    assert [p.joint for p in per_joint] == list(range(6))
+    assert max(per_joint, key=lambda p: p.ratio) == worst
+    for p in per_joint:  # each is the largest ratio among that joint's orders
+        assert p.ratio == max(q.ratio for q in result.peaks if q.joint == p.joint)
 
 
 @pytest.mark.parametrize("method", ["cubic", "quintic", "hybrid_353"])

@@ -69,6 +69,21 @@ def test_servers_stop_at_interpreter_exit() -> None:
     assert not psutil.pid_exists(pid)
 
 
+def test_stream_keeps_to_real_time(m710: dhkin.Robot) -> None:
+    traj = time_optimal_353(np.radians(TABLE5_DEG), *_limits(m710)).scaled(0.25)  # ~1 s
+    with Viewer(m710) as viewer:
+        start = time.monotonic()
+        frames = viewer.stream(traj, rate=30.0, speed=2.0)
+        elapsed = time.monotonic() - start
+    assert frames == len(traj.times(30.0))
+    assert elapsed >= traj.duration / 2.0 - 0.05  # paced by the clock, never ahead of it
+
+
+def _limits(robot: dhkin.Robot) -> tuple[np.ndarray, ...]:
+    limits = robot.limits()
+    return limits.velocity, limits.acceleration, limits.jerk
+
+
 def test_viewer_bad_input(m710: dhkin.Robot) -> None:
     with Viewer(m710) as viewer:
         with pytest.raises(dhkin.InvalidInputError, match="q: got"):

@@ -150,6 +150,14 @@ class LimitCheck:
     peaks: tuple[Peak, ...]
     worst: Peak
 
+    def per_joint(self) -> list[Peak]:
+        """The worst peak (highest ratio to its limit) of each joint, in joint order."""
+        worst: dict[int, Peak] = {}
+        for p in self.peaks:
+            if p.joint not in worst or p.ratio > worst[p.joint].ratio:
+                worst[p.joint] = p
+        return [worst[j] for j in sorted(worst)]
+
     @property
     def violations(self) -> tuple[Peak, ...]:
         """Peaks above their limit."""
