@@ -65,3 +65,5 @@ def test_bad_arguments(m710: dhkin.Robot) -> None:
         cartesian_line(m710, np.eye(3), 1.0, q0)
     with pytest.raises(dhkin.InvalidInputError, match="q_start: got"):
         cartesian_line(m710, m710.fk(q0), 1.0, [0, math.nan, 0, 0, 0, 0])
+    with pytest.raises(dhkin.InvalidInputError, match="within the joint limits.*J2 = 150"):
+        cartesian_line(m710, m710.fk(q0), 1.0, np.radians([0, 150, 0, 0, 90, 0]))

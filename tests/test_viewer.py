@@ -167,3 +167,13 @@ def test_exported_html_plays_the_plan_offline(m710: dhkin.Robot, tmp_path: Path)
     assert len({hash(s) for s in shots}) == len(shots)  # the robot moved between instants
     if os.environ.get("DHKIN_UPDATE_DOCS"):
         (DOCS / "viewer-plan-t2s.png").write_bytes(shots[2])
+
+
+def test_mesh_robots_in_the_page(ur5: dhkin.Robot) -> None:
+    """example-robot-data's UR5 (meshes, its own tool0 frame) through the same viewer."""
+    q = ur5.configuration("home") + 0.4
+    with Viewer(ur5) as viewer, browser_page() as page:
+        viewer.show(q)
+        page.goto(viewer.url)
+        wait_for_robot(page, len(ur5.visual_model().geometryObjects))
+        np.testing.assert_allclose(_settled(page, ur5.fk(q)), ur5.fk(q), atol=FLOAT32)

@@ -18,7 +18,7 @@ import pinocchio as pin
 from scipy.interpolate import CubicSpline
 
 from dhkin._validate import FloatArray, joint_vector, positive_scalar, transform
-from dhkin.errors import DhkinError, UnreachableError
+from dhkin.errors import DhkinError, InvalidInputError, UnreachableError
 from dhkin.ik.analytic import BRANCH_NAMES, flag_names
 from dhkin.traj.trajectory import Trajectory
 
@@ -113,6 +113,10 @@ def cartesian_line(
     duration = positive_scalar(duration, "duration", "s")
     rate = positive_scalar(samples_per_second, "samples_per_second", "Hz")
     q0 = joint_vector(q_start, robot.n, "q_start", batch=False)
+    inside = robot.check_limits(q0, tol=1e-9)
+    if not inside.ok:
+        raise InvalidInputError("q_start", q0.tolist(), "a configuration within the joint limits",
+                                str(inside))  # fmt: skip
     T_start = robot.fk(q0)
     start = robot.ik_solutions(T_start, q_seed=q0)
     k0 = int(np.argmin(np.abs(start.q - q0).max(axis=1)))
