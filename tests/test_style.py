@@ -1,4 +1,4 @@
-"""The lint and format configuration in pyproject.toml is part of the test suite."""
+"""The lint, format and type configuration in pyproject.toml is part of the test suite."""
 
 from __future__ import annotations
 
@@ -28,3 +28,11 @@ def test_ruff(args: tuple[str, ...]) -> None:
         [*_ruff(), *args], capture_output=True, text=True, cwd=ROOT, timeout=120
     )
     assert result.returncode == 0, result.stdout + result.stderr
+
+
+def test_mypy() -> None:
+    exe = Path(sys.executable).with_name("mypy")
+    if not exe.exists():
+        pytest.fail("mypy is not installed: pip install -e '.[test]'")
+    result = subprocess.run([str(exe)], capture_output=True, text=True, cwd=ROOT, timeout=600)
+    assert result.returncode == 0, result.stdout[-4000:] + result.stderr[-2000:]

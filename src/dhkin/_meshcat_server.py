@@ -9,7 +9,6 @@ original, trying the next port when one is in use.
 from __future__ import annotations
 
 import contextlib
-import sys
 
 LOOPBACK = "127.0.0.1"
 
@@ -34,4 +33,4 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    main()

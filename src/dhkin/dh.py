@@ -286,8 +286,11 @@ def table_from_dict(doc: Mapping[str, Any], source: str = "<table>") -> DHTable:
     accel = _unit(doc, source, "acceleration", ACCELERATION_UNITS, "rad/s^2")
     jerk_unit = _unit(doc, source, "jerk", JERK_UNITS, "rad/s^3")
 
-    def si(value: float | None, unit: UnitFactor) -> float | None:
-        return None if value is None else value * unit[0] / unit[1]
+    def si(value: float, unit: UnitFactor) -> float:
+        return value * unit[0] / unit[1]
+
+    def si_optional(value: float | None, unit: UnitFactor) -> float | None:
+        return None if value is None else si(value, unit)
 
     rows = doc.get("joint")
     if not isinstance(rows, list) or not rows:
@@ -313,10 +316,10 @@ def table_from_dict(doc: Mapping[str, Any], source: str = "<table>") -> DHTable:
             theta_offset=si(offset, angle),
             lower=si(_number(raw, source, path, "lower"), angle),
             upper=si(_number(raw, source, path, "upper"), angle),
-            velocity=si(vel, speed),
-            effort=si(eff, effort),
-            acceleration=si(acc, accel),
-            jerk=si(jrk, jerk_unit),
+            velocity=si_optional(vel, speed),
+            effort=si_optional(eff, effort),
+            acceleration=si_optional(acc, accel),
+            jerk=si_optional(jrk, jerk_unit),
         )
         if not joint.lower < joint.upper:
             raise DHTableError(source, f"{path}.lower", raw.get("lower"), "lower < upper")

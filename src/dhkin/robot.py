@@ -380,7 +380,7 @@ class Robot:
         """
         q = joint_vector(q, self.n, batch=False)
         J = self.jacobian(q, frame)
-        sv = np.linalg.svd(J, compute_uv=False)
+        sv = np.asarray(np.linalg.svd(J, compute_uv=False), dtype=np.float64)
         rank_n = min(J.shape)
         manip = float(np.prod(sv[:rank_n]))
         cond = float(sv[0] / sv[rank_n - 1]) if sv[rank_n - 1] > 1e-15 * sv[0] else float("inf")

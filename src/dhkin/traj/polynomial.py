@@ -192,7 +192,7 @@ def hybrid_353_system(durations: Any) -> tuple[FloatArray, tuple[str, ...]]:
     """
     T1, T2, T3 = durations_array(durations, 3)
     A = np.zeros((14, 14))
-    names = []
+    names: list[str] = []
 
     def row(i: int, name: str, seg: int, tau: float, order: int, sign: float = 1.0) -> None:
         start, deg = ((0, 3), (4, 5), (10, 3))[seg]
