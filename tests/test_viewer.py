@@ -18,7 +18,7 @@ from browser import browser_page, colour_fraction, flange_in_page, wait_for_robo
 from dhkin import workspace
 from dhkin.paper import TABLE5_DEG
 from dhkin.traj import time_optimal_353
-from dhkin.viewer import Viewer, export_html
+from dhkin.viewer import Viewer, export_html, start_server
 
 DOCS = Path(__file__).resolve().parents[1] / "docs"
 # link colours of the generated URDF (robots/m710ic50), as 0-255 RGB, lit shades vary
@@ -46,6 +46,18 @@ def test_server_listens_on_loopback_only_and_stops(m710: dhkin.Robot) -> None:
     assert not psutil.pid_exists(pid) or psutil.Process(pid).status() == psutil.STATUS_ZOMBIE
     with pytest.raises(ConnectionRefusedError):
         socket.create_connection(("127.0.0.1", web_port), timeout=1).close()
+
+
+def test_connecting_to_a_running_server_leaves_it_running(m710: dhkin.Robot) -> None:
+    proc, zmq_url, web_url = start_server()
+    try:
+        viewer = Viewer(m710, zmq_url=zmq_url)
+        assert viewer.url == web_url and viewer._server is None
+        viewer.close()
+        assert proc.poll() is None  # not ours to stop
+    finally:
+        proc.terminate()
+        proc.wait(timeout=10)
 
 
 def test_port_in_use_moves_to_the_next(m710: dhkin.Robot) -> None:
