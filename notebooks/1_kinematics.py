@@ -94,8 +94,10 @@ assert robot.singularities(home).kinds == ()
 # %% [markdown]
 # ## The paper's geometry against the ROS-Industrial description (ERRATA item 13)
 # ROS-Industrial's `m710ic50` puts J2 565 mm above the base and has no lateral offset; the paper
-# has d1 = 560 mm and d2 + d3 = −3 mm. The same joint angles then put the flange a few
-# millimetres apart:
+# has d1 = 560 mm and d2 + d3 = −3 mm. Both differences are rigid shifts of the shoulder: 5 mm
+# along the base z axis (Tz(d1) commutes with Rz(θ1)) and 3 mm along the J2 axis, perpendicular
+# to it. So at every joint vector the flange sits √(5² + 3²) = 5.83 mm from where the
+# manufacturer's geometry puts it:
 
 # %%
 ros = table_from_arrays(
@@ -110,5 +112,5 @@ ros_robot = from_table(ros)
 rng = np.random.default_rng(0)
 Q = rng.uniform(robot.lower, robot.upper, (2000, 6))
 gap = np.linalg.norm(robot.fk(Q)[:, :3, 3] - ros_robot.fk(Q)[:, :3, 3], axis=1) * 1000
-print(f"flange position difference [mm]: min {gap.min():.2f}, max {gap.max():.2f}")
-assert gap.min() > 2.0 and gap.max() < 8.1  # 5 mm up, 3 mm sideways: between 2 and 8 mm
+print(f"flange position difference [mm]: min {gap.min():.4f}, max {gap.max():.4f}")
+assert np.allclose(gap, np.hypot(5.0, 3.0), atol=1e-9)
