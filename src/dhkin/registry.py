@@ -25,8 +25,6 @@ from dhkin.urdf import FLANGE_FRAME, table_to_urdf
 
 __all__ = ["embedded_file", "from_table", "from_urdf", "load", "robot_names"]
 
-EMBEDDED: tuple[str, ...] = ("m710ic50",)
-
 
 def embedded_file(name: str, filename: str) -> Path:
     """Path of a file shipped with the embedded robot ``name`` (e.g. ``"dh.toml"``)."""
