@@ -105,6 +105,16 @@ def test_vectorised_product_equals_elementary_product(table: DHTable) -> None:
         assert_pose_close(Ti, elementary_product(table, qi))
 
 
+def test_large_batches_are_chunked_and_equal(table: DHTable) -> None:
+    from dhkin.dh import FK_CHUNK
+
+    q = np.random.default_rng(21).uniform(table.lower, table.upper, size=(FK_CHUNK + 7, 6))
+    T = table.fk(q)
+    assert T.shape == (FK_CHUNK + 7, 4, 4)
+    for i in (0, FK_CHUNK - 1, FK_CHUNK, FK_CHUNK + 6):
+        assert_pose_close(T[i], elementary_product(table, q[i]))
+
+
 def test_table_from_arrays_and_offsets() -> None:
     t = table_from_arrays(
         "demo",

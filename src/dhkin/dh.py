@@ -36,6 +36,7 @@ __all__ = ["CONVENTIONS", "Convention", "DHJoint", "DHTable", "link_transform", 
 
 Convention = Literal["standard", "modified"]
 CONVENTIONS: tuple[str, ...] = ("standard", "modified")
+FK_CHUNK = 1 << 16  # joint vectors per block of the batched product (bounds its memory)
 
 # Unit name -> (numerator, denominator) of the factor to SI: value_SI = value * num / den.
 # Dividing last keeps decimal millimetres exact in metres (560 mm -> 0.56, not 0.5600000000000001).
@@ -184,6 +185,11 @@ class DHTable:
         Returns:
             ``(4, 4)`` or ``(N, 4, 4)`` homogeneous transforms, lengths in [m].
         """
+        q = joint_vector(q, self.n)
+        if q.ndim == 2 and len(q) > FK_CHUNK:  # bound the (N, n, 4, 4) intermediate
+            return np.concatenate(
+                [self.fk(q[i : i + FK_CHUNK]) for i in range(0, len(q), FK_CHUNK)]
+            )
         links = self.link_transforms(q)
         result = links[..., 0, :, :]
         for i in range(1, self.n):
