@@ -161,6 +161,12 @@ def _closest_points(
     return p1 + s * u1, p2 + t * u2
 
 
+def _meeting_point(u: FloatArray, p: FloatArray) -> FloatArray:
+    """Where the J4 and J5 axes meet (the wrist centre of a spherical wrist) [m]."""
+    c1, c2 = _closest_points(p[3], u[3], p[4], u[4])
+    return 0.5 * (c1 + c2)
+
+
 class Robot:
     """A serial robot: a Pinocchio model plus the data dhkin adds to it.
 
@@ -218,6 +224,7 @@ class Robot:
         self.configurations: dict[str, FloatArray] = configs
         self._structure: ArmStructure | None = None
         self._ik: AnalyticIK | None = None
+        self._visual: Any = None
 
     # ------------------------------------------------------------------ names and checks
     @property
@@ -363,8 +370,7 @@ class Robot:
         if s is None or not s.spherical_wrist:
             raise InvalidInputError("robot", self.name, "a 6R arm with a spherical wrist")
         u, p = _axes_world(self.model, self.data, q)
-        c1, c2 = _closest_points(p[3], u[3], p[4], u[4])
-        return 0.5 * (c1 + c2)
+        return _meeting_point(u, p)
 
     def singularities(
         self, q: Any, tol: float = 1e-3, frame: str | None = None
@@ -388,7 +394,7 @@ class Robot:
         measures: dict[str, float] = {}
         if s is not None and s.spherical_wrist and s.parallel_23:
             u, p = _axes_world(self.model, self.data, q)
-            wc = self.wrist_center(q)
+            wc = _meeting_point(u, p)
             measures["wrist"] = float(np.linalg.norm(np.cross(u[3], u[5])))
             n_arm = np.cross(u[1], p[2] - p[1])  # normal of the plane of the J2 and J3 axes
             n_arm /= np.linalg.norm(n_arm)
@@ -482,7 +488,9 @@ class Robot:
 
     # ------------------------------------------------------------------ visuals
     def visual_model(self) -> Any:
-        """Pinocchio's visual ``GeometryModel`` of the robot (built on first use)."""
-        if self._visual_loader is None:
-            raise InvalidInputError("robot", self.name, "a robot loaded with visual geometry")
-        return self._visual_loader()
+        """Pinocchio's visual ``GeometryModel`` of the robot (built on first use, then kept)."""
+        if self._visual is None:
+            if self._visual_loader is None:
+                raise InvalidInputError("robot", self.name, "a robot loaded with visual geometry")
+            self._visual = self._visual_loader()
+        return self._visual

@@ -223,28 +223,27 @@ class AnalyticIK:
         seed = joint_vector(q_seed, 6, "q_seed", batch=False)
         return float(seed[0]), float(seed[3])
 
-    def _raise_bad_pose(self, T: Any, status: int, argument: str = "T") -> None:
+    def _raise_bad_pose(self, T: Any, argument: str = "T") -> None:
         check_transform(T, argument, batch=np.ndim(T) == 3)  # raises with the full message
         raise InvalidInputError(argument, T, "a finite homogeneous transform")  # pragma: no cover
 
     # ------------------------------------------------------------------ solving
+    def _solve(self, T: Any, q_seed: Any) -> tuple[int, FloatArray, Any]:
+        """The kernel's ``(n_branches, rows, info)`` for one pose, or the error for a bad one."""
+        seed1, seed4 = self._seeds(q_seed)
+        status, n_branches, rows, info = K.solve_all(self._pose(T), self.params, seed1, seed4)
+        if status != K.OK:
+            self._raise_bad_pose(T)
+        return int(n_branches), rows, info
+
     def solutions(self, T: Any, q_seed: Any = None) -> IKSolutions:
         """Every in-limit joint vector reaching ``T`` [m] (see :class:`IKSolutions`)."""
-        pose = self._pose(T)
-        seed1, seed4 = self._seeds(q_seed)
-        status, n_branches, rows, info = K.solve_all(pose, self.params, seed1, seed4)
-        if status != K.OK:
-            self._raise_bad_pose(T, status)
-        return IKSolutions(rows, info[:, 0].copy(), info[:, 1].astype(np.uint8), int(n_branches))
+        n_branches, rows, info = self._solve(T, q_seed)
+        return IKSolutions(rows, info[:, 0].copy(), info[:, 1].astype(np.uint8), n_branches)
 
     def all(self, T: Any, q_seed: Any = None) -> FloatArray:
         """``(k, 6)`` joint vectors [rad]: :meth:`solutions` without the labels."""
-        pose = self._pose(T)
-        seed1, seed4 = (0.0, 0.0) if q_seed is None else self._seeds(q_seed)
-        status, _, rows, _ = K.solve_all(pose, self.params, seed1, seed4)
-        if status != K.OK:
-            self._raise_bad_pose(T, status)
-        return rows
+        return self._solve(T, q_seed)[1]
 
     def nearest(self, T: Any, q_near: Any, weights: Any = None) -> FloatArray:
         """The in-limit solution nearest to ``q_near`` [rad] in the weighted joint distance
@@ -294,5 +293,5 @@ class AnalyticIK:
         status = np.empty(n, dtype=np.int64)
         K.solve_batch(T, self.params, seed1, seed4, Q, valid, flags, in_limits, status)
         if np.any(status != K.OK):
-            self._raise_bad_pose(T, int(status[status != K.OK][0]))
+            self._raise_bad_pose(T)
         return IKBatch(Q, valid, in_limits, flags)
