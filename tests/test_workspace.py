@@ -40,6 +40,25 @@ def test_modified_convention_positions() -> None:
     out = np.empty((100, 3))
     W._positions(table.alpha, table.a, table.d, table.theta_offset, False, Q, out)
     np.testing.assert_allclose(out, robot.fk(Q)[:, :3, 3], atol=1e-12)
+    _assert_on_j2_axis(robot, Q)
+
+
+def _assert_on_j2_axis(robot: dhkin.Robot, Q: np.ndarray) -> None:
+    """The shoulder points of the statistics lie on the J2 axis, as Pinocchio places it."""
+    import pinocchio as pin
+
+    points = W._shoulder_points(robot.dh, Q[:, 0])
+    data = robot.model.createData()
+    for q, c in zip(Q, points):
+        pin.forwardKinematics(robot.model, data, q)
+        M = data.oMi[2]  # the J2 joint: rotates about its local z
+        axis, origin = M.rotation[:, 2], M.translation
+        off = (c - origin) - ((c - origin) @ axis) * axis
+        assert np.linalg.norm(off) < 1e-12
+
+
+def test_shoulder_points_standard(m710: dhkin.Robot) -> None:
+    _assert_on_j2_axis(m710, random_q(m710, 50, seed=6))
 
 
 def test_seeded_and_chunk_independent(m710: dhkin.Robot) -> None:
@@ -86,6 +105,8 @@ def test_unsupported_and_bad_input(ur5: dhkin.Robot, m710: dhkin.Robot) -> None:
         W.sample(m710, 0)
     with pytest.raises(dhkin.InvalidInputError, match="voxel: got -1"):
         W.reachability_map(m710, voxel=-1)
+    with pytest.raises(dhkin.InvalidInputError, match="n_orientations: got 0"):
+        W.reachability_map(m710, n_orientations=0)
 
 
 @pytest.fixture(scope="module")

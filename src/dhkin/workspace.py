@@ -24,7 +24,7 @@ import numpy as np
 from numba import njit
 
 from dhkin._validate import FloatArray, positive_scalar
-from dhkin.dh import DHTable
+from dhkin.dh import DHTable, link_transform
 from dhkin.errors import InvalidInputError, UnsupportedRobotError
 from dhkin.robot import Robot
 
@@ -83,13 +83,25 @@ def _chunk_q(table: DHTable, seed_seq: np.random.SeedSequence, size: int) -> Flo
     return rng.uniform(table.lower, table.upper, size=(size, table.n))
 
 
-def _sample_chunk(table: DHTable, seed_seq: np.random.SeedSequence, size: int) -> FloatArray:
-    """One chunk of flange positions (runs locally or on a dask worker)."""
-    Q = _chunk_q(table, seed_seq, size)
-    out = np.empty((size, 3))
+def _chunk_positions(table: DHTable, seq: np.random.SeedSequence, size: int
+                     ) -> tuple[FloatArray, FloatArray]:  # fmt: skip
+    """Joint vectors ``(size, n)`` of one chunk and their flange positions ``(size, 3)``."""
+    Q = _chunk_q(table, seq, size)
+    p = np.empty((size, 3))
     _positions(table.alpha, table.a, table.d, table.theta_offset,
-               table.convention == "standard", Q, out)  # fmt: skip
-    return out
+               table.convention == "standard", Q, p)  # fmt: skip
+    return Q, p
+
+
+def _sample_chunk(table: DHTable, seq: np.random.SeedSequence, size: int) -> FloatArray:
+    """One chunk of flange positions (runs locally or on a dask worker)."""
+    return _chunk_positions(table, seq, size)[1]
+
+
+def _count(n: Any) -> int:
+    if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 1:
+        raise InvalidInputError("n", n, "a whole number of samples ≥ 1")
+    return int(n)
 
 
 def _chunks(n: int, seed: int) -> list[tuple[int, int, np.random.SeedSequence]]:
@@ -144,11 +156,10 @@ def sample(robot: Robot, n: int, seed: int = 0, client: Any = None,
         client: a ``dask.distributed.Client`` to run the chunks on, or ``None``.
         progress: called as ``progress(done, total)`` after each chunk.
     """
-    if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 1:
-        raise InvalidInputError("n", n, "a whole number of samples ≥ 1")
+    n = _count(n)
     table = _table(robot)
-    out = np.empty((int(n), 3))
-    chunks = _chunks(int(n), seed)
+    out = np.empty((n, 3))
+    chunks = _chunks(n, seed)
     tasks = [(table, seq, size) for _, size, seq in chunks]
     for i, result in _run(tasks, _sample_chunk, client, progress):
         start = chunks[i][0]
@@ -165,7 +176,8 @@ class ReachStatistics:
         max_reach: largest ``|p|`` from the base origin [m].
         z_min, z_max: flange height range [m].
         radius_min, radius_max: smallest and largest horizontal distance from the J1 axis [m].
-        shoulder_sphere: largest distance of the flange from the J2 axis's shoulder point [m].
+        shoulder_sphere: largest distance of the flange from the J2 axis's shoulder point [m]
+            (for standard D-H the origin of frame 1, ``Rz(q1)·(a1, 0, d1)``).
     """
 
     n: int
@@ -191,18 +203,19 @@ class ReachStatistics:
         return "\n".join(f"{k:40s} {v}" for k, v in rows)
 
 
+def _shoulder_points(table: DHTable, q1: FloatArray) -> FloatArray:
+    """A point [m] on the J2 axis for each J1 angle ``q1`` (k,): where the table's first row (and,
+    for modified D-H, the twist and length of the second) leave the J2 joint frame."""
+    j = table.joints
+    T = link_transform(j[0].alpha, j[0].a, j[0].d, q1 + j[0].theta_offset, table.convention)
+    if table.convention == "modified":
+        T = T @ link_transform(j[1].alpha, j[1].a, 0.0, 0.0, "modified")
+    return T[:, :3, 3]
+
+
 def _stats_chunk(table: DHTable, seq: np.random.SeedSequence, size: int) -> FloatArray:
-    Q = _chunk_q(table, seq, size)
-    p = np.empty((size, 3))
-    _positions(table.alpha, table.a, table.d, table.theta_offset,
-               table.convention == "standard", Q, p)  # fmt: skip
-    # the J2 axis point of standard D-H: origin of frame 1 = Rz(q1)·(a1, 0, d1)
-    th1 = Q[:, 0] + table.theta_offset[0]
-    j = table.joints[0]
-    if table.convention == "standard":
-        c = np.column_stack([j.a * np.cos(th1), j.a * np.sin(th1), np.full(size, j.d)])
-    else:
-        c = np.zeros((size, 3))
+    Q, p = _chunk_positions(table, seq, size)
+    c = _shoulder_points(table, Q[:, 0])
     r = np.hypot(p[:, 0], p[:, 1])
     return np.array([
         np.linalg.norm(p, axis=1).max(), p[:, 2].min(), p[:, 2].max(), r.min(), r.max(),
@@ -212,12 +225,11 @@ def _stats_chunk(table: DHTable, seq: np.random.SeedSequence, size: int) -> Floa
 
 def reach_statistics(robot: Robot, n: int, seed: int = 0, client: Any = None) -> ReachStatistics:
     """:class:`ReachStatistics` of ``n`` samples (the same samples as :func:`sample`)."""
-    if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 1:
-        raise InvalidInputError("n", n, "a whole number of samples ≥ 1")
+    n = _count(n)
     table = _table(robot)
-    tasks = [(table, seq, size) for _, size, seq in _chunks(int(n), seed)]
+    tasks = [(table, seq, size) for _, size, seq in _chunks(n, seed)]
     parts = np.array([r for _, r in _run(tasks, _stats_chunk, client, None)])
-    return ReachStatistics(int(n), parts[:, 0].max(), parts[:, 1].min(), parts[:, 2].max(),
+    return ReachStatistics(n, parts[:, 0].max(), parts[:, 1].min(), parts[:, 2].max(),
                            parts[:, 3].min(), parts[:, 4].max(), parts[:, 5].max())  # fmt: skip
 
 
@@ -279,6 +291,9 @@ def reachability_map(robot: Robot, voxel: float = 0.2, n_orientations: int = 32,
                      ) -> ReachabilityMap:  # fmt: skip
     """The reachability map on a grid of ``voxel`` [m] over the reach sphere's bounding box."""
     voxel = positive_scalar(voxel, "voxel", "m")
+    if isinstance(n_orientations, bool) or not isinstance(n_orientations, (int, np.integer)) \
+            or n_orientations < 1:  # fmt: skip
+        raise InvalidInputError("n_orientations", n_orientations, "a whole number ≥ 1")
     table = _table(robot)
     robot.ik_solver  # noqa: B018 - raises UnsupportedRobotError early for robots outside the class
     j = table.joints  # a bound on the reach about the shoulder (the class of the closed form)
