@@ -168,9 +168,10 @@ def test_plan_writes_metrics_plots_and_csv(tmp_path: Path) -> None:
     assert "4 waypoints, durations 2, 2, 2 s; joint 2" in result.stdout
     assert "time_optimal_353" in result.stdout and "C1,C1" in result.stdout
     files = {p.name for p in (tmp_path / "out").iterdir()}
-    assert {"cubic.csv", "hybrid_353.json", "hybrid_353_joint2.png", "comparison_joint2.png",
-            "time_optimal_353_at_limits.csv"} <= files  # fmt: skip
-    png = (tmp_path / "out" / "comparison_joint2.png").read_bytes()
+    expected = {"cubic.csv", "hybrid_353.json", "hybrid_353_J2.png", "comparison_J2.png",
+                "time_optimal_353_at_limits.csv", "time_optimal_353_at_limits.json"}  # fmt: skip
+    assert expected <= files
+    png = (tmp_path / "out" / "comparison_J2.png").read_bytes()
     assert png[:8] == b"\x89PNG\r\n\x1a\n" and len(png) > 20_000
     header = (tmp_path / "out" / "cubic.csv").read_text().splitlines()[0]
     assert "J2 velocity [deg/s]" in header
@@ -188,6 +189,9 @@ def test_plan_from_a_file_and_bad_files(tmp_path: Path) -> None:
     assert result.returncode == 2 and "6 angles per row" in result.stderr
     result = run("plan", "--durations", "2", "0", "2", "--out", str(tmp_path / "o"))
     assert result.returncode == 2 and "durations: got" in result.stderr
+    result = run("plan", "--durations", "2", "2", "--out", str(tmp_path / "o"))
+    assert result.returncode == 2 and "expected 3 finite segment duration(s)" in result.stderr
+    assert "Traceback" not in result.stderr
 
 
 def test_demo_runs_the_whole_job(tmp_path: Path) -> None:
@@ -201,8 +205,8 @@ def test_demo_runs_the_whole_job(tmp_path: Path) -> None:
     assert "time_optimal_353 4.151 s" in text
     assert "[4/4] writing plots" in result.stderr and "done in" in result.stderr
     files = {p.name for p in out.iterdir()}
-    assert {"playback.html", "comparison_J2.png", "time_optimal_353.csv", "cubic.json",
-            "quintic_J2.png", "hybrid_353.csv"} <= files  # fmt: skip
+    assert {"playback.html", "comparison_J2.png", "time_optimal_353_at_limits.csv", "cubic.json",
+            "quintic_J2.png", "hybrid_353.csv", "comparison_at_limits_J2.png"} <= files  # fmt: skip
     html = (out / "playback.html").read_text()
     assert html.lstrip().startswith("<!DOCTYPE html>") and "MeshCat" in html
 

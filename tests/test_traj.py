@@ -27,6 +27,7 @@ from dhkin.traj import (
     time_optimal_353,
 )
 from dhkin.traj._kernel353 import shortest_total
+from dhkin.traj.compare import compare_methods
 from dhkin.traj.metrics import extremes, metrics
 from dhkin.traj.timing import min_duration_353
 
@@ -260,6 +261,7 @@ def test_robot_limits_are_marked_assumed(m710: dhkin.Robot) -> None:
         (lambda: time_optimal_353(TABLE5, VMAX[:5], AMAX), "vmax: got|acceleration: got"),
         (lambda: check(hybrid_353(TABLE5, 1), JointLimits.create([1.0, 1.0])), "limits for 6"),
         (lambda: hybrid_353(TABLE5, 1).to_csv("/nonexistent/x.csv"), "existing folder"),
+        (lambda: compare_methods(TABLE5, [1, 2], JointLimits.create(VMAX)), "3 finite segment"),
     ],
 )
 def test_bad_input(call, match: str) -> None:

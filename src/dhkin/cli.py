@@ -228,7 +228,7 @@ def _read_waypoints(spec: str) -> np.ndarray:
 
 def _cmd_plan(args: argparse.Namespace) -> int:
     from dhkin.paper import TABLE5_DURATIONS
-    from dhkin.plots import plot_comparison, plot_joint, save_png
+    from dhkin.plots import write_comparison
     from dhkin.registry import load
     from dhkin.traj.compare import compare_methods
     from dhkin.traj.metrics import comparison_table
@@ -237,29 +237,15 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     w = np.radians(_read_waypoints(args.waypoints))
     if w.shape[1] != robot.n:
         raise InvalidInputError("--waypoints", args.waypoints, f"{robot.n} angles per row")
-    n_seg = len(w) - 1
-    durations = TABLE5_DURATIONS[:1].repeat(n_seg) if args.durations is None else args.durations
-    methods = ("cubic", "quintic", "hybrid_353") if args.method == "all" else (args.method,)
-    result = compare_methods(w, np.broadcast_to(durations, (n_seg,)), robot.limits(), methods,
-                             robot.joint_names)  # fmt: skip
     joint = args.joint - 1
     if not 0 <= joint < robot.n:
         raise InvalidInputError("--joint", args.joint, f"a joint number 1…{robot.n}")
+    durations = TABLE5_DURATIONS[0] if args.durations is None else args.durations
+    methods = ("cubic", "quintic", "hybrid_353") if args.method == "all" else (args.method,)
+    result = compare_methods(w, durations, robot.limits(), methods, robot.joint_names)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    written = []
-    for name, traj in result.planned.items():
-        written.append(save_png(plot_joint(traj, joint, limits=robot.limits()),
-                                out / f"{name}_joint{joint + 1}.png"))  # fmt: skip
-        written.append(traj.to_csv(out / f"{name}.csv", rate=args.rate, unit="deg"))
-        written.append(traj.to_json(out / f"{name}.json"))
-    for name, traj in result.scaled.items():
-        written.append(traj.to_csv(out / f"{name}_at_limits.csv", rate=args.rate, unit="deg"))
-    written.append(save_png(plot_comparison(list(result.planned.values()), joint),
-                            out / f"comparison_joint{joint + 1}.png"))  # fmt: skip
-    written.append(save_png(plot_comparison(list(result.scaled.values()), joint,
-                                            title="time-scaled to the limits"),
-                            out / f"comparison_at_limits_joint{joint + 1}.png"))  # fmt: skip
+    written = write_comparison(result, out, joint, rate=args.rate)
     dur = ", ".join(f"{d:g}" for d in result.durations)
     print(f"{len(w)} waypoints, durations {dur} s; joint {joint + 1} (peaks in deg, continuity at "
           "each via: C1 = acceleration jumps, C2 = acceleration continuous)")  # fmt: skip

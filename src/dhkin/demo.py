@@ -52,7 +52,7 @@ def _pose_error(robot: Any, q: np.ndarray, T: np.ndarray) -> tuple[float, float]
 def run_demo(out: str | Path = "dhkin-demo", live: bool = False, hold: float = 0.0,
              stream: TextIO | None = None) -> dict[str, Any]:  # fmt: skip
     """Run the demo, write its files to ``out`` and print a summary; returns the key figures."""
-    from dhkin.plots import plot_comparison, plot_joint, save_png
+    from dhkin.plots import write_comparison
     from dhkin.traj.compare import compare_methods
     from dhkin.traj.metrics import comparison_table
     from dhkin.viewer import Viewer, export_html
@@ -93,20 +93,8 @@ def run_demo(out: str | Path = "dhkin-demo", live: bool = False, hold: float = 0
 
     # 4. files
     def write() -> list[Path]:
-        files = []
-        for name, traj in result.planned.items():
-            files.append(save_png(plot_joint(traj, 1, limits=limits), out / f"{name}_J2.png"))
-            files.append(traj.to_csv(out / f"{name}.csv", rate=100.0, unit="deg"))
-            files.append(traj.to_json(out / f"{name}.json"))
-        best = result.scaled["time_optimal_353"]
-        files.append(best.to_csv(out / "time_optimal_353.csv", rate=100.0, unit="deg"))
-        files.append(best.to_json(out / "time_optimal_353.json"))
-        files.append(save_png(plot_comparison(list(result.planned.values()), 1),
-                              out / "comparison_J2.png"))  # fmt: skip
-        files.append(save_png(plot_comparison(list(result.scaled.values()), 1,
-                                              title="J2, time-scaled onto the limits"),
-                              out / "comparison_at_limits_J2.png"))  # fmt: skip
-        files.append(export_html(robot, best, out / "playback.html"))
+        files = write_comparison(result, out, joint=1)
+        files.append(export_html(robot, result.scaled["time_optimal_353"], out / "playback.html"))
         return files
 
     files = progress("writing plots, CSV, JSON and the offline HTML playback", write)

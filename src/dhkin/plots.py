@@ -17,10 +17,18 @@ from matplotlib.figure import Figure
 
 from dhkin._atomic import atomic_write_bytes
 from dhkin.errors import InvalidInputError
+from dhkin.traj.compare import Comparison
 from dhkin.traj.limits import JointLimits
 from dhkin.traj.trajectory import Trajectory
 
-__all__ = ["plot_comparison", "plot_joint", "plot_reachability", "plot_workspace", "save_png"]
+__all__ = [
+    "plot_comparison",
+    "plot_joint",
+    "plot_reachability",
+    "plot_workspace",
+    "save_png",
+    "write_comparison",
+]
 
 _LABELS = (
     "position [deg]",
@@ -144,3 +152,33 @@ def plot_reachability(centers: Any, fraction: Any, voxel: float, title: str = ""
     ax.set_title(title or f"reachability map, slice y = 0 (voxel {voxel * 1000:.0f} mm)")
     ax.grid(alpha=0.3)
     return fig
+
+
+def write_comparison(result: Comparison, out: str | Path, joint: int, rate: float = 100.0
+                     ) -> list[Path]:  # fmt: skip
+    """The files of a :func:`~dhkin.traj.compare.compare_methods` result, written to ``out``.
+
+    For each planned method ``<name>.csv`` (samples at ``rate`` [Hz], degrees, units in the
+    header), ``<name>.json`` (the exact trajectory) and ``<name>_J<k>.png``; for each
+    time-scaled one (the time-optimal 3-5-3 included) ``<name>_at_limits.csv`` and ``.json``; and
+    ``comparison_J<k>.png``, ``comparison_at_limits_J<k>.png``, for joint index ``joint``
+    (0-based; ``k = joint + 1``). Every file is written atomically.
+    """
+    out = Path(out)
+    k = joint + 1
+    files = []
+    for name, traj in result.planned.items():
+        files.append(traj.to_csv(out / f"{name}.csv", rate=rate, unit="deg"))
+        files.append(traj.to_json(out / f"{name}.json"))
+        files.append(
+            save_png(plot_joint(traj, joint, limits=result.limits), out / f"{name}_J{k}.png")
+        )
+    for name, traj in result.scaled.items():
+        files.append(traj.to_csv(out / f"{name}_at_limits.csv", rate=rate, unit="deg"))
+        files.append(traj.to_json(out / f"{name}_at_limits.json"))
+    files.append(save_png(plot_comparison(list(result.planned.values()), joint),
+                          out / f"comparison_J{k}.png"))  # fmt: skip
+    files.append(save_png(plot_comparison(list(result.scaled.values()), joint,
+                                          title=f"J{k}, time-scaled onto the limits"),
+                          out / f"comparison_at_limits_J{k}.png"))  # fmt: skip
+    return files

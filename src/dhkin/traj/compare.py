@@ -8,14 +8,18 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
-import numpy as np
-
 from dhkin._validate import FloatArray
 from dhkin.errors import InvalidInputError
 from dhkin.paper import TABLE5_DEG, TABLE5_DURATIONS
 from dhkin.traj.limits import JointLimits, LimitCheck, check
 from dhkin.traj.metrics import Metrics, metrics
-from dhkin.traj.polynomial import cubic_through, hybrid_353, quintic_through, waypoints_array
+from dhkin.traj.polynomial import (
+    cubic_through,
+    durations_array,
+    hybrid_353,
+    quintic_through,
+    waypoints_array,
+)
 from dhkin.traj.timing import scale_to_limits, time_optimal_353
 from dhkin.traj.trajectory import Trajectory
 
@@ -65,7 +69,7 @@ def compare_methods(
     unknown = [m for m in methods if m not in _PLANNERS]
     if unknown:
         raise InvalidInputError("methods", unknown, f"names among {', '.join(_PLANNERS)}")
-    d = np.broadcast_to(np.asarray(durations, dtype=float), (len(w) - 1,)).copy()
+    d = durations_array(durations, len(w) - 1)
     planned, checks, scaled, table = {}, {}, {}, {}
     for name in methods:
         if name == "hybrid_353" and len(w) != 4:
