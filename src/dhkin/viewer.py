@@ -141,10 +141,13 @@ class Viewer:
         return f"Viewer({self.robot.name!r}, url={self.url!r})"
 
     # ------------------------------------------------------------------ scene
-    def _placements(self, q: FloatArray) -> list[FloatArray]:
-        pin.forwardKinematics(self.robot.model, self._data, q)
-        pin.updateGeometryPlacements(self.robot.model, self._data, self._visual, self._vdata)
-        return [M.homogeneous for M in self._vdata.oMg]
+    def _placements(self, q: FloatArray) -> tuple[list[FloatArray], FloatArray]:
+        """Poses of every visual geometry and of the tip frame, from one FK pass."""
+        model = self.robot.model
+        pin.forwardKinematics(model, self._data, q)
+        pin.updateGeometryPlacements(model, self._data, self._visual, self._vdata)
+        tip = pin.updateFramePlacement(model, self._data, model.getFrameId(self.robot.tip_frame))
+        return [M.homogeneous for M in self._vdata.oMg], tip.homogeneous
 
     def _node(self, i: int) -> str:
         return self._viz.getViewerNodeName(self._visual.geometryObjects[i], pin.GeometryType.VISUAL)
@@ -249,10 +252,11 @@ class Viewer:
         flange = f"{ROOT}/frames/flange"
         for frame_index, qi in enumerate(traj.evaluate(times)):
             frame_no = round(times[frame_index] * fps)
+            geometries, T_base_flange = self._placements(qi)
             with anim.at_frame(self.meshcat, frame_no) as frame:
-                for i, T in enumerate(self._placements(qi)):
+                for i, T in enumerate(geometries):
                     frame[self._node(i)].set_transform(T)
-                frame[flange].set_transform(self.robot.fk(qi))
+                frame[flange].set_transform(T_base_flange)
         return anim
 
     def animate(self, traj: Trajectory, fps: float = 30.0, repetitions: int = 1,

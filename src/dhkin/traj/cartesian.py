@@ -138,11 +138,11 @@ def cartesian_line(
         qi = batch.q[i, branch]
         qi = qi + 2 * np.pi * np.round((q[i - 1] - qi) / (2 * np.pi))  # nearest 2π variant
         q[i] = qi
-        if not robot.check_limits(qi, tol=1e-9).ok:
+        inside = robot.check_limits(qi, tol=1e-9)
+        if not inside.ok:
             raise UnreachableError(
-                "outside_limits", f"the line leaves the joint limits {where}: "
-                f"{robot.check_limits(qi)}"
-            )  # fmt: skip
+                "outside_limits", f"the line leaves the joint limits {where}: {inside}"
+            )
         report = robot.singularities(qi, tol=singular_tol)
         if report.kinds:
             kind = report.kinds[0]

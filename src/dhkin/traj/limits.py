@@ -103,19 +103,22 @@ class Peak:
         )
 
 
-def _segment_peak(coeffs: FloatArray, h: float) -> tuple[float, float]:
-    """Max of |p| on [0, h] and where, for ascending coefficients ``coeffs`` of p."""
+def critical_times(coeffs: FloatArray, h: float) -> FloatArray:
+    """The segment's ends and the real roots in (0, h) of the derivative of the polynomial with
+    ascending ``coeffs``: where its extremes on [0, h] can be."""
     c = np.trim_zeros(coeffs, "b")
-    if len(c) == 0:
-        return 0.0, 0.0
     candidates = [0.0, h]
     if len(c) > 2:
-        deriv = np.polynomial.polynomial.polyder(c)
-        roots = np.polynomial.polynomial.polyroots(deriv)
+        roots = np.polynomial.polynomial.polyroots(np.polynomial.polynomial.polyder(c))
         real = roots.real[np.abs(roots.imag) <= 1e-9 * max(1.0, h)]
         candidates += [r for r in real if 0.0 < r < h]
-    tau = np.array(candidates)
-    values = np.abs(np.polynomial.polynomial.polyval(tau, c))
+    return np.array(candidates)
+
+
+def _segment_peak(coeffs: FloatArray, h: float) -> tuple[float, float]:
+    """Max of |p| on [0, h] and where, for ascending coefficients ``coeffs`` of p."""
+    tau = critical_times(coeffs, h)
+    values = np.abs(np.polynomial.polynomial.polyval(tau, coeffs))
     i = int(np.argmax(values))
     return float(values[i]), float(tau[i])
 

@@ -8,7 +8,7 @@ from typing import Any
 import numpy as np
 
 from dhkin._validate import FloatArray
-from dhkin.traj.limits import peaks
+from dhkin.traj.limits import critical_times, peaks
 from dhkin.traj.polynomial import waypoints_array
 from dhkin.traj.trajectory import Trajectory
 
@@ -20,15 +20,10 @@ def extremes(traj: Trajectory) -> tuple[FloatArray, FloatArray]:
     c = traj.derivative_coefficients(0)
     lo = np.full(traj.n_joints, np.inf)
     hi = np.full(traj.n_joints, -np.inf)
-    P = np.polynomial.polynomial
     for k, h in enumerate(traj.durations):
         for j in range(traj.n_joints):
-            poly = np.trim_zeros(c[k, :, j], "b")
-            tau = [0.0, float(h)]
-            if len(poly) > 2:
-                r = P.polyroots(P.polyder(poly))
-                tau += [x.real for x in r if abs(x.imag) < 1e-9 and 0 < x.real < h]
-            values = P.polyval(np.array(tau), poly) if len(poly) else np.zeros(len(tau))
+            tau = critical_times(c[k, :, j], float(h))
+            values = np.polynomial.polynomial.polyval(tau, c[k, :, j])
             lo[j], hi[j] = min(lo[j], values.min()), max(hi[j], values.max())
     return lo, hi
 
