@@ -1,20 +1,46 @@
-"""A meshcat server that listens on 127.0.0.1 only.
+"""A meshcat server that listens on 127.0.0.1 only and ends when its parent does.
 
 meshcat 0.3.2's server binds its ZeroMQ socket to 127.0.0.1 but its web server to every
 interface. Run as ``python -m dhkin._meshcat_server``, this starts the same server with the web
 server bound to the loopback address; it prints ``zmq_url=…`` and ``web_url=…`` like the
 original, trying the next port when one is in use.
+
+The parent keeps the write end of this process's stdin open. When it goes away, however it ends
+(``close()``, exit, SIGTERM, SIGKILL, a crash), the pipe reaches end-of-file and the server exits
+within a second; a change of parent process id (re-parenting to init) ends it too.
 """
 
 from __future__ import annotations
 
 import contextlib
+import os
+import select
+import sys
+import threading
 
 LOOPBACK = "127.0.0.1"
+POLL_S = 0.5  # how often the parent watch checks the parent's pid [s]
+
+
+def _watch_parent(parent_pid: int) -> None:
+    """Exit the process once stdin reaches EOF or the parent process id changes."""
+    fd = sys.stdin.fileno()
+    while True:
+        if os.getppid() != parent_pid:
+            os._exit(0)
+        ready, _, _ = select.select([fd], [], [], POLL_S)
+        if ready:
+            try:
+                chunk = os.read(fd, 4096)
+            except OSError:
+                chunk = b""
+            if not chunk:
+                os._exit(0)
 
 
 def main() -> None:
-    """Start the bridge and serve until killed."""
+    """Start the bridge and serve until the parent is gone or the process is killed."""
+    threading.Thread(target=_watch_parent, args=(os.getppid(),), daemon=True).start()
     import tornado.web
 
     original = tornado.web.Application.listen
@@ -28,6 +54,10 @@ def main() -> None:
     bridge = ZMQWebSocketBridge(host=LOOPBACK)
     print(f"zmq_url={bridge.zmq_url}", flush=True)
     print(f"web_url={bridge.web_url}", flush=True)
+    # nobody reads stdout after the URLs: send anything printed later nowhere
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    os.dup2(devnull, sys.stdout.fileno())
+    os.close(devnull)
     with contextlib.suppress(KeyboardInterrupt):
         bridge.run()
 

@@ -18,6 +18,7 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
+from dhkin._meshes import UrdfVisuals
 from dhkin.dh import DHTable, load_table
 from dhkin.errors import DHTableError, InvalidInputError, UnknownRobotError
 from dhkin.robot import Robot
@@ -34,11 +35,9 @@ def embedded_file(name: str, filename: str) -> Path:
     return path
 
 
-def _geometry_loader(model: pin.Model, urdf: str) -> Callable[[], Any]:
-    def build() -> Any:
-        return pin.buildGeomFromUrdfString(model, urdf, pin.GeometryType.VISUAL)
-
-    return build
+def _geometry_loader(model: pin.Model, urdf: str, path: Path | None = None) -> Callable[[], Any]:
+    # mesh filenames resolve against the URDF file and are checked (dhkin._meshes)
+    return UrdfVisuals(model, urdf, path)
 
 
 def from_table(table: DHTable, urdf: str | None = None) -> Robot:
@@ -74,7 +73,8 @@ def from_urdf(path: str | Path, tip_frame: str | None = None) -> Robot:
             "path", str(path), "a URDF that Pinocchio can parse", str(exc)
         ) from exc
     tip = tip_frame or (FLANGE_FRAME if model.existFrame(FLANGE_FRAME) else model.frames[-1].name)
-    return Robot(path.stem, model, tip, urdf=text, visual_loader=_geometry_loader(model, text))
+    loader = _geometry_loader(model, text, path)
+    return Robot(path.stem, model, tip, urdf=text, visual_loader=loader)
 
 
 def _load_m710ic50() -> Robot:

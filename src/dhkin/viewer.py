@@ -1,9 +1,16 @@
 """Meshcat viewer: show configurations, stream trajectories live, send animations, export HTML.
 
-``Viewer(robot)`` starts its own meshcat server (on 127.0.0.1 only; the next free port when one
-is taken) or connects to one given by ``zmq_url``, and loads the robot's URDF visuals through
-Pinocchio's ``MeshcatVisualizer``. The servers it starts are stopped by :meth:`Viewer.close` and
-at interpreter exit (meshcat's own ``close`` leaves them running).
+``Viewer(robot)`` starts its own meshcat server (on 127.0.0.1 only, web and ZeroMQ ports; the
+next free port when one is taken) or connects to one given by ``zmq_url``, and loads the robot's
+URDF visuals through Pinocchio's ``MeshcatVisualizer``. The servers it starts are stopped by
+:meth:`Viewer.close`, when the viewer is garbage-collected and at interpreter exit (meshcat's own
+``close`` leaves them running); a server whose Python process dies without stopping it (SIGKILL,
+a crash) ends by itself within a second, when the pipe from that process closes.
+
+Only the robot's own mesh files reach the scene (and so a page made from it): each mesh, and each
+texture or material file it names, must lie inside the robot's asset folders (the URDF's package
+or directory, the ``DHKIN_PACKAGE_PATH`` folders, example-robot-data's models; see
+:mod:`dhkin._meshes`), else :class:`MeshError` names the file and why, before anything is sent.
 
 Scene paths: the robot under ``/dhkin/robot``, frame triads under ``/dhkin/frames/<name>`` (the
 ``flange`` triad follows the flange in :meth:`Viewer.show`, :meth:`Viewer.stream` and
@@ -13,76 +20,217 @@ Scene paths: the robot under ``/dhkin/robot``, frame triads under ``/dhkin/frame
 
 from __future__ import annotations
 
-import atexit
+import base64
 import contextlib
 import io
+import mimetypes
 import os
 import re
+import select
 import signal
 import subprocess
 import sys
+import tempfile
 import time
+import weakref
 from pathlib import Path
-from typing import Any
+from typing import IO, Any
 
+import coal
 import meshcat
 import meshcat.animation
 import meshcat.geometry as g
 import numpy as np
 import pinocchio as pin
+import zmq
+from meshcat.visualizer import ViewerWindow
 from pinocchio.visualize import MeshcatVisualizer
+from pinocchio.visualize.meshcat_visualizer import DaeMeshGeometry
 
 from dhkin._atomic import atomic_write_text
+from dhkin._meshes import PACKAGE_PATH_ENV, Mesh, MeshError, asset_roots, read_mesh
 from dhkin._validate import FloatArray, as_float_array, joint_vector, positive_scalar, transform
 from dhkin.errors import DhkinError, InvalidInputError
 from dhkin.robot import Robot
 from dhkin.traj.trajectory import Trajectory
 
-__all__ = ["Viewer", "ViewerError", "export_html", "start_server"]
+__all__ = ["PACKAGE_PATH_ENV", "MeshError", "Viewer", "ViewerError", "export_html", "start_server"]
 
 ROOT = "dhkin"
+STDERR_TAIL = 2000  # characters of the server's stderr quoted in a start-up error
+_SERVER_COMMAND = [sys.executable, "-u", "-m", "dhkin._meshcat_server"]
 
 
 class ViewerError(DhkinError):
     """The meshcat server could not be started or reached."""
 
 
+def _stderr_tail(errors: IO[bytes]) -> str:
+    errors.seek(0)
+    text = errors.read().decode("utf-8", "replace").strip()
+    if not text:
+        return " (nothing on its stderr)"
+    return "; its stderr ends:\n" + text[-STDERR_TAIL:]
+
+
 def start_server(timeout: float = 30.0) -> tuple[subprocess.Popen[bytes], str, str]:
-    """Start a loopback-only meshcat server; returns ``(process, zmq_url, web_url)``."""
-    proc = subprocess.Popen(
-        [sys.executable, "-u", "-m", "dhkin._meshcat_server"],
-        stdout=subprocess.PIPE,
-        stderr=subprocess.DEVNULL,
-        start_new_session=True,
-    )
-    urls: dict[str, str] = {}
-    deadline = time.monotonic() + timeout
-    stdout = proc.stdout
-    if stdout is None:  # pragma: no cover - Popen(stdout=PIPE) always has one
-        raise ViewerError("the meshcat server has no output to read its URLs from")
-    while len(urls) < 2:
-        if time.monotonic() > deadline or proc.poll() is not None:
-            _stop(proc)
-            raise ViewerError(f"the meshcat server did not start (exit code {proc.poll()})")
-        line = stdout.readline().decode("utf-8", "replace").strip()
-        match = re.match(r"(zmq_url|web_url)=(\S+)", line)
-        if match:
-            urls[match.group(1)] = match.group(2)
-    atexit.register(_stop, proc)
+    """Start a loopback-only meshcat server; returns ``(process, zmq_url, web_url)``.
+
+    The server ends by itself when ``process.stdin`` closes: when the returned ``Popen`` is
+    garbage-collected, when this Python process exits or dies, or on :func:`stop_server`.
+
+    Raises:
+        ViewerError: the server did not print its URLs within ``timeout`` [s] or exited; the
+            message quotes the end of its stderr.
+    """
+    timeout = positive_scalar(timeout, "timeout", "s")
+    command = list(_SERVER_COMMAND)
+    errors = tempfile.TemporaryFile()  # noqa: SIM115 - closed below on every path
+    try:
+        proc = subprocess.Popen(
+            command,
+            stdin=subprocess.PIPE,
+            stdout=subprocess.PIPE,
+            stderr=errors,
+            start_new_session=True,
+        )
+    except OSError as exc:
+        errors.close()
+        raise ViewerError(f"the meshcat server {command} cannot run: {exc}") from exc
+    try:
+        urls = _read_urls(proc, timeout, errors)
+    finally:
+        errors.close()
+        if proc.stdout is not None:
+            proc.stdout.close()
     return proc, urls["zmq_url"], urls["web_url"]
 
 
-def _stop(proc: subprocess.Popen[bytes]) -> None:
+def _read_urls(proc: subprocess.Popen[bytes], timeout: float, errors: IO[bytes]
+               ) -> dict[str, str]:  # fmt: skip
+    """The URLs the server prints, read without blocking past ``timeout`` [s]."""
+    assert proc.stdout is not None  # Popen(stdout=PIPE) always has one
+    fd = proc.stdout.fileno()
+    urls: dict[str, str] = {}
+    buffer = b""
+    deadline = time.monotonic() + timeout
+    while len(urls) < 2:
+        left = deadline - time.monotonic()
+        ready = select.select([fd], [], [], max(left, 0.0))[0] if left > 0 else []
+        chunk = os.read(fd, 65536) if ready else b""
+        if not chunk:  # timed out or the server closed its stdout (it exited)
+            if ready:
+                with contextlib.suppress(subprocess.TimeoutExpired):
+                    proc.wait(timeout=min(5.0, max(left, 0.1)))
+            code = proc.poll()
+            stop_server(proc)
+            if code is None:
+                reason = f"printed no URLs within {timeout:g} s (it hung; stopped it)"
+            else:
+                reason = f"exited with code {code} before printing its URLs"
+            raise ViewerError(f"the meshcat server {reason}{_stderr_tail(errors)}")
+        buffer += chunk
+        *lines, buffer = buffer.split(b"\n")
+        for line in lines:
+            match = re.match(r"(zmq_url|web_url)=(\S+)", line.decode("utf-8", "replace").strip())
+            if match:
+                urls[match.group(1)] = match.group(2)
+    return urls
+
+
+def stop_server(proc: subprocess.Popen[bytes]) -> None:
+    """Stop a server from :func:`start_server` (SIGTERM, SIGKILL after 5 s) and close its pipe."""
     if proc.poll() is None:
-        try:
+        with contextlib.suppress(ProcessLookupError):  # already gone
             os.killpg(proc.pid, signal.SIGTERM)
-        except ProcessLookupError:  # pragma: no cover - already gone
-            return
         try:
             proc.wait(timeout=5)
         except subprocess.TimeoutExpired:  # pragma: no cover
-            os.killpg(proc.pid, signal.SIGKILL)
+            with contextlib.suppress(ProcessLookupError):
+                os.killpg(proc.pid, signal.SIGKILL)
             proc.wait()
+    for pipe in (proc.stdin, proc.stdout):
+        if pipe is not None:
+            with contextlib.suppress(OSError):
+                pipe.close()
+
+
+_stop = stop_server  # the name the tests and older code use
+
+
+def _release(proc: subprocess.Popen[bytes] | None, sockets: list[zmq.Socket[Any]]) -> None:
+    """Close a viewer's ZeroMQ socket and stop the server it started (holds no viewer)."""
+    for socket in sockets:
+        with contextlib.suppress(zmq.ZMQError):
+            socket.close(linger=0)
+    if proc is not None:
+        stop_server(proc)
+
+
+def _window(zmq_url: str, web_url: str | None) -> ViewerWindow:
+    """A meshcat window with one ZeroMQ socket (meshcat's own opens two and closes none)."""
+    window = ViewerWindow.__new__(ViewerWindow)
+    window.server_proc = None
+    window.zmq_url = zmq_url
+    if web_url is None:
+        probe = ViewerWindow.context.socket(zmq.REQ)
+        try:
+            probe.setsockopt(zmq.RCVTIMEO, 10_000)
+            probe.connect(zmq_url)
+            probe.send(b"url")
+            web_url = probe.recv().decode("utf-8")
+        except zmq.ZMQError as exc:
+            raise ViewerError(f"no meshcat server answers at {zmq_url} ({exc})") from exc
+        finally:
+            probe.close(linger=0)
+    window.web_url = web_url
+    window.connect_zmq()
+    return window
+
+
+def _data_uri(path: Path) -> str:
+    mime = mimetypes.guess_type(path.name)[0] or "application/octet-stream"
+    return f"data:{mime};base64,{base64.b64encode(path.read_bytes()).decode('ascii')}"
+
+
+class _CheckedDae(DaeMeshGeometry):
+    """A COLLADA mesh from checked bytes, with only its checked textures as resources."""
+
+    def __init__(self, mesh: Mesh) -> None:
+        g.ReferenceSceneElement.__init__(self)
+        self.path = None
+        self.material = None
+        self.intrinsic_transform = g.tf.identity_matrix()
+        self.dae_raw = mesh.data.decode("utf-8", "replace")
+        self.img_resources = {key: _data_uri(p) for key, p in mesh.resources.items()}
+
+
+class _CheckedVisualizer(MeshcatVisualizer):
+    """Pinocchio's meshcat visualizer, sending mesh files only from checked bytes."""
+
+    checked: dict[str, Mesh]
+
+    def loadMeshFromFile(self, geometry_object: Any) -> Any:
+        mesh = self.checked[geometry_object.meshPath]
+        suffix = mesh.path.suffix.lower()
+        if suffix == ".dae":
+            return _CheckedDae(mesh)
+        if suffix == ".obj":
+            return g.MeshGeometry(mesh.data.decode("utf-8"), "obj")
+        return g.StlMeshGeometry.from_stream(io.BytesIO(mesh.data))
+
+
+def _checked_meshes(robot: Robot, visual: Any) -> dict[str, Mesh]:
+    """Every mesh file of ``visual``, checked against the robot's asset folders."""
+    urdf_path = getattr(robot._visual_loader, "urdf_path", None)
+    roots = asset_roots(urdf_path)
+    checked: dict[str, Mesh] = {}
+    for obj in visual.geometryObjects:
+        if isinstance(obj.geometry, coal.ShapeBase) or not obj.meshPath:
+            continue
+        if obj.meshPath not in checked:
+            checked[obj.meshPath] = read_mesh(obj.meshPath, roots, f"the visual {obj.name!r}")
+    return checked
 
 
 def _rgba_hex(color: Any) -> int:
@@ -101,30 +249,42 @@ class Viewer:
 
     def __init__(self, robot: Robot, zmq_url: str | None = None, triads: bool = True) -> None:
         self.robot = robot
+        self._closed = True
+        try:
+            visual = robot.visual_model()
+        except DhkinError:
+            raise
+        except (RuntimeError, ValueError) as exc:
+            raise MeshError(robot.name, f"the visual geometry cannot be loaded ({exc})") from exc
+        checked = _checked_meshes(robot, visual)  # before any server starts or byte is sent
         self._server: subprocess.Popen[bytes] | None = None
+        web_url: str | None = None
         if zmq_url is None:
-            self._server, zmq_url, self.url = start_server()
-        else:
-            self.url = ""
-        self.zmq_url = zmq_url
-        with contextlib.redirect_stdout(io.StringIO()):  # meshcat prints its URL; we return it
-            self.meshcat = meshcat.Visualizer(zmq_url=zmq_url)
-        if not self.url:
-            self.url = self.meshcat.url()
-        visual = robot.visual_model()
-        self._viz = MeshcatVisualizer(robot.model, visual, visual)
-        self._viz.initViewer(viewer=self.meshcat, loadModel=False)
-        self._viz.loadViewerModel(rootNodeName=f"{ROOT}/robot")
-        self._visual = visual
-        self._vdata = visual.createData()
-        self._data = robot.model.createData()
+            self._server, zmq_url, web_url = start_server()
+        sockets: list[zmq.Socket[Any]] = []
+        self._finalizer = weakref.finalize(self, _release, self._server, sockets)
         self._closed = False
-        if triads:
-            self.triad("base", np.eye(4), scale=0.3)
-            self.triad("flange", robot.fk(self._start_q()), scale=0.15)
-        self.set_camera([2.9, -2.4, 2.0], [0.5, 0.0, 0.9])
-        self.show(self._start_q())
-        atexit.register(self.close)
+        try:
+            window = _window(zmq_url, web_url)
+            sockets.append(window.zmq_socket)
+            self.zmq_url = zmq_url
+            self.url = window.web_url
+            self.meshcat = meshcat.Visualizer(window=window)
+            self._viz = _CheckedVisualizer(robot.model, None, visual)
+            self._viz.checked = checked
+            self._viz.initViewer(viewer=self.meshcat, loadModel=False)
+            self._viz.loadViewerModel(rootNodeName=f"{ROOT}/robot")
+            self._visual = visual
+            self._vdata = visual.createData()
+            self._data = robot.model.createData()
+            if triads:
+                self.triad("base", np.eye(4), scale=0.3)
+                self.triad("flange", robot.fk(self._start_q()), scale=0.15)
+            self.set_camera([2.9, -2.4, 2.0], [0.5, 0.0, 0.9])
+            self.show(self._start_q())
+        except BaseException:
+            self.close()
+            raise
 
     def _start_q(self) -> FloatArray:
         if "home" in self.robot.configurations:
@@ -270,13 +430,13 @@ class Viewer:
         return self.meshcat.static_html()
 
     def close(self) -> None:
-        """Stop the server this viewer started (a connected-to server is left running)."""
-        if getattr(self, "_closed", True):
+        """Close the connection and stop the server this viewer started (one it connected to is
+        left running). Also done when the viewer is garbage-collected or Python exits."""
+        if self._closed:
             return
         self._closed = True
-        if self._server is not None:
-            _stop(self._server)
-            self._server = None
+        self._finalizer()
+        self._server = None
 
 
 def export_html(robot: Robot, trajectory: Trajectory | None, path: str | Path, fps: float = 30.0,

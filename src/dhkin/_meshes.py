@@ -1,0 +1,302 @@
+"""Where a robot's mesh files may come from, and the checks before any of their bytes are shown.
+
+Mesh filenames in a URDF resolve the way ROS tools resolve them:
+
+* a relative path (``meshes/link1.stl``, ``../meshes/link1.dae``): against the URDF's directory;
+* ``package://NAME/rest``: ``DIR/NAME/rest`` for the first directory ``DIR`` of the package search
+  path that has it (an entry named ``NAME`` is itself the package), else the URDF's own package
+  (the nearest folder at or above the URDF holding a ``package.xml``, when it is named ``NAME``);
+* ``file:///abs/path`` and absolute paths: as they are.
+
+The package search path is the environment variable ``DHKIN_PACKAGE_PATH``: directories
+separated by ``os.pathsep``, like ``ROS_PACKAGE_PATH``.
+
+A mesh file, and every file a mesh refers to (COLLADA ``<init_from>`` images, OBJ ``mtllib``
+material files and their ``map_*`` textures), must lie, symbolic links resolved, inside one of the
+robot's asset roots: its own tree (its package root, else the URDF's directory), a directory of
+the package search path, or example-robot-data's model directory. Anything else, and a missing
+or unreadable mesh, raises :class:`MeshError` naming the file and the reason, before any byte of
+it reaches a page.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+from urllib.parse import unquote
+
+import pinocchio as pin
+from lxml import etree
+
+from dhkin.errors import DhkinError
+
+PACKAGE_PATH_ENV = "DHKIN_PACKAGE_PATH"
+MAX_MESH_BYTES = 512 * 2**20  # larger "meshes" are refused before they are read [bytes]
+_PACKAGE_LEVELS = 4  # how many folders above the URDF are searched for its package.xml
+_MTL_MAPS = re.compile(r"^\s*(map_\w+|bump|disp|decal|refl|norm)\s+(.+?)\s*$", re.IGNORECASE)
+
+
+class MeshError(DhkinError, ValueError):
+    """A mesh file (or a file a mesh refers to) is outside the robot's assets, missing or broken.
+
+    Attributes: ``path`` (the file), ``reason`` and ``source`` (the file that names it).
+    """
+
+    def __init__(self, path: str | Path, reason: str, source: str | Path | None = None) -> None:
+        self.path = str(path)
+        self.reason = reason
+        self.source = None if source is None else str(source)
+        where = f" (named in {self.source})" if self.source else ""
+        super().__init__(f"mesh file {self.path}{where}: {reason}")
+
+
+def _xml_parser() -> etree.XMLParser:
+    """An XML parser that expands no entity, loads no DTD and reads no network."""
+    return etree.XMLParser(resolve_entities=False, load_dtd=False, no_network=True, huge_tree=False)
+
+
+def search_path() -> list[Path]:
+    """The package search path (``DHKIN_PACKAGE_PATH``), as existing directories."""
+    entries = os.environ.get(PACKAGE_PATH_ENV, "").split(os.pathsep)
+    return [Path(e).resolve() for e in entries if e and Path(e).is_dir()]
+
+
+def _package_root(urdf_path: Path) -> Path | None:
+    folder = urdf_path.resolve().parent
+    for candidate in [folder, *folder.parents][:_PACKAGE_LEVELS]:
+        if (candidate / "package.xml").is_file():
+            return candidate
+    return None
+
+
+def robot_tree(urdf_path: Path) -> Path:
+    """The robot's own directory tree: its package root, else the URDF's directory."""
+    return _package_root(urdf_path) or urdf_path.resolve().parent
+
+
+def _example_robot_data_dir() -> Path | None:
+    try:
+        from example_robot_data.robots_loader import getModelPath
+    except ImportError:  # pragma: no cover - a dependency of the package
+        return None
+    try:
+        return Path(getModelPath("ur_description")).resolve()
+    except OSError:  # pragma: no cover - a broken install
+        return None
+
+
+def asset_roots(urdf_path: Path | None) -> list[Path]:
+    """The directories a robot's meshes and textures may be read from (see the module doc)."""
+    roots = [robot_tree(urdf_path)] if urdf_path is not None else []
+    roots += search_path()
+    erd = _example_robot_data_dir()
+    if erd is not None:
+        roots.append(erd)
+    return roots
+
+
+def _inside(path: Path, roots: Iterable[Path]) -> bool:
+    return any(path == root or path.is_relative_to(root) for root in roots)
+
+
+def resolve_filename(filename: str, urdf_path: Path | None) -> Path:
+    """The file a URDF mesh ``filename`` names (not yet checked against the asset roots)."""
+    name = filename.strip()
+    if name.startswith("package://"):
+        package, _, rest = name[len("package://") :].partition("/")
+        for entry in search_path():
+            base = entry if entry.name == package else entry / package
+            if (base / rest).exists():
+                return base / rest
+        own = _package_root(urdf_path) if urdf_path is not None else None
+        if own is not None and own.name == package:
+            return own / rest
+        raise MeshError(
+            filename, f"package {package!r} is not in {PACKAGE_PATH_ENV} nor the URDF's package"
+        )
+    if name.startswith("file://"):
+        name = unquote(name[len("file://") :])
+    elif "://" in name:
+        raise MeshError(filename, "a URL; meshes are read from local files only")
+    path = Path(name)
+    if not path.is_absolute():
+        if urdf_path is None:
+            raise MeshError(
+                filename, "a relative path, but the robot has no URDF file it is relative to"
+            )
+        path = urdf_path.resolve().parent / path
+    return path
+
+
+def checked_file(path: Path, roots: Sequence[Path], source: Path | str | None = None) -> Path:
+    """``path`` with symbolic links resolved, once it is a regular file inside ``roots``."""
+    real = Path(os.path.realpath(path))
+    if not _inside(real, roots):
+        listed = ", ".join(str(r) for r in roots) or "none"
+        raise MeshError(
+            path,
+            f"outside the robot's asset folders ({listed}); set {PACKAGE_PATH_ENV} to allow"
+            " another folder",
+            source,
+        )
+    if not real.is_file():
+        raise MeshError(path, "no such file" if not real.exists() else "not a regular file", source)
+    size = real.stat().st_size
+    if size > MAX_MESH_BYTES:
+        raise MeshError(
+            path, f"{size} bytes, more than the {MAX_MESH_BYTES} a mesh may have", source
+        )
+    return real
+
+
+@dataclass(frozen=True)
+class Mesh:
+    """A checked mesh file: its path, bytes and the checked files it refers to (by reference)."""
+
+    path: Path
+    data: bytes
+    resources: dict[str, Path]
+
+
+def _reference(text: str, folder: Path, roots: Sequence[Path], source: Path) -> Path | None:
+    """The checked file a reference inside a mesh names; ``None`` for a ``data:`` URI."""
+    ref = text.strip()
+    if ref.startswith("data:"):
+        return None
+    if ref.startswith("file://"):
+        ref = unquote(ref[len("file://") :])
+    elif "://" in ref:
+        raise MeshError(ref, "a URL; a page may contain only the robot's own files", source)
+    target = Path(ref)
+    if not target.is_absolute():
+        target = folder / target
+    return checked_file(target, roots, source)
+
+
+def _dae(path: Path, data: bytes, roots: Sequence[Path]) -> dict[str, Path]:
+    try:
+        root = etree.fromstring(data, _xml_parser())
+    except etree.XMLSyntaxError as exc:
+        raise MeshError(path, f"not a readable COLLADA file ({exc})") from exc
+    if not isinstance(root.tag, str) or etree.QName(root).localname != "COLLADA":
+        raise MeshError(path, "not a COLLADA file (its root element is not <COLLADA>)")
+    ids = {v for e in root.iter() for k in ("id", "sid") if (v := e.get(k)) is not None}
+    resources: dict[str, Path] = {}
+    for element in root.iter():
+        if not isinstance(element.tag, str) or etree.QName(element).localname not in (
+            "init_from",
+            "ref",
+        ):
+            continue
+        text = (element.text or "").strip()
+        if not text or text in ids:  # an <init_from> naming an image by its id
+            continue
+        target = _reference(text, path.parent, roots, path)
+        if target is not None:
+            resources[text] = target
+    return resources
+
+
+def _obj(path: Path, data: bytes, roots: Sequence[Path]) -> dict[str, Path]:
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise MeshError(path, f"not a text OBJ file ({exc.reason} at byte {exc.start})") from exc
+    if not re.search(r"^\s*v\s", text, re.MULTILINE):
+        raise MeshError(path, "not an OBJ mesh (no 'v' vertex line)")
+    resources: dict[str, Path] = {}
+    for line in text.splitlines():
+        words = line.split(None, 1)
+        if len(words) != 2 or words[0] != "mtllib":
+            continue
+        for name in words[1].split():
+            target = _reference(name, path.parent, roots, path)
+            if target is None:
+                continue
+            resources[name] = target
+            mtl = target.read_text(encoding="utf-8", errors="replace")
+            for mline in mtl.splitlines():
+                match = _MTL_MAPS.match(mline)
+                if match:
+                    texture = match.group(2).split()[-1]
+                    image = _reference(texture, target.parent, roots, target)
+                    if image is not None:
+                        resources[texture] = image
+    return resources
+
+
+def _stl(path: Path, data: bytes) -> None:
+    if data[:5].lower() == b"solid" and b"facet" in data:
+        return  # ASCII STL
+    if len(data) >= 84 and len(data) == 84 + 50 * int.from_bytes(data[80:84], "little"):
+        return  # binary STL
+    raise MeshError(path, f"not an STL file ({len(data)} bytes, neither ASCII nor binary STL)")
+
+
+def read_mesh(path: str | Path, roots: Sequence[Path], source: str | Path | None = None) -> Mesh:
+    """Check and read a mesh file and the files it refers to; :class:`MeshError` if refused."""
+    real = checked_file(Path(path), roots, source)
+    try:
+        data = real.read_bytes()
+    except OSError as exc:
+        raise MeshError(path, f"cannot be read ({exc.strerror})", source) from exc
+    suffix = real.suffix.lower()
+    resources: dict[str, Path] = {}
+    if suffix == ".dae":
+        resources = _dae(real, data, roots)
+    elif suffix == ".obj":
+        resources = _obj(real, data, roots)
+    elif suffix == ".stl":
+        _stl(real, data)
+    return Mesh(real, data, resources)
+
+
+class UrdfVisuals:
+    """Builds a robot's visual ``GeometryModel`` from its URDF with checked mesh files.
+
+    Calling it resolves each visual mesh filename (module doc), checks the file and what it refers
+    to against :attr:`roots`, then lets Pinocchio load the resolved absolute paths.
+
+    Args:
+        model: the Pinocchio model built from ``urdf``.
+        urdf: the URDF text.
+        urdf_path: the file the text came from (relative and own-package meshes resolve against
+            it), or ``None``.
+    """
+
+    def __init__(self, model: pin.Model, urdf: str, urdf_path: str | Path | None = None) -> None:
+        self.model = model
+        self.urdf = urdf
+        self.urdf_path = None if urdf_path is None else Path(urdf_path).resolve()
+
+    @property
+    def roots(self) -> list[Path]:
+        """The asset roots of this robot (directories, symbolic links resolved)."""
+        return asset_roots(self.urdf_path)
+
+    def __call__(self) -> Any:
+        source = self.urdf_path or "the robot's URDF"
+        try:
+            root = etree.fromstring(self.urdf.encode("utf-8"), _xml_parser())
+        except etree.XMLSyntaxError as exc:  # pragma: no cover - the model was built from it
+            raise MeshError(source, f"the URDF does not parse ({exc})") from exc
+        roots = self.roots
+        for mesh in root.iterfind(".//visual/geometry/mesh"):
+            filename = mesh.get("filename")
+            if filename is None:
+                continue
+            try:
+                path = resolve_filename(filename, self.urdf_path)
+            except MeshError as exc:
+                raise MeshError(exc.path, exc.reason, source) from None
+            mesh.set("filename", str(read_mesh(path, roots, source).path))
+        text = etree.tostring(root, encoding="unicode")
+        try:
+            return pin.buildGeomFromUrdfString(self.model, text, pin.GeometryType.VISUAL)
+        except (RuntimeError, ValueError) as exc:
+            detail = " ".join(str(exc).split())
+            raise MeshError(source, f"a visual mesh cannot be loaded ({detail})") from exc
