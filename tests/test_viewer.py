@@ -39,7 +39,8 @@ def test_server_listens_on_loopback_only_and_stops(m710: dhkin.Robot) -> None:
     assert addresses, "the server listens on nothing"
     assert {ip for ip, _ in addresses} == {"127.0.0.1"}, addresses
     web_port = int(viewer.url.split(":")[2].split("/")[0])
-    assert ("127.0.0.1", web_port) in addresses
+    zmq_port = int(viewer.zmq_url.rsplit(":", 1)[1])
+    assert ("127.0.0.1", web_port) in addresses and ("127.0.0.1", zmq_port) in addresses
     assert viewer.url.startswith("http://127.0.0.1:")
     viewer.close()
     time.sleep(0.2)
