@@ -1,13 +1,15 @@
 """A meshcat server that listens on 127.0.0.1 only and ends when its parent does.
 
 meshcat 0.3.2's server binds its ZeroMQ socket to 127.0.0.1 but its web server to every
-interface. Run as ``python -m dhkin._meshcat_server``, this starts the same server with the web
-server bound to the loopback address; it prints ``zmq_url=…`` and ``web_url=…`` like the
-original, trying the next port when one is in use.
+interface. Run as ``python -m dhkin._meshcat_server`` (the viewer runs this file directly, which
+skips importing the dhkin package), this starts the same server with the web server bound to the
+loopback address; it prints ``zmq_url=…`` and ``web_url=…`` like the original, trying the next
+port when one is in use. It imports nothing from dhkin.
 
 The parent keeps the write end of this process's stdin open. When it goes away, however it ends
 (``close()``, exit, SIGTERM, SIGKILL, a crash), the pipe reaches end-of-file and the server exits
-within a second; a change of parent process id (re-parenting to init) ends it too.
+at once; a change of parent process id (re-parenting to init) ends it within a second too. Run
+by hand, it serves until its stdin closes (Ctrl-D) or Ctrl-C.
 """
 
 from __future__ import annotations

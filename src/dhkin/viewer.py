@@ -54,11 +54,27 @@ from dhkin.errors import DhkinError, InvalidInputError
 from dhkin.robot import Robot
 from dhkin.traj.trajectory import Trajectory
 
-__all__ = ["PACKAGE_PATH_ENV", "MeshError", "Viewer", "ViewerError", "export_html", "start_server"]
+__all__ = [
+    "PACKAGE_PATH_ENV",
+    "MeshError",
+    "Viewer",
+    "ViewerError",
+    "export_html",
+    "start_server",
+    "stop_server",
+]
 
 ROOT = "dhkin"
 STDERR_TAIL = 2000  # characters of the server's stderr quoted in a start-up error
-_SERVER_COMMAND = [sys.executable, "-u", "-m", "dhkin._meshcat_server"]
+# the server runs from its file, not as ``-m dhkin._meshcat_server``: importing the dhkin package
+# would add a second to every start-up that the server never uses
+_SERVER_FILE = Path(__file__).with_name("_meshcat_server.py")
+_SERVER_COMMAND = [
+    sys.executable,
+    "-u",
+    "-c",
+    f"import runpy; runpy.run_path({str(_SERVER_FILE)!r}, run_name='__main__')",
+]
 
 
 class ViewerError(DhkinError):
@@ -153,9 +169,6 @@ def stop_server(proc: subprocess.Popen[bytes]) -> None:
         if pipe is not None:
             with contextlib.suppress(OSError):
                 pipe.close()
-
-
-_stop = stop_server  # the name the tests and older code use
 
 
 def _release(proc: subprocess.Popen[bytes] | None, sockets: list[zmq.Socket[Any]]) -> None:
