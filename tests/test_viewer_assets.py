@@ -33,6 +33,7 @@ URDF = """<robot name="r">
 """
 OBJ = "v 0 0 0\nv 0.1 0 0\nv 0 0.1 0\nf 1 2 3\n"
 DAE_NS = "http://www.collada.org/2005/11/COLLADASchema"
+PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 RUN = 16  # bytes of the secret that must not appear anywhere in the page
 
 
@@ -141,6 +142,15 @@ def _hostile(world: dict[str, Path], case: str) -> tuple[Path, str]:
         (meshes / "tex.png").symlink_to(secret)
         (meshes / "t.dae").write_text(_dae("tex.png"))
         return _write_urdf(urdf, ["meshes/t.dae"]), "tex.png"
+    if case == "dae external node":
+        (meshes / "t.dae").write_text(
+            _dae(None).replace('url="#g"', f'url="{outside / "tri.dae"}#g"')
+        )
+        return _write_urdf(urdf, ["meshes/t.dae"]), "tri.dae"
+    if case == "texture not an image":
+        (meshes / "notes.png").write_text("private notes that sit next to the URDF")
+        (meshes / "t.dae").write_text(_dae("notes.png"))
+        return _write_urdf(urdf, ["meshes/t.dae"]), "notes.png"
     if case == "obj mtllib outside":
         (meshes / "t.obj").write_text(f"mtllib ../../outside/evil.mtl\n{OBJ}")
         return _write_urdf(urdf, ["meshes/t.obj"]), "evil.mtl"
@@ -160,6 +170,8 @@ HOSTILE = [
     "dae texture relative",
     "dae texture file url",
     "dae texture symlinked",
+    "dae external node",
+    "texture not an image",
     "obj mtllib outside",
     "mtl texture outside",
 ]
@@ -182,7 +194,7 @@ def test_hostile_meshes_are_refused_and_no_byte_reaches_a_page(
     page = tmp_path / "page.html"
     with pytest.raises(MeshError, match=re.escape(refused)) as info:
         export_html(robot, None, page)
-    assert "outside the robot's asset folders" in str(info.value)
+    assert "outside the robot's asset folders" in str(info.value) or case == "texture not an image"
     assert not page.exists()
     # the live viewer refuses before sending anything: the server's scene holds none of it
     with pytest.raises(MeshError, match=re.escape(refused)):
@@ -210,7 +222,7 @@ def test_a_visual_model_from_elsewhere_is_checked_too(world: dict[str, Path], se
 def test_the_page_check_sees_an_embedded_texture(world: dict[str, Path], tmp_path: Path) -> None:
     """The absence check above is not blind: a texture inside the robot folder is in the page."""
     meshes = world["robot"] / "meshes"
-    texture = secrets.token_bytes(4096)
+    texture = PNG_MAGIC + secrets.token_bytes(4096)
     (meshes / "tex.png").write_bytes(texture)
     (meshes / "t.dae").write_text(_dae("tex.png"))
     robot = dhkin.load(_write_urdf(world["robot"] / "r.urdf", ["meshes/t.dae"]))
@@ -223,10 +235,11 @@ def test_the_page_check_sees_an_embedded_texture(world: dict[str, Path], tmp_pat
 def test_relative_and_package_meshes_resolve_next_to_the_urdf(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    """ROS-style names: relative to the URDF, the URDF's own package, DHKIN_PACKAGE_PATH."""
+    """ROS-style names: relative to the URDF, the URDF's own package (by the name its
+    package.xml declares), a package found through DHKIN_PACKAGE_PATH."""
     package = tmp_path / "ws" / "myrobot"
     (package / "meshes").mkdir(parents=True)
-    (package / "package.xml").write_text("<package><name>myrobot</name></package>")
+    (package / "package.xml").write_text("<package><name>my_robot</name></package>")
     (package / "meshes" / "base.stl").write_bytes(_stl(0.125))
     (package / "meshes" / "l1.obj").write_text(OBJ)
     other = tmp_path / "elsewhere" / "tools"
@@ -235,7 +248,7 @@ def test_relative_and_package_meshes_resolve_next_to_the_urdf(
     monkeypatch.setenv("DHKIN_PACKAGE_PATH", str(tmp_path / "elsewhere"))
     urdf = _write_urdf(
         package / "urdf" / "r.urdf",
-        ["../meshes/base.stl", "package://myrobot/meshes/l1.obj", "package://tools/meshes/l2.dae"],
+        ["../meshes/base.stl", "package://my_robot/meshes/l1.obj", "package://tools/meshes/l2.dae"],
     )
     robot = dhkin.load(urdf)
     paths = [Path(o.meshPath) for o in robot.visual_model().geometryObjects]

@@ -5,18 +5,19 @@ Mesh filenames in a URDF resolve the way ROS tools resolve them:
 * a relative path (``meshes/link1.stl``, ``../meshes/link1.dae``): against the URDF's directory;
 * ``package://NAME/rest``: ``DIR/NAME/rest`` for the first directory ``DIR`` of the package search
   path that has it (an entry named ``NAME`` is itself the package), else the URDF's own package
-  (the nearest folder at or above the URDF holding a ``package.xml``, when it is named ``NAME``);
+  (the nearest folder at or above the URDF holding a ``package.xml``, when its folder or the
+  ``<name>`` in that file is ``NAME``);
 * ``file:///abs/path`` and absolute paths: as they are.
 
 The package search path is the environment variable ``DHKIN_PACKAGE_PATH``: directories
 separated by ``os.pathsep``, like ``ROS_PACKAGE_PATH``.
 
-A mesh file, and every file a mesh refers to (COLLADA ``<init_from>`` images, OBJ ``mtllib``
-material files and their ``map_*`` textures), must lie, symbolic links resolved, inside one of the
-robot's asset roots: its own tree (its package root, else the URDF's directory), a directory of
-the package search path, or example-robot-data's model directory. Anything else, and a missing
-or unreadable mesh, raises :class:`MeshError` naming the file and the reason, before any byte of
-it reaches a page.
+A mesh file, and every file a mesh refers to (COLLADA ``<init_from>`` images and ``url``s of
+other documents, OBJ ``mtllib`` material files and their ``map_*`` textures), must lie, symbolic
+links resolved, inside one of the robot's asset roots: its own tree (its package root, else the
+URDF's directory), a directory of the package search path, or example-robot-data's model
+directory. Anything else, and a missing or unreadable mesh, raises :class:`MeshError` naming the
+file and the reason, before any byte of it reaches a page.
 """
 
 from __future__ import annotations
@@ -73,6 +74,16 @@ def _package_root(urdf_path: Path) -> Path | None:
     return None
 
 
+def _package_name(root: Path) -> str | None:
+    """The ``<name>`` a package.xml declares, or ``None`` if it declares none readable."""
+    try:
+        xml = etree.fromstring((root / "package.xml").read_bytes(), _xml_parser())
+    except (OSError, etree.XMLSyntaxError):
+        return None
+    name = xml.findtext("name")
+    return name.strip() if name else None
+
+
 def robot_tree(urdf_path: Path) -> Path:
     """The robot's own directory tree: its package root, else the URDF's directory."""
     return _package_root(urdf_path) or urdf_path.resolve().parent
@@ -113,7 +124,7 @@ def resolve_filename(filename: str, urdf_path: Path | None) -> Path:
             if (base / rest).exists():
                 return base / rest
         own = _package_root(urdf_path) if urdf_path is not None else None
-        if own is not None and own.name == package:
+        if own is not None and package in (own.name, _package_name(own)):
             return own / rest
         raise MeshError(
             filename, f"package {package!r} is not in {PACKAGE_PATH_ENV} nor the URDF's package"
@@ -162,8 +173,24 @@ class Mesh:
     resources: dict[str, Path]
 
 
-def _reference(text: str, folder: Path, roots: Sequence[Path], source: Path) -> Path | None:
-    """The checked file a reference inside a mesh names; ``None`` for a ``data:`` URI."""
+_IMAGE_MAGIC = (b"\x89PNG\r\n\x1a\n", b"\xff\xd8\xff", b"GIF87a", b"GIF89a", b"BM", b"DDS ")
+_IMAGE_SUFFIXES = (".tga",)  # image formats without a magic number
+
+
+def _is_image(path: Path) -> bool:
+    with path.open("rb") as f:
+        head = f.read(12)
+    if head.startswith(_IMAGE_MAGIC) or (head[:4] == b"RIFF" and head[8:12] == b"WEBP"):
+        return True
+    return path.suffix.lower() in _IMAGE_SUFFIXES
+
+
+def _reference(text: str, folder: Path, roots: Sequence[Path], source: Path, image: bool = False
+               ) -> Path | None:  # fmt: skip
+    """The checked file a reference inside a mesh names; ``None`` for a ``data:`` URI.
+
+    With ``image``, the file must also be an image (PNG, JPEG, GIF, BMP, WebP, DDS or TGA).
+    """
     ref = text.strip()
     if ref.startswith("data:"):
         return None
@@ -174,7 +201,10 @@ def _reference(text: str, folder: Path, roots: Sequence[Path], source: Path) -> 
     target = Path(ref)
     if not target.is_absolute():
         target = folder / target
-    return checked_file(target, roots, source)
+    checked = checked_file(target, roots, source)
+    if image and not _is_image(checked):
+        raise MeshError(target, "a texture that is not an image file", source)
+    return checked
 
 
 def _dae(path: Path, data: bytes, roots: Sequence[Path]) -> dict[str, Path]:
@@ -187,15 +217,17 @@ def _dae(path: Path, data: bytes, roots: Sequence[Path]) -> dict[str, Path]:
     ids = {v for e in root.iter() for k in ("id", "sid") if (v := e.get(k)) is not None}
     resources: dict[str, Path] = {}
     for element in root.iter():
-        if not isinstance(element.tag, str) or etree.QName(element).localname not in (
-            "init_from",
-            "ref",
-        ):
+        if not isinstance(element.tag, str):
+            continue
+        url = element.get("url")
+        if url is not None and not url.startswith("#"):  # a node or geometry of another file
+            _reference(url.split("#", 1)[0], path.parent, roots, path)
+        if etree.QName(element).localname not in ("init_from", "ref"):
             continue
         text = (element.text or "").strip()
         if not text or text in ids:  # an <init_from> naming an image by its id
             continue
-        target = _reference(text, path.parent, roots, path)
+        target = _reference(text, path.parent, roots, path, image=True)
         if target is not None:
             resources[text] = target
     return resources
@@ -223,7 +255,7 @@ def _obj(path: Path, data: bytes, roots: Sequence[Path]) -> dict[str, Path]:
                 match = _MTL_MAPS.match(mline)
                 if match:
                     texture = match.group(2).split()[-1]
-                    image = _reference(texture, target.parent, roots, target)
+                    image = _reference(texture, target.parent, roots, target, image=True)
                     if image is not None:
                         resources[texture] = image
     return resources
