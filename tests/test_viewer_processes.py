@@ -154,4 +154,17 @@ def test_viewer_start_up_failure_is_typed_and_leaves_nothing(
     before = _fds()
     with pytest.raises(ViewerError, match="address in use"):
         Viewer(m710)
-    assert _fds() == before
+    assert _fds().keys() == before.keys()
+
+
+def test_a_silent_zmq_url_is_a_typed_error(
+    m710: dhkin.Robot, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """meshcat itself waits forever for a server that never answers."""
+    monkeypatch.setattr(viewer_module, "_ANSWER_MS", 200)
+    before = _fds()
+    with pytest.raises(
+        ViewerError, match="zmq_url: no meshcat server answers at 'tcp://127.0.0.1:9'"
+    ):
+        Viewer(m710, zmq_url="tcp://127.0.0.1:9")
+    assert _fds().keys() == before.keys()

@@ -66,6 +66,7 @@ __all__ = [
 
 ROOT = "dhkin"
 STDERR_TAIL = 2000  # characters of the server's stderr quoted in a start-up error
+_ANSWER_MS = 10_000  # how long a server given by zmq_url has to tell its web URL [ms]
 # the server runs from its file, not as ``-m dhkin._meshcat_server``: importing the dhkin package
 # would add a second to every start-up that the server never uses
 _SERVER_FILE = Path(__file__).with_name("_meshcat_server.py")
@@ -188,12 +189,14 @@ def _window(zmq_url: str, web_url: str | None) -> ViewerWindow:
     if web_url is None:
         probe = ViewerWindow.context.socket(zmq.REQ)
         try:
-            probe.setsockopt(zmq.RCVTIMEO, 10_000)
+            probe.setsockopt(zmq.RCVTIMEO, _ANSWER_MS)
             probe.connect(zmq_url)
             probe.send(b"url")
             web_url = probe.recv().decode("utf-8")
         except zmq.ZMQError as exc:
-            raise ViewerError(f"no meshcat server answers at {zmq_url} ({exc})") from exc
+            raise ViewerError(
+                f"zmq_url: no meshcat server answers at {zmq_url!r} within {_ANSWER_MS} ms ({exc})"
+            ) from exc
         finally:
             probe.close(linger=0)
     window.web_url = web_url
@@ -215,7 +218,9 @@ class _CheckedDae(DaeMeshGeometry):
         self.material = None
         self.intrinsic_transform = g.tf.identity_matrix()
         self.dae_raw = mesh.data.decode("utf-8", "replace")
-        self.img_resources = {key: _data_uri(p) for key, p in mesh.resources.items()}
+        self.img_resources: dict[str, str] = {}
+        for key, path in mesh.resources.items():  # as written, and as Pinocchio keys them
+            self.img_resources[key] = self.img_resources[str(Path(key))] = _data_uri(path)
 
 
 class _CheckedVisualizer(MeshcatVisualizer):
@@ -443,8 +448,11 @@ class Viewer:
         return self.meshcat.static_html()
 
     def close(self) -> None:
-        """Close the connection and stop the server this viewer started (one it connected to is
-        left running). Also done when the viewer is garbage-collected or Python exits."""
+        """Close the connection and stop the server this viewer started.
+
+        A server it connected to is left running. Also done when the viewer is garbage-collected
+        and at interpreter exit.
+        """
         if self._closed:
             return
         self._closed = True
