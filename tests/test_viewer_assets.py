@@ -147,6 +147,11 @@ def _hostile(world: dict[str, Path], case: str) -> tuple[Path, str]:
             _dae(None).replace('url="#g"', f'url="{outside / "tri.dae"}#g"')
         )
         return _write_urdf(urdf, ["meshes/t.dae"]), "tri.dae"
+    if case == "dae entity":
+        doctype = f'<!DOCTYPE COLLADA [<!ENTITY s SYSTEM "{secret.as_uri()}">]>'
+        text = _dae("&s;").replace("?>", "?>" + doctype, 1)
+        (meshes / "t.dae").write_text(text)
+        return _write_urdf(urdf, ["meshes/t.dae"]), "t.dae"
     if case == "texture not an image":
         (meshes / "notes.png").write_text("private notes that sit next to the URDF")
         (meshes / "t.dae").write_text(_dae("notes.png"))
@@ -172,6 +177,7 @@ HOSTILE = [
     "dae texture symlinked",
     "dae external node",
     "texture not an image",
+    "dae entity",
     "obj mtllib outside",
     "mtl texture outside",
 ]
@@ -194,7 +200,10 @@ def test_hostile_meshes_are_refused_and_no_byte_reaches_a_page(
     page = tmp_path / "page.html"
     with pytest.raises(MeshError, match=re.escape(refused)) as info:
         export_html(robot, None, page)
-    assert "outside the robot's asset folders" in str(info.value) or case == "texture not an image"
+    reason = {"texture not an image": "not an image", "dae entity": "DOCTYPE"}.get(
+        case, "outside the robot's asset folders"
+    )
+    assert reason in str(info.value)
     assert not page.exists()
     # the live viewer refuses before sending anything: the server's scene holds none of it
     with pytest.raises(MeshError, match=re.escape(refused)):

@@ -214,6 +214,8 @@ def _dae(path: Path, data: bytes, roots: Sequence[Path]) -> dict[str, Path]:
         raise MeshError(path, f"not a readable COLLADA file ({exc})") from exc
     if not isinstance(root.tag, str) or etree.QName(root).localname != "COLLADA":
         raise MeshError(path, "not a COLLADA file (its root element is not <COLLADA>)")
+    if root.getroottree().docinfo.doctype:  # the browser's parser would expand its entities
+        raise MeshError(path, "a COLLADA file with a DOCTYPE (entities and DTDs are refused)")
     ids = {v for e in root.iter() for k in ("id", "sid") if (v := e.get(k)) is not None}
     resources: dict[str, Path] = {}
     for element in root.iter():
