@@ -318,17 +318,20 @@ class UrdfVisuals:
             root = etree.fromstring(self.urdf.encode("utf-8"), _xml_parser())
         except etree.XMLSyntaxError as exc:  # pragma: no cover - the model was built from it
             raise MeshError(source, f"the URDF does not parse ({exc})") from exc
-        roots = self.roots
+        roots: list[Path] | None = None
         for mesh in root.iterfind(".//visual/geometry/mesh"):
             filename = mesh.get("filename")
             if filename is None:
                 continue
+            if roots is None:
+                roots = self.roots
             try:
                 path = resolve_filename(filename, self.urdf_path)
             except MeshError as exc:
                 raise MeshError(exc.path, exc.reason, source) from None
             mesh.set("filename", str(read_mesh(path, roots, source).path))
-        text = etree.tostring(root, encoding="unicode")
+        # a URDF without meshes goes to Pinocchio as it was written
+        text = self.urdf if roots is None else etree.tostring(root, encoding="unicode")
         try:
             return pin.buildGeomFromUrdfString(self.model, text, pin.GeometryType.VISUAL)
         except (RuntimeError, ValueError) as exc:

@@ -240,12 +240,13 @@ class _CheckedVisualizer(MeshcatVisualizer):
 
 def _checked_meshes(robot: Robot, visual: Any) -> dict[str, Mesh]:
     """Every mesh file of ``visual``, checked against the robot's asset folders."""
-    urdf_path = getattr(robot._visual_loader, "urdf_path", None)
-    roots = asset_roots(urdf_path)
+    meshes = [o for o in visual.geometryObjects
+              if o.meshPath and not isinstance(o.geometry, coal.ShapeBase)]  # fmt: skip
+    if not meshes:  # primitives only: no folder to look up (example-robot-data's costs 0.3 s)
+        return {}
+    roots = asset_roots(getattr(robot._visual_loader, "urdf_path", None))
     checked: dict[str, Mesh] = {}
-    for obj in visual.geometryObjects:
-        if isinstance(obj.geometry, coal.ShapeBase) or not obj.meshPath:
-            continue
+    for obj in meshes:
         if obj.meshPath not in checked:
             checked[obj.meshPath] = read_mesh(obj.meshPath, roots, f"the visual {obj.name!r}")
     return checked
