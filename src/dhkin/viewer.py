@@ -260,6 +260,13 @@ def _rgba_hex(color: Any) -> int:
 class Viewer:
     """A meshcat viewer of one robot.
 
+    Keep a reference to it while its page should stay live: a viewer that is garbage-collected
+    stops the server it started, as :meth:`close` does.
+
+    Raises:
+        MeshError: a mesh of the robot is outside its asset folders, missing or unreadable.
+        ViewerError: the server did not start, or none answers at ``zmq_url``.
+
     Args:
         robot: the robot to show.
         zmq_url: connect to this running server instead of starting one.
