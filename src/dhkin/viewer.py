@@ -473,7 +473,12 @@ def export_html(robot: Robot, trajectory: Trajectory | None, path: str | Path, f
     """Write an offline HTML page of ``robot`` playing ``trajectory`` (opens from disk, no network).
 
     The animation plays once on opening; the page's "Animations" controls play, pause and scrub
-    it. Written atomically. With ``trajectory=None`` the page shows the robot at home.
+    it. Written atomically. With ``trajectory=None`` the page shows the robot at home. The page
+    holds the robot's own mesh files and textures only (module doc).
+
+    Raises:
+        MeshError: a mesh, or a file a mesh names, is outside the robot's asset folders, missing
+            or unreadable; nothing is written.
     """
     with Viewer(robot) as viewer:
         if trajectory is not None:
