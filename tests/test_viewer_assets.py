@@ -152,6 +152,10 @@ def _hostile(world: dict[str, Path], case: str) -> tuple[Path, str]:
         text = _dae("&s;").replace("?>", "?>" + doctype, 1)
         (meshes / "t.dae").write_text(text)
         return _write_urdf(urdf, ["meshes/t.dae"]), "t.dae"
+    if case == "mesh link to a non-mesh":
+        (robot / "notes.txt").write_text("private notes that sit next to the URDF")
+        (meshes / "n.stl").symlink_to(robot / "notes.txt")
+        return _write_urdf(urdf, ["meshes/n.stl"]), "n.stl"
     if case == "texture not an image":
         (meshes / "notes.png").write_text("private notes that sit next to the URDF")
         (meshes / "t.dae").write_text(_dae("notes.png"))
@@ -178,6 +182,7 @@ HOSTILE = [
     "dae external node",
     "texture not an image",
     "dae entity",
+    "mesh link to a non-mesh",
     "obj mtllib outside",
     "mtl texture outside",
 ]
@@ -200,9 +205,11 @@ def test_hostile_meshes_are_refused_and_no_byte_reaches_a_page(
     page = tmp_path / "page.html"
     with pytest.raises(MeshError, match=re.escape(refused)) as info:
         export_html(robot, None, page)
-    reason = {"texture not an image": "not an image", "dae entity": "DOCTYPE"}.get(
-        case, "outside the robot's asset folders"
-    )
+    reason = {
+        "texture not an image": "not an image",
+        "dae entity": "DOCTYPE",
+        "mesh link to a non-mesh": "not an STL file",
+    }.get(case, "outside the robot's asset folders")
     assert reason in str(info.value)
     assert not page.exists()
     # the live viewer refuses before sending anything: the server's scene holds none of it

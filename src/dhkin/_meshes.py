@@ -278,14 +278,20 @@ def read_mesh(path: str | Path, roots: Sequence[Path], source: str | Path | None
         data = real.read_bytes()
     except OSError as exc:
         raise MeshError(path, f"cannot be read ({exc.strerror})", source) from exc
-    suffix = real.suffix.lower()
+    # the format by the name it is used under and by the file's own name (a link may differ)
+    suffixes = {Path(path).suffix.lower(), real.suffix.lower()}
     resources: dict[str, Path] = {}
-    if suffix == ".dae":
-        resources = _dae(real, data, roots)
-    elif suffix == ".obj":
-        resources = _obj(real, data, roots)
-    elif suffix == ".stl":
-        _stl(real, data)
+    try:
+        if ".dae" in suffixes:
+            resources.update(_dae(real, data, roots))
+        if ".obj" in suffixes:
+            resources.update(_obj(real, data, roots))
+        if ".stl" in suffixes:
+            _stl(real, data)
+    except MeshError as exc:
+        if exc.path != str(real) or real == Path(os.path.abspath(path)):  # not through a link
+            raise
+        raise MeshError(f"{path} (a link to {real})", exc.reason, source) from None
     return Mesh(real, data, resources)
 
 

@@ -230,7 +230,7 @@ class _CheckedVisualizer(MeshcatVisualizer):
 
     def loadMeshFromFile(self, geometry_object: Any) -> Any:
         mesh = self.checked[geometry_object.meshPath]
-        suffix = mesh.path.suffix.lower()
+        suffix = Path(geometry_object.meshPath).suffix.lower()  # as Pinocchio chose this loader
         if suffix == ".dae":
             return _CheckedDae(mesh)
         if suffix == ".obj":
