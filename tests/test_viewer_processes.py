@@ -52,6 +52,19 @@ def _fds() -> dict[int, str]:
     return fds
 
 
+def _fds_after(before: dict[int, str], wait_s: float = 5.0) -> dict[int, str]:
+    """The descriptor table once it is back to ``before``, or as it is after ``wait_s`` [s].
+
+    ZeroMQ frees a closed socket's descriptors in its own thread, a moment after ``close``.
+    """
+    deadline = time.monotonic() + wait_s
+    while True:
+        now = _fds()
+        if now == before or time.monotonic() > deadline:
+            return now
+        time.sleep(0.05)
+
+
 @pytest.mark.parametrize("how", [signal.SIGKILL, signal.SIGTERM])
 def test_server_ends_when_its_parent_is_killed(how: signal.Signals) -> None:
     parent = subprocess.Popen(
@@ -97,7 +110,7 @@ def test_forty_viewers_leak_no_file_descriptor(m710: dhkin.Robot) -> None:
         for i in range(40):
             with Viewer(m710, zmq_url=None if i % 8 == 0 else zmq_url):
                 pass
-        after = _fds()
+        after = _fds_after(before)
     finally:
         stop_server(proc)
     leaked = {fd: what for fd, what in after.items() if before.get(fd) != what}
@@ -154,7 +167,7 @@ def test_viewer_start_up_failure_is_typed_and_leaves_nothing(
     before = _fds()
     with pytest.raises(ViewerError, match="address in use"):
         Viewer(m710)
-    assert _fds().keys() == before.keys()
+    assert _fds_after(before) == before
 
 
 def test_a_silent_zmq_url_is_a_typed_error(
@@ -167,4 +180,4 @@ def test_a_silent_zmq_url_is_a_typed_error(
         ViewerError, match="zmq_url: no meshcat server answers at 'tcp://127.0.0.1:9'"
     ):
         Viewer(m710, zmq_url="tcp://127.0.0.1:9")
-    assert _fds().keys() == before.keys()
+    assert _fds_after(before) == before
