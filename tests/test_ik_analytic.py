@@ -111,7 +111,10 @@ def test_batch_matches_ik_all(m710: dhkin.Robot) -> None:
     batch = m710.ik_batch(T)
     Q, valid = batch
     assert Q.shape == (500, 8, 6) and valid.shape == (500, 8)
-    assert np.all((Q[valid] > -math.pi) & (Q[valid] <= math.pi))
+    outside = valid & ~batch.in_limits
+    assert np.all((Q[outside] > -math.pi) & (Q[outside] <= math.pi))
+    inside = Q[batch.in_limits]
+    assert np.all((inside >= m710.lower) & (inside <= m710.upper))
     assert np.all(np.isnan(Q[~valid]))
     for i in range(500):
         sol = m710.ik_solutions(T[i])

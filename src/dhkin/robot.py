@@ -22,7 +22,8 @@ import pinocchio as pin
 from dhkin._validate import FloatArray, joint_vector, transform
 from dhkin.dh import DHTable
 from dhkin.errors import InvalidInputError, UnknownFrameError, UnsupportedRobotError
-from dhkin.ik.analytic import AnalyticIK, IKBatch, IKSolutions
+from dhkin.ik.analytic import AnalyticIK, IKBatch, IKSolutions, refuse_non_real
+from dhkin.ik.numeric import OPTIONS as NUMERIC_OPTIONS
 from dhkin.ik.numeric import NumericIKResult, solve_dls
 from dhkin.traj.limits import JointLimits
 
@@ -473,16 +474,29 @@ class Robot:
             T: target ``T_base_frame`` (4×4, [m]).
             q0: start [rad]; default the ``home`` configuration, else the middle of the limits.
             frame: frame to place.
-            **options: passed to :func:`dhkin.ik.numeric.solve_dls` (tolerances, restarts, ...).
+            **options: passed to :func:`dhkin.ik.numeric.solve_dls` (tolerances, restarts, ...;
+                the names are in ``dhkin.ik.numeric.OPTIONS``).
 
         Returns:
             a :class:`~dhkin.ik.numeric.NumericIKResult` with ``success`` and the residuals.
+
+        Raises:
+            InvalidInputError: a bad ``T``, ``q0`` or option (unknown name or bad value), named.
         """
+        unknown = sorted(set(options) - set(NUMERIC_OPTIONS))
+        if unknown:
+            raise InvalidInputError(
+                unknown[0],
+                options[unknown[0]],
+                f"an option of ik_numeric: {', '.join(NUMERIC_OPTIONS)}",
+            )
+        refuse_non_real(T, "T", "a finite homogeneous transform of shape (4, 4)")
         T = transform(T, "T")
         if q0 is None:
             q0 = self.configurations.get(
                 "home", 0.5 * (np.clip(self.lower, -4, 4) + np.clip(self.upper, -4, 4))
             )
+        refuse_non_real(q0, "q0", f"a finite joint vector of shape ({self.n},)")
         q0 = joint_vector(q0, self.n, "q0", batch=False)
         return solve_dls(self.model, self._frame_id(frame), T, q0, **options)
 

@@ -1,9 +1,13 @@
 """Compiled kernels of the closed-form IK (numba, cached on disk).
 
 One implementation serves the single-pose and the batch paths: :func:`solve_pose` computes the
-eight canonical branches of one pose; :func:`solve_batch` loops it over poses; :func:`expand`
+eight canonical branches of one pose; :func:`solve_batch` loops it over poses; :func:`solve_all`
 turns branches into every in-limit joint vector (the 2π variants). The derivation is in
 ``dhkin.ik.analytic``; the constants travel in one float array laid out by the ``P_*`` indices.
+
+The kernels solve the *equivalent standard table* built by ``dhkin.ik.analytic``: angles
+``θ'ⱼ = signⱼ·(qⱼ + offsetⱼ)``, a constant base transform in front (modified tables), and, when
+the table's twists are only close to the ideal ones, a few Newton steps on the true table.
 """
 
 from __future__ import annotations
@@ -16,17 +20,23 @@ from numba import njit, prange
 # layout of the constants array
 P_A1, P_A2, P_A3, P_D1, P_OFF, P_D4, P_D6 = 0, 1, 2, 3, 4, 5, 6
 P_S1, P_S3, P_S4, P_S5, P_SA6, P_CA6, P_L3, P_PHI = 7, 8, 9, 10, 11, 12, 13, 14
-P_OFFSET0 = 15  # 15..20: θ offsets
+P_OFFSET0 = 15  # 15..20: θ offsets of the original table
 P_REACH_TOL, P_WRIST_TOL, P_SING_TOL, P_ORTHO_TOL = 21, 22, 23, 24
 P_LOWER, P_UPPER = 25, 31  # 25..30 lower limits, 31..36 upper limits [rad]
 P_LIMIT_TOL, P_DUP_TOL = 37, 38
-N_PARAMS = 39
+P_SIGN0 = 39  # 39..44: signⱼ = ±1 of θ'ⱼ = signⱼ·(qⱼ + offsetⱼ)
+P_HAS_BASE = 45  # 1: T is first mapped by the inverse base transform below
+P_BASE0 = 46  # 46..57: inverse base transform, rotation row-major (9) then translation (3)
+P_POLISH, P_POLISH_TOL = 58, 59  # 1: Newton steps on the true table; residual bound [m]
+P_TALPHA0, P_TA0, P_TD0 = 60, 66, 72  # true α', a', d' of the equivalent standard table
+P_NVAR, P_FREE_TOL, P_MAX_ROWS, P_Q1_STEP = 78, 79, 80, 81
+N_PARAMS = 82
 
 # flags, one byte per solution
-WRIST_SINGULAR, ELBOW_SINGULAR, SHOULDER_SINGULAR, REACH_CLAMPED = 1, 2, 4, 8
+WRIST_SINGULAR, ELBOW_SINGULAR, SHOULDER_SINGULAR, REACH_CLAMPED, APPROXIMATE = 1, 2, 4, 8, 16
 
-# status codes of check_transform
-OK, NOT_FINITE, NOT_RIGID = 0, 1, 2
+# status codes
+OK, NOT_FINITE, NOT_RIGID, TOO_MANY = 0, 1, 2, 3
 
 TWO_PI = 2.0 * math.pi
 
@@ -67,17 +77,239 @@ def check_transform(T: np.ndarray, tol: float) -> int:
 
 
 @njit(cache=True, nogil=True)
+def to_base(T, P, out):
+    """``out = B⁻¹·T`` with the inverse base transform stored in ``P`` (modified tables)."""
+    for i in range(3):
+        for j in range(4):
+            acc = 0.0
+            for k in range(3):
+                acc += P[P_BASE0 + 3 * i + k] * T[k, j]
+            if j == 3:
+                acc += P[P_BASE0 + 9 + i]
+            out[i, j] = acc
+    out[3, 0], out[3, 1], out[3, 2], out[3, 3] = 0.0, 0.0, 0.0, 1.0
+
+
+@njit(cache=True, nogil=True)
+def _has_variant(q, lower, upper, tol):
+    """Some ``q + 2πk`` lies within ``[lower − tol, upper + tol]``."""
+    k = math.ceil((lower - tol - q) / TWO_PI)
+    return q + k * TWO_PI <= upper + tol
+
+
+@njit(cache=True, nogil=True)
+def nearest_variant(q, lower, upper, tol):
+    """The ``q + 2πk`` within ``[lower − tol, upper + tol]`` with the smallest ``|k|``, clipped
+    into ``[lower, upper]``; NaN when there is none."""
+    if q < lower - tol:
+        v = q + math.ceil((lower - tol - q) / TWO_PI) * TWO_PI
+    elif q > upper + tol:
+        v = q + math.floor((upper + tol - q) / TWO_PI) * TWO_PI
+    else:
+        v = q
+    if v < lower - tol or v > upper + tol:
+        return np.nan
+    return min(max(v, lower), upper)
+
+
+@njit(cache=True, nogil=True)
+def _orientation(th1, th23, s1, s3, r00, r10, r20, r02, r12, r22):
+    """``M = R03ᵀ·R'`` entries (m00, m10, m20, m02, m12, m22) for θ1 and θ2 + θ3."""
+    c1, sn1 = math.cos(th1), math.sin(th1)
+    c23, s23 = math.cos(th23), math.sin(th23)
+    # R03 = Rz(θ1)Rx(α1) · Rz(θ2+θ3)Rx(α3), with α1 = s1·π/2, α3 = s3·π/2
+    R00 = c1 * c23
+    R01 = s1 * sn1 * s3
+    R02 = c1 * s3 * s23
+    R10 = sn1 * c23
+    R11 = -s1 * c1 * s3
+    R12 = sn1 * s3 * s23
+    R20 = s1 * s23
+    R21 = 0.0
+    R22 = -s1 * s3 * c23
+    m00 = R00 * r00 + R10 * r10 + R20 * r20
+    m10 = R01 * r00 + R11 * r10 + R21 * r20
+    m20 = R02 * r00 + R12 * r10 + R22 * r20
+    m02 = R00 * r02 + R10 * r12 + R20 * r22
+    m12 = R01 * r02 + R11 * r12 + R21 * r22
+    m22 = R02 * r02 + R12 * r12 + R22 * r22
+    return m00, m10, m20, m02, m12, m22
+
+
+@njit(cache=True, nogil=True)
+def _wrist(m00, m10, m20, m02, m12, m22, sig, th4_free, s4, s5, wrist_tol):
+    """``(θ4, θ5, θ6, singular)`` of the wrist branch ``sig`` = ±1 (sign of sin θ5)."""
+    c5 = -s4 * s5 * m22
+    sq = math.sqrt(m02 * m02 + m12 * m12)
+    singular = sq < wrist_tol
+    if singular:
+        th4 = th4_free
+        th5 = math.atan2(0.0, c5)
+    else:
+        th4 = math.atan2(sig * s5 * m12, sig * s5 * m02)
+        th5 = math.atan2(sig * sq, c5)
+    cc4, ss4 = math.cos(th4), math.sin(th4)
+    cc5, ss5 = math.cos(th5), math.sin(th5)
+    p00 = cc4 * cc5 * m00 + ss4 * cc5 * m10 + s4 * ss5 * m20
+    p10 = s4 * s5 * (ss4 * m00 - cc4 * m10)
+    th6 = math.atan2(p10, p00)
+    return th4, th5, th6, singular
+
+
+@njit(cache=True, nogil=True)
+def _store(P, th1, th2, th3, th4, th5, th6, out):
+    """Joint values ``q = sign·θ' − offset``, wrapped into (−π, π], into ``out`` (6,)."""
+    out[0] = wrap(P[P_SIGN0] * th1 - P[P_OFFSET0])
+    out[1] = wrap(P[P_SIGN0 + 1] * th2 - P[P_OFFSET0 + 1])
+    out[2] = wrap(P[P_SIGN0 + 2] * th3 - P[P_OFFSET0 + 2])
+    out[3] = wrap(P[P_SIGN0 + 3] * th4 - P[P_OFFSET0 + 3])
+    out[4] = wrap(P[P_SIGN0 + 4] * th5 - P[P_OFFSET0 + 4])
+    out[5] = wrap(P[P_SIGN0 + 5] * th6 - P[P_OFFSET0 + 5])
+
+
+@njit(cache=True, nogil=True)
+def _in_limits(q, P):
+    """Every joint of ``q`` (6,) has a 2π variant within its limits."""
+    tol = P[P_LIMIT_TOL]
+    for j in range(6):  # noqa: SIM110 - numba compiles no all() over a generator
+        if not _has_variant(q[j], P[P_LOWER + j], P[P_UPPER + j], tol):
+            return False
+    return True
+
+
+@njit(cache=True, nogil=True)
+def _true_fk(th, P, R, p, z, o):
+    """Flange pose ``(R, p)`` of the true equivalent table at θ' ``th`` (6,); ``z[i]``, ``o[i]``
+    are the axis and origin of frame i (i = 0..5), the inputs of the geometric Jacobian."""
+    for i in range(3):
+        for j in range(3):
+            R[i, j] = 1.0 if i == j else 0.0
+        p[i] = 0.0
+    for k in range(6):
+        for i in range(3):
+            z[k, i] = R[i, 2]
+            o[k, i] = p[i]
+        ct, st = math.cos(th[k]), math.sin(th[k])
+        ca, sa = math.cos(P[P_TALPHA0 + k]), math.sin(P[P_TALPHA0 + k])
+        a, d = P[P_TA0 + k], P[P_TD0 + k]
+        # link = [[ct, -st·ca, st·sa, a·ct], [st, ct·ca, -ct·sa, a·st], [0, sa, ca, d]]
+        for i in range(3):
+            x, y, w = R[i, 0], R[i, 1], R[i, 2]
+            p[i] += x * a * ct + y * a * st + w * d
+            R[i, 0] = x * ct + y * st
+            R[i, 1] = -x * st * ca + y * ct * ca + w * sa
+            R[i, 2] = x * st * sa - y * ct * sa + w * ca
+
+
+@njit(cache=True, nogil=True)
+def _residual(T, R, p):
+    """Largest entry of ``|T[:3, :4] − (R, p)|`` [m and unitless]."""
+    res = 0.0
+    for i in range(3):
+        res = max(res, abs(T[i, 3] - p[i]))
+        for j in range(3):
+            res = max(res, abs(T[i, j] - R[i, j]))
+    return res
+
+
+@njit(cache=True, nogil=True)
+def polish(T, P, th, work):
+    """Newton steps on the true table from θ' ``th`` (6,) towards ``T``; returns the residual.
+
+    Position error ``p_T − p``, orientation error ``½·Σₖ rₖ × r_Tₖ`` (columns of the
+    rotations), geometric Jacobian of the true table in the base frame, each step solved by
+    Gaussian elimination with partial pivoting (Levenberg–Marquardt damping 1e-14 against a
+    singular Jacobian). Stops when the residual no longer halves; keeps the best iterate.
+    """
+    R, p, z, o = work[0, :3, :3], work[0, :3, 3], work[1], work[2]
+    A, best = work[3], work[4, 0]
+    e = work[4, 1]
+    _true_fk(th, P, R, p, z, o)
+    res = _residual(T, R, p)
+    for j in range(6):
+        best[j] = th[j]
+    best_res = res
+    for _ in range(8):
+        if res < 1e-15:
+            break
+        for i in range(3):
+            e[i] = T[i, 3] - p[i]
+        e[3] = 0.5 * (R[1, 0] * T[2, 0] - R[2, 0] * T[1, 0] + R[1, 1] * T[2, 1]
+                      - R[2, 1] * T[1, 1] + R[1, 2] * T[2, 2] - R[2, 2] * T[1, 2])  # fmt: skip
+        e[4] = 0.5 * (R[2, 0] * T[0, 0] - R[0, 0] * T[2, 0] + R[2, 1] * T[0, 1]
+                      - R[0, 1] * T[2, 1] + R[2, 2] * T[0, 2] - R[0, 2] * T[2, 2])  # fmt: skip
+        e[5] = 0.5 * (R[0, 0] * T[1, 0] - R[1, 0] * T[0, 0] + R[0, 1] * T[1, 1]
+                      - R[1, 1] * T[0, 1] + R[0, 2] * T[1, 2] - R[1, 2] * T[0, 2])  # fmt: skip
+        # J = [z × (p − o); z], normal equations (JᵀJ + μI)·Δ = Jᵀe
+        J = work[5]
+        for k in range(6):
+            dx, dy, dz = p[0] - o[k, 0], p[1] - o[k, 1], p[2] - o[k, 2]
+            J[0, k] = z[k, 1] * dz - z[k, 2] * dy
+            J[1, k] = z[k, 2] * dx - z[k, 0] * dz
+            J[2, k] = z[k, 0] * dy - z[k, 1] * dx
+            J[3, k], J[4, k], J[5, k] = z[k, 0], z[k, 1], z[k, 2]
+        for r in range(6):
+            for c in range(6):
+                acc = 1e-14 if r == c else 0.0
+                for m in range(6):
+                    acc += J[m, r] * J[m, c]
+                A[r, c] = acc
+        rhs = work[4, 2]
+        for r in range(6):
+            acc = 0.0
+            for m in range(6):
+                acc += J[m, r] * e[m]
+            rhs[r] = acc
+        for c in range(6):  # elimination with partial pivoting
+            piv = c
+            for r in range(c + 1, 6):
+                if abs(A[r, c]) > abs(A[piv, c]):
+                    piv = r
+            if piv != c:
+                for m in range(6):
+                    A[c, m], A[piv, m] = A[piv, m], A[c, m]
+                rhs[c], rhs[piv] = rhs[piv], rhs[c]
+            for r in range(c + 1, 6):
+                f = A[r, c] / A[c, c]
+                for m in range(c, 6):
+                    A[r, m] -= f * A[c, m]
+                rhs[r] -= f * rhs[c]
+        for c in range(5, -1, -1):
+            acc = rhs[c]
+            for m in range(c + 1, 6):
+                acc -= A[c, m] * rhs[m]
+            rhs[c] = acc / A[c, c]
+        for j in range(6):
+            th[j] += rhs[j]
+        _true_fk(th, P, R, p, z, o)
+        new = _residual(T, R, p)
+        if new < best_res:
+            best_res = new
+            for j in range(6):
+                best[j] = th[j]
+        if not new < 0.5 * res:
+            break
+        res = new
+    for j in range(6):
+        th[j] = best[j]
+    return best_res
+
+
+@njit(cache=True, nogil=True)
 def solve_pose(T, P, seed1, seed4, Q, valid, flags):
     """The eight canonical branches of pose ``T`` into ``Q`` (8, 6), ``valid`` (8,), ``flags`` (8,).
 
+    ``T`` is already in the frame of the equivalent standard table (see :func:`to_base`).
     Branch ``b = 4·shoulder + 2·elbow + wrist`` (each 0 or 1). ``seed1``/``seed4`` [rad] are used
     for q1 (wrist centre on the J1 axis, no lateral offset) and q4 (θ5 = 0), where they are free.
+    With q1 free, a branch whose row is outside the limits at the seed's q1 takes instead the
+    in-limit q1 nearest to the seed's on a grid over the J1 range (step ``P[P_Q1_STEP]``).
     """
     a1, a2, d1, off, d6 = P[P_A1], P[P_A2], P[P_D1], P[P_OFF], P[P_D6]
-    s1, s4, s5 = P[P_S1], P[P_S4], P[P_S5]
+    s1, s3, s4, s5 = P[P_S1], P[P_S3], P[P_S4], P[P_S5]
     sa6, ca6, L3, phi = P[P_SA6], P[P_CA6], P[P_L3], P[P_PHI]
-    s3 = P[P_S3]
     reach_tol, wrist_tol, sing_tol = P[P_REACH_TOL], P[P_WRIST_TOL], P[P_SING_TOL]
+    th4_free = P[P_SIGN0 + 3] * (seed4 + P[P_OFFSET0 + 3])
     for b in range(8):
         valid[b] = False
         flags[b] = 0
@@ -95,9 +327,13 @@ def solve_pose(T, P, seed1, seed4, Q, valid, flags):
 
     # shoulder: WC_xy = Rz(θ1)·(r, −s1·off)
     rho = math.sqrt(wx * wx + wy * wy)
+    free_tol = P[P_FREE_TOL]
+    free_q1 = rho <= free_tol and abs(off) <= free_tol
     disc = rho * rho - off * off
     base_flag = 0
-    if disc < 0.0:
+    if free_q1:
+        disc = 0.0
+    elif disc < 0.0:
         if abs(off) - rho <= reach_tol:
             disc = 0.0
             base_flag |= REACH_CLAMPED
@@ -106,12 +342,14 @@ def solve_pose(T, P, seed1, seed4, Q, valid, flags):
     r0 = math.sqrt(disc)
     if r0 < sing_tol:
         base_flag |= SHOULDER_SINGULAR
-    free_q1 = rho < sing_tol and abs(off) < sing_tol
     atan_w = math.atan2(wy, wx)
+    polishing = P[P_POLISH] != 0.0
+    work = np.empty((6, 6, 6) if polishing else (0, 0, 0))
+    th = np.empty(6 if polishing else 0)
 
     for i_s in range(2):
         r = r0 if i_s == 0 else -r0
-        th1 = seed1 + P[P_OFFSET0] if free_q1 else atan_w - math.atan2(-s1 * off, r)
+        th1 = P[P_SIGN0] * (seed1 + P[P_OFFSET0]) if free_q1 else atan_w - math.atan2(-s1 * off, r)
         # the arm plane: J2 at the origin, WC at (x1, y1)
         x1 = r - a1
         y1 = s1 * (wz - d1)
@@ -132,7 +370,6 @@ def solve_pose(T, P, seed1, seed4, Q, valid, flags):
                 continue
         acos_c = math.acos(c)
         atan_xy = math.atan2(y1, x1)
-        c1, sn1 = math.cos(th1), math.sin(th1)
         for i_e in range(2):
             beta = acos_c if i_e == 0 else -acos_c
             sb, cb = math.sin(beta), math.cos(beta)
@@ -141,54 +378,51 @@ def solve_pose(T, P, seed1, seed4, Q, valid, flags):
             e_flag = s_flag
             if sing_tol >= D or abs(a2) * L3 * abs(sb) / D < sing_tol:
                 e_flag |= ELBOW_SINGULAR
-            # R03 = Rz(θ1)Rx(α1) · Rz(θ2+θ3)Rx(α3), with α1 = s1·π/2, α3 = s3·π/2
-            c23, s23 = math.cos(th2 + th3), math.sin(th2 + th3)
-            A00, A01, A02 = c1, 0.0, s1 * sn1
-            A10, A11, A12 = sn1, 0.0, -s1 * c1
-            A20, A21, A22 = 0.0, s1, 0.0
-            B00, B01, B02 = c23, 0.0, s3 * s23
-            B10, B11, B12 = s23, 0.0, -s3 * c23
-            B20, B21, B22 = 0.0, s3, 0.0
-            R00 = A00 * B00 + A01 * B10 + A02 * B20
-            R01 = A00 * B01 + A01 * B11 + A02 * B21
-            R02 = A00 * B02 + A01 * B12 + A02 * B22
-            R10 = A10 * B00 + A11 * B10 + A12 * B20
-            R11 = A10 * B01 + A11 * B11 + A12 * B21
-            R12 = A10 * B02 + A11 * B12 + A12 * B22
-            R20 = A20 * B00 + A21 * B10 + A22 * B20
-            R21 = A20 * B01 + A21 * B11 + A22 * B21
-            R22 = A20 * B02 + A21 * B12 + A22 * B22
-            # M = R03ᵀ · R' = Rz(θ4)Rx(α4)Rz(θ5)Rx(α5)Rz(θ6)
-            m00 = R00 * r00 + R10 * r10 + R20 * r20
-            m10 = R01 * r00 + R11 * r10 + R21 * r20
-            m20 = R02 * r00 + R12 * r10 + R22 * r20
-            m02 = R00 * r02 + R10 * r12 + R20 * r22
-            m12 = R01 * r02 + R11 * r12 + R21 * r22
-            m22 = R02 * r02 + R12 * r12 + R22 * r22
-            c5 = -s4 * s5 * m22
-            sq = math.sqrt(m02 * m02 + m12 * m12)
+            m00, m10, m20, m02, m12, m22 = _orientation(
+                th1, th2 + th3, s1, s3, r00, r10, r20, r02, r12, r22
+            )
             for i_w in range(2):
                 b = 4 * i_s + 2 * i_e + i_w
                 sig = 1.0 if i_w == 0 else -1.0
                 w_flag = e_flag
-                if sq < wrist_tol:
-                    th4 = seed4 + P[P_OFFSET0 + 3]
-                    th5 = math.atan2(0.0, c5)
+                th4, th5, th6, singular = _wrist(
+                    m00, m10, m20, m02, m12, m22, sig, th4_free, s4, s5, wrist_tol
+                )
+                t1 = th1
+                row = Q[b]  # scratch until the final store
+                if free_q1:
+                    _store(P, t1, th2, th3, th4, th5, th6, row)
+                    if not _in_limits(row, P):
+                        # the seed's q1 fails: the in-limit grid value of q1 nearest to it, over
+                        # one turn of the range (the 2π variants give the rest)
+                        lo = P[P_LOWER]
+                        hi = min(P[P_UPPER], lo + TWO_PI)
+                        n_grid = math.ceil((hi - lo) / P[P_Q1_STEP]) + 1
+                        best_d = np.inf
+                        for g in range(n_grid):
+                            q1 = lo + (hi - lo) * g / max(n_grid - 1, 1)
+                            if abs(q1 - seed1) >= best_d:
+                                continue
+                            u1 = P[P_SIGN0] * (q1 + P[P_OFFSET0])
+                            n00, n10, n20, n02, n12, n22 = _orientation(
+                                u1, th2 + th3, s1, s3, r00, r10, r20, r02, r12, r22
+                            )
+                            u4, u5, u6, u_sing = _wrist(
+                                n00, n10, n20, n02, n12, n22, sig, th4_free, s4, s5, wrist_tol
+                            )
+                            _store(P, u1, th2, th3, u4, u5, u6, row)
+                            if _in_limits(row, P):
+                                best_d = abs(q1 - seed1)
+                                t1, th4, th5, th6, singular = u1, u4, u5, u6, u_sing
+                if singular:
                     w_flag |= WRIST_SINGULAR
+                if polishing:
+                    th[0], th[1], th[2], th[3], th[4], th[5] = t1, th2, th3, th4, th5, th6
+                    if polish(T, P, th, work) > P[P_POLISH_TOL]:
+                        w_flag |= APPROXIMATE
+                    _store(P, th[0], th[1], th[2], th[3], th[4], th[5], Q[b])
                 else:
-                    th4 = math.atan2(sig * s5 * m12, sig * s5 * m02)
-                    th5 = math.atan2(sig * sq, c5)
-                cc4, ss4 = math.cos(th4), math.sin(th4)
-                cc5, ss5 = math.cos(th5), math.sin(th5)
-                p00 = cc4 * cc5 * m00 + ss4 * cc5 * m10 + s4 * ss5 * m20
-                p10 = s4 * s5 * (ss4 * m00 - cc4 * m10)
-                th6 = math.atan2(p10, p00)
-                Q[b, 0] = wrap(th1 - P[P_OFFSET0])
-                Q[b, 1] = wrap(th2 - P[P_OFFSET0 + 1])
-                Q[b, 2] = wrap(th3 - P[P_OFFSET0 + 2])
-                Q[b, 3] = wrap(th4 - P[P_OFFSET0 + 3])
-                Q[b, 4] = wrap(th5 - P[P_OFFSET0 + 4])
-                Q[b, 5] = wrap(th6 - P[P_OFFSET0 + 5])
+                    _store(P, t1, th2, th3, th4, th5, th6, Q[b])
                 valid[b] = True
                 flags[b] = w_flag
 
@@ -216,30 +450,38 @@ def solve_all(T, P, seed1, seed4):
     flags; ``n_branches`` counts the canonical branches reaching ``T``, limits aside. Rows come in
     branch order, then ascending 2π variants (last joint fastest); a row equal within the
     duplicate tolerance to an earlier one is dropped, so coinciding branches appear once.
+    ``status`` is ``TOO_MANY`` when the rows would exceed ``P[P_MAX_ROWS]``.
     """
     status = check_transform(T, P[P_ORTHO_TOL])
     if status != OK:
         return status, 0, np.empty((0, 6)), np.empty((0, 2), dtype=np.int64)
+    if P[P_HAS_BASE] != 0.0:
+        Tb = np.empty((4, 4))
+        to_base(T, P, Tb)
+    else:
+        Tb = T
     Q = np.empty((8, 6))
     valid = np.empty(8, dtype=np.bool_)
     flags = np.empty(8, dtype=np.uint8)
-    solve_pose(T, P, seed1, seed4, Q, valid, flags)
+    solve_pose(Tb, P, seed1, seed4, Q, valid, flags)
     lim_tol, dup_tol = P[P_LIMIT_TOL], P[P_DUP_TOL]
-    vals = np.empty((8, 6, 3))
+    vals = np.empty((8, 6, int(P[P_NVAR])))
     counts = np.zeros((8, 6), dtype=np.int64)
     n_branches = 0
-    total = 0
+    total = 0.0
     for b in range(8):
         if not valid[b]:
             continue
         n_branches += 1
-        size = 1
+        size = 1.0
         for j in range(6):
             counts[b, j] = _variants(Q[b, j], P[P_LOWER + j], P[P_UPPER + j], lim_tol, vals[b, j])
             size *= counts[b, j]
         total += size
-    rows = np.empty((total, 6))
-    info = np.empty((total, 2), dtype=np.int64)
+    if total > P[P_MAX_ROWS]:
+        return TOO_MANY, n_branches, np.empty((0, 6)), np.empty((0, 2), dtype=np.int64)
+    rows = np.empty((int(total), 6))
+    info = np.empty((int(total), 2), dtype=np.int64)
     idx = np.zeros(6, dtype=np.int64)
     k = 0
     for b in range(8):
@@ -286,7 +528,9 @@ def solve_all(T, P, seed1, seed4):
 @njit(cache=True, nogil=True, parallel=True)
 def solve_batch(Ts, P, seed1, seed4, Q, valid, flags, in_limits, status):
     """:func:`solve_pose` over ``Ts`` (N, 4, 4), in parallel; ``in_limits`` (N, 8) tells whether
-    some 2π variant of each branch lies within the limits."""
+    some 2π variant of each branch lies within the limits. The q of a branch within the limits is
+    that variant (per joint, the in-limit ``q + 2πk`` with the smallest ``|k|``, so the value in
+    (−π, π] whenever that one is within the limits); other branches stay in (−π, π]."""
     n = Ts.shape[0]
     for i in prange(n):
         status[i] = check_transform(Ts[i], P[P_ORTHO_TOL])
@@ -298,17 +542,25 @@ def solve_batch(Ts, P, seed1, seed4, Q, valid, flags, in_limits, status):
                 for j in range(6):
                     Q[i, b, j] = np.nan
             continue
-        solve_pose(Ts[i], P, seed1, seed4, Q[i], valid[i], flags[i])
+        if P[P_HAS_BASE] != 0.0:
+            Tb = np.empty((4, 4))
+            to_base(Ts[i], P, Tb)
+            solve_pose(Tb, P, seed1, seed4, Q[i], valid[i], flags[i])
+        else:
+            solve_pose(Ts[i], P, seed1, seed4, Q[i], valid[i], flags[i])
         lim_tol = P[P_LIMIT_TOL]
         for b in range(8):
             ok = valid[i, b]
             if ok:
                 for j in range(6):
-                    q = Q[i, b, j]
-                    k = math.ceil((P[P_LOWER + j] - lim_tol - q) / TWO_PI)
-                    if q + k * TWO_PI > P[P_UPPER + j] + lim_tol:
+                    if not _has_variant(Q[i, b, j], P[P_LOWER + j], P[P_UPPER + j], lim_tol):
                         ok = False
                         break
+                if ok:
+                    for j in range(6):
+                        Q[i, b, j] = nearest_variant(
+                            Q[i, b, j], P[P_LOWER + j], P[P_UPPER + j], lim_tol
+                        )
             else:
                 for j in range(6):
                     Q[i, b, j] = np.nan

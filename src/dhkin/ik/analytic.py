@@ -1,8 +1,25 @@
 """Closed-form inverse kinematics of 6R arms with a spherical wrist and parallel J2/J3 axes.
 
-The class (checked from the D-H table, standard convention): α1, α3, α4, α5 = ±π/2, α2 = 0,
-a4 = a5 = d5 = a6 = 0; a1, a2, a3, d1, d2, d3, d4, d6, α6 and the θ offsets are free. The FANUC
-M-710iC/50 (and most 6-axis industrial arms with a lateral offset d2 + d3) belong to it.
+The class (checked from the D-H table, standard convention): α1, α3, α4, α5 = ±π/2, α2 = 0 or
+π, a4 = a5 = d5 = a6 = 0; a1, a2, a3, d1, d2, d3, d4, d6, α6 and the θ offsets are free. The FANUC
+M-710iC/50 (and most 6-axis industrial arms, with or without a lateral offset d2 + d3) belong to
+it. Two exact rewrites bring other tables to that form before solving:
+
+* a modified (Craig) table: ``Rx(α0)·Tx(a0)·Π[Rz(θi)·Tz(di)·Rx(αi)·Tx(ai)]·Rz(θ6)·Tz(d6)``, and
+  Tx, Rx commute, so row i + 1's twist and length belong to the standard link i, ``Rx(α0)·Tx(a0)``
+  is a constant base transform and the standard α6 = a6 = 0 (Craig's Puma 560 is in the class);
+* α2 = π (J3 turning the other way, still parallel to J2):
+  ``Rx(π)·Rz(θ3)·Tz(d3)·Tx(a3)·Rx(α3) = Rz(−θ3)·Tz(−d3)·Tx(a3)·Rx(α3 + π)``, so the solver uses
+  θ3' = −θ3, d3' = −d3, α3' = α3 + π and maps q3 back.
+
+Twists need only be within ``twist_tol`` (default 1e-4 rad) of their ideal values. A table that
+deviates by more than 1e-12 rad (a table in radians printed to 4 decimals: 1.5708 is 3.7e-6 from
+π/2) is not exactly in the class, so the closed form is solved on the ideal twists and each row is
+then polished by Newton steps on the *true* table until its FK residual (largest entry of
+``|T_base_flange(q) − T|``) stops halving; a row whose residual stays above ``polish_tol``
+(1e-10) is flagged ``APPROXIMATE`` and kept, so the caller sees it rather than losing it. Branches
+of the true table that the ideal one lacks (possible only within about the deviation of the reach
+boundary or a singularity) are not found.
 
 Derivation (θ = q + offset, ``T = T_base_flange``, R its rotation, p its position):
 
@@ -22,6 +39,13 @@ Derivation (θ = q + offset, ``T = T_base_flange``, R its rotation, p its positi
    (the two wrist branches) and ``θ4 = atan2(σ·s5·m23, σ·s5·m13)`` with σ the sign chosen for
    sin θ5. θ6 follows from ``(Rz(θ4)Rx(α4)Rz(θ5)Rx(α5))ᵀ·M = Rz(θ6)``, which also holds at
    θ5 = 0, where only θ4 + θ6 is determined: there θ4 is taken from the seed and flagged.
+
+Shoulder singularity without lateral offset (d2 + d3 = 0 and the wrist centre within 1e-10 m of
+the J1 axis): every q1 reaches the pose (with its own q4, q5, q6), a one-parameter family. Each
+branch then returns one representative: q1 = the seed's when that row is within the limits,
+otherwise the in-limit value nearest to the seed's on a 0.5° grid over one turn of the J1 range
+(an in-limit stretch of q1 narrower than the grid step can be missed); the rows are flagged
+``SHOULDER_SINGULAR`` and the front and back branches coincide.
 
 Branch ``b = 4·shoulder + 2·elbow + wrist`` (each bit a sign choice above): shoulder 0 is
 *front* (r ≥ 0: the wrist centre ahead of the J1 axis along the arm), elbow 0 is β = +acos(·),
@@ -43,11 +67,15 @@ sqrt(δ/a2)), while the pose they reach stays exact.
 
 from __future__ import annotations
 
+import contextlib
 import math
+import numbers
+import threading
 from collections.abc import Iterator
 from dataclasses import dataclass
 from typing import Any
 
+import numba
 import numpy as np
 
 from dhkin._validate import FloatArray, joint_vector
@@ -57,6 +85,7 @@ from dhkin.errors import InvalidInputError, UnreachableError, UnsupportedRobotEr
 from dhkin.ik import _kernel as K
 
 __all__ = [
+    "APPROXIMATE",
     "BRANCH_NAMES",
     "ELBOW_SINGULAR",
     "REACH_CLAMPED",
@@ -72,11 +101,13 @@ WRIST_SINGULAR = K.WRIST_SINGULAR
 ELBOW_SINGULAR = K.ELBOW_SINGULAR
 SHOULDER_SINGULAR = K.SHOULDER_SINGULAR
 REACH_CLAMPED = K.REACH_CLAMPED
+APPROXIMATE = K.APPROXIMATE
 _FLAG_NAMES = (
     (WRIST_SINGULAR, "wrist_singular"),
     (ELBOW_SINGULAR, "elbow_singular"),
     (SHOULDER_SINGULAR, "shoulder_singular"),
     (REACH_CLAMPED, "reach_clamped"),
+    (APPROXIMATE, "approximate"),
 )
 
 BRANCH_NAMES: tuple[str, ...] = tuple(
@@ -100,7 +131,8 @@ class IKSolutions:
         q: joint vectors [rad], ``(k, 6)``, in branch order then ascending 2π variants.
         branch: canonical branch index of each row, ``(k,)`` (see :data:`BRANCH_NAMES`).
         flags: bit set per row, ``(k,)``: ``WRIST_SINGULAR``, ``ELBOW_SINGULAR``,
-            ``SHOULDER_SINGULAR``, ``REACH_CLAMPED``.
+            ``SHOULDER_SINGULAR``, ``REACH_CLAMPED``, ``APPROXIMATE`` (a table with inexact
+            twists whose row did not polish below ``polish_tol``).
         n_branches: how many canonical branches reach the pose, limits aside (0: out of reach).
     """
 
@@ -128,9 +160,12 @@ class IKBatch:
     """The eight canonical branches of N poses. Unpacks as ``q, valid = robot.ik_batch(T)``.
 
     Attributes:
-        q: ``(N, 8, 6)`` [rad], angles in (−π, π]; NaN where a branch does not exist.
+        q: ``(N, 8, 6)`` [rad]; NaN where a branch does not exist. A branch within the limits
+            has its in-limit value of each joint (the 2π variant nearest to (−π, π], so the
+            value in (−π, π] itself whenever that is within the limits); other branches have
+            their angles in (−π, π].
         valid: ``(N, 8)``: the branch reaches the pose (limits aside).
-        in_limits: ``(N, 8)``: the branch exists and some 2π variant of it is within the limits.
+        in_limits: ``(N, 8)``: the branch exists and its ``q`` row is within the limits.
         flags: ``(N, 8)`` bit sets (see :class:`IKSolutions`).
     """
 
@@ -143,22 +178,115 @@ class IKBatch:
         return iter((self.q, self.valid))
 
 
-def _is_quarter_turn(alpha: float) -> bool:
-    return abs(abs(alpha) - math.pi / 2) < 1e-12
+def _is_number(value: Any) -> bool:
+    """A real number (not a bool, not complex)."""
+    return isinstance(value, numbers.Real) and not isinstance(value, (bool, np.bool_))
+
+
+def refuse_non_real(value: Any, argument: str, expected: str) -> None:
+    """Raise unless ``value`` holds only real numbers: complex, bool, object, string and other
+    non-numeric dtypes are refused (a complex pose would otherwise lose its imaginary part)."""
+    if isinstance(value, (str, bytes)):
+        raise InvalidInputError(argument, value, expected, "a string is not a number")
+    try:
+        kind = np.asarray(value).dtype.kind
+    except (TypeError, ValueError) as exc:  # ragged nested sequences
+        raise InvalidInputError(argument, value, expected, "not a numeric array") from exc
+    if kind not in "iuf":
+        names = {"c": "complex", "b": "bool", "O": "object", "U": "string", "S": "bytes"}
+        raise InvalidInputError(
+            argument, value, expected, f"dtype is {names.get(kind, kind)}, not real numbers"
+        )
+
+
+# The workqueue threading layer of numba aborts the process when two threads launch parallel
+# kernels at once; launches are serialised under it (and until the layer is known).
+_LAUNCH_LOCK = threading.Lock()
+_layer_threadsafe: bool | None = None
+
+
+def _launch_batch(*args: Any) -> None:
+    global _layer_threadsafe
+    if _layer_threadsafe:
+        K.solve_batch(*args)
+        return
+    with _LAUNCH_LOCK:
+        K.solve_batch(*args)
+        if _layer_threadsafe is None:
+            with contextlib.suppress(ValueError):  # no parallel region ran yet (empty batch)
+                _layer_threadsafe = numba.threading_layer() != "workqueue"
+
+
+_POLISH_ABOVE = 1e-12  # [rad] twist deviations up to this are solved as exact (effect ≲ 1e-12 m)
+_MAX_ROWS = 1 << 20  # rows one pose may expand to in ik_all (2π variants of wide ranges)
+_Q1_STEP = math.radians(0.5)  # [rad] grid step of the free q1 at the shoulder singularity
+
+
+def _deviation(alpha: float, ideals: tuple[float, ...]) -> tuple[float, float]:
+    """The ideal twist nearest to ``alpha`` and ``|alpha − ideal|`` modulo 2π [rad]."""
+    best = min(ideals, key=lambda v: abs(K.wrap(alpha - v)))
+    return best, abs(K.wrap(alpha - best))
+
+
+@dataclass(frozen=True)
+class _Equivalent:
+    """The standard table the kernels solve, equal in FK to the given one (see AnalyticIK)."""
+
+    alpha: FloatArray  # true twists [rad]
+    a: FloatArray  # [m]
+    d: FloatArray  # [m]
+    sign: FloatArray  # θ'ⱼ = signⱼ·(qⱼ + offsetⱼ)
+    base_inv: FloatArray | None  # 4×4 inverse of the constant base transform, or None
+    labels: tuple[str, ...]  # how each twist is named in messages
+
+
+def _equivalent(table: DHTable, twist_tol: float) -> _Equivalent:
+    alpha, a, d = table.alpha, table.a, table.d
+    base_inv = None
+    if table.convention == "modified" and table.n == 6:
+        # Rx(α0)·Tx(a0) · Π [Rz(θi)·Tz(di)·Rx(αi)·Tx(ai)] · Rz(θ6)·Tz(d6): Tx and Rx commute, so
+        # row i + 1's twist and length are the standard link i's, and Rx(α0)·Tx(a0) is a base
+        ca, sa = math.cos(alpha[0]), math.sin(alpha[0])
+        base = np.array([[1, 0, 0, a[0]], [0, ca, -sa, 0], [0, sa, ca, 0], [0, 0, 0, 1.0]])
+        base_inv = np.linalg.inv(base)
+        alpha, a = np.append(alpha[1:], 0.0), np.append(a[1:], 0.0)
+        labels = tuple(f"α{i + 1} (joint[{i + 1}].alpha of the modified table)" for i in range(6))
+    else:
+        alpha, a = alpha.copy(), a.copy()
+        labels = tuple(f"α{i + 1}" for i in range(table.n))
+    d = d.copy()
+    sign = np.ones(table.n)
+    if table.n == 6 and abs(K.wrap(alpha[1] - math.pi)) <= twist_tol:
+        # α2 = 180°: J3 turns the other way. Rx(π)·Rz(θ3)·Tz(d3)·Tx(a3)·Rx(α3)
+        # = Rz(−θ3)·Tz(−d3)·Tx(a3)·Rx(α3 + π), exactly
+        alpha[1] = K.wrap(alpha[1] - math.pi)
+        alpha[2] = K.wrap(alpha[2] + math.pi)
+        d[2] = -d[2]
+        sign[2] = -1.0
+    return _Equivalent(alpha, a, d, sign, base_inv, labels)
 
 
 class AnalyticIK:
     """The closed-form solver of one D-H table (see the module docstring for the class).
 
     Args:
-        table: the D-H table.
+        table: the D-H table, standard or modified convention.
         reach_tol: [m] how far beyond the reach a pose is still solved at the boundary.
         wrist_tol: below this ``|sin θ5|`` the wrist is singular and q4 comes from the seed.
         sing_tol: [m] distance from the elbow / shoulder singularity that is flagged.
         limit_tol: [rad] a joint value this far outside its range is clipped to it.
+        twist_tol: [rad] how far a twist may be from its ideal value (±90°, or 0 / 180° for α2)
+            for the table to be in the class. Within it, deviations above 1e-12 rad are solved
+            in closed form on the ideal table and then polished by Newton steps on the true
+            table (see the module docstring). The default 1e-4 admits tables printed in radians
+            to 4 decimals (1.5708 is 3.7e-6 from π/2).
+        polish_tol: [m and unitless] largest FK residual entry a polished row may keep; rows
+            above it are flagged ``APPROXIMATE``.
 
     Raises:
-        UnsupportedRobotError: the table is outside the class, saying which condition fails.
+        UnsupportedRobotError: the table is outside the class, saying which condition fails and
+            by how much.
+        InvalidInputError: a tolerance is not a finite number ≥ 0.
     """
 
     def __init__(
@@ -168,58 +296,112 @@ class AnalyticIK:
         wrist_tol: float = 1e-10,
         sing_tol: float = 1e-7,
         limit_tol: float = 1e-10,
+        twist_tol: float = 1e-4,
+        polish_tol: float = 1e-10,
     ) -> None:
+        tols = {
+            "reach_tol": reach_tol,
+            "wrist_tol": wrist_tol,
+            "sing_tol": sing_tol,
+            "limit_tol": limit_tol,
+            "twist_tol": twist_tol,
+            "polish_tol": polish_tol,
+        }
+        for name, value in tols.items():
+            if not _is_number(value) or not math.isfinite(value) or value < 0:
+                raise InvalidInputError(name, value, "a finite number >= 0")
         self.table = table
-        why = self._outside_class(table)
+        self.twist_tol = float(twist_tol)
+        eq = _equivalent(table, self.twist_tol)
+        why = self._outside_class(table, eq, self.twist_tol)
         if why:
             raise UnsupportedRobotError(table.name, f"no closed-form IK: {why}")
-        j = table.joints
+        ideal = np.array([_deviation(x, (-math.pi / 2, math.pi / 2))[0] for x in eq.alpha[:5]])
+        ideal[1] = 0.0
+        #: largest |twist − ideal| [rad] of the table (0 for an exact table); above 1e-12 the
+        #: closed-form rows are polished on the true table
+        self.twist_deviation = float(np.abs([K.wrap(x) for x in eq.alpha[:5] - ideal]).max())
         P = np.zeros(K.N_PARAMS)
-        P[K.P_A1], P[K.P_A2], P[K.P_A3] = j[0].a, j[1].a, j[2].a
-        P[K.P_D1], P[K.P_OFF], P[K.P_D4], P[K.P_D6] = j[0].d, j[1].d + j[2].d, j[3].d, j[5].d
-        P[K.P_S1], P[K.P_S3] = math.copysign(1, j[0].alpha), math.copysign(1, j[2].alpha)
-        P[K.P_S4], P[K.P_S5] = math.copysign(1, j[3].alpha), math.copysign(1, j[4].alpha)
-        P[K.P_SA6], P[K.P_CA6] = math.sin(j[5].alpha), math.cos(j[5].alpha)
-        P[K.P_L3] = math.hypot(j[2].a, j[3].d)
-        P[K.P_PHI] = math.atan2(-P[K.P_S3] * j[3].d, j[2].a)
+        P[K.P_A1], P[K.P_A2], P[K.P_A3] = eq.a[0], eq.a[1], eq.a[2]
+        P[K.P_D1], P[K.P_OFF], P[K.P_D4], P[K.P_D6] = eq.d[0], eq.d[1] + eq.d[2], eq.d[3], eq.d[5]
+        P[K.P_S1], P[K.P_S3] = math.copysign(1, ideal[0]), math.copysign(1, ideal[2])
+        P[K.P_S4], P[K.P_S5] = math.copysign(1, ideal[3]), math.copysign(1, ideal[4])
+        P[K.P_SA6], P[K.P_CA6] = math.sin(eq.alpha[5]), math.cos(eq.alpha[5])
+        P[K.P_L3] = math.hypot(eq.a[2], eq.d[3])
+        P[K.P_PHI] = math.atan2(-P[K.P_S3] * eq.d[3], eq.a[2])
         P[K.P_OFFSET0 : K.P_OFFSET0 + 6] = table.theta_offset
         P[K.P_REACH_TOL], P[K.P_WRIST_TOL], P[K.P_SING_TOL] = reach_tol, wrist_tol, sing_tol
         P[K.P_ORTHO_TOL] = 1e-6
         P[K.P_LOWER : K.P_LOWER + 6] = table.lower
         P[K.P_UPPER : K.P_UPPER + 6] = table.upper
         P[K.P_LIMIT_TOL], P[K.P_DUP_TOL] = limit_tol, 1e-9
+        P[K.P_SIGN0 : K.P_SIGN0 + 6] = eq.sign
+        if eq.base_inv is not None:
+            P[K.P_HAS_BASE] = 1.0
+            P[K.P_BASE0 : K.P_BASE0 + 9] = eq.base_inv[:3, :3].ravel()
+            P[K.P_BASE0 + 9 : K.P_BASE0 + 12] = eq.base_inv[:3, 3]
+        P[K.P_POLISH] = 1.0 if self.twist_deviation > _POLISH_ABOVE else 0.0
+        P[K.P_POLISH_TOL] = polish_tol
+        P[K.P_TALPHA0 : K.P_TALPHA0 + 6] = eq.alpha
+        P[K.P_TA0 : K.P_TA0 + 6] = eq.a
+        P[K.P_TD0 : K.P_TD0 + 6] = eq.d
+        span = (table.upper - table.lower + 2 * limit_tol) / (2 * math.pi)
+        P[K.P_NVAR] = max(1, int(np.floor(span.max())) + 2)
+        P[K.P_FREE_TOL] = 1e-10
+        P[K.P_MAX_ROWS] = _MAX_ROWS
+        P[K.P_Q1_STEP] = _Q1_STEP
+        P.setflags(write=False)
         self.params = P
 
     @staticmethod
-    def _outside_class(table: DHTable) -> str:
-        if table.convention != "standard":
-            return "the solver needs a standard (distal) D-H table"
+    def _outside_class(table: DHTable, eq: _Equivalent, twist_tol: float) -> str:
+        if table.convention not in ("standard", "modified"):
+            return f"unknown D-H convention {table.convention!r}"
         if table.n != 6:
             return f"it has {table.n} joints, not 6"
-        j = table.joints
-        checks = [
-            (_is_quarter_turn(j[0].alpha), "α1 must be ±90°"),
-            (abs(j[1].alpha) < 1e-12, "α2 must be 0 (J2 and J3 parallel)"),
-            (_is_quarter_turn(j[2].alpha), "α3 must be ±90°"),
-            (_is_quarter_turn(j[3].alpha), "α4 must be ±90° (spherical wrist)"),
-            (_is_quarter_turn(j[4].alpha), "α5 must be ±90° (spherical wrist)"),
-            (abs(j[3].a) < 1e-12 and abs(j[4].a) < 1e-12, "a4 and a5 must be 0 (spherical wrist)"),
-            (abs(j[4].d) < 1e-12, "d5 must be 0 (spherical wrist)"),
-            (abs(j[5].a) < 1e-12, "a6 must be 0 (the flange on the J6 axis)"),
-            (abs(j[1].a) > 1e-9 and math.hypot(j[2].a, j[3].d) > 1e-9, "a2 and (a3, d4) non-zero"),
+        quarter = (-math.pi / 2, math.pi / 2)
+        tol_text = f"within twist_tol = {twist_tol:g} rad"
+        problems = []
+        for i, what in ((0, ""), (2, ""), (3, " (spherical wrist)"), (4, " (spherical wrist)")):
+            _, dev = _deviation(eq.alpha[i], quarter)
+            if dev > twist_tol:
+                problems.append(
+                    f"{eq.labels[i]} must be ±90°{what} {tol_text}: it is "
+                    f"{math.degrees(eq.alpha[i]):.6g}°, {dev:.3g} rad from ±90°"
+                )
+        original = table.alpha[2 if table.convention == "modified" else 1]
+        _, dev2 = _deviation(original, (0.0, math.pi))
+        if dev2 > twist_tol:
+            problems.append(
+                f"{eq.labels[1]} must be 0 or 180° (J2 and J3 parallel) {tol_text}: it is "
+                f"{math.degrees(original):.6g}°, {dev2:.3g} rad from 0 or 180°"
+            )
+        a, d = eq.a, eq.d
+        lengths = [
+            (abs(a[3]) < 1e-12 and abs(a[4]) < 1e-12, "a4 and a5 must be 0 (spherical wrist)"),
+            (abs(d[4]) < 1e-12, "d5 must be 0 (spherical wrist)"),
+            (abs(a[5]) < 1e-12, "a6 must be 0 (the flange on the J6 axis)"),
+            (abs(a[1]) > 1e-9 and math.hypot(a[2], d[3]) > 1e-9, "a2 and (a3, d4) non-zero"),
         ]
-        return "; ".join(msg for ok, msg in checks if not ok)
+        problems += [msg for ok, msg in lengths if not ok]
+        if table.convention == "modified":
+            problems = [
+                p.replace("a4 and a5", "a4 and a5 (joint[4].a, joint[5].a)") for p in problems
+            ]
+        return "; ".join(problems)
 
     # ------------------------------------------------------------------ inputs
     def _pose(self, T: Any) -> FloatArray:
         """Fast path for a C-contiguous float (4, 4) array; the full check otherwise."""
         if type(T) is np.ndarray and T.shape == (4, 4) and T.dtype == np.float64:
             return T
+        refuse_non_real(T, "T", "a finite homogeneous transform of shape (4, 4)")
         return np.ascontiguousarray(check_transform(T, "T"))
 
     def _seeds(self, q_seed: Any) -> tuple[float, float]:
         if q_seed is None:
             return 0.0, 0.0
+        refuse_non_real(q_seed, "q_seed", "a finite joint vector of shape (6,)")
         seed = joint_vector(q_seed, 6, "q_seed", batch=False)
         return float(seed[0]), float(seed[3])
 
@@ -232,6 +414,12 @@ class AnalyticIK:
         """The kernel's ``(n_branches, rows, info)`` for one pose, or the error for a bad one."""
         seed1, seed4 = self._seeds(q_seed)
         status, n_branches, rows, info = K.solve_all(self._pose(T), self.params, seed1, seed4)
+        if status == K.TOO_MANY:
+            raise UnsupportedRobotError(
+                self.table.name,
+                f"the joint ranges give more than {_MAX_ROWS} in-limit 2π variants of this pose; "
+                "narrow the ranges or use ik_batch (one row per branch)",
+            )
         if status != K.OK:
             self._raise_bad_pose(T)
         return int(n_branches), rows, info
@@ -254,10 +442,12 @@ class AnalyticIK:
             UnreachableError: ``reason="out_of_reach"`` when no branch reaches ``T``,
                 ``"outside_limits"`` when branches exist but none within the joint limits.
         """
+        refuse_non_real(q_near, "q_near", "a finite joint vector of shape (6,)")
         q_near = joint_vector(q_near, 6, "q_near", batch=False)
         if weights is None:
             w = np.ones(6)
         else:
+            refuse_non_real(weights, "weights", "6 non-negative weights, not all 0")
             w = joint_vector(weights, 6, "weights", batch=False)
             if np.any(w < 0) or not np.any(w > 0):
                 raise InvalidInputError("weights", weights, "6 non-negative weights, not all 0")
@@ -283,6 +473,7 @@ class AnalyticIK:
             and T.dtype == np.float64
             and T.flags.c_contiguous
         ):
+            refuse_non_real(T, "T", "a finite homogeneous transform of shape (N, 4, 4)")
             T = np.ascontiguousarray(check_transform(T, "T", batch=True))
         seed1, seed4 = self._seeds(q_seed)
         n = T.shape[0]
@@ -291,7 +482,7 @@ class AnalyticIK:
         in_limits = np.empty((n, 8), dtype=np.bool_)
         flags = np.empty((n, 8), dtype=np.uint8)
         status = np.empty(n, dtype=np.int64)
-        K.solve_batch(T, self.params, seed1, seed4, Q, valid, flags, in_limits, status)
+        _launch_batch(T, self.params, seed1, seed4, Q, valid, flags, in_limits, status)
         if np.any(status != K.OK):
             self._raise_bad_pose(T)
         return IKBatch(Q, valid, in_limits, flags)

@@ -8,14 +8,48 @@ after every step. When it stalls it restarts from seeded random configurations i
 
 from __future__ import annotations
 
+import math
+import numbers
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 import pinocchio as pin
 
 from dhkin._validate import FloatArray
+from dhkin.errors import InvalidInputError
 
-__all__ = ["NumericIKResult", "solve_dls"]
+__all__ = ["OPTIONS", "NumericIKResult", "solve_dls"]
+
+#: the keyword options of :func:`solve_dls` (what ``Robot.ik_numeric(**options)`` accepts)
+OPTIONS: tuple[str, ...] = (
+    "position_tol",
+    "rotation_tol",
+    "max_iterations",
+    "damping",
+    "max_step",
+    "restarts",
+    "stall_iterations",
+    "seed",
+)
+_MAX_COUNT = 10**7  # iterations or restarts beyond this are a typo, not a request
+
+
+def _real(value: Any, name: str, expected: str, minimum: float, strict: bool) -> float:
+    ok = isinstance(value, numbers.Real) and not isinstance(value, (bool, np.bool_))
+    if ok:
+        x = float(value)
+        ok = math.isfinite(x) and (x > minimum if strict else x >= minimum)
+    if not ok:
+        raise InvalidInputError(name, value, expected)
+    return float(value)
+
+
+def _count(value: Any, name: str, minimum: int) -> int:
+    ok = isinstance(value, numbers.Integral) and not isinstance(value, (bool, np.bool_))
+    if not ok or not minimum <= int(value) <= _MAX_COUNT:
+        raise InvalidInputError(name, value, f"an integer from {minimum} to {_MAX_COUNT}")
+    return int(value)
 
 
 @dataclass(frozen=True)
@@ -76,8 +110,22 @@ def solve_dls(
             start does not converge.
         stall_iterations: a start whose error has not halved in this many steps is abandoned
             (stuck on a joint limit or in a local minimum) and the next restart begins.
-        seed: seed of the restarts.
+        seed: seed of the restarts (an integer ≥ 0).
+
+    Raises:
+        InvalidInputError: an option out of its range (named in the message).
+
+    Thread safety: every call works on its own ``pin.Data``.
     """
+    position_tol = _real(position_tol, "position_tol", "a finite number > 0 [m]", 0.0, True)
+    rotation_tol = _real(rotation_tol, "rotation_tol", "a finite number > 0 [rad]", 0.0, True)
+    damping = _real(damping, "damping", "a finite number >= 0", 0.0, False)
+    max_step = _real(max_step, "max_step", "a finite number > 0 [rad]", 0.0, True)
+    max_iterations = _count(max_iterations, "max_iterations", 1)
+    restarts = _count(restarts, "restarts", 0)
+    stall_iterations = _count(stall_iterations, "stall_iterations", 1)
+    if not isinstance(seed, numbers.Integral) or isinstance(seed, (bool, np.bool_)) or seed < 0:
+        raise InvalidInputError("seed", seed, "an integer >= 0")
     data = model.createData()
     lower, upper = model.lowerPositionLimit, model.upperPositionLimit
     oMdes = pin.SE3(T_target[:3, :3].copy(), T_target[:3, 3].copy())
