@@ -229,7 +229,8 @@ def polish(T, P, th, work):
     for j in range(6):
         best[j] = th[j]
     best_res = res
-    for _ in range(8):
+    stalls = 0
+    for _ in range(30):
         if res < 1e-15:
             break
         for i in range(3):
@@ -287,7 +288,8 @@ def polish(T, P, th, work):
             best_res = new
             for j in range(6):
                 best[j] = th[j]
-        if not new < 0.5 * res:
+        stalls = stalls + 1 if not new < 0.5 * res else 0
+        if stalls == 3:
             break
         res = new
     for j in range(6):
