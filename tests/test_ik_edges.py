@@ -135,6 +135,22 @@ def test_shoulder_family_with_a_wrist_limit_at_the_seed_q1() -> None:
     assert np.all(np.abs(sol.q[:, 0] + 1.5) <= 3.0 + math.radians(0.5))
 
 
+def test_negative_a2_is_not_clamped_onto_a_wrong_pose() -> None:
+    """With a2 < 0 the sign of cos β flips: a wrist centre inside the folded arm's reach of one
+    shoulder branch was 'clamped' onto a pose 0.34 m away and returned as a solution."""
+    table = table_from_arrays(
+        "negative_a2", [-H, 0, H, -H, -H, 0], [-0.3, -0.3, -0.3, 0, 0, 0],
+        [0, -0.2, 0.2, -1.0, 0, 0], [-4.0] * 6, [4.0] * 6, theta_offset=[-math.pi] * 6,
+    )  # fmt: skip
+    ik = AnalyticIK(table)
+    rng = np.random.default_rng(75)
+    for q in [np.array([0, -H, 0, 0, 0, 0]), *rng.uniform(-3, 3, size=(300, 6))]:
+        T = table.fk(q)
+        rows = ik.all(T)
+        assert residual(table, rows, T) <= RT_TOL
+        assert np.abs(rows - q).max(axis=1).min() < 1e-9
+
+
 # ------------------------------------------------------------------ wide ranges
 @pytest.mark.parametrize("turns", [2, 2.9, 4])  # J6 range ±turns·360°
 def test_every_2pi_variant_of_a_wide_range(m710: dhkin.Robot, turns: float) -> None:

@@ -433,8 +433,10 @@ class Robot:
 
         Args:
             T: target pose.
-            q_seed: [rad] where a joint is free (θ5 = 0: q4; wrist centre on the J1 axis: q1),
-                its value is taken from here (default 0).
+            q_seed: [rad] where a joint is free (θ5 = 0: q4; wrist centre on the J1 axis of an
+                arm without lateral offset: q1), its value is taken from here (default 0). If the
+                seed's q1 gives a row outside the limits, the in-limit q1 nearest to it on a 0.5°
+                grid is used instead; those rows are flagged ``shoulder_singular``.
 
         Returns:
             ``(k, 6)`` [rad]: distinct, ordered by branch then by ascending 2π variant; ``(0, 6)``
@@ -460,8 +462,12 @@ class Robot:
     def ik_batch(self, T: Any, q_seed: Any = None) -> IKBatch:
         """The 8 canonical branches of each pose of ``T`` ``(N, 4, 4)``; unpacks as ``q, valid``.
 
-        ``q`` is ``(N, 8, 6)`` [rad] in (−π, π], ``valid`` ``(N, 8)``; the result also carries
-        ``in_limits`` and ``flags`` (see :class:`~dhkin.ik.IKBatch`).
+        ``q`` is ``(N, 8, 6)`` [rad], ``valid`` ``(N, 8)``; the result also carries ``in_limits``
+        and ``flags`` (see :class:`~dhkin.ik.IKBatch`). A branch flagged ``in_limits`` has its
+        in-limit joint values (the value in (−π, π] when that is within the range, else the
+        nearest 2π variant that is); the other branches have their angles in (−π, π].
+        Safe to call from many threads (launches are serialised under numba's ``workqueue``
+        threading layer, which is not threadsafe).
         """
         return self.ik_solver.batch(T, q_seed)
 

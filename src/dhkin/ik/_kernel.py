@@ -358,18 +358,23 @@ def solve_pose(T, P, seed1, seed4, Q, valid, flags):
         D = math.sqrt(x1 * x1 + y1 * y1)
         c = (D * D - a2 * a2 - L3 * L3) / (2.0 * a2 * L3)
         s_flag = base_flag
-        if c > 1.0:
-            if D - (abs(a2) + L3) <= reach_tol:
-                c = 1.0
-                s_flag |= REACH_CLAMPED
-            else:
+        # beyond the stretched arm (D > |a2| + L3) or inside the folded one (D < ||a2| − L3|);
+        # cos β = ±1 there with the sign of a2 (stretched) or against it (folded)
+        sa2 = 1.0 if a2 > 0.0 else -1.0
+        stretched, folded = abs(a2) + L3, abs(abs(a2) - L3)
+        if stretched < D:
+            if D - stretched > reach_tol:
                 continue
-        elif c < -1.0:
-            if abs(abs(a2) - L3) - D <= reach_tol:
-                c = -1.0
-                s_flag |= REACH_CLAMPED
-            else:
+            c = sa2
+            s_flag |= REACH_CLAMPED
+        elif folded > D:
+            if folded - D > reach_tol:
                 continue
+            c = -sa2
+            s_flag |= REACH_CLAMPED
+        elif c > 1.0 or c < -1.0:  # rounding at the boundary
+            c = 1.0 if c > 1.0 else -1.0
+            s_flag |= REACH_CLAMPED
         acos_c = math.acos(c)
         atan_xy = math.atan2(y1, x1)
         for i_e in range(2):
@@ -450,8 +455,9 @@ def solve_all(T, P, seed1, seed4):
 
     Returns ``(status, n_branches, rows (k, 6), info (k, 2))``: ``info`` holds each row's branch and
     flags; ``n_branches`` counts the canonical branches reaching ``T``, limits aside. Rows come in
-    branch order, then ascending 2π variants (last joint fastest); a row equal within the
-    duplicate tolerance to an earlier one is dropped, so coinciding branches appear once.
+    branch order, then ascending 2π variants (last joint fastest); a branch equal within the
+    duplicate tolerance (per joint, modulo 2π) to an earlier one is dropped, so coinciding
+    branches appear once (its rows would be the earlier branch's).
     ``status`` is ``TOO_MANY`` when the rows would exceed ``P[P_MAX_ROWS]``.
     """
     status = check_transform(T, P[P_ORTHO_TOL])
@@ -471,10 +477,24 @@ def solve_all(T, P, seed1, seed4):
     counts = np.zeros((8, 6), dtype=np.int64)
     n_branches = 0
     total = 0.0
+    same_as_earlier = np.zeros(8, dtype=np.bool_)
     for b in range(8):
         if not valid[b]:
             continue
         n_branches += 1
+        # a branch equal (modulo 2π per joint) to an earlier one has the same rows: drop it
+        for e in range(b):
+            if valid[e] and not same_as_earlier[e]:
+                same = True
+                for j in range(6):
+                    if abs(wrap(Q[b, j] - Q[e, j])) > dup_tol:
+                        same = False
+                        break
+                if same:
+                    same_as_earlier[b] = True
+                    break
+        if same_as_earlier[b]:
+            continue
         size = 1.0
         for j in range(6):
             counts[b, j] = _variants(Q[b, j], P[P_LOWER + j], P[P_UPPER + j], lim_tol, vals[b, j])
@@ -487,7 +507,7 @@ def solve_all(T, P, seed1, seed4):
     idx = np.zeros(6, dtype=np.int64)
     k = 0
     for b in range(8):
-        if not valid[b]:
+        if not valid[b] or same_as_earlier[b]:
             continue
         empty = False
         for j in range(6):
@@ -495,26 +515,14 @@ def solve_all(T, P, seed1, seed4):
                 empty = True
         if empty:
             continue
-        first_of_branch = k
         for j in range(6):
             idx[j] = 0
-        while True:
-            dup = False
-            for r in range(first_of_branch):  # variants of one branch never coincide
-                same = True
-                for j in range(6):
-                    if abs(rows[r, j] - vals[b, j, idx[j]]) > dup_tol:
-                        same = False
-                        break
-                if same:
-                    dup = True
-                    break
-            if not dup:
-                for j in range(6):
-                    rows[k, j] = vals[b, j, idx[j]]
-                info[k, 0] = b
-                info[k, 1] = flags[b]
-                k += 1
+        while True:  # every combination of the joints' variants, last joint fastest
+            for j in range(6):
+                rows[k, j] = vals[b, j, idx[j]]
+            info[k, 0] = b
+            info[k, 1] = flags[b]
+            k += 1
             j = 5
             while j >= 0:
                 idx[j] += 1
