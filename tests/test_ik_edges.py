@@ -18,6 +18,8 @@ from dataclasses import replace
 import numpy as np
 import pinocchio as pin
 import pytest
+from eaik.IK_DH import DhRobot
+from eaik.IK_HP import HPRobot
 from scipy.optimize import brentq
 
 import dhkin
@@ -244,9 +246,6 @@ def m710_variant(m710: dhkin.Robot, alpha: np.ndarray, name: str) -> DHTable:
 
 def test_twists_printed_to_4_decimals_match_eaik(m710: dhkin.Robot) -> None:
     """α = 1.5708 (3.7e-6 from π/2) was refused; it is solved for the table as given."""
-    pytest.importorskip("eaik")
-    from eaik.IK_DH import DhRobot
-
     table = m710_variant(m710, np.round(m710.dh.alpha, 4), "m710_4_decimals")
     assert abs(table.alpha[0]) == 1.5708
     ik = AnalyticIK(table)
@@ -264,9 +263,6 @@ def test_twists_printed_to_4_decimals_match_eaik(m710: dhkin.Robot) -> None:
 
 def test_reversed_j3_matches_eaik(m710: dhkin.Robot) -> None:
     """α2 = 180°: J3 parallel to J2, turning the other way (was refused)."""
-    pytest.importorskip("eaik")
-    from eaik.IK_DH import DhRobot
-
     alpha = m710.dh.alpha.copy()
     alpha[1] = math.pi
     table = m710_variant(m710, alpha, "m710_j3_reversed")
@@ -291,9 +287,6 @@ PUMA_MDH = {  # Craig, Introduction to Robotics, 3rd ed., Fig. 3.21: α_{i-1}, a
 def test_modified_puma_560_matches_eaik() -> None:
     """Craig's modified table of the Puma 560 (was refused). EAIK gets the arm as joint axes and
     points read from Pinocchio's model at q = 0, not through the solver's rewrite."""
-    pytest.importorskip("eaik")
-    from eaik.IK_HP import HPRobot
-
     table = table_from_arrays("puma560_mdh", **PUMA_MDH, lower=WIDE[0], upper=WIDE[1],
                               convention="modified")  # fmt: skip
     robot = from_table(table)
@@ -430,11 +423,16 @@ def test_ik_from_many_threads_matches_serial(m710: dhkin.Robot) -> None:
         if not np.array_equal(m710.ik_numeric(T[0], restarts=0).q, expect_num):
             wrong.append("numeric")
 
-    threads = [threading.Thread(target=work) for _ in range(8)]
-    for t in threads:
-        t.start()
-    for t in threads:
-        t.join()
+    interval = sys.getswitchinterval()
+    sys.setswitchinterval(1e-6)  # switch threads as often as the interpreter can
+    try:
+        threads = [threading.Thread(target=work) for _ in range(8)]
+        for t in threads:
+            t.start()
+        for t in threads:
+            t.join()
+    finally:
+        sys.setswitchinterval(interval)
     assert wrong == []
 
 
