@@ -298,6 +298,22 @@ def polish(T, P, th, work):
 
 
 @njit(cache=True, nogil=True)
+def polish_branches(T, P, Q, valid, flags):
+    """:func:`polish` every valid row of ``Q`` (8, 6) on the true table; rows whose residual
+    stays above ``P[P_POLISH_TOL]`` get the ``APPROXIMATE`` flag."""
+    work = np.empty((6, 6, 6))
+    th = np.empty(6)
+    for b in range(8):
+        if not valid[b]:
+            continue
+        for j in range(6):
+            th[j] = P[P_SIGN0 + j] * (Q[b, j] + P[P_OFFSET0 + j])
+        if polish(T, P, th, work) > P[P_POLISH_TOL]:
+            flags[b] |= APPROXIMATE
+        _store(P, th[0], th[1], th[2], th[3], th[4], th[5], Q[b])
+
+
+@njit(cache=True, nogil=True)
 def solve_pose(T, P, seed1, seed4, Q, valid, flags):
     """The eight canonical branches of pose ``T`` into ``Q`` (8, 6), ``valid`` (8,), ``flags`` (8,).
 
@@ -345,9 +361,6 @@ def solve_pose(T, P, seed1, seed4, Q, valid, flags):
     if r0 < sing_tol:
         base_flag |= SHOULDER_SINGULAR
     atan_w = math.atan2(wy, wx)
-    polishing = P[P_POLISH] != 0.0
-    work = np.empty((6, 6, 6) if polishing else (0, 0, 0))
-    th = np.empty(6 if polishing else 0)
 
     for i_s in range(2):
         r = r0 if i_s == 0 else -r0
@@ -423,13 +436,7 @@ def solve_pose(T, P, seed1, seed4, Q, valid, flags):
                                 t1, th4, th5, th6, singular = u1, u4, u5, u6, u_sing
                 if singular:
                     w_flag |= WRIST_SINGULAR
-                if polishing:
-                    th[0], th[1], th[2], th[3], th[4], th[5] = t1, th2, th3, th4, th5, th6
-                    if polish(T, P, th, work) > P[P_POLISH_TOL]:
-                        w_flag |= APPROXIMATE
-                    _store(P, th[0], th[1], th[2], th[3], th[4], th[5], Q[b])
-                else:
-                    _store(P, t1, th2, th3, th4, th5, th6, Q[b])
+                _store(P, t1, th2, th3, th4, th5, th6, Q[b])
                 valid[b] = True
                 flags[b] = w_flag
 
@@ -472,6 +479,8 @@ def solve_all(T, P, seed1, seed4):
     valid = np.empty(8, dtype=np.bool_)
     flags = np.empty(8, dtype=np.uint8)
     solve_pose(Tb, P, seed1, seed4, Q, valid, flags)
+    if P[P_POLISH] != 0.0:
+        polish_branches(Tb, P, Q, valid, flags)
     lim_tol, dup_tol = P[P_LIMIT_TOL], P[P_DUP_TOL]
     vals = np.empty((8, 6, int(P[P_NVAR])))
     counts = np.zeros((8, 6), dtype=np.int64)
@@ -556,8 +565,12 @@ def solve_batch(Ts, P, seed1, seed4, Q, valid, flags, in_limits, status):
             Tb = np.empty((4, 4))
             to_base(Ts[i], P, Tb)
             solve_pose(Tb, P, seed1, seed4, Q[i], valid[i], flags[i])
+            if P[P_POLISH] != 0.0:
+                polish_branches(Tb, P, Q[i], valid[i], flags[i])
         else:
             solve_pose(Ts[i], P, seed1, seed4, Q[i], valid[i], flags[i])
+            if P[P_POLISH] != 0.0:
+                polish_branches(Ts[i], P, Q[i], valid[i], flags[i])
         lim_tol = P[P_LIMIT_TOL]
         for b in range(8):
             ok = valid[i, b]

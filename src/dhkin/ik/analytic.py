@@ -425,7 +425,13 @@ class AnalyticIK:
         return int(n_branches), rows, info
 
     def solutions(self, T: Any, q_seed: Any = None) -> IKSolutions:
-        """Every in-limit joint vector reaching ``T`` [m] (see :class:`IKSolutions`)."""
+        """Every in-limit joint vector reaching ``T`` [m] (see :class:`IKSolutions`).
+
+        Raises:
+            InvalidInputError: ``T`` is not a finite rigid 4×4 transform of real numbers, or
+                ``q_seed`` is not a finite real ``(6,)`` vector.
+            UnsupportedRobotError: the joint ranges give more than 2²⁰ rows for this pose.
+        """
         n_branches, rows, info = self._solve(T, q_seed)
         return IKSolutions(rows, info[:, 0].copy(), info[:, 1].astype(np.uint8), n_branches)
 
