@@ -576,14 +576,13 @@ def solve_batch(Ts, P, seed1, seed4, Q, valid, flags, in_limits, status):
             ok = valid[i, b]
             if ok:
                 for j in range(6):
-                    if not _has_variant(Q[i, b, j], P[P_LOWER + j], P[P_UPPER + j], lim_tol):
+                    v = nearest_variant(Q[i, b, j], P[P_LOWER + j], P[P_UPPER + j], lim_tol)
+                    if math.isnan(v):
                         ok = False
+                        for m in range(j):  # back into (−π, π]
+                            Q[i, b, m] = wrap(Q[i, b, m])
                         break
-                if ok:
-                    for j in range(6):
-                        Q[i, b, j] = nearest_variant(
-                            Q[i, b, j], P[P_LOWER + j], P[P_UPPER + j], lim_tol
-                        )
+                    Q[i, b, j] = v
             else:
                 for j in range(6):
                     Q[i, b, j] = np.nan
