@@ -336,6 +336,16 @@ def test_twist_tolerance_is_a_parameter_and_the_refusal_states_the_deviation(
     assert ok.all()
     assert residual(table, sol.q, T) <= RT_TOL
     assert np.abs(sol.q - q).max(axis=1).min() < 1e-9
+    # the nearest solution is never an approximate row: with polish_tol = 0 every polished row
+    # is flagged (its residual is rounding, > 0), and ik refuses rather than pass one off
+    strict = AnalyticIK(table, twist_tol=1e-3, polish_tol=0.0)
+    flagged = strict.solutions(T)
+    assert len(flagged) and np.all(flagged.flags & APPROXIMATE)
+    assert np.array_equal(flagged.q, sol.q)
+    with pytest.raises(dhkin.UnreachableError, match="only approximately") as info:
+        strict.nearest(T, q)
+    assert info.value.reason == "out_of_reach"
+    np.testing.assert_allclose(ik.nearest(T, q), q, atol=1e-9)
     alpha[1] = 0.2
     with pytest.raises(dhkin.UnsupportedRobotError, match=r"α2 must be 0 or 180° .*0.2 rad"):
         AnalyticIK(m710_variant(m710, alpha, "bent"))

@@ -444,9 +444,12 @@ class AnalyticIK:
         ``sqrt(Σ wᵢ·(qᵢ − q_nearᵢ)²)`` (weights default to 1; no wrapping: a 2π variant is another
         position of the joint).
 
+        Rows flagged ``APPROXIMATE`` (inexact twists, polishing stalled) are never returned.
+
         Raises:
-            UnreachableError: ``reason="out_of_reach"`` when no branch reaches ``T``,
-                ``"outside_limits"`` when branches exist but none within the joint limits.
+            UnreachableError: ``reason="out_of_reach"`` when no branch reaches ``T`` (or only
+                approximately), ``"outside_limits"`` when branches exist but none within the
+                joint limits.
         """
         refuse_non_real(q_near, "q_near", "a finite joint vector of shape (6,)")
         q_near = joint_vector(q_near, 6, "q_near", batch=False)
@@ -467,8 +470,16 @@ class AnalyticIK:
                 "outside_limits",
                 f"T: {sol.n_branches} branch(es) reach the pose, but none within the joint limits",
             )
-        d = ((sol.q - q_near) ** 2) @ w
-        return sol.q[int(np.argmin(d))].copy()
+        exact = (sol.flags & APPROXIMATE) == 0
+        if not exact.any():
+            raise UnreachableError(
+                "out_of_reach",
+                f"T: {len(sol)} in-limit row(s) reach the pose only approximately (FK residual "
+                f"above polish_tol = {self.params[K.P_POLISH_TOL]:g}; see ik_solutions)",
+            )
+        rows = sol.q[exact]
+        d = ((rows - q_near) ** 2) @ w
+        return rows[int(np.argmin(d))].copy()
 
     def batch(self, T: Any, q_seed: Any = None) -> IKBatch:
         """The eight canonical branches of ``T`` ``(N, 4, 4)`` (see :class:`IKBatch`)."""
