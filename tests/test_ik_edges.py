@@ -342,6 +342,7 @@ def test_twist_tolerance_is_a_parameter_and_the_refusal_states_the_deviation(
     flagged = strict.solutions(T)
     assert len(flagged) and np.all(flagged.flags & APPROXIMATE)
     assert np.array_equal(flagged.q, sol.q)
+    assert strict.all(T).shape == (0, 6)  # ik_all lists only rows it can vouch for
     with pytest.raises(dhkin.UnreachableError, match="only approximately") as info:
         strict.nearest(T, q)
     assert info.value.reason == "out_of_reach"

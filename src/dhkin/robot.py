@@ -441,7 +441,9 @@ class Robot:
         Returns:
             ``(k, 6)`` [rad]: distinct, ordered by branch then by ascending 2π variant; ``(0, 6)``
             when out of reach or reachable only outside the limits. Includes the 2π variants of
-            joints whose range exceeds 360°. See :meth:`ik_solutions` for branch names and flags.
+            joints whose range exceeds 360°. Rows flagged ``approximate`` (a table with inexact
+            twists whose polishing stalled) are left out here; :meth:`ik_solutions` lists them,
+            with branch names and flags.
         """
         return self.ik_solver.all(T, q_seed)
 

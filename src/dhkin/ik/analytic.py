@@ -352,6 +352,7 @@ class AnalyticIK:
         P[K.P_Q1_STEP] = _Q1_STEP
         P.setflags(write=False)
         self.params = P
+        self._polishing = bool(P[K.P_POLISH])
 
     @staticmethod
     def _outside_class(table: DHTable, eq: _Equivalent, twist_tol: float) -> str:
@@ -436,8 +437,12 @@ class AnalyticIK:
         return IKSolutions(rows, info[:, 0].copy(), info[:, 1].astype(np.uint8), n_branches)
 
     def all(self, T: Any, q_seed: Any = None) -> FloatArray:
-        """``(k, 6)`` joint vectors [rad]: :meth:`solutions` without the labels."""
-        return self._solve(T, q_seed)[1]
+        """``(k, 6)`` joint vectors [rad]: :meth:`solutions` without the labels, and without the
+        rows flagged ``APPROXIMATE`` (a bare array cannot say that they are)."""
+        _, rows, info = self._solve(T, q_seed)
+        if self._polishing:
+            rows = rows[(info[:, 1] & APPROXIMATE) == 0]
+        return rows
 
     def nearest(self, T: Any, q_near: Any, weights: Any = None) -> FloatArray:
         """The in-limit solution nearest to ``q_near`` [rad] in the weighted joint distance
