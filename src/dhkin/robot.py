@@ -22,7 +22,8 @@ import pinocchio as pin
 from dhkin._validate import FloatArray, joint_vector, transform
 from dhkin.dh import DHTable
 from dhkin.errors import InvalidInputError, UnknownFrameError, UnsupportedRobotError
-from dhkin.ik.analytic import AnalyticIK, IKBatch, IKSolutions
+from dhkin.ik.analytic import AnalyticIK, IKBatch, IKSolutions, refuse_non_real
+from dhkin.ik.numeric import OPTIONS as NUMERIC_OPTIONS
 from dhkin.ik.numeric import NumericIKResult, solve_dls
 from dhkin.traj.limits import JointLimits
 
@@ -432,13 +433,17 @@ class Robot:
 
         Args:
             T: target pose.
-            q_seed: [rad] where a joint is free (θ5 = 0: q4; wrist centre on the J1 axis: q1),
-                its value is taken from here (default 0).
+            q_seed: [rad] where a joint is free (θ5 = 0: q4; wrist centre on the J1 axis of an
+                arm without lateral offset: q1), its value is taken from here (default 0). If the
+                seed's q1 gives a row outside the limits, the in-limit q1 nearest to it on a 0.5°
+                grid is used instead; those rows are flagged ``shoulder_singular``.
 
         Returns:
             ``(k, 6)`` [rad]: distinct, ordered by branch then by ascending 2π variant; ``(0, 6)``
             when out of reach or reachable only outside the limits. Includes the 2π variants of
-            joints whose range exceeds 360°. See :meth:`ik_solutions` for branch names and flags.
+            joints whose range exceeds 360°. Rows flagged ``approximate`` (a table with inexact
+            twists whose polishing stalled) are left out here; :meth:`ik_solutions` lists them,
+            with branch names and flags.
         """
         return self.ik_solver.all(T, q_seed)
 
@@ -459,8 +464,12 @@ class Robot:
     def ik_batch(self, T: Any, q_seed: Any = None) -> IKBatch:
         """The 8 canonical branches of each pose of ``T`` ``(N, 4, 4)``; unpacks as ``q, valid``.
 
-        ``q`` is ``(N, 8, 6)`` [rad] in (−π, π], ``valid`` ``(N, 8)``; the result also carries
-        ``in_limits`` and ``flags`` (see :class:`~dhkin.ik.IKBatch`).
+        ``q`` is ``(N, 8, 6)`` [rad], ``valid`` ``(N, 8)``; the result also carries ``in_limits``
+        and ``flags`` (see :class:`~dhkin.ik.IKBatch`). A branch flagged ``in_limits`` has its
+        in-limit joint values (the value in (−π, π] when that is within the range, else the
+        nearest 2π variant that is); the other branches have their angles in (−π, π].
+        Safe to call from many threads (launches are serialised under numba's ``workqueue``
+        threading layer, which is not threadsafe).
         """
         return self.ik_solver.batch(T, q_seed)
 
@@ -473,16 +482,29 @@ class Robot:
             T: target ``T_base_frame`` (4×4, [m]).
             q0: start [rad]; default the ``home`` configuration, else the middle of the limits.
             frame: frame to place.
-            **options: passed to :func:`dhkin.ik.numeric.solve_dls` (tolerances, restarts, ...).
+            **options: passed to :func:`dhkin.ik.numeric.solve_dls` (tolerances, restarts, ...;
+                the names are in ``dhkin.ik.numeric.OPTIONS``).
 
         Returns:
             a :class:`~dhkin.ik.numeric.NumericIKResult` with ``success`` and the residuals.
+
+        Raises:
+            InvalidInputError: a bad ``T``, ``q0`` or option (unknown name or bad value), named.
         """
+        unknown = sorted(set(options) - set(NUMERIC_OPTIONS))
+        if unknown:
+            raise InvalidInputError(
+                unknown[0],
+                options[unknown[0]],
+                f"an option of ik_numeric: {', '.join(NUMERIC_OPTIONS)}",
+            )
+        refuse_non_real(T, "T", "a finite homogeneous transform of shape (4, 4)")
         T = transform(T, "T")
         if q0 is None:
             q0 = self.configurations.get(
                 "home", 0.5 * (np.clip(self.lower, -4, 4) + np.clip(self.upper, -4, 4))
             )
+        refuse_non_real(q0, "q0", f"a finite joint vector of shape ({self.n},)")
         q0 = joint_vector(q0, self.n, "q0", batch=False)
         return solve_dls(self.model, self._frame_id(frame), T, q0, **options)
 
