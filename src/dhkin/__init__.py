@@ -14,20 +14,64 @@ The modules: :mod:`dhkin.dh` (tables), :mod:`dhkin.urdf` (the generator), :mod:`
 Units are SI and radians throughout; see the README for the conventions.
 """
 
-from dhkin.dh import DHJoint, DHTable, load_table
+from __future__ import annotations
+
+import importlib
+from typing import TYPE_CHECKING, Any
+
 from dhkin.errors import (
     DhkinError,
     DHTableError,
+    InsufficientMemoryError,
     InvalidInputError,
     UnknownFrameError,
     UnknownRobotError,
     UnreachableError,
     UnsupportedRobotError,
 )
-from dhkin.ik import IKBatch, IKSolutions
-from dhkin.registry import load, robot_names
-from dhkin.robot import LimitReport, LimitViolation, Robot, SingularityReport
-from dhkin.urdf import table_to_urdf, write_urdf
+
+if TYPE_CHECKING:
+    from dhkin.dh import DHJoint, DHTable, load_table
+    from dhkin.ik import IKBatch, IKSolutions
+    from dhkin.registry import load, robot_names
+    from dhkin.robot import LimitReport, LimitViolation, Robot, SingularityReport
+    from dhkin.urdf import table_to_urdf, write_urdf
+
+# The names below are imported on first use (PEP 562), so that `import dhkin` and the `dhkin`
+# command start without loading Pinocchio and the compiled kernels until something needs them.
+_LAZY = {
+    "DHJoint": "dhkin.dh",
+    "DHTable": "dhkin.dh",
+    "load_table": "dhkin.dh",
+    "IKBatch": "dhkin.ik",
+    "IKSolutions": "dhkin.ik",
+    "load": "dhkin.registry",
+    "robot_names": "dhkin.registry",
+    "LimitReport": "dhkin.robot",
+    "LimitViolation": "dhkin.robot",
+    "Robot": "dhkin.robot",
+    "SingularityReport": "dhkin.robot",
+    "table_to_urdf": "dhkin.urdf",
+    "write_urdf": "dhkin.urdf",
+}
+_SUBMODULES = {"cli", "demo", "dh", "errors", "ik", "paper", "plots", "registry", "robot",
+               "traj", "transforms", "urdf", "viewer", "workspace"}  # fmt: skip
+
+
+def __getattr__(name: str) -> Any:
+    if name in _LAZY:
+        value = getattr(importlib.import_module(_LAZY[name]), name)
+    elif name in _SUBMODULES:
+        value = importlib.import_module(f"dhkin.{name}")
+    else:
+        raise AttributeError(f"module 'dhkin' has no attribute {name!r}")
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(__all__) | _SUBMODULES)
+
 
 __version__ = "0.1.0"
 
@@ -38,6 +82,7 @@ __all__ = [
     "DhkinError",
     "IKBatch",
     "IKSolutions",
+    "InsufficientMemoryError",
     "InvalidInputError",
     "LimitReport",
     "LimitViolation",

@@ -2,24 +2,55 @@
 
 Angles on the command line are in degrees unless ``--rad`` is given; lengths are printed in
 millimetres for people and in metres in ``--json`` output. Every error prints one line
-(``dhkin: error: …``) and exits with status 2; nothing prints a traceback.
+(``dhkin: error: …``) and exits with a documented status (:data:`EXIT_CODES`, also in
+``dhkin --help`` and the README); nothing prints a traceback.
 """
 
 from __future__ import annotations
 
-import argparse
-import json
 import sys
-from collections.abc import Sequence
-from pathlib import Path
-from typing import Any, NoReturn
 
-import numpy as np
+try:  # Ctrl-C while the command starts: the same one line, no traceback
+    import argparse
+    import json
+    import math
+    import os
+    import signal
+    import threading
+    from collections.abc import Iterator, Sequence
+    from contextlib import contextmanager
+    from pathlib import Path
+    from typing import Any, NoReturn
 
-from dhkin import __version__
-from dhkin.errors import DhkinError, InvalidInputError
+    import numpy as np
 
-EXIT_ERROR = 2
+    from dhkin import __version__
+    from dhkin.errors import DhkinError, InvalidInputError, UnreachableError
+except KeyboardInterrupt:
+    sys.stderr.write("dhkin: interrupted\n")
+    raise SystemExit(130) from None
+
+EXIT_OK = 0
+EXIT_NO_SOLUTION = 1
+EXIT_BAD_INPUT = 2
+EXIT_IO = 3
+EXIT_INTERNAL = 4
+EXIT_INTERRUPTED = 130
+EXIT_ERROR = EXIT_BAD_INPUT  # the status of argument errors (kept for callers of this name)
+
+EXIT_CODES = {
+    EXIT_OK: "success",
+    EXIT_NO_SOLUTION: "no solution: ik found no joint vector for the pose (out of reach, only "
+    "outside the joint limits, or numeric IK did not converge)",
+    EXIT_BAD_INPUT: "bad input: an argument, a missing or malformed input file, or work that "
+    "would not fit in the available memory (refused before it starts)",
+    EXIT_IO: "I/O error: the system refused to read or write a file (permissions, a full disk, "
+    "a read-only or special file system)",
+    EXIT_INTERNAL: "internal error: a bug in dhkin; DHKIN_DEBUG=1 shows the traceback",
+    EXIT_INTERRUPTED: "interrupted (Ctrl-C or SIGINT); no partial file is left behind",
+}
+
+MAX_INPUT_BYTES = 64 << 20  # the largest input file (waypoints, tables) read [bytes]
 
 
 class _Parser(argparse.ArgumentParser):
@@ -201,17 +232,44 @@ def _cmd_ik(args: argparse.Namespace) -> int:
     return 0
 
 
+def _read_text(spec: str, argument: str, expected: str) -> str:
+    """The UTF-8 text of the regular file ``spec``, at most :data:`MAX_INPUT_BYTES` read."""
+    path = Path(spec)
+    try:
+        if not path.is_file():  # a folder, /dev/zero, a pipe: refuse without reading
+            raise InvalidInputError(argument, spec, expected, "not a regular file")
+        with path.open("rb") as handle:
+            data = handle.read(MAX_INPUT_BYTES + 1)
+    except OSError as exc:
+        raise InvalidInputError(argument, spec, expected, exc.strerror or "unreadable") from exc
+    if len(data) > MAX_INPUT_BYTES:
+        raise InvalidInputError(argument, spec, expected, f"larger than {MAX_INPUT_BYTES} bytes")
+    try:
+        return data.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        raise InvalidInputError(argument, spec, expected, "not UTF-8 text") from exc
+
+
+def _check_sampling(trajectories: Sequence[Any], rate: float, n_joints: int) -> None:
+    """Refuse ``--rate`` before sampling: finite and > 0, and each CSV fits in memory."""
+    from dhkin import _memory
+
+    if not (math.isfinite(rate) and rate > 0):
+        raise InvalidInputError("--rate", rate, "a finite sample rate > 0 [Hz]")
+    longest = max((t.duration for t in trajectories), default=0.0)
+    samples = longest * rate + 2
+    # per sample: 1 + 4n columns as floats, their repr strings and the CSV text
+    what = f"{samples:.3g} CSV rows of the longest trajectory ({longest:.3g} s)"
+    _memory.require(samples * (1 + 4 * n_joints) * 160, "--rate", rate, what)
+
+
 def _read_waypoints(spec: str) -> np.ndarray:
     """Waypoints [deg] from ``table5`` or a CSV file (rows = points, '#' comments)."""
     from dhkin.paper import TABLE5_DEG
 
     if spec == "table5":
         return TABLE5_DEG.copy()
-    path = Path(spec)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise InvalidInputError("--waypoints", spec, "'table5' or a readable CSV file") from exc
+    text = _read_text(spec, "--waypoints", "'table5' or a readable CSV file")
     rows = []
     for number, line in enumerate(text.splitlines(), start=1):
         line = line.split("#", 1)[0].strip()
@@ -245,6 +303,7 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     result = compare_methods(w, durations, robot.limits(), methods, robot.joint_names)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
+    _check_sampling([*result.planned.values(), *result.scaled.values()], args.rate, robot.n)
     written = write_comparison(result, out, joint, rate=args.rate)
     dur = ", ".join(f"{d:g}" for d in result.durations)
     print(f"{len(w)} waypoints, durations {dur} s; joint {joint + 1} (peaks in deg, continuity at "
@@ -275,44 +334,72 @@ class _Bar:
 
     def __init__(self, label: str) -> None:
         self.label = label
+        self._shown = -1
 
     def __call__(self, done: int, total: int) -> None:
         width = 30
-        filled = int(width * done / total)
-        end = "\n" if done == total else ""
+        share = 1.0 if total <= 0 else min(1.0, max(0.0, done / total))
+        if int(1000 * share) == self._shown and done < total:
+            return  # redrawn at most a thousand times
+        self._shown = int(1000 * share)
+        filled = int(width * share)
+        end = "\n" if done >= total else ""
         sys.stderr.write(f"\r{self.label} [{'#' * filled}{'.' * (width - filled)}] "
                          f"{done}/{total}{end}")  # fmt: skip
         sys.stderr.flush()
 
 
+def _output_folder(spec: str) -> Path:
+    """The output folder ``spec`` (checked by :func:`_check_paths`), made if missing."""
+    out = Path(spec)
+    out.mkdir(parents=True, exist_ok=True)
+    return out
+
+
+def _client(address: str, timeout: float) -> Any:
+    """A ``dask.distributed`` client of the scheduler at ``address`` (tcp://host:port)."""
+    expected = "the address of a running dask scheduler (tcp://host:port)"
+    if not (math.isfinite(timeout) and timeout > 0):
+        raise InvalidInputError("--timeout", timeout, "a finite time > 0 [s]")
+    try:
+        from distributed import Client
+        from distributed.comm import parse_address
+    except ImportError as exc:
+        raise InvalidInputError("--scheduler", address,
+                                "dask.distributed installed: pip install 'dhkin[distributed]'"
+                                ) from exc  # fmt: skip
+    try:
+        _, location = parse_address(address)
+        if ":" not in location:
+            raise ValueError("no port")
+    except (ValueError, TypeError) as exc:
+        raise InvalidInputError("--scheduler", address, expected, str(exc)) from exc
+    try:
+        return Client(address, timeout=timeout)
+    except (OSError, TimeoutError, ValueError) as exc:
+        raise InvalidInputError("--scheduler", address, expected, type(exc).__name__) from exc
+
+
 def _cmd_workspace(args: argparse.Namespace) -> int:
     import time
 
-    from dhkin import workspace
+    from dhkin import _memory, workspace
     from dhkin.plots import plot_reachability, plot_workspace, save_png
     from dhkin.registry import load
 
     robot = load(args.robot)
-    client = None
-    if args.scheduler:
-        try:
-            from distributed import Client
-        except ImportError as exc:
-            raise InvalidInputError("--scheduler", args.scheduler,
-                                    "dask.distributed installed: pip install 'dhkin[distributed]'"
-                                    ) from exc  # fmt: skip
-        try:
-            client = Client(args.scheduler, timeout=args.timeout)
-        except (OSError, TimeoutError) as exc:
-            raise InvalidInputError("--scheduler", args.scheduler,
-                                    "the address of a running dask scheduler") from exc  # fmt: skip
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
+    # every argument checked, and the work sized, before any of it starts
+    n = workspace._count(args.n)
+    workspace._seed(args.seed)
+    workspace.check_reachability(robot, args.voxel, args.orientations)
+    _memory.require(n * workspace.POSITION_BYTES, "--n", n, f"{n} flange positions")
+    out = _output_folder(args.out)
+    client = _client(args.scheduler, args.timeout) if args.scheduler else None
     try:
         t = time.perf_counter()
-        points = workspace.sample(robot, args.n, args.seed, client, _Bar("sampling    "))
+        points = workspace.sample(robot, n, args.seed, client, _Bar("sampling    "))
         t_sample = time.perf_counter() - t
-        stats = workspace.reach_statistics(robot, args.n, args.seed, client)
+        stats = workspace.reach_statistics(robot, n, args.seed, client)
         rmap = workspace.reachability_map(robot, args.voxel, args.orientations, client,
                                           _Bar("reachability"))  # fmt: skip
     finally:
@@ -320,7 +407,7 @@ def _cmd_workspace(args: argparse.Namespace) -> int:
             client.close()
     files = [
         save_png(
-            plot_workspace(points, f"{robot.title}: workspace, {args.n} samples"),
+            plot_workspace(points, f"{robot.title}: workspace, {n} samples"),
             out / "workspace.png",
         ),
         save_png(
@@ -359,7 +446,15 @@ def _cmd_robots(args: argparse.Namespace) -> int:
 
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of the ``dhkin`` command."""
-    parser = _Parser(prog="dhkin", description="D-H tables, URDF and kinematics of serial robots.")
+    epilog = "exit status:\n" + "\n".join(
+        f"  {code:<4d} {text}" for code, text in EXIT_CODES.items()
+    )
+    parser = _Parser(
+        prog="dhkin",
+        description="D-H tables, URDF and kinematics of serial robots.",
+        epilog=epilog,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
     parser.add_argument("--version", action="version", version=f"dhkin {__version__}")
     sub = parser.add_subparsers(
         dest="command", required=True, metavar="COMMAND", parser_class=_Parser
@@ -465,21 +560,146 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-def main(argv: Sequence[str] | None = None) -> int:
-    """Entry point of the ``dhkin`` command; returns the exit status."""
-    parser = build_parser()
-    args = parser.parse_args(argv)
+class _Interrupts:
+    """Make every SIGINT end the command.
+
+    A SIGINT that arrives while Python runs a ctypes callback (numba's LLVM object cache calls
+    back into Python while it loads compiled code) raises its ``KeyboardInterrupt`` inside the
+    callback, where ctypes reports it as "Exception ignored" and drops it: the command ran on to
+    the end. Such an interrupt is caught here by ``sys.unraisablehook`` and raised again in the
+    main thread once the callback returns, and any SIGINT that something swallowed is still
+    remembered (``received``), so that the command's status is 130 whatever happened to it.
+    """
+
+    def __init__(self) -> None:
+        self.received = False
+        self._hook: Any = None
+        self._handler: Any = None
+
+    def _on_sigint(self, signum: int, frame: Any) -> None:
+        self.received = True
+        raise KeyboardInterrupt
+
+    def _unraisable(self, unraisable: Any) -> None:
+        if unraisable.exc_type is not None and issubclass(unraisable.exc_type, KeyboardInterrupt):
+            self.received = True
+            import _thread
+
+            _thread.interrupt_main()  # raised again at the main thread's next bytecode
+            return
+        self._hook(unraisable)
+
+    @contextmanager
+    def installed(self) -> Iterator[_Interrupts]:
+        # a command started with SIGINT ignored (``nohup``, a background job) keeps ignoring it
+        main_thread = threading.current_thread() is threading.main_thread() and \
+            signal.getsignal(signal.SIGINT) is not signal.SIG_IGN  # fmt: skip
+        self._hook, sys.unraisablehook = sys.unraisablehook, self._unraisable
+        if main_thread:
+            self._handler = signal.signal(signal.SIGINT, self._on_sigint)
+        try:
+            yield self
+        finally:
+            sys.unraisablehook = self._hook
+            if main_thread:
+                signal.signal(signal.SIGINT, self._handler)
+
+
+def _one_line(text: object) -> str:
+    return " ".join(str(text).split())
+
+
+def _os_error(exc: OSError) -> str:
+    what = exc.strerror or type(exc).__name__
+    names = [n for n in (exc.filename, exc.filename2) if n is not None]
+    return _one_line(f"{what}: {' -> '.join(map(str, names))}" if names else f"{what}: {exc}")
+
+
+def _input_file(spec: str, argument: str) -> None:
+    """Refuse an existing input path that is not a regular file of at most
+    :data:`MAX_INPUT_BYTES` (a missing one is left to the command, which says what it needs)."""
+    path = Path(spec)
     try:
-        return int(args.func(args))
-    except DhkinError as exc:
-        print(f"dhkin: error: {exc}", file=sys.stderr)
-        return EXIT_ERROR
+        if not path.exists():
+            return
+        if path.is_dir():
+            raise InvalidInputError(argument, spec, "a file", "it is a folder")
+        if not path.is_file():
+            raise InvalidInputError(argument, spec, "a regular file", "a device, pipe or socket")
+        size = path.stat().st_size
+    except OSError as exc:  # a name too long, a loop of links, ...
+        raise InvalidInputError(argument, spec, "a readable file", exc.strerror or "") from exc
+    if size > MAX_INPUT_BYTES:
+        raise InvalidInputError(argument, spec, f"a file of at most {MAX_INPUT_BYTES} bytes",
+                                f"{size} bytes")  # fmt: skip
+    _read_text(spec, argument, "a UTF-8 text file")
+
+
+def _check_paths(args: argparse.Namespace) -> None:
+    """The input files, output folder and sizes of any command, checked before it starts."""
+    robot = getattr(args, "robot", None)
+    if robot is not None and (os.sep in robot or robot.endswith((".toml", ".urdf"))):
+        _input_file(robot, "--robot")
+    if getattr(args, "table", None) is not None:
+        _input_file(str(args.table), "table")
+    waypoints = getattr(args, "waypoints", None)
+    if waypoints is not None and waypoints != "table5":
+        _input_file(waypoints, "--waypoints")
+    radius = getattr(args, "link_radius", None)
+    if radius is not None and not (math.isfinite(radius) and radius > 0):
+        raise InvalidInputError("--link-radius", radius, "a finite radius > 0 [m]")
+    out = getattr(args, "out", None)
+    if out is not None:
+        expected = "a folder (or a path where one can be made)"
+        for folder in (Path(out), *Path(out).parents):
+            if folder.exists() and not folder.is_dir():
+                raise InvalidInputError("--out", out, expected, f"{folder} is not a folder")
+
+
+def _run(argv: Sequence[str] | None) -> int:
+    try:
+        args = build_parser().parse_args(argv)
+    except SystemExit as exc:  # --help, --version and argument errors
+        return exc.code if isinstance(exc.code, int) else EXIT_BAD_INPUT
+    _check_paths(args)
+    return int(args.func(args))
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the ``dhkin`` command; returns the exit status (:data:`EXIT_CODES`)."""
+    interrupts = _Interrupts()
+    try:
+        with interrupts.installed():
+            status = _run(argv)
+            if interrupts.received:  # something swallowed the KeyboardInterrupt
+                raise KeyboardInterrupt
+            return status
     except KeyboardInterrupt:
         print("dhkin: interrupted", file=sys.stderr)
-        return 130
+        return EXIT_INTERRUPTED
     except BrokenPipeError:  # `dhkin fk ... | head`: the reader left; not an error of ours
         sys.stderr.close()
-        return 0
+        return EXIT_OK
+    except UnreachableError as exc:
+        print(f"dhkin: no solution: {_one_line(exc)}", file=sys.stderr)
+        return EXIT_NO_SOLUTION
+    except DhkinError as exc:
+        print(f"dhkin: error: {_one_line(exc)}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except OSError as exc:
+        print(f"dhkin: I/O error: {_os_error(exc)}", file=sys.stderr)
+        return EXIT_IO
+    except MemoryError:
+        print("dhkin: error: not enough memory for this request; ask for less (fewer samples, "
+              "a lower rate, a coarser grid)", file=sys.stderr)  # fmt: skip
+        return EXIT_BAD_INPUT
+    except Exception as exc:
+        if os.environ.get("DHKIN_DEBUG"):
+            raise
+        print(f"dhkin: internal error: {type(exc).__name__}: {_one_line(exc)[:300]} (a bug in "
+              "dhkin; run again with DHKIN_DEBUG=1 for the traceback and report it)",
+              file=sys.stderr)  # fmt: skip
+        return EXIT_INTERNAL
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -14,6 +14,7 @@ from typing import Any
 __all__ = [
     "DHTableError",
     "DhkinError",
+    "InsufficientMemoryError",
     "InvalidInputError",
     "UnknownFrameError",
     "UnknownRobotError",
@@ -50,6 +51,27 @@ class InvalidInputError(DhkinError, ValueError):
         if detail:
             message += f" ({detail})"
         super().__init__(message)
+
+
+class InsufficientMemoryError(InvalidInputError, MemoryError):
+    """A request would need more memory than the machine has available; refused before starting.
+
+    Attributes:
+        needed: the estimated peak [bytes].
+        limit: the most a request may use, a share of the memory available when asked [bytes].
+    """
+
+    def __init__(self, argument: str, value: Any, what: str, needed: float, limit: int) -> None:
+        self.needed = needed
+        self.limit = limit
+        gib = 1024.0**3
+        super().__init__(
+            argument,
+            value,
+            "a request that fits in memory",
+            f"{what} needs about {needed / gib:.3g} GiB; the limit is {limit / gib:.3g} GiB, "
+            "80 % of the memory available now",
+        )
 
 
 class DHTableError(DhkinError, ValueError):

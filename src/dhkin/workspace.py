@@ -21,8 +21,9 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from numba import njit
 
+from dhkin import _memory
+from dhkin._jit import njit
 from dhkin._validate import FloatArray, positive_scalar
 from dhkin.dh import DHTable, link_transform
 from dhkin.errors import InvalidInputError, UnsupportedRobotError
@@ -32,6 +33,7 @@ __all__ = [
     "CHUNK",
     "ReachStatistics",
     "ReachabilityMap",
+    "check_reachability",
     "orientation_set",
     "reach_statistics",
     "reachability_map",
@@ -42,7 +44,7 @@ CHUNK = 1 << 17  # samples per chunk (fixed: it defines the random stream of a s
 MAX_IN_FLIGHT = 8  # chunks submitted to a cluster at once
 
 
-@njit(cache=True, nogil=True)
+@njit(nogil=True)
 def _positions(alpha, a, d, offset, standard, Q, out):  # pragma: no cover - compiled
     """Flange positions (k, 3) of joint vectors Q (k, n) by the D-H product (compiled)."""
     n = Q.shape[1]
@@ -98,14 +100,27 @@ def _sample_chunk(table: DHTable, seq: np.random.SeedSequence, size: int) -> Flo
     return _chunk_positions(table, seq, size)[1]
 
 
+MAX_SAMPLES = 1 << 62  # a bound far beyond any machine; keeps counts in int64
+POSITION_BYTES = 3 * _memory.FLOAT  # one flange position of sample()'s result
+TASK_BYTES = 1024  # one chunk's task and SeedSequence, held until the run ends (measured ~700)
+
+
 def _count(n: Any) -> int:
-    if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 1:
-        raise InvalidInputError("n", n, "a whole number of samples ≥ 1")
+    if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or not 1 <= n <= MAX_SAMPLES:
+        raise InvalidInputError("n", n, "a whole number of samples, 1 … 2**62")
     return int(n)
 
 
-def _chunks(n: int, seed: int) -> list[tuple[int, int, np.random.SeedSequence]]:
+def _seed(seed: Any) -> int:
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise InvalidInputError("seed", seed, "a whole number ≥ 0 (the random stream)")
+    return int(seed)
+
+
+def _chunks(n: int, seed: Any) -> list[tuple[int, int, np.random.SeedSequence]]:
+    seed = _seed(seed)
     count = max(1, math.ceil(n / CHUNK))
+    _memory.require(count * TASK_BYTES, "n", n, f"the bookkeeping of {count} chunks")
     seqs = np.random.SeedSequence(seed).spawn(count)
     return [(k * CHUNK, min(CHUNK, n - k * CHUNK), seqs[k]) for k in range(count)]
 
@@ -155,11 +170,18 @@ def sample(robot: Robot, n: int, seed: int = 0, client: Any = None,
         seed: the random stream (the same result locally and on a cluster).
         client: a ``dask.distributed.Client`` to run the chunks on, or ``None``.
         progress: called as ``progress(done, total)`` after each chunk.
+
+    Raises:
+        InvalidInputError: ``n`` or ``seed`` is not a whole number in range.
+        InsufficientMemoryError: the ``(n, 3)`` result does not fit in the available memory
+            (:func:`reach_statistics` reduces the same samples chunk by chunk, for any ``n``).
     """
     n = _count(n)
     table = _table(robot)
-    out = np.empty((n, 3))
     chunks = _chunks(n, seed)
+    peak = n * POSITION_BYTES + min(n, CHUNK) * (table.n + 3) * _memory.FLOAT
+    _memory.require(peak, "n", n, f"{n} flange positions")
+    out = np.empty((n, 3))
     tasks = [(table, seq, size) for _, size, seq in chunks]
     for i, result in _run(tasks, _sample_chunk, client, progress):
         start = chunks[i][0]
@@ -236,7 +258,13 @@ def reach_statistics(robot: Robot, n: int, seed: int = 0, client: Any = None) ->
 # ------------------------------------------------------------------ reachability map
 def orientation_set(count: int = 32) -> FloatArray:
     """``count`` flange orientations ``(count, 3, 3)``: tool z axes on a Fibonacci sphere, each
-    with a fixed twist (deterministic)."""
+    with a fixed twist (deterministic).
+
+    Raises:
+        InvalidInputError: ``count`` is not a whole number ≥ 1.
+        InsufficientMemoryError: the set does not fit in the available memory.
+    """
+    count = _orientation_count(count)
     i = np.arange(count) + 0.5
     z = 1.0 - 2.0 * i / count
     phi = np.pi * (1.0 + 5.0**0.5) * i
@@ -286,25 +314,66 @@ def _reach_chunk(table: DHTable, centers: FloatArray, rotations: FloatArray) -> 
     return reach.reshape(len(centers), m).mean(axis=1)
 
 
-def reachability_map(robot: Robot, voxel: float = 0.2, n_orientations: int = 32,
-                     client: Any = None, progress: Callable[[int, int], None] | None = None,
-                     ) -> ReachabilityMap:  # fmt: skip
-    """The reachability map on a grid of ``voxel`` [m] over the reach sphere's bounding box."""
-    voxel = positive_scalar(voxel, "voxel", "m")
+GRID_POINT_BYTES = 112  # peak per grid point: meshgrid, stacked copy, distances, kept centres
+POSES_PER_TASK = 8192  # poses per IK batch task (256 voxels of 32 orientations)
+
+
+def _orientation_count(n_orientations: Any) -> int:
     if isinstance(n_orientations, bool) or not isinstance(n_orientations, (int, np.integer)) \
             or n_orientations < 1:  # fmt: skip
         raise InvalidInputError("n_orientations", n_orientations, "a whole number ≥ 1")
-    table = _table(robot)
-    robot.ik_solver  # noqa: B018 - raises UnsupportedRobotError early for robots outside the class
+    n = int(n_orientations)
+    _memory.require(float(n) * 9 * _memory.FLOAT * 4, "n_orientations", n, f"{n} orientations")
+    return n
+
+
+def _grid(table: DHTable, voxel: float, n_orientations: int) -> tuple[FloatArray, FloatArray]:
+    """The axis of the grid in x and y, and in z [m], after checking that the map fits."""
     j = table.joints  # a bound on the reach about the shoulder (the class of the closed form)
     reach = (abs(j[0].a) + abs(j[1].a) + math.hypot(j[2].a, j[3].d) + abs(j[5].d)
              + abs(j[1].d + j[2].d) + voxel)  # fmt: skip
+    per_axis = math.floor(2 * reach / voxel + 0.5) + 1
+    points = float(per_axis) ** 3
+    size = max(1, POSES_PER_TASK // n_orientations)
+    task = min(size, points) * n_orientations * (16 + 8) * _memory.FLOAT  # poses and solutions
+    _memory.require(points * GRID_POINT_BYTES + task, "voxel", voxel,
+                    f"a grid of {points:.3g} voxels")  # fmt: skip
     axis = np.arange(-reach, reach + voxel / 2, voxel)
-    zaxis = axis + j[0].d
+    return axis, axis + j[0].d
+
+
+def check_reachability(robot: Robot, voxel: float, n_orientations: int = 32) -> None:
+    """Raise what :func:`reachability_map` would raise for these arguments, without the work
+    (voxel edge [m], orientations per voxel)."""
+    voxel = positive_scalar(voxel, "voxel", "m")
+    n_orientations = _orientation_count(n_orientations)
+    table = _table(robot)
+    robot.ik_solver  # noqa: B018 - raises UnsupportedRobotError for robots outside the class
+    _grid(table, voxel, n_orientations)
+
+
+def reachability_map(robot: Robot, voxel: float = 0.2, n_orientations: int = 32,
+                     client: Any = None, progress: Callable[[int, int], None] | None = None,
+                     ) -> ReachabilityMap:  # fmt: skip
+    """The reachability map on a grid of ``voxel`` [m] over the reach sphere's bounding box.
+
+    Raises:
+        InvalidInputError: ``voxel`` is not a finite length > 0 [m], or ``n_orientations`` is not
+            a whole number ≥ 1.
+        InsufficientMemoryError: the grid (about ``(2·reach / voxel)³`` points) does not fit in
+            the available memory; checked before any work.
+    """
+    voxel = positive_scalar(voxel, "voxel", "m")
+    n_orientations = _orientation_count(n_orientations)
+    table = _table(robot)
+    robot.ik_solver  # noqa: B018 - raises UnsupportedRobotError early for robots outside the class
+    axis, zaxis = _grid(table, voxel, n_orientations)
+    d1 = table.joints[0].d
+    reach = -axis[0]
     g = np.stack(np.meshgrid(axis, axis, zaxis, indexing="ij"), axis=-1).reshape(-1, 3)
-    g = g[np.linalg.norm(g - [0.0, 0.0, j[0].d], axis=1) <= reach]
+    g = g[np.linalg.norm(g - [0.0, 0.0, d1], axis=1) <= reach]
     rotations = orientation_set(n_orientations)
-    size = 256
+    size = max(1, POSES_PER_TASK // n_orientations)
     tasks = [(table, g[i : i + size], rotations) for i in range(0, len(g), size)]
     fraction = np.empty(len(g))
     for i, result in _run(tasks, _reach_chunk, client, progress):

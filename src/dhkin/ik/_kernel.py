@@ -11,7 +11,9 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit, prange
+from numba import prange
+
+from dhkin._jit import njit
 
 # layout of the constants array
 P_A1, P_A2, P_A3, P_D1, P_OFF, P_D4, P_D6 = 0, 1, 2, 3, 4, 5, 6
@@ -31,7 +33,7 @@ OK, NOT_FINITE, NOT_RIGID = 0, 1, 2
 TWO_PI = 2.0 * math.pi
 
 
-@njit(cache=True, nogil=True)
+@njit(nogil=True)
 def wrap(x: float) -> float:
     """``x`` wrapped into (−π, π]."""
     y = x - TWO_PI * math.floor((x + math.pi) / TWO_PI)
@@ -42,7 +44,7 @@ def wrap(x: float) -> float:
     return y
 
 
-@njit(cache=True, nogil=True)
+@njit(nogil=True)
 def check_transform(T: np.ndarray, tol: float) -> int:
     """OK, NOT_FINITE or NOT_RIGID (rotation not orthonormal with det +1, or bad last row)."""
     for i in range(4):
@@ -66,7 +68,7 @@ def check_transform(T: np.ndarray, tol: float) -> int:
     return OK
 
 
-@njit(cache=True, nogil=True)
+@njit(nogil=True)
 def solve_pose(T, P, seed1, seed4, Q, valid, flags):
     """The eight canonical branches of pose ``T`` into ``Q`` (8, 6), ``valid`` (8,), ``flags`` (8,).
 
@@ -193,7 +195,7 @@ def solve_pose(T, P, seed1, seed4, Q, valid, flags):
                 flags[b] = w_flag
 
 
-@njit(cache=True, nogil=True)
+@njit(nogil=True)
 def _variants(q, lower, upper, tol, out):
     """The values ``q + 2πk`` within ``[lower − tol, upper + tol]`` (clipped into the range)."""
     k = math.ceil((lower - tol - q) / TWO_PI)
@@ -208,7 +210,7 @@ def _variants(q, lower, upper, tol, out):
     return n
 
 
-@njit(cache=True, nogil=True)
+@njit(nogil=True)
 def solve_all(T, P, seed1, seed4):
     """Every distinct in-limit joint vector reaching ``T``.
 
@@ -283,7 +285,7 @@ def solve_all(T, P, seed1, seed4):
     return OK, n_branches, rows[:k], info[:k]
 
 
-@njit(cache=True, nogil=True, parallel=True)
+@njit(nogil=True, parallel=True)
 def solve_batch(Ts, P, seed1, seed4, Q, valid, flags, in_limits, status):
     """:func:`solve_pose` over ``Ts`` (N, 4, 4), in parallel; ``in_limits`` (N, 8) tells whether
     some 2π variant of each branch lies within the limits."""

@@ -10,12 +10,13 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+
+from dhkin._jit import njit
 
 GRID = 32  # brackets for the roots of the quintic's acceleration
 
 
-@njit(cache=True, nogil=True)
+@njit(nogil=True)
 def _quintic(x0, x1, v0, v1, a0, a1, h, c):
     d = x1 - x0
     c[0] = x0
@@ -26,22 +27,22 @@ def _quintic(x0, x1, v0, v1, a0, a1, h, c):
     c[5] = (12.0 * d - 6.0 * (v1 + v0) * h - (a0 - a1) * h * h) / (2.0 * h**5)
 
 
-@njit(cache=True, nogil=True)
+@njit(nogil=True)
 def _vel(c, t):
     return c[1] + t * (2.0 * c[2] + t * (3.0 * c[3] + t * (4.0 * c[4] + t * 5.0 * c[5])))
 
 
-@njit(cache=True, nogil=True)
+@njit(nogil=True)
 def _acc(c, t):
     return 2.0 * c[2] + t * (6.0 * c[3] + t * (12.0 * c[4] + t * 20.0 * c[5]))
 
 
-@njit(cache=True, nogil=True)
+@njit(nogil=True)
 def _jerk(c, t):
     return 6.0 * c[3] + t * (24.0 * c[4] + t * 60.0 * c[5])
 
 
-@njit(cache=True, nogil=True)
+@njit(nogil=True)
 def _quintic_peaks(c, h):
     """(|v|max, |a|max, |j|max) of one quintic segment on [0, h]."""
     vmax = max(abs(_vel(c, 0.0)), abs(_vel(c, h)))
@@ -96,7 +97,7 @@ def _quintic_peaks(c, h):
     return vmax, amax, jmax
 
 
-@njit(cache=True, nogil=True)
+@njit(nogil=True)
 def shortest_total(w, T, vlim, alim, jlim):
     """λ: the smallest factor such that durations λ·T meet the limits (0 means unlimited).
 
@@ -123,7 +124,7 @@ def shortest_total(w, T, vlim, alim, jlim):
     return lam
 
 
-@njit(cache=True, nogil=True)
+@njit(nogil=True)
 def shortest_totals(w, R, vlim, alim, jlim):
     """:func:`shortest_total` for each row of ``R`` (K, 3), as total time for unit-sum ratios."""
     out = np.empty(R.shape[0])
@@ -133,7 +134,7 @@ def shortest_totals(w, R, vlim, alim, jlim):
     return out
 
 
-@njit(cache=True, nogil=True)
+@njit(nogil=True)
 def _total(w, x0, x1, vlim, alim, jlim):
     r = np.empty(3)
     r[0], r[1], r[2] = x0, 1.0 - x0 - x1, x1
@@ -142,7 +143,7 @@ def _total(w, x0, x1, vlim, alim, jlim):
     return shortest_total(w, r, vlim, alim, jlim)
 
 
-@njit(cache=True, nogil=True)
+@njit(nogil=True)
 def nelder_mead(w, start, size, vlim, alim, jlim, xtol, max_iter):
     """Nelder–Mead on the ratios (r1, r3) of :func:`shortest_total`; returns (r1, r3, total)."""
     P = np.empty((3, 2))
@@ -188,7 +189,7 @@ def nelder_mead(w, start, size, vlim, alim, jlim, xtol, max_iter):
     return P[k, 0], P[k, 1], F[k]
 
 
-@njit(cache=True, nogil=True)
+@njit(nogil=True)
 def coefficients_353(w, T, out):
     """The 3-5-3's local coefficients into ``out`` (3, 6, n) (closed form; see polynomial.py)."""
     t1, t2, t3 = T[0], T[1], T[2]
