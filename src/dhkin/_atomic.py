@@ -13,11 +13,14 @@ import errno
 import os
 import secrets
 import stat
+import threading
 from pathlib import Path
 
 from dhkin.errors import InvalidInputError
 
-__all__ = ["atomic_write_bytes", "atomic_write_text"]
+__all__ = ["INTERRUPTED", "atomic_write_bytes", "atomic_write_text"]
+
+INTERRUPTED = threading.Event()  # set by the command on SIGINT: no file is started after it
 
 
 def _write_all(fd: int, data: bytes) -> None:
@@ -43,7 +46,10 @@ def atomic_write_bytes(path: str | Path, data: bytes) -> Path:
         InvalidInputError: the folder does not exist (or is a file), or ``path`` is a folder.
         OSError: the system refused the write (permissions, a full disk, ...); nothing is left
             behind.
+        KeyboardInterrupt: the command was interrupted (:data:`INTERRUPTED`).
     """
+    if INTERRUPTED.is_set():  # an interrupt that some library swallowed: stop here
+        raise KeyboardInterrupt
     path = Path(path)
     try:
         target = Path(os.path.realpath(path)) if path.is_symlink() else path

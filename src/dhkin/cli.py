@@ -561,31 +561,55 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 class _Interrupts:
-    """Make every SIGINT end the command.
+    """Make every SIGINT end the command, however the code it lands in treats it.
 
-    A SIGINT that arrives while Python runs a ctypes callback (numba's LLVM object cache calls
-    back into Python while it loads compiled code) raises its ``KeyboardInterrupt`` inside the
-    callback, where ctypes reports it as "Exception ignored" and drops it: the command ran on to
-    the end. Such an interrupt is caught here by ``sys.unraisablehook`` and raised again in the
-    main thread once the callback returns, and any SIGINT that something swallowed is still
-    remembered (``received``), so that the command's status is 130 whatever happened to it.
+    The ``KeyboardInterrupt`` of a SIGINT is raised wherever Python is, and two places drop it:
+    a ctypes callback (numba's LLVM object cache calls back into Python while it loads compiled
+    code: ctypes reports "Exception ignored" and carries on) and imports wrapped in
+    ``except BaseException`` (trimesh's optional imports, loaded with the viewer). The command
+    then ran on to the end. So a SIGINT also arms a one-shot trace function that raises the
+    interrupt again at the next Python call made while no ``KeyboardInterrupt`` is being handled
+    (cleanup code that runs while it propagates, ``finally`` or ``except BaseException: …;
+    raise``, is left alone); once received, no file is written any more
+    (:data:`dhkin._atomic.INTERRUPTED`), and the status is 130 whatever happened.
     """
 
     def __init__(self) -> None:
         self.received = False
         self._hook: Any = None
         self._handler: Any = None
+        self._tracer: Any = None
+        self._armed = False
+        self._exempt = {self._on_sigint.__code__, self._unraisable.__code__}
 
     def _on_sigint(self, signum: int, frame: Any) -> None:
+        from dhkin import _atomic
+
         self.received = True
+        _atomic.INTERRUPTED.set()
+        if not self._armed:
+            self._armed = True
+            self._tracer = sys.gettrace()
+            sys.settrace(self._trace)
         raise KeyboardInterrupt
+
+    def _trace(self, frame: Any, event: str, arg: Any) -> None:
+        if event != "call" or frame.f_code in self._exempt:
+            return
+        if isinstance(sys.exc_info()[1], KeyboardInterrupt):
+            return  # on its way out (cleanup code runs); leave it be
+        self.disarm()
+        raise KeyboardInterrupt  # it was dropped: again, in this call
+
+    def disarm(self) -> None:
+        """Stop delivering the interrupt again (the command is ending)."""
+        if self._armed:
+            self._armed = False
+            sys.settrace(self._tracer)
 
     def _unraisable(self, unraisable: Any) -> None:
         if unraisable.exc_type is not None and issubclass(unraisable.exc_type, KeyboardInterrupt):
-            self.received = True
-            import _thread
-
-            _thread.interrupt_main()  # raised again at the main thread's next bytecode
+            self.received = True  # the trace delivers it again once the callback has returned
             return
         self._hook(unraisable)
 
@@ -600,6 +624,7 @@ class _Interrupts:
         try:
             yield self
         finally:
+            self.disarm()
             sys.unraisablehook = self._hook
             if main_thread:
                 signal.signal(signal.SIGINT, self._handler)
@@ -675,6 +700,10 @@ def main(argv: Sequence[str] | None = None) -> int:
                 raise KeyboardInterrupt
             return status
     except KeyboardInterrupt:
+        interrupts.disarm()
+        from dhkin import _atomic
+
+        _atomic.INTERRUPTED.clear()
         print("dhkin: interrupted", file=sys.stderr)
         return EXIT_INTERRUPTED
     except BrokenPipeError:  # `dhkin fk ... | head`: the reader left; not an error of ours

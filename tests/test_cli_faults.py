@@ -1,0 +1,144 @@
+"""The dhkin command under faults only a real process shows: no writable numba cache, Ctrl-C.
+
+No writable cache, even for root (the tests run as root, where ``chmod`` stops nothing): a copy
+of the package whose ``__pycache__`` entries are regular files (numba cannot make its folder
+there), ``NUMBA_CACHE_DIR`` and ``HOME`` below a regular file (``mkdir`` fails with ENOTDIR
+whoever asks), ``XDG_CACHE_HOME`` unset. That is what a read-only install run by a service user
+without a home looks like to numba.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from conftest import ROOT
+
+pytestmark = pytest.mark.slow
+
+
+def _unwritable_install(tmp_path: Path) -> dict[str, str]:
+    site = tmp_path / "site"
+    skip = shutil.ignore_patterns("__pycache__", "*.pyc")
+    shutil.copytree(ROOT / "src" / "dhkin", site / "dhkin", ignore=skip)
+    shutil.copytree(ROOT / "robots", site / "dhkin" / "robots", ignore=skip)
+    for package in ("dhkin", "dhkin/ik", "dhkin/traj"):
+        (site / package / "__pycache__").write_text("")  # a file where numba wants a folder
+    blocker = tmp_path / "blocker"
+    blocker.write_text("")
+    env = {k: v for k, v in os.environ.items() if k not in ("XDG_CACHE_HOME", "DHKIN_DEBUG")}
+    env.update(PYTHONPATH=str(site), HOME=str(blocker), NUMBA_CACHE_DIR=str(blocker / "numba"),
+               PYTHONDONTWRITEBYTECODE="1")  # fmt: skip
+    return env
+
+
+def _python(args: list[str], env: dict[str, str], cwd: Path) -> subprocess.CompletedProcess[str]:
+    return subprocess.run([sys.executable, *args], capture_output=True, text=True, env=env,
+                          cwd=cwd, timeout=300)  # fmt: skip
+
+
+def test_no_writable_cache_compiles_in_memory_and_says_so_once(tmp_path: Path) -> None:
+    env = _unwritable_install(tmp_path)
+    probe = _python(["-c", "import dhkin, dhkin.ik, dhkin.traj, dhkin.workspace; "
+                           "print(dhkin.__file__)"], env, tmp_path)  # fmt: skip
+    assert probe.returncode == 0, probe.stderr
+    assert probe.stdout.strip() == str(tmp_path / "site" / "dhkin" / "__init__.py")
+    assert "Traceback" not in probe.stderr and probe.stderr.count("\n") == 1
+    note = probe.stderr.strip()
+    assert note.startswith("dhkin: note: numba cannot cache compiled code")
+    assert f"{tmp_path / 'blocker' / 'numba'}: Not a directory" in note
+    assert "__pycache__: exists and is not a folder" in note
+    assert "compiling in memory" in note
+
+    robots = _python(["-m", "dhkin.cli", "robots"], env, tmp_path)
+    assert robots.returncode == 0 and robots.stdout.split() == ["m710ic50", "ur5", "panda"]
+    assert "Traceback" not in robots.stderr
+
+    fk = _python(["-m", "dhkin.cli", "fk", "30", "120", "30", "30", "30", "30"], env, tmp_path)
+    assert fk.returncode == 0, fk.stderr
+    assert "position [mm]: x 164.707  y 149.076  z 2371.685" in fk.stdout
+    assert "Traceback" not in fk.stderr and fk.stderr.count("dhkin: note: numba cannot") == 1
+
+    ik = _python(["-m", "dhkin.cli", "ik", "--config", "check"], env, tmp_path)
+    assert ik.returncode == 0, ik.stderr
+    assert "32 solution(s) within the joint limits" in ik.stdout
+    assert "Traceback" not in ik.stderr and ik.stderr.count("\n") == 1
+    assert not list((tmp_path / "site").rglob("*.nbi"))  # nothing cached anywhere in the copy
+
+
+def test_a_writable_numba_cache_dir_is_used_without_a_note(tmp_path: Path) -> None:
+    env = _unwritable_install(tmp_path)
+    env["NUMBA_CACHE_DIR"] = str(tmp_path / "cache")
+    code = "from dhkin.ik._kernel import wrap; print(wrap(7.0))"
+    result = _python(["-c", code], env, tmp_path)
+    assert result.returncode == 0, result.stderr
+    assert float(result.stdout) == pytest.approx(7.0 - 2 * 3.141592653589793)
+    assert result.stderr == ""
+    assert list((tmp_path / "cache").rglob("*.nbi"))  # numba cached its functions there
+
+
+def _interrupted_demo(out: Path, delay: float) -> tuple[int, str]:
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "dhkin.cli", "demo", "--out", str(out)],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        # as from a terminal: a test runner started in the background inherits SIGINT ignored
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
+    )
+    time.sleep(delay)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=300)
+    return proc.returncode, err
+
+
+@pytest.mark.parametrize("delay", [0.3, 0.6, 1.0, 1.3, 1.6, 2.2, 3.0])
+def test_ctrl_c_at_any_moment_ends_the_demo_with_130(tmp_path: Path, delay: float) -> None:
+    out = tmp_path / "demo"
+    status, err = _interrupted_demo(out, delay)
+    assert status == 130, err
+    # the message ends the output (it may follow a progress line's "... ")
+    assert err.endswith("dhkin: interrupted\n") and err.count("interrupted") == 1, err
+    assert "Traceback" not in err
+    assert "Exception ignored" not in err
+    written = list(out.iterdir()) if out.exists() else []
+    assert [p.name for p in written if p.name.startswith(".") or p.suffix == ".tmp"] == []
+    assert "done in" not in err  # it did not run on to the end
+
+
+def test_a_sigint_dropped_in_a_ctypes_callback_still_ends_the_command(
+    monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """The mechanism behind the swallowed Ctrl-C, reproduced in process: the interrupt raised
+    inside a ctypes callback is reported as unraisable and dropped by ctypes."""
+    import ctypes
+
+    from dhkin import cli
+
+    calls = []
+
+    def interrupted_in_callback(args: object) -> int:
+        @ctypes.CFUNCTYPE(None)
+        def callback() -> None:
+            signal.raise_signal(signal.SIGINT)  # Ctrl-C while Python runs the callback
+
+        def step() -> None:
+            calls.append(1)
+
+        callback()  # ctypes reports "Exception ignored" and carries on
+        for _ in range(1000):  # the work after it: stopped at its first call
+            step()
+        return 0
+
+    monkeypatch.setattr(cli, "_cmd_robots", interrupted_in_callback)
+    assert cli.main(["robots"]) == cli.EXIT_INTERRUPTED
+    err = capsys.readouterr().err
+    assert err == "dhkin: interrupted\n"
+    assert len(calls) < 1000  # stopped, not run on to the end
