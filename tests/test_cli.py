@@ -216,3 +216,22 @@ def test_demo_live_prints_a_loopback_url(tmp_path: Path) -> None:
     assert result.returncode == 0, result.stderr
     assert re.search(r"live viewer: http://127\.0\.0\.1:\d+/static/", result.stdout)
     assert "[5/5] streaming" in result.stderr
+
+
+def test_help_documents_the_exit_codes() -> None:
+    result = run("--help")
+    assert result.returncode == 0
+    text = result.stdout
+    assert "exit status:" in text
+    for code in ("0 ", "1 ", "2 ", "3 ", "4 ", "130"):
+        assert re.search(rf"^\s+{code.strip()}\s+\S", text, re.M), code
+    assert "no solution" in text and "bad input" in text and "I/O error" in text
+    assert "interrupted" in text
+
+
+def test_readme_documents_the_same_exit_codes() -> None:
+    from dhkin.cli import EXIT_CODES
+
+    readme = (M710_DIR.parents[1] / "README.md").read_text()
+    rows = re.findall(r"^\| (\d+) \| ", readme, re.M)
+    assert sorted(map(int, rows)) == sorted(EXIT_CODES)

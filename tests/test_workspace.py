@@ -158,3 +158,75 @@ def test_workspace_command_local_and_on_the_cluster(tmp_path, client) -> None:
         assert (tmp_path / folder / "workspace.png").stat().st_size > 20_000
     bad = run("--out", str(tmp_path / "c"), "--scheduler", "tcp://127.0.0.1:1", "--timeout", "2")
     assert bad.returncode == 2 and "--scheduler: got 'tcp://127.0.0.1:1'" in bad.stderr
+
+
+# ------------------------------------------------------------------ hostile arguments, sizes
+@pytest.mark.parametrize("seed", [-1, float("nan"), "a", 1.5, True, None])
+def test_sample_refuses_a_bad_seed(m710: dhkin.Robot, seed: object) -> None:
+    with pytest.raises(dhkin.InvalidInputError, match=r"seed: got .*expected a whole number ≥ 0"):
+        W.sample(m710, 10, seed)  # type: ignore[arg-type]
+    with pytest.raises(dhkin.InvalidInputError, match=r"seed: got"):
+        W.reach_statistics(m710, 10, seed)  # type: ignore[arg-type]
+
+
+@pytest.mark.parametrize("n", [2**70, 0, -3, 2.0, "10", float("inf")])
+def test_sample_refuses_a_bad_count(m710: dhkin.Robot, n: object) -> None:
+    with pytest.raises(
+        dhkin.InvalidInputError, match=r"n: got .*expected a whole number of samples"
+    ):
+        W.sample(m710, n)  # type: ignore[arg-type]
+
+
+def test_work_that_cannot_fit_is_refused_before_it_starts(
+    m710: dhkin.Robot, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    from dhkin import _memory
+
+    monkeypatch.setattr(_memory, "available_bytes", lambda: 100 << 20)  # 100 MiB, limit 80 MiB
+    started = []
+    chunk = W._sample_chunk
+    monkeypatch.setattr(W, "_sample_chunk", lambda *a: started.append(a) or chunk(*a))
+    # 10**7 positions are 240 MB: refused, with the estimate and the limit, before any chunk
+    with pytest.raises(dhkin.InsufficientMemoryError,
+                       match=r"n: got 10000000, .*10000000 flange positions needs about 0\.2\d* "
+                             r"GiB; the limit is 0\.078\d* GiB") as info:  # fmt: skip
+        W.sample(m710, 10**7)
+    assert started == [] and info.value.needed == pytest.approx(2.4e8, rel=0.05)
+    assert isinstance(info.value, MemoryError)  # generic handlers keep working
+    assert W.sample(m710, 10).shape == (10, 3) and len(started) == 1  # small ones still run
+    # a reachability grid of 2 cm voxels (~1.2e7 points, >1 GB): refused before the grid
+    with pytest.raises(dhkin.InsufficientMemoryError, match=r"voxel: got 0\.02, .*a grid of"):
+        W.reachability_map(m710, 0.02)
+    with pytest.raises(dhkin.InsufficientMemoryError, match=r"n_orientations: got 10000000"):
+        W.orientation_set(10**7)
+
+
+def test_statistics_of_a_huge_count_refuse_their_bookkeeping(m710: dhkin.Robot) -> None:
+    # 2**62 samples would need 3.5e13 chunk tasks in memory (each chunk alone is streamed)
+    with pytest.raises(dhkin.InsufficientMemoryError, match=r"chunks needs about"):
+        W.reach_statistics(m710, 2**62)
+
+
+def test_reachability_arguments_are_checked_without_the_work(m710: dhkin.Robot) -> None:
+    with pytest.raises(dhkin.InvalidInputError, match=r"voxel: got 0\.0, expected a finite"):
+        W.check_reachability(m710, 0.0)
+    with pytest.raises(dhkin.InvalidInputError, match=r"n_orientations: got 0, expected"):
+        W.check_reachability(m710, 0.2, 0)
+    with pytest.raises(dhkin.InvalidInputError, match=r"n_orientations: got 3\.0"):
+        W.orientation_set(3.0)  # type: ignore[arg-type]
+    W.check_reachability(m710, 0.2, 32)
+
+
+def test_reachability_map_unchanged_by_the_task_size(m710: dhkin.Robot) -> None:
+    """Tasks now hold POSES_PER_TASK poses whatever the orientation count; with 32 orientations
+    that is the former 256 voxels, and any other split gives the same map."""
+    a = W.reachability_map(m710, 0.5, 8)
+    saved = W.POSES_PER_TASK
+    try:
+        W.POSES_PER_TASK = 8 * 7  # 7 voxels per task: uneven chunks
+        b = W.reachability_map(m710, 0.5, 8)
+    finally:
+        W.POSES_PER_TASK = saved
+    np.testing.assert_array_equal(a.centers, b.centers)
+    np.testing.assert_array_equal(a.fraction, b.fraction)
+    assert (a.fraction > 0).any()
