@@ -187,6 +187,8 @@ def _cases() -> list[tuple[str, list[str], set[int]]]:
         ("demo out under a file", ["demo", "--out", "{file}/sub/deeper"], {B}),
         ("demo out in /proc", ["demo", "--out", "/proc/dhkin-out"], {IO}),
         ("demo hold word", ["demo", "--hold", "long"], {B}),
+        ("demo hold nan", ["demo", "--out", "{dir}/d", "--live", "--hold", "nan"], {B}),
+        ("demo hold negative", ["demo", "--out", "{dir}/d", "--live", "--hold", "-1"], {B}),
         ("urdf no table", ["urdf"], {B}),
         ("urdf missing table", ["urdf", "{dir}/none.toml"], {B}),
         ("urdf table folder", ["urdf", "{folder}"], {B}),

@@ -670,6 +670,9 @@ def _check_paths(args: argparse.Namespace) -> None:
     waypoints = getattr(args, "waypoints", None)
     if waypoints is not None and waypoints != "table5":
         _input_file(waypoints, "--waypoints")
+    hold = getattr(args, "hold", None)
+    if hold is not None and not (math.isfinite(hold) and hold >= 0):
+        raise InvalidInputError("--hold", hold, "a finite time ≥ 0 [s]")
     radius = getattr(args, "link_radius", None)
     if radius is not None and not (math.isfinite(radius) and radius > 0):
         raise InvalidInputError("--link-radius", radius, "a finite radius > 0 [m]")
