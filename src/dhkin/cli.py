@@ -446,8 +446,11 @@ def _cmd_robots(args: argparse.Namespace) -> int:
 
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of the ``dhkin`` command."""
+    import textwrap
+
     epilog = "exit status:\n" + "\n".join(
-        f"  {code:<4d} {text}" for code, text in EXIT_CODES.items()
+        textwrap.fill(text, 79, initial_indent=f"  {code:<4d} ", subsequent_indent=" " * 7)
+        for code, text in EXIT_CODES.items()
     )
     parser = _Parser(
         prog="dhkin",
