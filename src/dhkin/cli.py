@@ -8,9 +8,23 @@ millimetres for people and in metres in ``--json`` output. Every error prints on
 
 from __future__ import annotations
 
+import _signal
 import sys
 
-try:  # Ctrl-C while the command starts: the same one line, no traceback
+_started: list[bool] = []  # a SIGINT arrived while this module's imports ran
+
+
+def _on_early_sigint(signum: int, frame: object) -> None:
+    _started.append(True)
+    raise KeyboardInterrupt
+
+
+# Ctrl-C while the command starts: the same one line, no traceback. numpy turns an interrupt
+# during its C-extension import into an ImportError, so the SIGINT itself is noted here.
+_previous = _signal.getsignal(_signal.SIGINT)
+if _previous is _signal.default_int_handler:
+    _signal.signal(_signal.SIGINT, _on_early_sigint)
+try:
     import argparse
     import json
     import math
@@ -26,9 +40,17 @@ try:  # Ctrl-C while the command starts: the same one line, no traceback
 
     from dhkin import __version__
     from dhkin.errors import DhkinError, InvalidInputError, UnreachableError
-except KeyboardInterrupt:
+except (KeyboardInterrupt, ImportError):
+    if not _started:
+        raise
     sys.stderr.write("dhkin: interrupted\n")
     raise SystemExit(130) from None
+finally:
+    if _previous is _signal.default_int_handler:
+        _signal.signal(_signal.SIGINT, _previous)
+if _started:  # interrupted, but nothing raised it where it landed
+    sys.stderr.write("dhkin: interrupted\n")
+    raise SystemExit(130)
 
 EXIT_OK = 0
 EXIT_NO_SOLUTION = 1
@@ -705,36 +727,44 @@ def main(argv: Sequence[str] | None = None) -> int:
             if interrupts.received:  # something swallowed the KeyboardInterrupt
                 raise KeyboardInterrupt
             return status
+    except Exception as exc:
+        if not interrupts.received:
+            return _failure(exc)
     except KeyboardInterrupt:
-        interrupts.disarm()
-        from dhkin import _atomic
+        pass
+    # interrupted, whatever it surfaced as (numpy turns it into an ImportError on import)
+    interrupts.disarm()
+    from dhkin import _atomic
 
-        _atomic.INTERRUPTED.clear()
-        print("dhkin: interrupted", file=sys.stderr)
-        return EXIT_INTERRUPTED
-    except BrokenPipeError:  # `dhkin fk ... | head`: the reader left; not an error of ours
+    _atomic.INTERRUPTED.clear()
+    print("dhkin: interrupted", file=sys.stderr)
+    return EXIT_INTERRUPTED
+
+
+def _failure(exc: Exception) -> int:
+    """Print the one line of a failed command; its exit status."""
+    if isinstance(exc, BrokenPipeError):  # `dhkin fk ... | head`: the reader left
         sys.stderr.close()
         return EXIT_OK
-    except UnreachableError as exc:
+    if isinstance(exc, UnreachableError):
         print(f"dhkin: no solution: {_one_line(exc)}", file=sys.stderr)
         return EXIT_NO_SOLUTION
-    except DhkinError as exc:
+    if isinstance(exc, DhkinError):
         print(f"dhkin: error: {_one_line(exc)}", file=sys.stderr)
         return EXIT_BAD_INPUT
-    except OSError as exc:
+    if isinstance(exc, OSError):
         print(f"dhkin: I/O error: {_os_error(exc)}", file=sys.stderr)
         return EXIT_IO
-    except MemoryError:
+    if isinstance(exc, MemoryError):
         print("dhkin: error: not enough memory for this request; ask for less (fewer samples, "
               "a lower rate, a coarser grid)", file=sys.stderr)  # fmt: skip
         return EXIT_BAD_INPUT
-    except Exception as exc:
-        if os.environ.get("DHKIN_DEBUG"):
-            raise
-        print(f"dhkin: internal error: {type(exc).__name__}: {_one_line(exc)[:300]} (a bug in "
-              "dhkin; run again with DHKIN_DEBUG=1 for the traceback and report it)",
-              file=sys.stderr)  # fmt: skip
-        return EXIT_INTERNAL
+    if os.environ.get("DHKIN_DEBUG"):
+        raise exc
+    print(f"dhkin: internal error: {type(exc).__name__}: {_one_line(exc)[:300]} (a bug in "
+          "dhkin; run again with DHKIN_DEBUG=1 for the traceback and report it)",
+          file=sys.stderr)  # fmt: skip
+    return EXIT_INTERNAL
 
 
 if __name__ == "__main__":  # pragma: no cover
