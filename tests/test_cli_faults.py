@@ -9,6 +9,7 @@ without a home looks like to numba.
 
 from __future__ import annotations
 
+import contextlib
 import os
 import shutil
 import signal
@@ -142,3 +143,40 @@ def test_a_sigint_dropped_in_a_ctypes_callback_still_ends_the_command(
     err = capsys.readouterr().err
     assert err == "dhkin: interrupted\n"
     assert len(calls) < 1000  # stopped, not run on to the end
+
+
+def test_an_interrupt_turned_into_another_error_is_still_130(
+    monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """numpy reports a Ctrl-C during its C-extension import as an ImportError."""
+    from dhkin import cli
+
+    def import_interrupted(args: object) -> int:
+        try:
+            signal.raise_signal(signal.SIGINT)
+        except KeyboardInterrupt as exc:
+            raise ImportError("Importing the numpy C-extensions failed") from exc
+        return 0
+
+    monkeypatch.setattr(cli, "_cmd_robots", import_interrupted)
+    assert cli.main(["robots"]) == cli.EXIT_INTERRUPTED
+    assert capsys.readouterr().err == "dhkin: interrupted\n"
+
+
+def test_after_a_swallowed_interrupt_no_file_is_written(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """trimesh wraps its optional imports in ``except BaseException``."""
+    from dhkin import _atomic, cli
+
+    def swallowing(args: object) -> int:
+        with contextlib.suppress(BaseException):  # what the library does
+            signal.raise_signal(signal.SIGINT)
+        _atomic.atomic_write_text(tmp_path / "late.txt", "written after Ctrl-C")
+        return 0
+
+    monkeypatch.setattr(cli, "_cmd_robots", swallowing)
+    assert cli.main(["robots"]) == cli.EXIT_INTERRUPTED
+    assert capsys.readouterr().err == "dhkin: interrupted\n"
+    assert os.listdir(tmp_path) == []
+    assert not _atomic.INTERRUPTED.is_set()  # cleared for the next command in this process
