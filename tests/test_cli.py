@@ -235,3 +235,17 @@ def test_readme_documents_the_same_exit_codes() -> None:
     readme = (M710_DIR.parents[1] / "README.md").read_text()
     rows = re.findall(r"^\| (\d+) \| ", readme, re.M)
     assert sorted(map(int, rows)) == sorted(EXIT_CODES)
+
+
+def test_progress_bar_redraws_a_bounded_number_of_times(
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    from dhkin.cli import _Bar
+
+    bar = _Bar("sampling")
+    for done in range(1, 100_001):
+        bar(done, 100_000)
+    err = capsys.readouterr().err
+    assert err.count("\r") <= 1001 and err.endswith("100000/100000\n")
+    _Bar("empty")(0, 0)  # no division by zero for an empty job
+    assert capsys.readouterr().err.endswith("[##############################] 0/0\n")
