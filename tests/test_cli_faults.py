@@ -180,3 +180,30 @@ def test_after_a_swallowed_interrupt_no_file_is_written(
     assert capsys.readouterr().err == "dhkin: interrupted\n"
     assert os.listdir(tmp_path) == []
     assert not _atomic.INTERRUPTED.is_set()  # cleared for the next command in this process
+
+
+@pytest.mark.parametrize(
+    ("args", "status", "message"),
+    [
+        (["plan", "--waypoints", "/dev/zero"], 2, "--waypoints: got '/dev/zero'"),
+        (["fk", "--robot", "/dev/zero", *["0"] * 6], 2, "--robot: got '/dev/zero'"),
+        (["urdf", str(ROOT / "robots/m710ic50/dh.toml"), "-o", "/dev/full"], 3,
+         "dhkin: I/O error: No space left on device: /dev/full"),
+        (["urdf", str(ROOT / "robots/m710ic50/dh.toml"), "-o", "/proc/x.urdf"], 3,
+         "dhkin: I/O error: "),
+        (["workspace", "--voxel", "0.0001"], 2, "voxel: got 0.0001, expected a request that fits"),
+        (["workspace", "--n", "1000000000000"], 2, "--n: got 1000000000000"),
+        (["workspace", "--n", "10", "--voxel", "1", "--scheduler", "garbage"], 2,
+         "--scheduler: got 'garbage'"),
+        (["plan", "--rate", "1e12"], 2, "--rate: got 1000000000000.0, expected a request"),
+    ],
+)  # fmt: skip
+def test_hostile_command_lines_in_a_real_process(
+    tmp_path: Path, args: list[str], status: int, message: str
+) -> None:
+    result = subprocess.run([sys.executable, "-m", "dhkin.cli", *args], capture_output=True,
+                            text=True, cwd=tmp_path, timeout=300)  # fmt: skip
+    assert result.returncode == status, result.stderr
+    assert result.stderr.count("\n") == 1 and message in result.stderr
+    assert "Traceback" not in result.stderr
+    assert not [p for p in tmp_path.rglob("*") if p.is_file()]  # nothing written
