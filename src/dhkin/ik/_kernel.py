@@ -15,7 +15,9 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit, prange
+from numba import prange
+
+from dhkin._jit import njit
 
 # layout of the constants array
 P_A1, P_A2, P_A3, P_D1, P_OFF, P_D4, P_D6 = 0, 1, 2, 3, 4, 5, 6
@@ -41,7 +43,7 @@ OK, NOT_FINITE, NOT_RIGID, TOO_MANY = 0, 1, 2, 3
 TWO_PI = 2.0 * math.pi
 
 
-@njit(cache=True, nogil=True)
+@njit(nogil=True)
 def wrap(x: float) -> float:
     """``x`` wrapped into (−π, π]."""
     y = x - TWO_PI * math.floor((x + math.pi) / TWO_PI)
@@ -52,7 +54,7 @@ def wrap(x: float) -> float:
     return y
 
 
-@njit(cache=True, nogil=True)
+@njit(nogil=True)
 def check_transform(T: np.ndarray, tol: float) -> int:
     """OK, NOT_FINITE or NOT_RIGID (rotation not orthonormal with det +1, or bad last row)."""
     for i in range(4):
@@ -76,7 +78,7 @@ def check_transform(T: np.ndarray, tol: float) -> int:
     return OK
 
 
-@njit(cache=True, nogil=True)
+@njit(nogil=True)
 def to_base(T, P, out):
     """``out = B⁻¹·T`` with the inverse base transform stored in ``P`` (modified tables)."""
     for i in range(3):
@@ -90,14 +92,14 @@ def to_base(T, P, out):
     out[3, 0], out[3, 1], out[3, 2], out[3, 3] = 0.0, 0.0, 0.0, 1.0
 
 
-@njit(cache=True, nogil=True)
+@njit(nogil=True)
 def _has_variant(q, lower, upper, tol):
     """Some ``q + 2πk`` lies within ``[lower − tol, upper + tol]``."""
     k = math.ceil((lower - tol - q) / TWO_PI)
     return q + k * TWO_PI <= upper + tol
 
 
-@njit(cache=True, nogil=True)
+@njit(nogil=True)
 def nearest_variant(q, lower, upper, tol):
     """The ``q + 2πk`` within ``[lower − tol, upper + tol]`` with the smallest ``|k|``, clipped
     into ``[lower, upper]``; NaN when there is none."""
@@ -112,7 +114,7 @@ def nearest_variant(q, lower, upper, tol):
     return min(max(v, lower), upper)
 
 
-@njit(cache=True, nogil=True)
+@njit(nogil=True)
 def _orientation(th1, th23, s1, s3, r00, r10, r20, r02, r12, r22):
     """``M = R03ᵀ·R'`` entries (m00, m10, m20, m02, m12, m22) for θ1 and θ2 + θ3."""
     c1, sn1 = math.cos(th1), math.sin(th1)
@@ -136,7 +138,7 @@ def _orientation(th1, th23, s1, s3, r00, r10, r20, r02, r12, r22):
     return m00, m10, m20, m02, m12, m22
 
 
-@njit(cache=True, nogil=True)
+@njit(nogil=True)
 def _wrist(m00, m10, m20, m02, m12, m22, sig, th4_free, s4, s5, wrist_tol):
     """``(θ4, θ5, θ6, singular)`` of the wrist branch ``sig`` = ±1 (sign of sin θ5)."""
     c5 = -s4 * s5 * m22
@@ -156,7 +158,7 @@ def _wrist(m00, m10, m20, m02, m12, m22, sig, th4_free, s4, s5, wrist_tol):
     return th4, th5, th6, singular
 
 
-@njit(cache=True, nogil=True)
+@njit(nogil=True)
 def _store(P, th1, th2, th3, th4, th5, th6, out):
     """Joint values ``q = sign·θ' − offset``, wrapped into (−π, π], into ``out`` (6,)."""
     out[0] = wrap(P[P_SIGN0] * th1 - P[P_OFFSET0])
@@ -167,7 +169,7 @@ def _store(P, th1, th2, th3, th4, th5, th6, out):
     out[5] = wrap(P[P_SIGN0 + 5] * th6 - P[P_OFFSET0 + 5])
 
 
-@njit(cache=True, nogil=True)
+@njit(nogil=True)
 def _in_limits(q, P):
     """Every joint of ``q`` (6,) has a 2π variant within its limits."""
     tol = P[P_LIMIT_TOL]
@@ -177,7 +179,7 @@ def _in_limits(q, P):
     return True
 
 
-@njit(cache=True, nogil=True)
+@njit(nogil=True)
 def _true_fk(th, P, R, p, z, o):
     """Flange pose ``(R, p)`` of the true equivalent table at θ' ``th`` (6,); ``z[i]``, ``o[i]``
     are the axis and origin of frame i (i = 0..5), the inputs of the geometric Jacobian."""
@@ -201,7 +203,7 @@ def _true_fk(th, P, R, p, z, o):
             R[i, 2] = x * st * sa - y * ct * sa + w * ca
 
 
-@njit(cache=True, nogil=True)
+@njit(nogil=True)
 def _residual(T, R, p):
     """Largest entry of ``|T[:3, :4] − (R, p)|`` [m and unitless]."""
     res = 0.0
@@ -212,7 +214,7 @@ def _residual(T, R, p):
     return res
 
 
-@njit(cache=True, nogil=True)
+@njit(nogil=True)
 def polish(T, P, th, work):
     """Newton steps on the true table from θ' ``th`` (6,) towards ``T``; returns the residual.
 
@@ -297,7 +299,7 @@ def polish(T, P, th, work):
     return best_res
 
 
-@njit(cache=True, nogil=True)
+@njit(nogil=True)
 def polish_branches(T, P, Q, valid, flags):
     """:func:`polish` every valid row of ``Q`` (8, 6) on the true table; rows whose residual
     stays above ``P[P_POLISH_TOL]`` get the ``APPROXIMATE`` flag."""
@@ -313,7 +315,7 @@ def polish_branches(T, P, Q, valid, flags):
         _store(P, th[0], th[1], th[2], th[3], th[4], th[5], Q[b])
 
 
-@njit(cache=True, nogil=True)
+@njit(nogil=True)
 def solve_pose(T, P, seed1, seed4, Q, valid, flags):
     """The eight canonical branches of pose ``T`` into ``Q`` (8, 6), ``valid`` (8,), ``flags`` (8,).
 
@@ -441,7 +443,7 @@ def solve_pose(T, P, seed1, seed4, Q, valid, flags):
                 flags[b] = w_flag
 
 
-@njit(cache=True, nogil=True)
+@njit(nogil=True)
 def _variants(q, lower, upper, tol, out):
     """The values ``q + 2πk`` within ``[lower − tol, upper + tol]`` (clipped into the range)."""
     k = math.ceil((lower - tol - q) / TWO_PI)
@@ -456,7 +458,7 @@ def _variants(q, lower, upper, tol, out):
     return n
 
 
-@njit(cache=True, nogil=True)
+@njit(nogil=True)
 def solve_all(T, P, seed1, seed4):
     """Every distinct in-limit joint vector reaching ``T``.
 
@@ -544,7 +546,7 @@ def solve_all(T, P, seed1, seed4):
     return OK, n_branches, rows[:k], info[:k]
 
 
-@njit(cache=True, nogil=True, parallel=True)
+@njit(nogil=True, parallel=True)
 def solve_batch(Ts, P, seed1, seed4, Q, valid, flags, in_limits, status):
     """:func:`solve_pose` over ``Ts`` (N, 4, 4), in parallel; ``in_limits`` (N, 8) tells whether
     some 2π variant of each branch lies within the limits. The q of a branch within the limits is
