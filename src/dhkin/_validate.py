@@ -2,11 +2,14 @@
 
 Each check turns user input into a float array of the expected shape or raises
 :class:`~dhkin.errors.InvalidInputError` naming the argument, the value and what was expected, so
-that bad input never reaches numpy or Pinocchio internals.
+that bad input never reaches numpy or Pinocchio internals. Only real numbers pass: complex values
+(numpy would drop the imaginary part), booleans, objects, strings and ragged or too deeply nested
+sequences are refused.
 """
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import numpy as np
@@ -16,45 +19,96 @@ from dhkin.errors import InvalidInputError
 
 FloatArray = NDArray[np.float64]
 
+_REAL_KINDS = frozenset("iuf")  # signed and unsigned integers, floats
+_KIND_DETAIL = {
+    "c": "complex numbers are not accepted: the imaginary part would be lost",
+    "b": "booleans are not numbers here",
+    "U": "not numeric: holds strings",
+    "S": "not numeric: holds bytes",
+    "O": "not numeric: objects, ragged sequences or integers too large for a float",
+}
+
+
+def _contains_bool(value: Any, depth: int = 0) -> bool:
+    """Whether a nested list/tuple holds a ``bool`` that numpy would turn into 0 or 1."""
+    if isinstance(value, (bool, np.bool_)):
+        return True
+    if isinstance(value, (list, tuple)) and depth < 64:
+        return any(_contains_bool(v, depth + 1) for v in value)
+    return False
+
 
 def as_float_array(value: Any, argument: str, expected: str) -> FloatArray:
-    """``value`` as a float64 array, or an error if it is not numeric."""
+    """``value`` as a float64 array, or an error if it is not made of real numbers."""
+    if type(value) is np.ndarray and value.dtype == np.float64:
+        return value  # the common case, kept fast
     if isinstance(value, (str, bytes)):
         raise InvalidInputError(argument, value, expected, "a string is not a number")
+    if isinstance(value, (bool, np.bool_)):
+        raise InvalidInputError(argument, value, expected, _KIND_DETAIL["b"])
     try:
-        array = np.asarray(value, dtype=np.float64)
-    except (TypeError, ValueError) as exc:
+        array = np.asarray(value)
+    except (TypeError, ValueError, OverflowError, RecursionError) as exc:
         raise InvalidInputError(argument, value, expected, "not numeric") from exc
-    return array
+    kind = array.dtype.kind
+    if kind not in _REAL_KINDS:
+        raise InvalidInputError(argument, value, expected, _KIND_DETAIL.get(kind, "not numeric"))
+    if isinstance(value, (list, tuple)) and _contains_bool(value):
+        raise InvalidInputError(argument, value, expected, _KIND_DETAIL["b"])
+    return np.asarray(array, dtype=np.float64)
 
 
 def require_finite(array: FloatArray, value: Any, argument: str, expected: str) -> None:
     """Raise if ``array`` holds NaN or inf."""
-    if not np.all(np.isfinite(array)):
+    if not np.isfinite(array).all():
         raise InvalidInputError(argument, value, expected, "contains NaN or inf")
 
 
 def joint_vector(q: Any, n: int, argument: str = "q", batch: bool = True) -> FloatArray:
     """``q`` as ``(n,)`` or, if ``batch``, ``(N, n)`` finite floats [rad or m]."""
-    shape_text = f"({n},)" + (f" or (N, {n})" if batch else "")
-    expected = f"a finite joint vector of shape {shape_text}"
-    array = as_float_array(q, argument, expected)
-    ok = array.shape == (n,) or (batch and array.ndim == 2 and array.shape[1] == n)
-    if not ok:
-        raise InvalidInputError(argument, q, expected, f"shape is {array.shape}")
-    require_finite(array, q, argument, expected)
+
+    def fail(detail: str) -> InvalidInputError:  # the message is built only when needed
+        shape_text = f"({n},)" + (f" or (N, {n})" if batch else "")
+        return InvalidInputError(
+            argument, q, f"a finite joint vector of shape {shape_text}", detail
+        )
+
+    try:
+        array = as_float_array(q, argument, "")
+    except InvalidInputError as exc:
+        raise fail(exc.detail) from exc.__cause__
+    shape = array.shape
+    if not (shape == (n,) or (batch and len(shape) == 2 and shape[1] == n)):
+        raise fail(f"shape is {shape}")
+    if not np.isfinite(array).all():
+        raise fail("contains NaN or inf")
     return array
+
+
+def real_scalar(value: Any, argument: str, expected: str) -> float:
+    """``value`` as one real float (NaN and inf pass: callers decide on the range)."""
+    array = as_float_array(value, argument, expected)
+    if array.shape != ():
+        raise InvalidInputError(argument, value, expected, f"shape is {array.shape}")
+    return float(array)
 
 
 def positive_scalar(value: Any, argument: str, unit: str) -> float:
     """``value`` as a finite float > 0."""
     expected = f"a finite number > 0 [{unit}]"
-    array = as_float_array(value, argument, expected)
-    if array.shape != ():
-        raise InvalidInputError(argument, value, expected, f"shape is {array.shape}")
-    if not np.isfinite(array) or array <= 0:
+    x = real_scalar(value, argument, expected)
+    if not math.isfinite(x) or x <= 0:
         raise InvalidInputError(argument, value, expected)
-    return float(array)
+    return x
+
+
+def tolerance(value: Any, argument: str = "tol", unit: str = "rad") -> float:
+    """``value`` as a finite float ≥ 0 (a tolerance; NaN or a negative one would hide answers)."""
+    expected = f"a finite number >= 0 [{unit}]"
+    x = real_scalar(value, argument, expected)
+    if not math.isfinite(x) or x < 0:
+        raise InvalidInputError(argument, value, expected)
+    return x
 
 
 def transform(T: Any, argument: str = "T", batch: bool = False, atol: float = 1e-6) -> FloatArray:

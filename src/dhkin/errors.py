@@ -8,6 +8,7 @@ handlers keep working.
 
 from __future__ import annotations
 
+import reprlib
 from collections.abc import Iterable
 from typing import Any
 
@@ -22,9 +23,22 @@ __all__ = [
 ]
 
 
+_REPR = reprlib.Repr()
+_REPR.maxlevel, _REPR.maxstring, _REPR.maxother, _REPR.maxlong = 4, 100, 120, 60
+_REPR.maxlist = _REPR.maxtuple = _REPR.maxarray = 8
+
+
 def _short(value: Any, limit: int = 120) -> str:
-    """A one-line, bounded ``repr`` of ``value`` for error messages."""
-    text = repr(value).replace("\n", " ")
+    """A one-line, bounded ``repr`` of ``value`` for error messages.
+
+    Deeply nested or self-referencing sequences, huge strings and objects whose ``repr`` fails
+    still give a line (the message must never raise in its turn).
+    """
+    try:
+        text = _REPR.repr(value)
+    except Exception:  # a user's __repr__ may raise anything
+        text = f"<{type(value).__name__} object>"
+    text = text.replace("\n", " ")
     text = " ".join(text.split())
     return text if len(text) <= limit else text[: limit - 3] + "..."
 
@@ -40,12 +54,14 @@ class InvalidInputError(DhkinError, ValueError):
         argument: the name of the argument, as the caller spelled it.
         value: the offending value.
         expected: what would have been accepted, in words.
+        detail: what is wrong with the value, when that is not obvious (may be empty).
     """
 
     def __init__(self, argument: str, value: Any, expected: str, detail: str = "") -> None:
         self.argument = argument
         self.value = value
         self.expected = expected
+        self.detail = detail
         message = f"{argument}: got {_short(value)}, expected {expected}"
         if detail:
             message += f" ({detail})"

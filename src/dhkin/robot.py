@@ -8,23 +8,29 @@ Conventions (see also the README):
 * Jacobians are geometric, 6×n, of the tip frame's origin, expressed in axes aligned with the base
   (Pinocchio's ``LOCAL_WORLD_ALIGNED``): rows 0–2 linear velocity [m/s], rows 3–5 angular
   velocity [rad/s], per unit joint speed.
+
+A :class:`Robot` may be shared by threads: every method computes in a Pinocchio ``Data`` of the
+calling thread, and what the robot hands out (limits, names, configurations) is read-only.
 """
 
 from __future__ import annotations
 
+import threading
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
+from types import MappingProxyType
 from typing import Any
 
 import numpy as np
 import pinocchio as pin
 
-from dhkin._validate import FloatArray, joint_vector, transform
+from dhkin._validate import FloatArray, as_float_array, joint_vector, tolerance, transform
 from dhkin.dh import DHTable
 from dhkin.errors import InvalidInputError, UnknownFrameError, UnsupportedRobotError
 from dhkin.ik.analytic import AnalyticIK, IKBatch, IKSolutions
 from dhkin.ik.numeric import NumericIKResult, solve_dls
 from dhkin.traj.limits import JointLimits
+from dhkin.urdf import FLANGE_FRAME
 
 __all__ = [
     "SINGULARITY_KINDS",
@@ -138,7 +144,7 @@ class ArmStructure:
 
 def _axes_world(model: pin.Model, data: pin.Data, q: FloatArray) -> tuple[FloatArray, FloatArray]:
     """Unit directions ``(n, 3)`` and points ``(n, 3)`` of every revolute axis, world frame [m]."""
-    J = pin.computeJointJacobians(model, data, q)  # WORLD: column = (v at world origin, ω)
+    J = pin.computeJointJacobians(model, data, q).reshape(6, model.nv)  # WORLD: (v at 0, ω)
     v, w = J[:3, :].T, J[3:, :].T
     norms = np.linalg.norm(w, axis=1, keepdims=True)
     u = w / norms
@@ -167,17 +173,89 @@ def _meeting_point(u: FloatArray, p: FloatArray) -> FloatArray:
     return 0.5 * (c1 + c2)
 
 
+# tolerances of the model-against-table check at construction
+_LIMIT_RTOL = 1e-9  # [rad] or relative: URDF numbers are written to round trip
+_POSE_ATOL = 1e-9  # [m] and rotation entries, over the check configurations
+
+
+def _readonly(values: Any) -> FloatArray:
+    array = np.array(values, dtype=np.float64)
+    array.setflags(write=False)
+    return array
+
+
+def _check_model_against_table(model: pin.Model, table: DHTable) -> None:
+    """Refuse a model that would answer differently from the table it is said to come from.
+
+    The table is the source of the limits and of batched FK; Pinocchio computes single FK,
+    Jacobians and frames. They must be the same robot: same joint names, same position and speed
+    limits, and the same ``flange`` pose (Pinocchio's frame against the raw D-H product) at the
+    zero configuration and at 16 seeded configurations spread over the limits.
+    """
+    if model.nq != table.n:
+        raise InvalidInputError(
+            "model", f"{model.nq} joints", f"the {table.n} joints of the D-H table {table.name!r}"
+        )
+    names = tuple(model.names[1:])
+    table_names = tuple(j.name for j in table.joints)
+    if names != table_names:
+        raise InvalidInputError("model", names, f"the joint names of the D-H table {table_names}")
+    for what, model_values, table_values in (
+        ("lower limits [rad]", model.lowerPositionLimit, table.lower),
+        ("upper limits [rad]", model.upperPositionLimit, table.upper),
+        ("velocity limits [rad/s]", model.velocityLimit, table.velocity),
+    ):
+        m, t = np.asarray(model_values, dtype=np.float64), table_values
+        given = np.isfinite(t)  # a speed the table does not give may be a URDF placeholder
+        bad = given & ~np.isclose(m, t, rtol=_LIMIT_RTOL, atol=_LIMIT_RTOL)
+        if bad.any():
+            i = int(np.flatnonzero(bad)[0])
+            raise InvalidInputError(
+                "model",
+                f"{table_names[i]} {what} {float(m[i])!r}",
+                f"the D-H table's {float(t[i])!r}: the URDF and the table disagree",
+            )
+    if not model.existFrame(FLANGE_FRAME):
+        raise InvalidInputError(
+            "model", "no 'flange' frame", "a model with the D-H table's tip frame 'flange'"
+        )
+    rng = np.random.default_rng(0)
+    lo, hi = np.clip(table.lower, -np.pi, np.pi), np.clip(table.upper, -np.pi, np.pi)
+    qs = np.vstack([np.zeros(table.n), rng.uniform(lo, hi, size=(16, table.n))])
+    data, fid = model.createData(), model.getFrameId(FLANGE_FRAME)
+    T_table = table.fk(qs)
+    for q, T in zip(qs, T_table):
+        pin.framesForwardKinematics(model, data, q)
+        err = float(np.abs(data.oMf[fid].homogeneous - T).max())
+        if not err <= _POSE_ATOL:
+            raise InvalidInputError(
+                "model",
+                f"flange pose at q = {np.round(q, 4).tolist()} rad",
+                f"the D-H product of table {table.name!r} within {_POSE_ATOL:g}",
+                f"they differ by {err:.3g}: the URDF is not this table's robot",
+            )
+
+
 class Robot:
     """A serial robot: a Pinocchio model plus the data dhkin adds to it.
 
-    Build one with :func:`dhkin.load`. Attributes:
+    Build one with :func:`dhkin.load`. Read-only attributes (writing raises):
 
-    * ``name``: the robot's identifier.
-    * ``model``, ``data``: Pinocchio's model and a data buffer for it.
+    * ``name``, ``title``: the robot's identifier and its human name.
+    * ``model``: Pinocchio's model; ``data``: a Pinocchio data buffer of the calling thread.
     * ``tip_frame``: the frame that :meth:`fk` and :meth:`jacobian` use by default.
     * ``dh``: the :class:`~dhkin.dh.DHTable` the robot came from, or ``None``.
     * ``urdf``: the URDF text the model was built from, or ``None``.
+    * ``joint_names``, ``lower``, ``upper`` [rad], ``velocity_limit`` [rad/s] (NaN: not given).
     * ``configurations``: named joint vectors [rad].
+
+    One source for each fact: a robot with a D-H table takes its limits from the table, and its
+    model must agree with the table (joint names, limits and the ``flange`` pose are checked at
+    construction), so that batched FK (the D-H product) and single FK (Pinocchio) give the same
+    poses. Without a table, the limits come from the model.
+
+    Every method may be called from many threads at once: each thread computes in its own
+    Pinocchio ``Data``.
     """
 
     def __init__(
@@ -193,16 +271,17 @@ class Robot:
         visual_loader: Callable[[], Any] | None = None,
         title: str = "",
     ) -> None:
-        self.name = name
-        self.title = title or name
-        self.model = model
-        self.data = model.createData()
-        self.dh = dh
-        self.urdf = urdf
+        self._name = name
+        self._title = title or name
+        self._model = model
+        self._local = threading.local()
+        self._lock = threading.Lock()
+        self._dh = dh
+        self._urdf = urdf
         self._visual_loader = visual_loader
-        if not model.existFrame(tip_frame):
-            raise UnknownFrameError(tip_frame, self.frame_names)
-        self.tip_frame = tip_frame
+        if not isinstance(tip_frame, str) or not model.existFrame(tip_frame):
+            raise UnknownFrameError(str(tip_frame), tuple(f.name for f in model.frames))
+        self._tip_frame = tip_frame
         self._tip_id = model.getFrameId(tip_frame)
         if model.nq != model.nv:
             raise InvalidInputError(
@@ -211,20 +290,105 @@ class Robot:
                 "a model with nq == nv (no free-flyer or"
                 " continuous joints; use revolute joints with wide limits)",
             )
-        self.n = int(model.nq)
-        self.joint_names: tuple[str, ...] = tuple(model.names[1:])
-        self.lower: FloatArray = np.array(model.lowerPositionLimit, dtype=np.float64)
-        self.upper: FloatArray = np.array(model.upperPositionLimit, dtype=np.float64)
-        vel = model.velocityLimit if velocity_limit is None else velocity_limit
-        self.velocity_limit: FloatArray = np.array(vel, dtype=np.float64)
-        configs = {
-            k: joint_vector(v, self.n, f"configurations[{k!r}]", batch=False)
-            for k, v in (configurations or {}).items()
-        }
-        self.configurations: dict[str, FloatArray] = configs
-        self._structure: ArmStructure | None = None
+        self._n = int(model.nq)
+        self._joint_names: tuple[str, ...] = tuple(model.names[1:])
+        if dh is not None:
+            _check_model_against_table(model, dh)
+            lower, upper, vel = dh.lower, dh.upper, dh.velocity
+        else:
+            lower, upper = model.lowerPositionLimit, model.upperPositionLimit
+            vel = np.asarray(model.velocityLimit, dtype=np.float64)
+            vel = np.where(vel > 0, vel, np.nan)  # URDF velocity="0": not given
+        if velocity_limit is not None:
+            vel = self._velocity_argument(velocity_limit)
+        self._lower, self._upper = _readonly(lower), _readonly(upper)
+        self._velocity_limit = _readonly(vel)
+        configs = {}
+        for k, v in (configurations or {}).items():
+            configs[k] = _readonly(joint_vector(v, self.n, f"configurations[{k!r}]", batch=False))
+        self._configurations: Mapping[str, FloatArray] = MappingProxyType(configs)
+        self._structure = self._compute_structure()
         self._ik: AnalyticIK | None = None
         self._visual: Any = None
+
+    def _velocity_argument(self, value: Any) -> FloatArray:
+        expected = f"{self.n} speed limits > 0 [rad/s] (NaN where not given)"
+        v = as_float_array(value, "velocity_limit", expected)
+        if v.shape != (self.n,):
+            raise InvalidInputError("velocity_limit", value, expected, f"shape is {v.shape}")
+        if np.any(v <= 0):
+            raise InvalidInputError("velocity_limit", value, expected)
+        return v
+
+    # ------------------------------------------------------------------ read-only attributes
+    @property
+    def name(self) -> str:
+        """The robot's identifier."""
+        return self._name
+
+    @property
+    def title(self) -> str:
+        """The robot's human name (its identifier when none is given)."""
+        return self._title
+
+    @property
+    def model(self) -> pin.Model:
+        """Pinocchio's model (do not change it: the robot read its limits once)."""
+        return self._model
+
+    @property
+    def data(self) -> pin.Data:
+        """A Pinocchio data buffer of the calling thread (each thread has its own)."""
+        try:
+            return self._local.data
+        except AttributeError:
+            self._local.data = data = self._model.createData()
+            return data
+
+    @property
+    def n(self) -> int:
+        """Number of joints."""
+        return self._n
+
+    @property
+    def tip_frame(self) -> str:
+        """The frame that :meth:`fk` and :meth:`jacobian` use by default."""
+        return self._tip_frame
+
+    @property
+    def dh(self) -> DHTable | None:
+        """The D-H table the robot came from, or ``None``."""
+        return self._dh
+
+    @property
+    def urdf(self) -> str | None:
+        """The URDF text the model was built from, or ``None``."""
+        return self._urdf
+
+    @property
+    def joint_names(self) -> tuple[str, ...]:
+        """Joint names, base to tip."""
+        return self._joint_names
+
+    @property
+    def lower(self) -> FloatArray:
+        """Lower position limits [rad], ``(n,)``, read-only."""
+        return self._lower
+
+    @property
+    def upper(self) -> FloatArray:
+        """Upper position limits [rad], ``(n,)``, read-only."""
+        return self._upper
+
+    @property
+    def velocity_limit(self) -> FloatArray:
+        """Speed limits [rad/s], ``(n,)``, read-only; NaN where the robot data gives none."""
+        return self._velocity_limit
+
+    @property
+    def configurations(self) -> Mapping[str, FloatArray]:
+        """Named joint vectors [rad], read-only (:meth:`configuration` returns a copy)."""
+        return self._configurations
 
     # ------------------------------------------------------------------ names and checks
     @property
@@ -237,7 +401,7 @@ class Robot:
 
     def configuration(self, name: str) -> FloatArray:
         """The named joint vector [rad]; raises listing the known names."""
-        if name not in self.configurations:
+        if not isinstance(name, str) or name not in self.configurations:
             raise InvalidInputError(
                 "configuration", name, f"one of {', '.join(sorted(self.configurations))}"
             )
@@ -253,9 +417,11 @@ class Robot:
     def check_limits(self, q: Any, tol: float = 0.0) -> LimitReport:
         """Which joints of ``q`` [rad], shape ``(n,)``, lie outside ``[lower − tol, upper + tol]``.
 
-        ``tol`` is in [rad]. The report names each joint and by how much it is outside.
+        ``tol`` is in [rad], finite and ≥ 0. The report names each joint and by how much it is
+        outside.
         """
         q = joint_vector(q, self.n, batch=False)
+        tol = tolerance(tol, "tol", "rad")
         violations = []
         for i, value in enumerate(q):
             excess = max(self.lower[i] - value, value - self.upper[i])
@@ -273,8 +439,9 @@ class Robot:
         return LimitReport(not violations, tuple(violations))
 
     def within_limits(self, q: Any, tol: float = 0.0) -> np.ndarray:
-        """Boolean mask: ``q`` ``(n,)`` → scalar, ``(N, n)`` → ``(N,)``."""
+        """Boolean mask: ``q`` ``(n,)`` → scalar, ``(N, n)`` → ``(N,)``; ``tol`` [rad] ≥ 0."""
         q = joint_vector(q, self.n)
+        tol = tolerance(tol, "tol", "rad")
         return np.all((q >= self.lower - tol) & (q <= self.upper + tol), axis=-1)
 
     def limits(self) -> JointLimits:
@@ -301,21 +468,28 @@ class Robot:
         Returns:
             ``(4, 4)`` or ``(N, 4, 4)``, lengths in [m]. Single poses come from Pinocchio's frame
             placement; batches of the tip frame of a D-H robot from the vectorised D-H product
-            (equal to Pinocchio's to rounding, which the test suite checks).
+            (the model was checked against the table at construction, so both agree to rounding).
         """
         q = joint_vector(q, self.n)
         fid = self._frame_id(frame)
         if q.ndim == 2:
-            if self.dh is not None and fid == self._tip_id and self.tip_frame == "flange":
+            if self.dh is not None and fid == self._tip_id and self.tip_frame == FLANGE_FRAME:
                 return self.dh.fk(q)
-            return (
-                np.stack([self._placement(qi, fid) for qi in q]) if len(q) else np.zeros((0, 4, 4))
-            )
-        return self._placement(q, fid)
+            if not len(q):
+                return np.zeros((0, 4, 4))
+            data = self.data
+            return np.stack([self._placement(data, qi, fid) for qi in q])
+        return self._placement(self.data, q, fid)
 
-    def _placement(self, q: FloatArray, fid: int) -> FloatArray:
-        pin.framesForwardKinematics(self.model, self.data, q)
-        return self.data.oMf[fid].homogeneous.copy()
+    def _placement(self, data: pin.Data, q: FloatArray, fid: int) -> FloatArray:
+        pin.forwardKinematics(self.model, data, q)
+        return pin.updateFramePlacement(self.model, data, fid).homogeneous.copy()
+
+    def _jacobian(self, data: pin.Data, q: FloatArray, fid: int) -> FloatArray:
+        J = pin.computeFrameJacobian(
+            self.model, data, q, fid, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+        )
+        return np.array(J, dtype=np.float64).reshape(6, self.n)  # eigenpy gives (6,) for n = 1
 
     def jacobian(self, q: Any, frame: str | None = None) -> FloatArray:
         """Geometric Jacobian of ``frame`` (default the tip) at ``q`` [rad], world-aligned axes.
@@ -326,15 +500,12 @@ class Robot:
         """
         q = joint_vector(q, self.n)
         fid = self._frame_id(frame)
+        data = self.data
         if q.ndim == 2:
-            return (
-                np.stack([self.jacobian(qi, frame) for qi in q])
-                if len(q)
-                else np.zeros((0, 6, self.n))
-            )
-        return pin.computeFrameJacobian(
-            self.model, self.data, q, fid, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
-        ).copy()
+            if not len(q):
+                return np.zeros((0, 6, self.n))
+            return np.stack([self._jacobian(data, qi, fid) for qi in q])
+        return self._jacobian(data, q, fid)
 
     def manipulability(self, q: Any, frame: str | None = None) -> float:
         """Yoshikawa's manipulability ``sqrt(det(J·Jᵀ))`` at ``q`` [rad], shape ``(n,)``."""
@@ -342,25 +513,26 @@ class Robot:
         return float(np.prod(np.linalg.svd(J, compute_uv=False)[: min(J.shape)]))
 
     # ------------------------------------------------------------------ structure and singularities
+    def _compute_structure(self) -> ArmStructure | None:
+        if self.n != 6:
+            return None
+        q = 0.5 * (np.clip(self.lower, -3, 3) + np.clip(self.upper, -3, 3)) + 0.1234
+        u, p = _axes_world(self.model, self.model.createData(), q)
+        c45, c54 = _closest_points(p[3], u[3], p[4], u[4])
+        c46, c64 = _closest_points(p[3], u[3], p[5], u[5])
+        spherical = bool(
+            np.linalg.norm(c45 - c54) < 1e-9
+            and np.linalg.norm(c46 - c64) < 1e-9
+            and np.linalg.norm(c45 - c46) < 1e-9
+        )
+        parallel = bool(np.linalg.norm(np.cross(u[1], u[2])) < 1e-9)
+        # the wrist centre's offset along the J2 axis, measured from the J1 axis
+        offset = float(u[1] @ (c45 - p[0])) if parallel else 0.0
+        return ArmStructure(spherical, parallel, offset)
+
     @property
     def structure(self) -> ArmStructure | None:
         """The arm's :class:`ArmStructure` for a 6R chain, ``None`` for other chains."""
-        if self.n != 6:
-            return None
-        if self._structure is None:
-            q = 0.5 * (np.clip(self.lower, -3, 3) + np.clip(self.upper, -3, 3)) + 0.1234
-            u, p = _axes_world(self.model, self.data, q)
-            c45, c54 = _closest_points(p[3], u[3], p[4], u[4])
-            c46, c64 = _closest_points(p[3], u[3], p[5], u[5])
-            spherical = bool(
-                np.linalg.norm(c45 - c54) < 1e-9
-                and np.linalg.norm(c46 - c64) < 1e-9
-                and np.linalg.norm(c45 - c46) < 1e-9
-            )
-            parallel = bool(np.linalg.norm(np.cross(u[1], u[2])) < 1e-9)
-            # the wrist centre's offset along the J2 axis, measured from the J1 axis
-            offset = float(u[1] @ (c45 - p[0])) if parallel else 0.0
-            self._structure = ArmStructure(spherical, parallel, offset)
         return self._structure
 
     def wrist_center(self, q: Any) -> FloatArray:
@@ -381,11 +553,13 @@ class Robot:
             q: joint vector [rad].
             tol: a kind holds when its measure (see :class:`SingularityReport`) is below ``tol``
                 (unitless for the wrist, [m] for elbow and shoulder); for unclassified robots,
-                when ``σ_min < tol``.
+                when ``σ_min < tol``. Finite and ≥ 0.
             frame: frame of the Jacobian; default the tip.
         """
         q = joint_vector(q, self.n, batch=False)
-        J = self.jacobian(q, frame)
+        tol = tolerance(tol, "tol", "unitless or m")
+        data = self.data
+        J = self._jacobian(data, q, self._frame_id(frame))
         sv = np.asarray(np.linalg.svd(J, compute_uv=False), dtype=np.float64)
         rank_n = min(J.shape)
         manip = float(np.prod(sv[:rank_n]))
@@ -393,7 +567,7 @@ class Robot:
         s = self.structure
         measures: dict[str, float] = {}
         if s is not None and s.spherical_wrist and s.parallel_23:
-            u, p = _axes_world(self.model, self.data, q)
+            u, p = _axes_world(self.model, data, q)
             wc = _meeting_point(u, p)
             measures["wrist"] = float(np.linalg.norm(np.cross(u[3], u[5])))
             n_arm = np.cross(u[1], p[2] - p[1])  # normal of the plane of the J2 and J3 axes
@@ -488,9 +662,15 @@ class Robot:
 
     # ------------------------------------------------------------------ visuals
     def visual_model(self) -> Any:
-        """Pinocchio's visual ``GeometryModel`` of the robot (built on first use, then kept)."""
-        if self._visual is None:
-            if self._visual_loader is None:
-                raise InvalidInputError("robot", self.name, "a robot loaded with visual geometry")
-            self._visual = self._visual_loader()
-        return self._visual
+        """Pinocchio's visual ``GeometryModel`` of the robot (built on first use, then kept).
+
+        The model is shared: every caller, in every thread, gets the same object.
+        """
+        with self._lock:
+            if self._visual is None:
+                if self._visual_loader is None:
+                    raise InvalidInputError(
+                        "robot", self.name, "a robot loaded with visual geometry"
+                    )
+                self._visual = self._visual_loader()
+            return self._visual
