@@ -10,6 +10,8 @@ sequences are refused.
 from __future__ import annotations
 
 import math
+import os
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -141,3 +143,39 @@ def transform(T: Any, argument: str = "T", batch: bool = False, atol: float = 1e
             f"(|RᵀR − I| = {ortho[k]:.3g}, det = {det[k]:.6g}) or last row is not (0, 0, 0, 1)",
         )
     return array
+
+
+def file_path(path: Any, argument: str) -> Path:
+    """``path`` (a ``str`` or ``os.PathLike``) as a :class:`~pathlib.Path`."""
+    try:
+        text = os.fspath(path)
+    except TypeError:
+        raise InvalidInputError(argument, path, "a file path (str or os.PathLike)") from None
+    if not isinstance(text, str) or not text or "\0" in text:
+        raise InvalidInputError(argument, path, "a non-empty file path (str or os.PathLike)")
+    return Path(text)
+
+
+def read_text_file(path: Path, limit: int, what: str) -> str:
+    """The UTF-8 text of ``path`` (a BOM is dropped), at most ``limit`` bytes.
+
+    Raises:
+        InvalidInputError: unreadable (missing, a folder, a name too long, …), too large, or
+            not UTF-8; the message names the file and the reason.
+    """
+    try:
+        with open(path, "rb") as handle:
+            data = handle.read(limit + 1)
+    except OSError as exc:
+        reason = exc.strerror or type(exc).__name__
+        raise InvalidInputError("path", str(path), f"a readable {what}", reason) from None
+    if len(data) > limit:
+        raise InvalidInputError(
+            "path", str(path), f"a {what} of at most {limit} bytes", "the file is larger"
+        )
+    try:
+        return data.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        raise InvalidInputError(
+            "path", str(path), f"a UTF-8 {what}", f"byte {exc.start} is not UTF-8"
+        ) from None

@@ -15,28 +15,71 @@ See ``robots/m710ic50/dh.toml`` for the file format.
 
 from __future__ import annotations
 
+import difflib
 import math
+import os
 import sys
+import unicodedata
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
-from pathlib import Path
+from types import MappingProxyType
 from typing import Any, Literal
 
 import numpy as np
 
-from dhkin._validate import FloatArray, joint_vector
-from dhkin.errors import DHTableError
+from dhkin._validate import FloatArray, as_float_array, file_path, joint_vector, read_text_file
+from dhkin.errors import DHTableError, InvalidInputError
 
 if sys.version_info >= (3, 11):
     import tomllib
 else:  # pragma: no cover - exercised on Python 3.10 only
     import tomli as tomllib
 
-__all__ = ["CONVENTIONS", "Convention", "DHJoint", "DHTable", "link_transform", "load_table"]
+__all__ = [
+    "CONVENTIONS",
+    "MAX_JOINTS",
+    "MAX_TABLE_BYTES",
+    "Convention",
+    "DHJoint",
+    "DHTable",
+    "link_transform",
+    "load_table",
+    "table_from_arrays",
+    "table_from_dict",
+]
 
 Convention = Literal["standard", "modified"]
 CONVENTIONS: tuple[str, ...] = ("standard", "modified")
 FK_CHUNK = 1 << 16  # joint vectors per block of the batched product (bounds its memory)
+MAX_JOINTS = 64  # a serial chain longer than this is a mistake, not a robot
+MAX_TABLE_BYTES = 1 << 20  # [bytes] a D-H file larger than 1 MiB is not a D-H table
+MAX_NAME_LENGTH = 64  # characters of a robot, joint or configuration name
+MAX_JOINT_RANGE = 20 * math.pi  # [rad] |lower| and |upper| at most 10 turns either way
+
+# Names the generated URDF and Pinocchio use for themselves (a joint of that name would clash).
+BASE_LINK = "base_link"
+FLANGE_FRAME = "flange"
+RESERVED_NAMES = frozenset({"universe", "root_joint", BASE_LINK, FLANGE_FRAME, "flange_joint"})
+JOINT_TYPES = ("revolute",)
+
+# The keys a D-H file may hold, table by table (anything else is a typo and refused).
+ROBOT_KEYS = ("name", "convention", "title", "source", "velocity_source", "limits_source", "notes")
+UNITS_KEYS = ("length", "angle", "velocity", "effort", "acceleration", "jerk")
+JOINT_KEYS = (
+    "name",
+    "type",
+    "alpha",
+    "a",
+    "d",
+    "theta_offset",
+    "lower",
+    "upper",
+    "velocity",
+    "effort",
+    "acceleration",
+    "jerk",
+)
+TOP_KEYS = ("robot", "units", "joint", "configurations")
 
 # Unit name -> (numerator, denominator) of the factor to SI: value_SI = value * num / den.
 # Dividing last keeps decimal millimetres exact in metres (560 mm -> 0.56, not 0.5600000000000001).
@@ -79,6 +122,17 @@ class DHJoint:
     acceleration: float | None = None
     jerk: float | None = None
 
+    def __post_init__(self) -> None:
+        bad = _joint_problem(self)
+        if bad is not None:
+            key, value, expected = bad
+            raise DHTableError("<table>", f"joint {self.name!r}: {key}", value, expected)
+        for key in ("alpha", "a", "d", "theta_offset", "lower", "upper"):
+            object.__setattr__(self, key, float(getattr(self, key)))
+        for key in ("velocity", "effort", "acceleration", "jerk"):
+            if getattr(self, key) is not None:
+                object.__setattr__(self, key, float(getattr(self, key)))
+
 
 @dataclass(frozen=True)
 class DHTable:
@@ -105,6 +159,40 @@ class DHTable:
     limits_source: str = ""
     configurations: Mapping[str, FloatArray] = field(default_factory=dict)
     notes: str = ""
+
+    def __post_init__(self) -> None:
+        """Every table is valid by construction (the file reader says where a problem is)."""
+        src = "<table>"
+        problem = _robot_name_problem(self.name)
+        if problem:
+            raise DHTableError(src, "name", self.name, problem)
+        if self.convention not in CONVENTIONS:
+            raise DHTableError(src, "convention", self.convention, f"one of {CONVENTIONS}")
+        joints = tuple(self.joints) if isinstance(self.joints, (list, tuple)) else None
+        if joints is None or not 1 <= len(joints) <= MAX_JOINTS:
+            raise DHTableError(src, "joints", self.joints, f"1 to {MAX_JOINTS} DHJoint rows")
+        for i, j in enumerate(joints):
+            if not isinstance(j, DHJoint):
+                raise DHTableError(src, f"joints[{i}]", j, "a DHJoint")
+        names = [j.name for j in joints]
+        if len(set(names)) != len(names):
+            raise DHTableError(src, "joints.name", names, "distinct joint names")
+        for key in ("title", "source", "velocity_source", "limits_source", "notes"):
+            problem = _text_problem(getattr(self, key))
+            if problem:
+                raise DHTableError(src, key, getattr(self, key), problem)
+        if not isinstance(self.configurations, Mapping):
+            raise DHTableError(src, "configurations", self.configurations, "a mapping")
+        configs: dict[str, FloatArray] = {}
+        for key, values in self.configurations.items():
+            problem = _name_problem(key)
+            if problem:
+                raise DHTableError(src, "configurations", key, problem)
+            q = joint_vector(values, len(joints), f"configurations[{key!r}]", batch=False).copy()
+            q.setflags(write=False)
+            configs[key] = q
+        object.__setattr__(self, "joints", joints)
+        object.__setattr__(self, "configurations", MappingProxyType(configs))
 
     @property
     def n(self) -> int:
@@ -237,8 +325,101 @@ def link_transform(
 
 
 # --------------------------------------------------------------------------------------------
+# Checks shared by the file reader and the dataclasses
+# --------------------------------------------------------------------------------------------
+
+NAME_EXPECTED = (
+    f"a non-empty name of at most {MAX_NAME_LENGTH} characters, without control characters or "
+    "surrounding spaces"
+)
+
+
+def _name_problem(value: object) -> str | None:
+    """What is wrong with a joint or configuration name, or ``None``."""
+    if not isinstance(value, str) or not value:
+        return NAME_EXPECTED
+    if len(value) > MAX_NAME_LENGTH or value != value.strip():
+        return NAME_EXPECTED
+    if any(unicodedata.category(c).startswith("C") for c in value):
+        return NAME_EXPECTED
+    return None
+
+
+def _reserved(name: str) -> bool:
+    """The generated URDF names its links ``base_link``, ``link_1``…, ``flange``."""
+    return name in RESERVED_NAMES or (name.startswith("link_") and name[5:].isdigit())
+
+
+def _robot_name_problem(value: object) -> str | None:
+    expected = f"a non-empty identifier (letters, digits, '_', '-') of at most {MAX_NAME_LENGTH}"
+    if not isinstance(value, str) or not value or len(value) > MAX_NAME_LENGTH:
+        return expected + " characters"
+    if not value.replace("_", "").replace("-", "").isalnum() or not value.isprintable():
+        return expected + " characters"
+    return None
+
+
+def _text_problem(value: object) -> str | None:
+    if not isinstance(value, str):
+        return "a string"
+    if any(unicodedata.category(c) == "Cc" and c not in "\t\n\r" for c in value):
+        return "text without control characters"
+    return None
+
+
+def _is_real(value: object) -> bool:
+    return isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(
+        value, (bool, np.bool_)
+    )
+
+
+def _number_problem(value: object, positive: bool = False) -> str | None:
+    if not _is_real(value) or not math.isfinite(float(value)):  # type: ignore[arg-type]
+        return "a finite number" + (" > 0" if positive else "")
+    if positive and float(value) <= 0:  # type: ignore[arg-type]
+        return "a finite number > 0"
+    return None
+
+
+def _joint_problem(j: DHJoint) -> tuple[str, object, str] | None:
+    """The first bad field of ``j`` (SI values) as ``(field, value, expected)``, or ``None``."""
+    problem = _name_problem(j.name)
+    if problem:
+        return "name", j.name, problem
+    if _reserved(j.name):
+        return "name", j.name, f"a name other than {', '.join(sorted(RESERVED_NAMES))}, link_<k>"
+    for key in ("alpha", "a", "d", "theta_offset", "lower", "upper"):
+        problem = _number_problem(getattr(j, key))
+        if problem:
+            return key, getattr(j, key), problem
+    if not j.lower < j.upper:
+        return "lower", j.lower, f"lower < upper (upper is {j.upper!r})"
+    for key in ("lower", "upper"):
+        if abs(getattr(j, key)) > MAX_JOINT_RANGE:
+            return key, getattr(j, key), f"a limit within ±{MAX_JOINT_RANGE:.6g} rad (10 turns)"
+    for key in ("velocity", "effort", "acceleration", "jerk"):
+        value = getattr(j, key)
+        if value is not None and _number_problem(value, positive=True):
+            return key, value, f"a {key} limit > 0 (leave it out when unknown)"
+    return None
+
+
+# --------------------------------------------------------------------------------------------
 # The file format
 # --------------------------------------------------------------------------------------------
+
+
+def _unknown_keys(
+    table: Mapping[str, Any], src: str, path: str, valid: Sequence[str], what: str
+) -> None:
+    """Refuse a key that is not in ``valid``, naming the nearest valid one (a typo, most likely)."""
+    for key in table:
+        if key in valid:
+            continue
+        near = difflib.get_close_matches(str(key), valid, n=1, cutoff=0.6)
+        hint = f" (did you mean {near[0]!r}?)" if near else ""
+        field_name = f"{path}.{key}" if path else str(key)
+        raise DHTableError(src, field_name, table[key], f"{what}: one of {', '.join(valid)}{hint}")
 
 
 def _unit(
@@ -248,7 +429,7 @@ def _unit(
     if not isinstance(units, Mapping):
         raise DHTableError(src, "units", units, "a table such as {length = 'mm', angle = 'deg'}")
     name = units.get(key, default)
-    if name not in table:
+    if not isinstance(name, str) or name not in table:
         raise DHTableError(src, f"units.{key}", name, f"one of {', '.join(table)}")
     return table[name]
 
@@ -266,24 +447,38 @@ def _number(raw: Mapping[str, Any], src: str, path: str, key: str, required: boo
 
 def _text(doc: Mapping[str, Any], src: str, key: str, default: str = "") -> str:
     value = doc.get(key, default)
-    if not isinstance(value, str):
-        raise DHTableError(src, key, value, "a string")
-    return value
+    problem = _text_problem(value)
+    if problem:
+        raise DHTableError(src, f"robot.{key}", value, problem)
+    return str(value)
 
 
 def table_from_dict(doc: Mapping[str, Any], source: str = "<table>") -> DHTable:
-    """Build a :class:`DHTable` from the parsed contents of a D-H file (see :func:`load_table`)."""
+    """Build a :class:`DHTable` from the parsed contents of a D-H file (see :func:`load_table`).
+
+    Raises:
+        DHTableError: naming ``source``, the field, its value and what was expected; an unknown
+            key or table (a typo such as ``lenght``) is refused with the nearest valid key.
+    """
+    if not isinstance(doc, Mapping):
+        raise DHTableError(source, "file", doc, "a table of tables ([robot], [[joint]], …)")
+    _unknown_keys(doc, source, "", TOP_KEYS, "a known table")
     robot = doc.get("robot")
     if not isinstance(robot, Mapping):
         raise DHTableError(source, "robot", robot, "a [robot] table with name and convention")
-    name = _text(robot, source, "name")
-    if not name or not name.replace("_", "").replace("-", "").isalnum():
-        raise DHTableError(source, "robot.name", name or None, "a non-empty identifier")
+    _unknown_keys(robot, source, "robot", ROBOT_KEYS, "a known key of [robot]")
+    name = robot.get("name")
+    problem = _robot_name_problem(name)
+    if problem:
+        raise DHTableError(source, "robot.name", name or None, problem)
     convention = robot.get("convention")
     if convention not in CONVENTIONS:
         raise DHTableError(
             source, "robot.convention", convention, f"one of {', '.join(CONVENTIONS)}"
         )
+    units = doc.get("units", {})
+    if isinstance(units, Mapping):
+        _unknown_keys(units, source, "units", UNITS_KEYS, "a known unit")
 
     length = _unit(doc, source, "length", LENGTH_UNITS, "m")
     angle = _unit(doc, source, "angle", ANGLE_UNITS, "rad")
@@ -301,38 +496,76 @@ def table_from_dict(doc: Mapping[str, Any], source: str = "<table>") -> DHTable:
     rows = doc.get("joint")
     if not isinstance(rows, list) or not rows:
         raise DHTableError(source, "joint", rows, "one or more [[joint]] tables")
+    if len(rows) > MAX_JOINTS:
+        raise DHTableError(
+            source, "joint", f"{len(rows)} rows", f"at most {MAX_JOINTS} [[joint]] tables"
+        )
     joints = []
     for i, raw in enumerate(rows):
         path = f"joint[{i}]"
         if not isinstance(raw, Mapping):
             raise DHTableError(source, path, raw, "a [[joint]] table")
+        _unknown_keys(raw, source, path, JOINT_KEYS, "a known key of [[joint]]")
+        jtype = raw.get("type", "revolute")
+        if jtype not in JOINT_TYPES:
+            raise DHTableError(
+                source, f"{path}.type", jtype, "'revolute': only revolute joints are supported"
+            )
         jname = raw.get("name", f"joint_{i + 1}")
-        if not isinstance(jname, str) or not jname:
-            raise DHTableError(source, f"{path}.name", jname, "a non-empty string")
+        problem = _name_problem(jname)
+        if problem:
+            raise DHTableError(source, f"{path}.name", jname, problem)
+        if _reserved(jname):
+            raise DHTableError(
+                source,
+                f"{path}.name",
+                jname,
+                f"a name other than {', '.join(sorted(RESERVED_NAMES))}, link_<k> "
+                "(the generated URDF uses them)",
+            )
         vel = _number(raw, source, path, "velocity", required=False)
         eff = _number(raw, source, path, "effort", required=False)
         acc = _number(raw, source, path, "acceleration", required=False)
         jrk = _number(raw, source, path, "jerk", required=False)
         offset = _number(raw, source, path, "theta_offset", required=False) or 0.0
-        joint = DHJoint(
-            name=jname,
-            alpha=si(_number(raw, source, path, "alpha"), angle),
-            a=si(_number(raw, source, path, "a"), length),
-            d=si(_number(raw, source, path, "d"), length),
-            theta_offset=si(offset, angle),
-            lower=si(_number(raw, source, path, "lower"), angle),
-            upper=si(_number(raw, source, path, "upper"), angle),
-            velocity=si_optional(vel, speed),
-            effort=si_optional(eff, effort),
-            acceleration=si_optional(acc, accel),
-            jerk=si_optional(jrk, jerk_unit),
-        )
-        if not joint.lower < joint.upper:
-            raise DHTableError(source, f"{path}.lower", raw.get("lower"), "lower < upper")
-        for key, raw_value in (("velocity", vel), ("acceleration", acc), ("jerk", jrk)):
+        for key, raw_value in (
+            ("velocity", vel),
+            ("effort", eff),
+            ("acceleration", acc),
+            ("jerk", jrk),
+        ):
             if raw_value is not None and raw_value <= 0:
-                raise DHTableError(source, f"{path}.{key}", raw_value, f"a {key} limit > 0")
-        joints.append(joint)
+                raise DHTableError(
+                    source,
+                    f"{path}.{key}",
+                    raw_value,
+                    f"a {key} limit > 0 (leave it out if unknown)",
+                )
+        values = {
+            "alpha": si(_number(raw, source, path, "alpha"), angle),
+            "a": si(_number(raw, source, path, "a"), length),
+            "d": si(_number(raw, source, path, "d"), length),
+            "theta_offset": si(offset, angle),
+            "lower": si(_number(raw, source, path, "lower"), angle),
+            "upper": si(_number(raw, source, path, "upper"), angle),
+        }
+        if not values["lower"] < values["upper"]:
+            raise DHTableError(source, f"{path}.lower", raw.get("lower"), "lower < upper")
+        for key in ("lower", "upper"):
+            if abs(values[key]) > MAX_JOINT_RANGE:
+                raise DHTableError(
+                    source, f"{path}.{key}", raw.get(key), "a limit within 10 turns of 0"
+                )
+        joints.append(
+            DHJoint(
+                name=jname,
+                velocity=si_optional(vel, speed),
+                effort=si_optional(eff, effort),
+                acceleration=si_optional(acc, accel),
+                jerk=si_optional(jrk, jerk_unit),
+                **values,
+            )
+        )
     names = [j.name for j in joints]
     if len(set(names)) != len(names):
         raise DHTableError(source, "joint.name", names, "distinct joint names")
@@ -342,16 +575,19 @@ def table_from_dict(doc: Mapping[str, Any], source: str = "<table>") -> DHTable:
     if not isinstance(raw_configs, Mapping):
         raise DHTableError(source, "configurations", raw_configs, "a table of joint vectors")
     for key, values in raw_configs.items():
+        problem = _name_problem(key)
+        if problem:
+            raise DHTableError(source, "configurations", key, problem)
         ok = isinstance(values, list) and len(values) == len(joints)
-        ok = ok and all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in values)
+        ok = ok and all(_number_problem(v) is None for v in values)
         if not ok:
             raise DHTableError(
-                source, f"configurations.{key}", values, f"a list of {len(joints)} numbers"
+                source, f"configurations.{key}", values, f"a list of {len(joints)} finite numbers"
             )
         configs[key] = np.array(values, dtype=np.float64) * angle[0] / angle[1]
 
     return DHTable(
-        name=name,
+        name=str(name),
         convention=convention,
         joints=tuple(joints),
         title=_text(robot, source, "title"),
@@ -363,27 +599,49 @@ def table_from_dict(doc: Mapping[str, Any], source: str = "<table>") -> DHTable:
     )
 
 
-def load_table(path: str | Path) -> DHTable:
-    """Read a D-H table from a TOML file.
+def load_table(path: str | os.PathLike[str]) -> DHTable:
+    """Read a D-H table from a TOML file (UTF-8, a byte-order mark allowed, at most 1 MiB).
 
-    The file has a ``[robot]`` table (``name``, ``convention``, ``title``, ``source``), a
-    ``[units]`` table (``length``: m | cm | mm, ``angle``: rad | deg, ``velocity``: rad/s | deg/s),
-    one ``[[joint]]`` table per row (``name``, ``alpha``, ``a``, ``d``, ``theta_offset``,
-    ``lower``, ``upper``, optional ``velocity`` and ``effort``) and optional ``[configurations]``.
+    The file has a ``[robot]`` table (``name``, ``convention``, ``title``, ``source``,
+    ``velocity_source``, ``limits_source``, ``notes``), a ``[units]`` table (``length``:
+    m | cm | mm, ``angle``: rad | deg, ``velocity``: rad/s | deg/s, ``effort``: N*m,
+    ``acceleration``: rad/s^2 | deg/s^2, ``jerk``: rad/s^3 | deg/s^3), one ``[[joint]]`` table per
+    row (``name``, ``type`` = "revolute" (the only type), ``alpha``, ``a``, ``d``,
+    ``theta_offset``, ``lower``, ``upper``, optional ``velocity``, ``effort``, ``acceleration``,
+    ``jerk``), at most :data:`MAX_JOINTS` rows, and optional ``[configurations]`` (name = list
+    of joint values). Any other key or table is refused, with the nearest valid key.
 
     Raises:
-        DHTableError: the file is missing, not TOML, or has a missing or bad field.
+        DHTableError: the file is missing, unreadable, too large, not UTF-8, not TOML, or has an
+            unknown, missing or bad field; the message names the file and the field.
     """
-    path = Path(path)
     try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise DHTableError(str(path), "file", None, f"a readable file ({exc.strerror})") from exc
+        path = file_path(path, "path")
+    except InvalidInputError as exc:
+        raise DHTableError(str(exc.value), "file", None, exc.expected) from None
+    try:
+        text = read_text_file(path, MAX_TABLE_BYTES, "file")
+    except InvalidInputError as exc:
+        expected = exc.expected + (f" ({exc.detail})" if exc.detail else "")
+        raise DHTableError(str(path), "file", None, expected) from None
     try:
         doc = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise DHTableError(str(path), "file", str(exc), "valid TOML") from exc
     return table_from_dict(doc, source=str(path))
+
+
+def _column(values: Any, argument: str, n: int | None, allow_nan: bool = False) -> FloatArray:
+    expected = "a sequence of finite numbers" + (f", {n} like alpha" if n is not None else "")
+    v = as_float_array(values, argument, expected)
+    if v.ndim != 1 or (n is not None and v.shape != (n,)) or not 1 <= len(v) <= MAX_JOINTS:
+        raise InvalidInputError(
+            argument, values, expected + f" (1 to {MAX_JOINTS} joints)", f"shape is {v.shape}"
+        )
+    finite = np.isfinite(v) | (np.isnan(v) if allow_nan else False)
+    if not finite.all():
+        raise InvalidInputError(argument, values, expected, "contains NaN or inf")
+    return v
 
 
 def table_from_arrays(
@@ -397,26 +655,40 @@ def table_from_arrays(
     theta_offset: Sequence[float] | None = None,
     velocity: Sequence[float] | None = None,
 ) -> DHTable:
-    """Build a :class:`DHTable` from columns in SI units ([m], [rad], [rad/s])."""
-    n = len(alpha)
-    offsets = theta_offset if theta_offset is not None else [0.0] * n
+    """Build a :class:`DHTable` from columns in SI units ([m], [rad], [rad/s]).
+
+    Every column has one finite value per joint (``velocity`` may hold NaN where the speed
+    limit is not known).
+
+    Raises:
+        InvalidInputError: a column is not numeric, has the wrong length or NaN/inf.
+        DHTableError: a value is out of its range (lower ≥ upper, a speed ≤ 0, a bad name).
+    """
+    alpha_v = _column(alpha, "alpha", None)
+    n = len(alpha_v)
+    cols = {
+        k: _column(v, k, n) for k, v in (("a", a), ("d", d), ("lower", lower), ("upper", upper))
+    }
+    offsets = np.zeros(n) if theta_offset is None else _column(theta_offset, "theta_offset", n)
+    speeds = None if velocity is None else _column(velocity, "velocity", n, allow_nan=True)
     doc = {
         "robot": {"name": name, "convention": convention},
         "joint": [
             {
                 "name": f"joint_{i + 1}",
-                "alpha": float(alpha[i]),
-                "a": float(a[i]),
-                "d": float(d[i]),
+                "alpha": float(alpha_v[i]),
+                "a": float(cols["a"][i]),
+                "d": float(cols["d"][i]),
                 "theta_offset": float(offsets[i]),
-                "lower": float(lower[i]),
-                "upper": float(upper[i]),
-                **({"velocity": float(velocity[i])} if velocity is not None else {}),
+                "lower": float(cols["lower"][i]),
+                "upper": float(cols["upper"][i]),
+                **(
+                    {"velocity": float(speeds[i])}
+                    if speeds is not None and not math.isnan(speeds[i])
+                    else {}
+                ),
             }
             for i in range(n)
         ],
     }
-    for column, values in (("a", a), ("d", d), ("lower", lower), ("upper", upper)):
-        if len(values) != n:
-            raise DHTableError("<table>", column, list(values), f"{n} values, like alpha")
     return table_from_dict(doc)

@@ -10,6 +10,7 @@ A path to a ``.toml`` D-H table or to a ``.urdf`` file loads that robot instead.
 
 from __future__ import annotations
 
+import os
 from collections.abc import Callable
 from importlib import resources
 from pathlib import Path
@@ -18,10 +19,17 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
+from dhkin._validate import file_path, read_text_file
 from dhkin.dh import DHTable, load_table
 from dhkin.errors import DHTableError, InvalidInputError, UnknownRobotError
 from dhkin.robot import Robot
-from dhkin.urdf import FLANGE_FRAME, table_to_urdf
+from dhkin.urdf import (
+    FLANGE_FRAME,
+    MAX_URDF_BYTES,
+    parse_urdf,
+    table_to_urdf,
+    unknown_velocity_joints,
+)
 
 __all__ = ["embedded_file", "from_table", "from_urdf", "load", "robot_names"]
 
@@ -41,10 +49,31 @@ def _geometry_loader(model: pin.Model, urdf: str) -> Callable[[], Any]:
     return build
 
 
+def _model_from_urdf(text: str, source: str) -> pin.Model:
+    """Pinocchio's model of URDF ``text``, after :func:`~dhkin.urdf.parse_urdf` read it safely."""
+    parse_urdf(text, source)
+    try:
+        return pin.buildModelFromXML(text)
+    except (RuntimeError, ValueError, TypeError) as exc:
+        raise InvalidInputError(
+            source, "<text>", "a URDF that Pinocchio can parse", str(exc)
+        ) from None
+
+
 def from_table(table: DHTable, urdf: str | None = None) -> Robot:
-    """A :class:`Robot` from a D-H table; its URDF is generated unless given."""
+    """A :class:`Robot` from a D-H table; its URDF is generated unless given.
+
+    A given URDF must describe the table's robot (joint names, limits and the ``flange`` pose
+    are checked), so that the table and the model cannot give two answers.
+
+    Raises:
+        InvalidInputError: ``table`` is not a table, or ``urdf`` does not parse or disagrees
+            with the table.
+    """
+    if not isinstance(table, DHTable):
+        raise InvalidInputError("table", table, "a DHTable (see dhkin.load_table)")
     text = urdf if urdf is not None else table_to_urdf(table)
-    model = pin.buildModelFromXML(text)
+    model = _model_from_urdf(text, "urdf")
     return Robot(
         table.name,
         model,
@@ -58,23 +87,40 @@ def from_table(table: DHTable, urdf: str | None = None) -> Robot:
     )
 
 
-def from_urdf(path: str | Path, tip_frame: str | None = None) -> Robot:
-    """A :class:`Robot` from a URDF file; the tip defaults to the last frame of the chain."""
-    path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise InvalidInputError(
-            "path", str(path), "a readable URDF file", exc.strerror or ""
-        ) from exc
+def from_urdf(path: str | os.PathLike[str], tip_frame: str | None = None) -> Robot:
+    """A :class:`Robot` from a URDF file; the tip defaults to the last frame of the chain.
+
+    The file is read as UTF-8 (a BOM is allowed), at most 64 MiB, without a DOCTYPE (see
+    :func:`~dhkin.urdf.parse_urdf`). A speed limit that :func:`~dhkin.urdf.table_to_urdf` wrote
+    as a placeholder, and ``velocity="0"``, read as not given (NaN).
+
+    Raises:
+        InvalidInputError: the file is unreadable, too large, not UTF-8, not a URDF that
+            Pinocchio can parse, or has a DOCTYPE.
+    """
+    path = file_path(path, "path")
+    text = read_text_file(path, MAX_URDF_BYTES, "URDF file")
+    root = parse_urdf(text, "path", str(path))
     try:
         model = pin.buildModelFromXML(text)
-    except (RuntimeError, ValueError) as exc:
+    except (RuntimeError, ValueError, TypeError) as exc:
         raise InvalidInputError(
             "path", str(path), "a URDF that Pinocchio can parse", str(exc)
-        ) from exc
+        ) from None
     tip = tip_frame or (FLANGE_FRAME if model.existFrame(FLANGE_FRAME) else model.frames[-1].name)
-    return Robot(path.stem, model, tip, urdf=text, visual_loader=_geometry_loader(model, text))
+    placeholders = unknown_velocity_joints(root)
+    velocity = np.array(model.velocityLimit, dtype=np.float64)
+    for i, name in enumerate(model.names[1:]):
+        if name in placeholders or not velocity[i] > 0:
+            velocity[i] = np.nan
+    return Robot(
+        path.stem,
+        model,
+        tip,
+        urdf=text,
+        velocity_limit=velocity,
+        visual_loader=_geometry_loader(model, text),
+    )
 
 
 def _load_m710ic50() -> Robot:
@@ -110,21 +156,35 @@ def robot_names() -> tuple[str, ...]:
     return tuple(_LOADERS)
 
 
-def load(name_or_path: str | Path) -> Robot:
+def load(name_or_path: str | os.PathLike[str]) -> Robot:
     """Load a robot by name (:func:`robot_names`) or from a ``.toml`` D-H table / ``.urdf`` file.
+
+    Args:
+        name_or_path: a name, or a path as ``str`` or any ``os.PathLike``.
 
     Raises:
         UnknownRobotError: neither a known name nor an existing file; the message lists the names.
         DHTableError: the D-H file is malformed.
-        InvalidInputError: the argument is not a string or path, or the URDF does not parse.
+        InvalidInputError: the argument is not a string or path, the path cannot be looked at
+            (e.g. a name too long for the file system), or the URDF does not parse.
     """
-    if not isinstance(name_or_path, (str, Path)):
-        raise InvalidInputError("name_or_path", name_or_path, "a robot name or a file path")
-    key = str(name_or_path)
-    if key in _LOADERS:
-        return _LOADERS[key]()
-    path = Path(key)
-    if path.is_file():
+    if isinstance(name_or_path, str) and name_or_path in _LOADERS:
+        return _LOADERS[name_or_path]()
+    try:
+        path = file_path(name_or_path, "name_or_path")
+    except InvalidInputError:
+        raise InvalidInputError(
+            "name_or_path", name_or_path, "a robot name or a file path (str or os.PathLike)"
+        ) from None
+    key = str(path)
+    try:
+        is_file = path.is_file()
+    except (OSError, ValueError) as exc:
+        reason = getattr(exc, "strerror", None) or str(exc)
+        raise InvalidInputError(
+            "name_or_path", key, "a robot name or the path of a readable file", reason
+        ) from None
+    if is_file:
         suffix = path.suffix.lower()
         if suffix == ".toml":
             return from_table(load_table(path))
