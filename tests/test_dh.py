@@ -198,3 +198,127 @@ def test_bad_q_for_the_raw_product(table: DHTable) -> None:
         table.fk([0.0] * 5)
     with pytest.raises(InvalidInputError, match="NaN or inf"):
         table.fk([0, 0, 0, np.nan, 0, 0])
+
+
+# ---- strict files: a typo is refused, not read as something else ------------------------------
+@pytest.mark.parametrize(
+    ("edit", "match"),
+    [
+        # read as metres before: every length 1000 times too long
+        (
+            ('length = "mm"', 'lenght = "mm"'),
+            r"t\.toml: units\.lenght: got 'mm', expected a known unit: one of length, angle, "
+            r".*\(did you mean 'length'\?\)",
+        ),
+        # dropped before: the joint lost its 90 deg offset
+        (
+            ("d = 200", "d = 200\ntheta_ofset = 90"),
+            r"t\.toml: joint\[0\]\.theta_ofset: got 90, .*\(did you mean 'theta_offset'\?\)",
+        ),
+        # ignored before: m and rad assumed
+        (("[units]", "[unit]"), r"t\.toml: unit: got .*\(did you mean 'units'\?\)"),
+        (('name = "tiny"', 'name = "tiny"\ntitel = "x"'), r"robot\.titel.*did you mean 'title'"),
+        (
+            ("d = 200", 'd = 200\ntype = "prismatic"'),
+            r"joint\[0\]\.type: got 'prismatic', expected 'revolute': only revolute joints are "
+            r"supported",
+        ),
+        (("[[joint]]", '[[joint]]\nname = "J\\u0001"'), r"joint\[0\]\.name: got 'J\\x01'"),
+        (("[[joint]]", "[[joint]]\nname = ' J1'"), r"joint\[0\]\.name: got ' J1'"),
+        (("[[joint]]", "[[joint]]\nname = 'flange'"), r"joint\[0\]\.name: got 'flange', .*other"),
+        (("[[joint]]", "[[joint]]\nname = 'link_2'"), r"joint\[0\]\.name: got 'link_2'"),
+        (('name = "tiny"', 'name = "tiny"\ntitle = "a\\u0007b"'), r"robot\.title: got 'a\\x07b'"),
+        (("[[joint]]", "[[joint]]\neffort = -3"), r"joint\[0\]\.effort: got -3.*> 0"),
+        (("[units]", "[configurations]\nhome = [nan]\n[units]"), r"configurations\.home"),
+        (("lower = -90", "lower = -4000"), r"joint\[0\]\.lower: got -4000, .*10 turns"),
+    ],
+)
+def test_unknown_keys_and_bad_names_are_refused(
+    tmp_path: Path, edit: tuple[str, str], match: str
+) -> None:
+    old, new = edit
+    assert old in GOOD
+    with pytest.raises(DHTableError, match=match):
+        load_table(_write(tmp_path, GOOD.replace(old, new, 1)))
+
+
+def test_a_typo_no_longer_changes_the_numbers(tmp_path: Path) -> None:
+    """The correct spelling gives 0.1 m; the misspelt one is refused instead of giving 100 m."""
+    assert load_table(_write(tmp_path, GOOD)).joints[0].a == pytest.approx(0.1)
+    with pytest.raises(DHTableError, match="lenght"):
+        load_table(_write(tmp_path, GOOD.replace("length", "lenght")))
+
+
+def _many_joints(n: int) -> str:
+    row = "[[joint]]\nalpha = 0\na = 1\nd = 0\nlower = -90\nupper = 90\n"
+    return GOOD.split("[[joint]]")[0] + row * n
+
+
+def test_joint_count_and_file_size_are_bounded(tmp_path: Path) -> None:
+    from dhkin.dh import MAX_JOINTS, MAX_TABLE_BYTES
+
+    assert load_table(_write(tmp_path, _many_joints(MAX_JOINTS))).n == MAX_JOINTS
+    with pytest.raises(DHTableError, match=r"joint: got '65 rows', expected at most 64"):
+        load_table(_write(tmp_path, _many_joints(MAX_JOINTS + 1)))
+    big = GOOD + "#" * MAX_TABLE_BYTES
+    with pytest.raises(DHTableError, match=r"file: missing, expected a file of at most 1048576"):
+        load_table(_write(tmp_path, big))
+
+
+def test_encoding_bom_and_paths(tmp_path: Path) -> None:
+    path = tmp_path / "t.toml"
+    path.write_bytes(GOOD.encode("utf-8").replace(b"tiny", b"tiny\xff"))
+    with pytest.raises(DHTableError, match=r"expected a UTF-8 file \(byte \d+ is not UTF-8\)"):
+        load_table(path)
+    path.write_bytes(b"\xef\xbb\xbf" + GOOD.encode("utf-8"))  # a BOM, as Windows editors write
+    assert load_table(path).name == "tiny"
+
+    class Where:  # any os.PathLike, not only pathlib.Path
+        def __fspath__(self) -> str:
+            return str(path)
+
+    assert load_table(Where()).name == "tiny"
+    with pytest.raises(DHTableError, match=r"File name too long"):
+        load_table("x" * 5000 + ".toml")
+    with pytest.raises(DHTableError, match=r"expected a file path"):
+        load_table(42)  # type: ignore[arg-type]
+    with pytest.raises(DHTableError, match=r"expected a readable file \(Is a directory\)"):
+        load_table(tmp_path)
+
+
+def test_table_from_arrays_checks_every_column() -> None:
+    good = {"alpha": [0.3, -1.2], "a": [0.5, 0.2], "d": [0.1, -0.4], "lower": [-3, -3],
+            "upper": [3, 3]}  # fmt: skip
+    with pytest.raises(InvalidInputError, match=r"a: got \[0\.5\], .*2 like alpha"):
+        table_from_arrays("x", **{**good, "a": [0.5]})  # IndexError before
+    with pytest.raises(InvalidInputError, match=r"theta_offset: got \[0\.1\]"):
+        table_from_arrays("x", **good, theta_offset=[0.1])
+    with pytest.raises(InvalidInputError, match=r"velocity: .*contains NaN or inf"):
+        table_from_arrays("x", **good, velocity=[1.0, np.inf])
+    with pytest.raises(DHTableError, match=r"velocity: got -1\.0"):
+        table_from_arrays("x", **good, velocity=[1.0, -1.0])
+    with pytest.raises(InvalidInputError, match="complex numbers are not accepted"):
+        table_from_arrays("x", **{**good, "d": [0.1 + 1j, 0.0]})
+    with pytest.raises(InvalidInputError, match=r"alpha: .*1 to 64 joints"):
+        table_from_arrays("x", **{k: [] for k in good})
+    t = table_from_arrays("x", **good, velocity=[2.0, np.nan])  # NaN: not given
+    assert t.joints[0].velocity == 2.0 and t.joints[1].velocity is None
+
+
+def test_tables_are_valid_by_construction() -> None:
+    from dhkin.dh import DHJoint
+
+    with pytest.raises(DHTableError, match=r"joint 'J1': lower: got 1\.0, expected lower < upper"):
+        DHJoint("J1", 0.0, 0.1, 0.0, lower=1.0, upper=0.0)
+    with pytest.raises(DHTableError, match=r"joint 'J1': a: got nan"):
+        DHJoint("J1", 0.0, float("nan"), 0.0)
+    j = DHJoint("J1", 0.0, 0.1, 0.0)
+    with pytest.raises(DHTableError, match=r"name: got 'a b!'"):
+        DHTable("a b!", "standard", (j,))
+    with pytest.raises(DHTableError, match=r"joints: got \(\), expected 1 to 64 DHJoint rows"):
+        DHTable("x", "standard", ())
+    t = DHTable("x", "standard", (j,), configurations={"home": [0.5]})
+    with pytest.raises(ValueError, match="read-only"):
+        t.configurations["home"][0] = 1.0
+    with pytest.raises(TypeError):
+        t.configurations["zero"] = np.zeros(1)  # type: ignore[index]
