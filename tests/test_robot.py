@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
@@ -198,3 +199,115 @@ def test_other_robots_keep_their_frames(ur5: dhkin.Robot, panda: dhkin.Robot) ->
         pin.forwardKinematics(robot.model, data, q)
         oMf = pin.updateFramePlacement(robot.model, data, robot.model.getFrameId(robot.tip_frame))
         assert_pose_close(robot.fk(q), oMf.homogeneous)
+
+
+# ---- one source of truth, read-only -----------------------------------------------------------
+def test_limits_names_and_configurations_are_read_only(m710: dhkin.Robot) -> None:
+    for array in (m710.lower, m710.upper, m710.velocity_limit, m710.configurations["home"]):
+        with pytest.raises(ValueError, match="read-only"):
+            array[0] = 0.0
+    for attribute in ("lower", "upper", "velocity_limit", "joint_names", "configurations", "dh"):
+        with pytest.raises(AttributeError):
+            setattr(m710, attribute, None)
+    with pytest.raises(TypeError):
+        m710.configurations["ready"] = np.zeros(6)  # type: ignore[index]
+    q = m710.configuration("home")  # a copy, free to change
+    q[0] = 1.0
+    assert m710.configuration("home")[0] == 0.0
+    # and they are the table's own numbers, the ones the closed-form IK uses
+    np.testing.assert_array_equal(m710.lower, m710.dh.lower)
+    np.testing.assert_array_equal(m710.upper, m710.dh.upper)
+    np.testing.assert_array_equal(m710.velocity_limit, m710.dh.velocity)
+
+
+def _shifted_table(table: dhkin.DHTable, **row2: float) -> dhkin.DHTable:
+    from dataclasses import replace
+
+    joints = list(table.joints)
+    joints[1] = replace(joints[1], **row2)
+    return replace(table, joints=tuple(joints))
+
+
+def test_a_urdf_that_disagrees_with_its_table_is_refused(m710: dhkin.Robot) -> None:
+    """Batched FK (the table) and single FK (Pinocchio) would otherwise give two answers."""
+    from dhkin.registry import from_table
+
+    other = dhkin.table_to_urdf(_shifted_table(m710.dh, d=-0.17))  # d2 off by 10 mm
+    # what the two paths give for such a pair: the flange 10 mm apart
+    model = pin.buildModelFromXML(other)
+    data = model.createData()
+    q = m710.configuration("check")
+    pin.framesForwardKinematics(model, data, q)
+    gap = np.linalg.norm(data.oMf[model.getFrameId("flange")].translation - m710.dh.fk(q)[:3, 3])
+    assert gap == pytest.approx(0.01, abs=1e-9)
+    with pytest.raises(dhkin.InvalidInputError, match=r"flange pose .* differ by 0\.01"):
+        from_table(m710.dh, urdf=other)
+    with pytest.raises(dhkin.InvalidInputError, match=r"J2 upper limits \[rad\] 2\.0"):
+        from_table(m710.dh, urdf=dhkin.table_to_urdf(_shifted_table(m710.dh, upper=2.0)))
+    with pytest.raises(dhkin.InvalidInputError, match=r"J2 velocity limits \[rad/s\] 1\.0"):
+        from_table(m710.dh, urdf=dhkin.table_to_urdf(_shifted_table(m710.dh, velocity=1.0)))
+
+
+def test_unknown_speed_is_nan_in_the_robot_and_after_a_urdf_round_trip(tmp_path: Path) -> None:
+    from dhkin.dh import table_from_arrays
+    from dhkin.registry import from_table, from_urdf
+
+    table = table_from_arrays(
+        "nospeed", alpha=[1.2, 0.0], a=[0.3, 0.2], d=[0.1, 0.0], lower=[-2, -2], upper=[2, 2],
+        velocity=[1.5, np.nan],
+    )  # fmt: skip
+    robot = from_table(table)
+    assert robot.velocity_limit[0] == 1.5 and np.isnan(robot.velocity_limit[1])
+    urdf = dhkin.write_urdf(table, tmp_path / "nospeed.urdf")
+    assert 'velocity="10"' in urdf.read_text()  # the file needs a number: a placeholder
+    again = from_urdf(urdf)
+    assert again.velocity_limit[0] == 1.5 and np.isnan(again.velocity_limit[1])
+
+
+# ---- 1-joint robots, tolerances, complex input --------------------------------------------------
+def test_one_joint_robot_jacobian_and_singularity_report() -> None:
+    from dhkin.dh import table_from_arrays
+    from dhkin.registry import from_table
+
+    robot = from_table(table_from_arrays("arm1", [0.0], [0.5], [0.2], [-3.0], [3.0]))
+    q = np.array([0.7])
+    J = robot.jacobian(q)
+    assert J.shape == (6, 1)  # was (6,)
+    # a link of 0.5 m turning about z: v = ω × r, ω = z
+    np.testing.assert_allclose(J[:, 0], [-0.5 * math.sin(0.7), 0.5 * math.cos(0.7), 0, 0, 0, 1],
+                               atol=1e-15)  # fmt: skip
+    np.testing.assert_allclose(J, _fd_jacobian(robot, q), atol=1e-8)
+    assert robot.jacobian(np.stack([q, q])).shape == (2, 6, 1)
+    report = robot.singularities(q)
+    assert report.singular_values == pytest.approx([math.sqrt(1.25)])
+    assert report.kinds == () and robot.manipulability(q) == pytest.approx(math.sqrt(1.25))
+
+
+@pytest.mark.parametrize("tol", [np.nan, -1e-3, "x", None, True, np.inf, [0.1], 1j])
+def test_bad_tolerances_are_refused(m710: dhkin.Robot, tol: object) -> None:
+    q = np.radians([0, 150, 0, 0, 0, 0])  # J2 out of range and a wrist singularity
+    for method in (m710.check_limits, m710.within_limits, m710.singularities):
+        with pytest.raises(dhkin.InvalidInputError, match=r"tol: got .*, expected a finite number"):
+            method(q, tol=tol)  # type: ignore[operator]
+
+
+def test_complex_bool_and_object_joint_vectors_are_refused(m710: dhkin.Robot) -> None:
+    q = m710.configuration("check")
+    assert not np.allclose(m710.fk(q + 1.0), m710.fk(q))  # the imaginary part matters
+    cases = [
+        (q + 1j, "complex numbers are not accepted"),
+        (q.astype(complex), "complex numbers are not accepted"),
+        ([True, False, True, False, True, False], "booleans are not numbers"),
+        ([1.0, True, 0, 0, 0, 0], "booleans are not numbers"),
+        (q.astype(object), "not numeric"),
+        ([2**70] * 6, "not numeric"),
+    ]
+    deep: list = [0.0]
+    for _ in range(100_000):
+        deep = [deep]
+    cases.append((deep, "not numeric"))
+    for value, match in cases:
+        for method in (m710.fk, m710.jacobian, m710.check_limits, m710.singularities,
+                       m710.manipulability, m710.within_limits, m710.wrist_center):  # fmt: skip
+            with pytest.raises(dhkin.InvalidInputError, match=match):
+                method(value)
