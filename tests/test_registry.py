@@ -58,3 +58,48 @@ def test_panda_reduction_keeps_the_arm_kinematics(panda: dhkin.Robot) -> None:
     for q in random_q(panda, 20, seed=21):
         pin.framesForwardKinematics(full.model, data, np.concatenate([q, fingers]))
         assert_pose_close(panda.fk(q), data.oMf[fid].homogeneous)
+
+
+def test_paths_of_any_kind_and_their_errors(tmp_path: Path, m710: dhkin.Robot) -> None:
+    shutil.copy(M710_DIR / "dh.toml", tmp_path / "mine.toml")
+
+    class Where:  # an os.PathLike that is not a pathlib.Path
+        def __init__(self, path: Path) -> None:
+            self.path = path
+
+        def __fspath__(self) -> str:
+            return str(self.path)
+
+    robot = dhkin.load(Where(tmp_path / "mine.toml"))
+    q = m710.configuration("check")
+    assert_pose_close(robot.fk(q), m710.fk(q))
+    with pytest.raises(dhkin.InvalidInputError, match=r"name_or_path: .*File name too long"):
+        dhkin.load("x" * 5000 + ".toml")  # OSError before
+    with pytest.raises(dhkin.InvalidInputError, match=r"name_or_path: got b'm710ic50'"):
+        dhkin.load(b"m710ic50")  # type: ignore[arg-type]
+    with pytest.raises(dhkin.UnknownRobotError):
+        dhkin.load(Where(tmp_path / "absent.toml"))
+
+
+def test_urdf_files_with_a_bom_or_not_utf8(tmp_path: Path, m710: dhkin.Robot) -> None:
+    text = (M710_DIR / "m710ic50.urdf").read_bytes()
+    (tmp_path / "bom.urdf").write_bytes(b"\xef\xbb\xbf" + text)
+    q = m710.configuration("check")
+    assert_pose_close(dhkin.load(tmp_path / "bom.urdf").fk(q), m710.fk(q))
+    (tmp_path / "latin.urdf").write_bytes(text.replace(b"m710ic50", b"m710ic50\xe9", 1))
+    with pytest.raises(dhkin.InvalidInputError, match=r"expected a UTF-8 URDF file"):
+        dhkin.load(tmp_path / "latin.urdf")  # UnicodeDecodeError before
+    (tmp_path / "other.urdf").write_text("<?xml version='1.0'?><model/>")
+    with pytest.raises(dhkin.InvalidInputError, match=r"root element is <robot>"):
+        dhkin.load(tmp_path / "other.urdf")
+
+
+def test_negative_effort_is_a_table_error_not_a_pinocchio_one(tmp_path: Path) -> None:
+    text = (
+        (M710_DIR / "dh.toml")
+        .read_text()
+        .replace("velocity = 175", "effort = -5\nvelocity = 175", 1)
+    )
+    (tmp_path / "neg.toml").write_text(text)
+    with pytest.raises(dhkin.DHTableError, match=r"joint\[0\]\.effort: got -5\.0?, expected"):
+        dhkin.load(tmp_path / "neg.toml")

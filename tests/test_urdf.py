@@ -120,3 +120,127 @@ def test_urdf_loads_in_pinocchio_with_limits(m710: dhkin.Robot) -> None:
     assert model.nq == 6 and model.nv == 6
     np.testing.assert_allclose(np.degrees(model.upperPositionLimit), [180, 135, 280, 360, 125, 360])
     np.testing.assert_allclose(np.degrees(model.velocityLimit), [175, 175, 175, 250, 250, 355])
+
+
+# ---- arguments and text that used to escape as raw errors or wrong files ------------------------
+@pytest.mark.parametrize(
+    ("radius", "match"),
+    [
+        (float("nan"), "link_radius: got nan"),  # wrote radius="nan"
+        (-1.0, "link_radius: got -1.0"),  # clamped to 5 mm silently
+        (0.0, "link_radius: got 0.0"),
+        (float("inf"), "link_radius: got inf"),
+        ("0.1", "a string is not a number"),
+        (True, "booleans are not numbers"),
+        (1e-7, r"expected a finite radius >= 1e-06 \[m\]"),
+    ],
+)
+def test_bad_link_radius_is_refused(radius: object, match: str) -> None:
+    table = load_table(M710_DIR / "dh.toml")
+    with pytest.raises(dhkin.InvalidInputError, match=match):
+        table_to_urdf(table, radius)  # type: ignore[arg-type]
+
+
+def test_given_link_radius_is_written_as_given() -> None:
+    table = load_table(M710_DIR / "dh.toml")
+    root = etree.fromstring(table_to_urdf(table, 0.002).encode())
+    radii = [float(c.get("radius")) for c in root.iter("cylinder")]
+    assert max(radii) == pytest.approx(1.25 * 0.002 * (1 - 0.35 / 6), abs=1e-6)  # written in µm
+
+
+def test_title_with_double_dash_gives_a_well_formed_comment() -> None:
+    from dataclasses import replace
+
+    table = replace(load_table(M710_DIR / "dh.toml"), title="arm -- test -")
+    text = table_to_urdf(table)  # lxml raised ValueError on '--' in a comment
+    comment = etree.fromstring(text.encode()).xpath("//comment()")[0].text
+    assert "--" not in comment and "arm - - test -" in comment
+
+
+def test_table_argument_and_output_path_errors(tmp_path: Path) -> None:
+    table = load_table(M710_DIR / "dh.toml")
+    with pytest.raises(dhkin.InvalidInputError, match="table: got 'm710ic50', expected a DHTable"):
+        table_to_urdf("m710ic50")  # type: ignore[arg-type]
+    with pytest.raises(dhkin.InvalidInputError, match="File name too long"):
+        write_urdf(table, tmp_path / ("x" * 5000))
+
+    class Where:
+        def __fspath__(self) -> str:
+            return str(tmp_path / "where.urdf")
+
+    assert write_urdf(table, Where()).read_bytes() == (M710_DIR / "m710ic50.urdf").read_bytes()
+
+
+# ---- hostile URDFs: no parser reads an entity ---------------------------------------------------
+SECRET = "dhkin-test-secret-7f3a9"
+_URDF_BODY = """<robot name="r{ref}">
+  <link name="base_link{ref}"/>
+  <link name="l1"/>
+  <joint name="j1{ref}" type="revolute">
+    <parent link="base_link{ref}"/><child link="l1"/><axis xyz="0 0 1"/>
+    <limit lower="-1" upper="1" effort="1" velocity="1"/>
+  </joint>
+</robot>
+"""
+
+
+def _xxe(tmp_path: Path) -> Path:
+    secret = tmp_path / "secret.txt"
+    secret.write_text(SECRET)
+    path = tmp_path / "xxe.urdf"
+    path.write_text(
+        f'<?xml version="1.0"?>\n<!DOCTYPE robot [<!ENTITY x SYSTEM "file://{secret}">]>\n'
+        + _URDF_BODY.format(ref="&x;")
+    )
+    return path
+
+
+def _billion_laughs(tmp_path: Path) -> Path:
+    """Nine levels of ten: 10⁹ copies of 'lol', 3 GB once expanded."""
+    entities = '<!ENTITY e0 "lol">' + "".join(
+        f'<!ENTITY e{i} "{f"&e{i - 1};" * 10}">' for i in range(1, 10)
+    )
+    path = tmp_path / "bomb.urdf"
+    path.write_text(
+        f'<?xml version="1.0"?>\n<!DOCTYPE robot [{entities}]>\n' + _URDF_BODY.format(ref="&e9;")
+    )
+    return path
+
+
+def _peak_rss_mib() -> float:
+    import resource
+
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024  # Linux: KiB
+
+
+@pytest.mark.parametrize("make", [_xxe, _billion_laughs])
+def test_entity_urdfs_are_read_by_no_parser(tmp_path: Path, make: object) -> None:
+    path = make(tmp_path)  # type: ignore[operator]
+    text = path.read_text()
+    before = _peak_rss_mib()
+    # dhkin's own reader refuses the DOCTYPE before anything else sees the file
+    with pytest.raises(dhkin.InvalidInputError, match="a URDF without a DOCTYPE"):
+        dhkin.load(path)
+    with pytest.raises(dhkin.InvalidInputError, match="a URDF without a DOCTYPE"):
+        from_table(load_table(M710_DIR / "dh.toml"), urdf=text)
+    # Pinocchio (urdfdom on TinyXML2) parses it without expanding any entity
+    model = pin.buildModelFromXML(text)
+    names = " ".join(list(model.names) + [f.name for f in model.frames])
+    assert SECRET not in names and "lol" not in names
+    # yourdfpy (lxml with its defaults) refuses it or reads no entity
+    try:
+        robot = yourdfpy.URDF.load(str(path), load_meshes=False)
+    except Exception:  # yourdfpy raises its own errors for what it cannot read
+        robot = None
+    if robot is not None:
+        assert SECRET not in " ".join([robot.robot.name, *robot.link_map, *robot.joint_map])
+    # lxml with dhkin's parser options expands nothing either
+    from dhkin.urdf import _parser
+
+    try:
+        root = etree.fromstring(text.encode(), _parser())
+    except etree.XMLSyntaxError:
+        root = None
+    if root is not None:
+        assert SECRET not in etree.tostring(root, encoding="unicode")
+    assert _peak_rss_mib() - before < 100  # 10⁹ 'lol's would be 3 GB
