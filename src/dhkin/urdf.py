@@ -315,6 +315,14 @@ def parse_urdf(text: str, argument: str = "urdf", where: str = "<text>") -> etre
         raise InvalidInputError(
             argument, where, f"a URDF of at most {MAX_URDF_BYTES} characters", f"{len(text)}"
         )
+    doctype = text.find("<!DOCTYPE")
+    if doctype >= 0:  # refused before any parser sees it
+        raise InvalidInputError(
+            argument,
+            where,
+            "a URDF without a DOCTYPE (entities are not read)",
+            f"it declares {text[doctype : doctype + 40]!r}…",
+        )
     try:
         root = etree.fromstring(text.encode("utf-8"), _parser())
     except etree.XMLSyntaxError as exc:
