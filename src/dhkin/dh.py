@@ -18,6 +18,7 @@ from __future__ import annotations
 import difflib
 import math
 import os
+import re
 import sys
 import unicodedata
 from collections.abc import Mapping, Sequence
@@ -359,10 +360,13 @@ def _robot_name_problem(value: object) -> str | None:
     return None
 
 
+_CONTROL = re.compile("[\x00-\x08\x0b\x0c\x0e-\x1f\x7f-\x9f]")  # Cc but tab, LF, CR
+
+
 def _text_problem(value: object) -> str | None:
     if not isinstance(value, str):
         return "a string"
-    if any(unicodedata.category(c) == "Cc" and c not in "\t\n\r" for c in value):
+    if _CONTROL.search(value):
         return "text without control characters"
     return None
 

@@ -271,6 +271,8 @@ class Robot:
         visual_loader: Callable[[], Any] | None = None,
         title: str = "",
     ) -> None:
+        if not isinstance(model, pin.Model):
+            raise InvalidInputError("model", model, "a pinocchio.Model")
         self._name = name
         self._title = title or name
         self._model = model
