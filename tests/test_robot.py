@@ -8,6 +8,8 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 import dhkin
 from conftest import assert_pose_close, random_q
@@ -311,3 +313,28 @@ def test_complex_bool_and_object_joint_vectors_are_refused(m710: dhkin.Robot) ->
                        m710.manipulability, m710.within_limits, m710.wrist_center):  # fmt: skip
             with pytest.raises(dhkin.InvalidInputError, match=match):
                 method(value)
+
+
+@settings(max_examples=40, deadline=None, derandomize=True)
+@given(
+    n=st.integers(1, 8),
+    convention=st.sampled_from(["standard", "modified"]),
+    seed=st.integers(0, 2**32 - 1),
+)
+def test_batched_and_single_fk_agree_for_random_tables(n: int, convention: str, seed: int) -> None:
+    """Both FK paths serve the flange; for any table they give the elementary D-H product."""
+    from dhkin.dh import table_from_arrays
+    from dhkin.registry import from_table
+
+    rng = np.random.default_rng(seed)
+    table = table_from_arrays(
+        "random", alpha=rng.uniform(-np.pi, np.pi, n), a=rng.uniform(-1, 1, n),
+        d=rng.uniform(-1, 1, n), lower=-rng.uniform(0.1, 6, n), upper=rng.uniform(0.1, 6, n),
+        convention=convention, theta_offset=rng.uniform(-np.pi, np.pi, n),  # type: ignore[arg-type]
+    )  # fmt: skip
+    robot = from_table(table)
+    q = rng.uniform(robot.lower, robot.upper, size=(5, n))
+    batch = robot.fk(q)
+    for qi, Ti in zip(q, batch):
+        assert_pose_close(Ti, elementary_product(table, qi))
+        assert_pose_close(robot.fk(qi), elementary_product(table, qi))
