@@ -322,3 +322,12 @@ def test_tables_are_valid_by_construction() -> None:
         t.configurations["home"][0] = 1.0
     with pytest.raises(TypeError):
         t.configurations["zero"] = np.zeros(1)  # type: ignore[index]
+
+
+def test_tables_pickle_for_process_pools(table: DHTable) -> None:
+    import pickle
+
+    again = pickle.loads(pickle.dumps(table))
+    assert again.joints == table.joints and again.name == table.name
+    np.testing.assert_array_equal(again.configurations["check"], table.configurations["check"])
+    assert not again.configurations["check"].flags.writeable

@@ -22,7 +22,7 @@ import re
 import sys
 import unicodedata
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 from types import MappingProxyType
 from typing import Any, Literal
 
@@ -194,6 +194,14 @@ class DHTable:
             configs[key] = q
         object.__setattr__(self, "joints", joints)
         object.__setattr__(self, "configurations", MappingProxyType(configs))
+
+    def __reduce__(self) -> tuple[Any, ...]:
+        """Pickle through the constructor (a read-only mapping does not pickle by itself)."""
+        values = [getattr(self, f.name) for f in fields(self)]
+        return (
+            type(self),
+            tuple(dict(v) if isinstance(v, MappingProxyType) else v for v in values),
+        )
 
     @property
     def n(self) -> int:
