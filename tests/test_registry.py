@@ -79,6 +79,12 @@ def test_paths_of_any_kind_and_their_errors(tmp_path: Path, m710: dhkin.Robot) -
         dhkin.load(b"m710ic50")  # type: ignore[arg-type]
     with pytest.raises(dhkin.UnknownRobotError):
         dhkin.load(Where(tmp_path / "absent.toml"))
+    from dhkin.registry import from_urdf
+
+    with pytest.raises(dhkin.InvalidInputError, match=r"path: .*File name too long"):
+        from_urdf("x" * 5000 + ".urdf")
+    shutil.copy(M710_DIR / "m710ic50.urdf", tmp_path / "mine.urdf")
+    assert from_urdf(Where(tmp_path / "mine.urdf")).tip_frame == "flange"
 
 
 def test_urdf_files_with_a_bom_or_not_utf8(tmp_path: Path, m710: dhkin.Robot) -> None:
