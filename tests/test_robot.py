@@ -338,3 +338,28 @@ def test_batched_and_single_fk_agree_for_random_tables(n: int, convention: str, 
     for qi, Ti in zip(q, batch):
         assert_pose_close(Ti, elementary_product(table, qi))
         assert_pose_close(robot.fk(qi), elementary_product(table, qi))
+
+
+def test_a_urdf_with_a_prismatic_joint_is_not_classified_as_6r() -> None:
+    import warnings
+
+    from dhkin.robot import Robot
+
+    links = "".join(f'<link name="l{i}"/>' for i in range(7))
+    joints = "".join(
+        f'<joint name="j{i}" type="{"prismatic" if i == 3 else "revolute"}">'
+        f'<parent link="l{i - 1}"/><child link="l{i}"/><origin xyz="0 0 0.1"/>'
+        f'<axis xyz="0 {i % 2} {1 - i % 2}"/>'
+        '<limit lower="-1" upper="1" effort="1" velocity="1"/></joint>'
+        for i in range(1, 7)
+    )
+    model = pin.buildModelFromXML(f'<robot name="p">{links}{joints}</robot>')
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # no division by the zero angular axis of J3
+        robot = Robot("p", model, "l6")
+    assert robot.structure is None
+    # at q = 0 the J2, J4 and J6 axes are one line (the z axis): rank deficient
+    assert robot.singularities(np.zeros(6)).kinds == ("unclassified",)
+    T = np.eye(4)
+    T[2, 3] = 0.6  # six 0.1 m offsets along z
+    assert_pose_close(robot.fk(np.zeros(6)), T)

@@ -519,7 +519,10 @@ class Robot:
         if self.n != 6:
             return None
         q = 0.5 * (np.clip(self.lower, -3, 3) + np.clip(self.upper, -3, 3)) + 0.1234
-        u, p = _axes_world(self.model, self.model.createData(), q)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            u, p = _axes_world(self.model, self.model.createData(), q)
+        if not (np.isfinite(u).all() and np.isfinite(p).all()):
+            return None  # a joint without a rotation axis (prismatic): not a 6R arm
         c45, c54 = _closest_points(p[3], u[3], p[4], u[4])
         c46, c64 = _closest_points(p[3], u[3], p[5], u[5])
         spherical = bool(
@@ -534,7 +537,10 @@ class Robot:
 
     @property
     def structure(self) -> ArmStructure | None:
-        """The arm's :class:`ArmStructure` for a 6R chain, ``None`` for other chains."""
+        """The arm's :class:`ArmStructure` for a 6R chain, ``None`` for other chains.
+
+        Computed once, when the robot is built.
+        """
         return self._structure
 
     def wrist_center(self, q: Any) -> FloatArray:
