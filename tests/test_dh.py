@@ -231,6 +231,7 @@ def test_bad_q_for_the_raw_product(table: DHTable) -> None:
         (("[[joint]]", "[[joint]]\neffort = -3"), r"joint\[0\]\.effort: got -3.*> 0"),
         (("[units]", "[configurations]\nhome = [nan]\n[units]"), r"configurations\.home"),
         (("lower = -90", "lower = -4000"), r"joint\[0\]\.lower: got -4000, .*10 turns"),
+        (("a = 100", "a = 1e300"), r"joint\[0\]\.a: got 1e\+300, expected a length within"),
     ],
 )
 def test_unknown_keys_and_bad_names_are_refused(

@@ -56,6 +56,7 @@ MAX_JOINTS = 64  # a serial chain longer than this is a mistake, not a robot
 MAX_TABLE_BYTES = 1 << 20  # [bytes] a D-H file larger than 1 MiB is not a D-H table
 MAX_NAME_LENGTH = 64  # characters of a robot, joint or configuration name
 MAX_JOINT_RANGE = 20 * math.pi  # [rad] |lower| and |upper| at most 10 turns either way
+MAX_LENGTH = 1e4  # [m] |a| and |d| (no overflow in any product of 64 rows)
 
 # Names the generated URDF and Pinocchio use for themselves (a joint of that name would clash).
 BASE_LINK = "base_link"
@@ -409,6 +410,9 @@ def _joint_problem(j: DHJoint) -> tuple[str, object, str] | None:
     for key in ("lower", "upper"):
         if abs(getattr(j, key)) > MAX_JOINT_RANGE:
             return key, getattr(j, key), f"a limit within ±{MAX_JOINT_RANGE:.6g} rad (10 turns)"
+    for key in ("a", "d"):
+        if abs(getattr(j, key)) > MAX_LENGTH:
+            return key, getattr(j, key), f"a length within ±{MAX_LENGTH:g} m"
     for key in ("velocity", "effort", "acceleration", "jerk"):
         value = getattr(j, key)
         if value is not None and _number_problem(value, positive=True):
@@ -567,6 +571,11 @@ def table_from_dict(doc: Mapping[str, Any], source: str = "<table>") -> DHTable:
             if abs(values[key]) > MAX_JOINT_RANGE:
                 raise DHTableError(
                     source, f"{path}.{key}", raw.get(key), "a limit within 10 turns of 0"
+                )
+        for key in ("a", "d"):
+            if abs(values[key]) > MAX_LENGTH:
+                raise DHTableError(
+                    source, f"{path}.{key}", raw.get(key), f"a length within ±{MAX_LENGTH:g} m"
                 )
         joints.append(
             DHJoint(
