@@ -10,7 +10,9 @@ Two conventions are supported, named as in the literature:
 
 Everything inside a :class:`DHTable` is SI: lengths in [m], angles in [rad], joint speeds in
 [rad/s]. Files may state other units (``mm``, ``deg``, ``deg/s``); they are converted on reading.
-See ``robots/m710ic50/dh.toml`` for the file format.
+See ``robots/m710ic50/dh.toml`` for the file format. Files are read strictly (:func:`load_table`):
+an unknown key is a typo and refused, with the nearest valid key. A :class:`DHTable` checks itself
+when built, however it is built, and its configurations are read-only.
 """
 
 from __future__ import annotations
