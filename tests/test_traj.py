@@ -273,3 +273,178 @@ def test_end_time_is_clamped_within_tolerance() -> None:
     traj = hybrid_353(TABLE5, 1)
     np.testing.assert_array_equal(traj.evaluate(3.0 + 1e-13), traj.evaluate(3.0))
     assert math.isclose(traj.duration, 3.0)
+
+
+# ------------------------------------------------------------------ the position range
+RANGE_W = np.radians([[0, 90, 0, 0, 90, 0], [0, 130, 0, 0, 120, 0], [0, 60, 0, 0, -120, 0],
+                      [0, 90, 0, 0, 90, 0]])  # fmt: skip
+
+
+def dense(traj: Trajectory, n: int = 400_001) -> tuple[np.ndarray, np.ndarray]:
+    t = np.sort(np.concatenate([np.linspace(0, traj.duration, n), traj.breakpoints]))
+    return t, traj.evaluate(t)
+
+
+def sampling_bound(traj: Trajectory, n: int) -> float:
+    """How far [rad] a sampled extreme can miss the true one: |q''|max · dt² / 8 (Taylor)."""
+    dt = traj.duration / (n - 1)
+    return max(p.value for p in peaks(traj, 2)) * dt**2 / 8 + 1e-12
+
+
+def test_check_finds_the_range_violation_of_in_range_waypoints(m710: dhkin.Robot) -> None:
+    """In-range waypoints, a 3-5-3 that swings J5 and J2 out of range: check said "ok"."""
+    limits = m710.limits()
+    assert np.all(m710.within_limits(RANGE_W))
+    traj = hybrid_353(RANGE_W, [4, 4, 4])
+    result = check(traj, limits)
+    assert not result.ok
+    t, q = dense(traj)
+    by_joint = {p.joint: p for p in result.range_violations}
+    assert set(by_joint) == {1, 4}  # J2 and J5
+    j5, j2 = by_joint[4], by_joint[1]
+    # the exact extremes against dense sampling (independent of the root finding)
+    bound = sampling_bound(traj, 400_001)
+    assert 0 <= q[:, 4].min() - j5.value <= bound and 0 <= j2.value - q[:, 1].max() <= bound
+    assert j5.time == pytest.approx(t[np.argmin(q[:, 4])], abs=1e-4)
+    assert j5.limit == pytest.approx(np.radians(-125))
+    assert j2.limit == pytest.approx(np.radians(135))
+    assert j5.overshoot == pytest.approx(np.radians(-125) - q[:, 4].min(), abs=bound)
+    assert np.degrees(j5.value) == pytest.approx(-223.9, abs=0.05)
+    assert np.degrees(j2.value) == pytest.approx(145.7, abs=0.05)
+    text = str(result)
+    assert "joint 5 position" in text and "past its lower limit" in text and "-223.92 deg" in text
+    assert result.worst is j5
+    # metrics say how far past the range, the same numbers
+    m = metrics(traj, RANGE_W, limits=limits)
+    assert m.range_excess is not None
+    np.testing.assert_allclose(m.range_excess[[1, 4]], [j2.overshoot, j5.overshoot], atol=1e-12)
+    assert np.all(m.range_excess[[0, 2, 3, 5]] == 0)
+
+
+def test_time_scaling_refuses_a_range_violation(m710: dhkin.Robot) -> None:
+    limits = m710.limits()
+    traj = hybrid_353(RANGE_W, [4, 4, 4])
+    with pytest.raises(dhkin.traj.JointRangeError, match="joint 5 position.*cannot fix") as info:
+        scale_to_limits(traj, limits)
+    assert info.value.joint == 4 and info.value.overshoot > np.radians(98)
+    with pytest.raises(dhkin.traj.JointRangeError, match="time-optimal 3-5-3") as info:
+        time_optimal_353(RANGE_W, limits.velocity, limits.acceleration, limits.jerk,
+                         lower=limits.lower, upper=limits.upper)  # fmt: skip
+    # the reported peak is that of the rate-optimal plan's own path, by dense sampling
+    rate_optimal = time_optimal_353(RANGE_W, limits.velocity, limits.acceleration, limits.jerk)
+    _, q = dense(rate_optimal)
+    peak = info.value.peak
+    assert peak.order == 0 and peak.joint == 4
+    assert 0 <= q[:, 4].min() - peak.value <= sampling_bound(rate_optimal, 400_001)
+    assert info.value.overshoot == pytest.approx(np.radians(-125) - peak.value, abs=1e-12)
+    # the comparison keeps the planned trajectory and says why it is not scaled
+    result = compare_methods(RANGE_W, [4, 4, 4], limits)
+    assert set(result.unscalable) == {"hybrid_353", "time_optimal_353"}
+    assert set(result.scaled) == {"cubic", "quintic"}
+    assert not result.planned_checks["hybrid_353"].ok
+
+
+def test_ok_agrees_with_violations_under_one_tolerance() -> None:
+    """A peak just above its limit (within tol) used to be 'ok' and a violation at once."""
+    traj = cubic(0.0, 1.0, 1.0)  # peak velocity 1.5 rad/s at t = 0.5 s
+    for excess in (0.0, 1e-12, 1e-10, 2e-9, 1e-6):
+        limits = JointLimits.create([1.5 / (1 + excess)])
+        result = check(traj, limits)
+        assert result.ok == (not result.violations)
+        assert result.ok == (excess <= 1e-9)
+    # and for the position range
+    for excess in (0.0, 1e-10, 1e-6):
+        limits = JointLimits.create(lower=[-1.0], upper=[1.0 / (1 + excess)])
+        result = check(traj, limits)
+        assert result.ok == (not result.violations) == (excess <= 1e-9)
+
+
+def test_check_agrees_with_dense_sampling_on_positions() -> None:
+    rng = np.random.default_rng(64)
+    for _ in range(5):
+        w = rng.uniform(-2, 2, size=(4, 3))
+        traj = hybrid_353(w, rng.uniform(0.5, 3, 3))
+        _, q = dense(traj, 100_001)
+        lower, upper = q.min(axis=0) + 1e-3, q.max(axis=0) + 1.0  # only the lower ends bind
+        result = check(traj, JointLimits.create(lower=lower, upper=upper))
+        assert {p.joint for p in result.range_violations} == {0, 1, 2}
+        bound = sampling_bound(traj, 100_001)
+        for p in result.range_violations:
+            assert 0 <= q[:, p.joint].min() - p.value <= bound
+            assert p.overshoot == pytest.approx(1e-3, abs=bound)
+
+
+# ------------------------------------------------------------------ numbers that cannot be
+def test_durations_beyond_double_precision_are_refused() -> None:
+    # cubic_through(w, 1e155) missed its waypoints (h**2 overflowed; the cubic stood still)
+    with pytest.raises(dhkin.InvalidInputError, match="durations: got 1e\\+155"):
+        cubic_through(TABLE5, 1e155)
+    with pytest.raises(dhkin.InvalidInputError, match="durations: got 1e\\+200"):
+        hybrid_353(TABLE5, 1e200)  # NaN coefficients
+    with pytest.raises(dhkin.InvalidInputError, match="durations: got 1e-100"):
+        hybrid_353(TABLE5, 1e-100)  # ZeroDivisionError in the compiled kernel
+    with pytest.raises(dhkin.InvalidInputError, match="waypoints: got"):
+        quintic_through(TABLE5 * 1e300, 1.0)
+    # at the documented ends, every planner meets its waypoints
+    for h in (1e-6, 1e6):
+        for planner in (cubic_through, quintic_through, hybrid_353):
+            traj = planner(TABLE5, h)
+            np.testing.assert_allclose(traj.evaluate(traj.breakpoints), TABLE5, atol=1e-9)
+
+
+def test_min_duration_refuses_bad_ratios() -> None:
+    limits = JointLimits.create(VMAX, AMAX, JMAX)
+    for ratios in ([[np.nan, 1, 1]], [[1, np.inf, 1]], [[1e-300, 1, 1]], [[1, 1]], [[1, 1j, 1]]):
+        with pytest.raises(dhkin.InvalidInputError, match="ratios: got"):
+            min_duration_353(TABLE5, ratios, limits)
+
+
+def test_evaluate_order_must_be_an_int() -> None:
+    traj = hybrid_353(TABLE5, 1)
+    for order in (1.0, True, "1", 4, -1):
+        with pytest.raises(dhkin.InvalidInputError, match="order: got"):
+            traj.evaluate(1.0, order=order)
+        with pytest.raises(dhkin.InvalidInputError, match="order: got"):
+            peaks(traj, order)
+    np.testing.assert_array_equal(traj.evaluate(1.0, order=np.int64(1)), traj.evaluate(1.0, 1))
+
+
+def test_from_dict_names_the_missing_field() -> None:
+    data = hybrid_353(TABLE5, 1).to_dict()
+    for key in ("breakpoints", "coefficients"):
+        broken = {k: v for k, v in data.items() if k != key}
+        with pytest.raises(dhkin.InvalidInputError, match=f"data\\['{key}'\\]"):
+            Trajectory.from_dict(broken)
+    with pytest.raises(dhkin.InvalidInputError, match="joint_names"):
+        Trajectory.from_dict({**data, "joint_names": 5})
+    with pytest.raises(dhkin.InvalidInputError, match="breakpoints: got"):
+        Trajectory.from_dict({**data, "breakpoints": ["a", "b", "c", "d"]})
+
+
+def test_one_limit_for_all_joints() -> None:
+    """vmax "one per joint, or one for all": a number for all was refused."""
+    best = time_optimal_353(TABLE5, 3.0, 7.5, 75.0)
+    assert check(best, JointLimits.create(3.0, 7.5, 75.0, n_joints=6)).ok
+    per_joint = time_optimal_353(TABLE5, np.full(6, 3.0), np.full(6, 7.5), np.full(6, 75.0))
+    np.testing.assert_array_equal(best.breakpoints, per_joint.breakpoints)
+    lim = JointLimits.create(3.0, acceleration=np.full(6, 7.5))
+    np.testing.assert_array_equal(lim.velocity, np.full(6, 3.0))
+
+
+def test_exports_take_path_like(tmp_path: Path) -> None:
+    import os
+
+    class Where(os.PathLike):  # a PathLike that is not a pathlib.Path
+        def __init__(self, name: str) -> None:
+            self.name = name
+
+        def __fspath__(self) -> str:
+            return str(tmp_path / self.name)
+
+    traj = hybrid_353(TABLE5, 1)
+    assert traj.to_csv(Where("a.csv"), rate=10) == tmp_path / "a.csv"
+    assert traj.to_json(Where("a.json")) == tmp_path / "a.json"
+    back = Trajectory.from_dict(json.loads((tmp_path / "a.json").read_text()))
+    np.testing.assert_array_equal(back.coefficients, traj.coefficients)
+    with pytest.raises(dhkin.InvalidInputError, match="path: got"):
+        traj.to_json(b"/tmp/x.json")  # type: ignore[arg-type]

@@ -201,29 +201,73 @@ def _cmd_ik(args: argparse.Namespace) -> int:
     return 0
 
 
+MAX_WAYPOINT_FILE = 10_000_000  # [bytes]
+
+
 def _read_waypoints(spec: str) -> np.ndarray:
-    """Waypoints [deg] from ``table5`` or a CSV file (rows = points, '#' comments)."""
+    """Waypoints [deg] from ``table5`` or a CSV file.
+
+    One row per point, numbers separated by ``,`` or ``;``; ``#`` starts a comment; blank lines
+    are skipped; a UTF-8 byte-order mark is ignored. A header (a row with no number in it) is
+    allowed only as the first row. Every other row must hold finite numbers, all rows the same
+    count: the file is planned completely or refused, naming the row and column.
+    """
     from dhkin.paper import TABLE5_DEG
 
     if spec == "table5":
         return TABLE5_DEG.copy()
-    path = Path(spec)
+    expected = "'table5' or a readable CSV file of joint angles [deg]"
     try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise InvalidInputError("--waypoints", spec, "'table5' or a readable CSV file") from exc
-    rows = []
+        with open(spec, "rb") as handle:
+            raw = handle.read(MAX_WAYPOINT_FILE + 1)
+    except (OSError, ValueError) as exc:
+        raise InvalidInputError("--waypoints", spec, expected, str(exc)) from exc
+    if len(raw) > MAX_WAYPOINT_FILE:
+        raise InvalidInputError("--waypoints", spec, expected,
+                                f"larger than {MAX_WAYPOINT_FILE} bytes")  # fmt: skip
+    try:
+        text = raw.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        raise InvalidInputError("--waypoints", spec, "a UTF-8 text file", str(exc)) from exc
+    rows: list[list[float]] = []
+    first = True
     for number, line in enumerate(text.splitlines(), start=1):
         line = line.split("#", 1)[0].strip()
-        if not line or any(c.isalpha() for c in line):
-            continue  # blank, comment or header
-        try:
-            rows.append([float(v) for v in line.replace(";", ",").split(",")])
-        except ValueError as exc:
-            raise InvalidInputError(f"{spec} line {number}", line, "numbers [deg]") from exc
-    if not rows or len({len(r) for r in rows}) != 1:
-        raise InvalidInputError("--waypoints", spec, "rows of the same number of angles [deg]")
+        if not line:
+            continue
+        cells = [c.strip() for c in line.replace(";", ",").split(",")]
+        values = [_number(c) for c in cells]
+        if first and all(v is None for v in values):
+            first = False
+            continue  # the header
+        first = False
+        for column, (cell, value) in enumerate(zip(cells, values), start=1):
+            if value is None or not np.isfinite(value):
+                raise InvalidInputError(
+                    f"--waypoints {spec} line {number}, column {column}",
+                    cell,
+                    "a finite number [deg] (a header only as the first row)",
+                )
+        if rows and len(values) != len(rows[0]):
+            raise InvalidInputError(
+                f"--waypoints {spec} line {number}",
+                line,
+                f"{len(rows[0])} angles [deg], like the rows above",
+            )
+        rows.append([float(v) for v in values if v is not None])
+    if not rows:
+        raise InvalidInputError("--waypoints", spec, "at least one row of angles [deg]")
     return np.array(rows)
+
+
+def _number(cell: str) -> float | None:
+    """``cell`` as a float (``1.5e1``, ``-3``, ``nan``), or ``None`` if it is not a number."""
+    if not cell or "_" in cell:
+        return None
+    try:
+        return float(cell)
+    except ValueError:
+        return None
 
 
 def _cmd_plan(args: argparse.Namespace) -> int:
@@ -240,9 +284,15 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     joint = args.joint - 1
     if not 0 <= joint < robot.n:
         raise InvalidInputError("--joint", args.joint, f"a joint number 1…{robot.n}")
-    durations = TABLE5_DURATIONS[0] if args.durations is None else args.durations
+    if args.durations is None:
+        durations: Any = TABLE5_DURATIONS[0]
+    elif len(args.durations) == 1:
+        durations = args.durations[0]  # one duration for every segment
+    else:
+        durations = args.durations
     methods = ("cubic", "quintic", "hybrid_353") if args.method == "all" else (args.method,)
-    result = compare_methods(w, durations, robot.limits(), methods, robot.joint_names)
+    limits = robot.limits()
+    result = compare_methods(w, durations, limits, methods, robot.joint_names)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     written = write_comparison(result, out, joint, rate=args.rate)
@@ -252,15 +302,32 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     planned = [result.metrics[(m, "planned")] for m in result.planned]
     print(comparison_table(planned, joint))
     for name, chk in result.planned_checks.items():
-        print(f"  {name}: {'within limits' if chk.ok else 'EXCEEDS: ' + str(chk.worst)}")
-    print("\ntime-scaled onto the limits (shortest plan of each method; acceleration and jerk "
-          "limits assumed):")  # fmt: skip
+        if chk.ok:
+            print(f"  {name}: within limits")
+        else:
+            print(f"  {name}: EXCEEDS:")
+            for p in chk.violations:
+                print(f"    {p}")
+    print("\ntime-scaled onto the limits (shortest plan of each method; "
+          f"acceleration: {_source_word(limits.sources.get('acceleration', ''))}, "
+          f"jerk: {_source_word(limits.sources.get('jerk', ''))}):")  # fmt: skip
     scaled = [result.metrics[(m, "scaled")] for m in result.scaled]
-    print(comparison_table(scaled, joint))
-    print("(|j| is the peak within segments; where the continuity is C1 the acceleration jumps at "
-          "the via, an unbounded jerk)")  # fmt: skip
+    if scaled:
+        print(comparison_table(scaled, joint))
+        print("(|j| is the peak within segments; where the continuity is C1 the acceleration "
+              "jumps at the via, an unbounded jerk)")  # fmt: skip
+    for name, exc in result.unscalable.items():
+        print(f"  {name}: not time-scaled: {exc}")
     print(f"\nwrote {len(written)} files to {out}/")
     return 0
+
+
+def _source_word(source: str) -> str:
+    """``"assumed"``, ``"not given"`` or ``"given"`` for a limit's source text."""
+    for word in ("assumed", "not given"):
+        if source.startswith(word):
+            return word
+    return "given" if source else "not given"
 
 
 def _cmd_demo(args: argparse.Namespace) -> int:
@@ -438,14 +505,16 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--waypoints",
         default="table5",
-        help="CSV of joint angles in degrees, one row per point, or 'table5' (default)",
+        help="CSV of joint angles in degrees, one row per point (a header only as the first "
+        "row), or 'table5' (default)",
     )
     p.add_argument("--method", default="all", choices=["all", "cubic", "quintic", "hybrid_353"])
     p.add_argument(
         "--durations",
         nargs="+",
         type=float,
-        help="segment durations [s] (default 2 s each, as chosen for Table 5)",
+        help="segment durations [s], one per segment or one for all (default 2 s each, as "
+        "chosen for Table 5)",
     )
     p.add_argument("--joint", type=int, default=2, help="joint to plot and tabulate (1-based)")
     p.add_argument("--rate", type=float, default=100.0, help="CSV sample rate [Hz]")

@@ -90,6 +90,11 @@ def run_demo(out: str | Path = "dhkin-demo", live: bool = False, hold: float = 0
                       lambda: compare_methods(w, TABLE5_DURATIONS, limits,
                                               joint_names=robot.joint_names))  # fmt: skip
     figures["durations_at_limits"] = {k: v.duration for k, v in result.scaled.items()}
+    figures["within_limits"] = {k: c.ok for k, c in result.planned_checks.items()}
+    figures["range_violations"] = {
+        k: [(p.joint, p.value, p.overshoot) for p in c.range_violations]
+        for k, c in result.planned_checks.items()
+    }
 
     # 4. files
     def write() -> list[Path]:
@@ -112,8 +117,13 @@ def run_demo(out: str | Path = "dhkin-demo", live: bool = False, hold: float = 0
     print("  Table 5, J2, 2 s per segment (peaks in deg):")
     print("    " + comparison_table([result.metrics[(m, "planned")] for m in result.planned], 1)
           .replace("\n", "\n    "))  # fmt: skip
+    for name, chk in result.planned_checks.items():
+        verdict = "within limits" if chk.ok else f"EXCEEDS: {chk.violations[0]}"
+        print(f"    {name}: {verdict}")
     print("  time-scaled onto the limits (acceleration and jerk limits assumed):")
     print("    " + "  ".join(f"{k} {v:.3f} s" for k, v in figures["durations_at_limits"].items()))
+    for name, exc in result.unscalable.items():
+        print(f"    {name}: not time-scaled: {exc}")
     print(f"  wrote {len(files)} files to {out}/ (open {out / 'playback.html'} in a browser)")
 
     if live:

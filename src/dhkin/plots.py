@@ -17,8 +17,8 @@ from matplotlib.figure import Figure
 
 from dhkin._atomic import atomic_write_bytes
 from dhkin.errors import InvalidInputError
+from dhkin.limits import JointLimits
 from dhkin.traj.compare import Comparison
-from dhkin.traj.limits import JointLimits
 from dhkin.traj.trajectory import Trajectory
 
 __all__ = [
@@ -60,9 +60,14 @@ def plot_joint(
 ) -> Figure:
     """Position, velocity, acceleration and jerk of one joint over time (the paper's Fig. 6–8).
 
-    Breakpoints are marked with dotted lines; ``limits`` draws ±limit bands.
+    Breakpoints are marked with dotted lines; ``limits`` draws ±limit bands of the velocity,
+    acceleration and jerk and the position range (``lower``, ``upper``) of the joint.
     """
     _check_joint(traj, joint)
+    if limits is not None and (
+        not isinstance(limits, JointLimits) or limits.n_joints != traj.n_joints
+    ):
+        raise InvalidInputError("limits", limits, f"a JointLimits for {traj.n_joints} joints")
     s = traj.sample_at_rate(rate)
     fig = Figure(figsize=(7.0, 8.0), layout="constrained")
     axes = fig.subplots(4, 1, sharex=True)
@@ -76,6 +81,10 @@ def plot_joint(
             bound = np.degrees(lim[order][joint])
             ax.axhline(bound, color="C3", ls="--", lw=1)
             ax.axhline(-bound, color="C3", ls="--", lw=1)
+        if order == 0 and limits is not None:
+            for ends in (limits.lower, limits.upper):  # the position range
+                if ends is not None:
+                    ax.axhline(np.degrees(ends[joint]), color="C3", ls="--", lw=1)
         ax.set_ylabel(_LABELS[order])
         ax.grid(alpha=0.3)
     axes[-1].set_xlabel("time [s]")
@@ -178,7 +187,8 @@ def write_comparison(result: Comparison, out: str | Path, joint: int, rate: floa
         files.append(traj.to_json(out / f"{name}_at_limits.json"))
     files.append(save_png(plot_comparison(list(result.planned.values()), joint),
                           out / f"comparison_J{k}.png"))  # fmt: skip
-    files.append(save_png(plot_comparison(list(result.scaled.values()), joint,
-                                          title=f"J{k}, time-scaled onto the limits"),
-                          out / f"comparison_at_limits_J{k}.png"))  # fmt: skip
+    if result.scaled:  # empty when every plan leaves the joint range
+        files.append(save_png(plot_comparison(list(result.scaled.values()), joint,
+                                              title=f"J{k}, time-scaled onto the limits"),
+                              out / f"comparison_at_limits_J{k}.png"))  # fmt: skip
     return files

@@ -24,7 +24,7 @@ from dhkin.dh import DHTable
 from dhkin.errors import InvalidInputError, UnknownFrameError, UnsupportedRobotError
 from dhkin.ik.analytic import AnalyticIK, IKBatch, IKSolutions
 from dhkin.ik.numeric import NumericIKResult, solve_dls
-from dhkin.traj.limits import JointLimits
+from dhkin.limits import JointLimits
 
 __all__ = [
     "SINGULARITY_KINDS",
@@ -278,16 +278,45 @@ class Robot:
         return np.all((q >= self.lower - tol) & (q <= self.upper + tol), axis=-1)
 
     def limits(self) -> JointLimits:
-        """Speed limits [rad/s] and, where the robot data has them, acceleration [rad/s²] and
-        jerk [rad/s³] limits, with their sources (``"assumed: …"`` where nobody publishes them).
+        """Every joint limit of the robot, with its source: the position range (``lower``,
+        ``upper`` [rad]), speed limits [rad/s] and, where the robot data has them, acceleration
+        [rad/s²] and jerk [rad/s³] limits (``"assumed: …"`` where nobody publishes them).
+
+        A limit the data does not give (e.g. a D-H table without speeds: NaN in
+        :attr:`velocity_limit`) is ``None`` with the source ``"not given"``.
         """
-        sources = {"velocity": self.dh.velocity_source if self.dh else "URDF <limit velocity>"}
+        given = self.dh.source if self.dh is not None else "URDF <limit lower upper>"
+        lower = np.asarray(self.lower, dtype=float)
+        upper = np.asarray(self.upper, dtype=float)
+        sources: dict[str, str] = {}
+        if np.all(np.isfinite(lower)) and np.all(np.isfinite(upper)):
+            sources["lower"] = sources["upper"] = given
+            lo: FloatArray | None = lower
+            hi: FloatArray | None = upper
+        else:
+            lo = hi = None
+            sources["lower"] = sources["upper"] = "not given (the model's range is not finite)"
+        speed = np.asarray(self.velocity_limit, dtype=float)
+        velocity: FloatArray | None = speed
+        if np.all(np.isfinite(speed)):
+            sources["velocity"] = (
+                self.dh.velocity_source if self.dh is not None else "URDF <limit velocity>"
+            ) or "the robot data"
+        else:
+            missing = [self.joint_names[i] for i in np.flatnonzero(~np.isfinite(speed))]
+            velocity = None
+            sources["velocity"] = (
+                "not given"
+                if len(missing) == self.n
+                else f"not given for {', '.join(missing)} (so not used for any joint)"
+            )
         acc = jerk = None
+        sources["acceleration"] = sources["jerk"] = "not given"
         if self.dh is not None and np.all(np.isfinite(self.dh.acceleration)):
             acc, sources["acceleration"] = self.dh.acceleration, self.dh.limits_source
         if self.dh is not None and np.all(np.isfinite(self.dh.jerk)):
             jerk, sources["jerk"] = self.dh.jerk, self.dh.limits_source
-        return JointLimits.create(self.velocity_limit, acc, jerk, sources)
+        return JointLimits.create(velocity, acc, jerk, lo, hi, sources, n_joints=self.n)
 
     # ------------------------------------------------------------------ kinematics
     def fk(self, q: Any, frame: str | None = None) -> FloatArray:

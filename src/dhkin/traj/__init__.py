@@ -1,6 +1,7 @@
 """Joint trajectories: polynomial planners, limits, time scaling, Cartesian lines, metrics."""
 
-from dhkin.traj.limits import JointLimits, LimitCheck, Peak, check, peaks
+from dhkin.limits import POSITION_TOL, JointLimits
+from dhkin.traj.limits import JointRangeError, LimitCheck, Peak, check, peaks, range_peaks
 from dhkin.traj.polynomial import (
     METHODS,
     cubic,
@@ -15,7 +16,9 @@ from dhkin.traj.trajectory import Sample, Trajectory
 
 __all__ = [
     "METHODS",
+    "POSITION_TOL",
     "JointLimits",
+    "JointRangeError",
     "LimitCheck",
     "Peak",
     "Sample",
@@ -29,6 +32,7 @@ __all__ = [
     "peaks",
     "quintic",
     "quintic_through",
+    "range_peaks",
     "scale_to_limits",
     "time_optimal_353",
 ]

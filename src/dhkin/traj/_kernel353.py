@@ -101,7 +101,7 @@ def shortest_total(w, T, vlim, alim, jlim):
     """λ: the smallest factor such that durations λ·T meet the limits (0 means unlimited).
 
     ``w`` (4, n) positions [rad]; ``T`` (3,) durations [s] (any scale); limits (n,), a
-    non-positive entry meaning no limit for that order.
+    non-positive entry meaning no limit for that order (velocity included).
     """
     t1, t2, t3 = T[0], T[1], T[2]
     n = w.shape[1]
@@ -115,7 +115,8 @@ def shortest_total(w, T, vlim, alim, jlim):
         v = max(abs(3.0 * d1 / t1), abs(3.0 * d3 / t3), vq)
         a = max(abs(6.0 * d1 / t1**2), abs(6.0 * d3 / t3**2), aq)
         jk = max(abs(6.0 * d1 / t1**3), abs(6.0 * d3 / t3**3), jq)
-        lam = max(lam, v / vlim[j])
+        if vlim[j] > 0.0:
+            lam = max(lam, v / vlim[j])
         if alim[j] > 0.0:
             lam = max(lam, math.sqrt(a / alim[j]))
         if jlim[j] > 0.0:

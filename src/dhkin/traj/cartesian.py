@@ -6,6 +6,10 @@ the closed-form IK on the branch of the start configuration, with every joint ke
 variant nearest the previous sample; the samples are joined by a C² cubic spline at rest at both
 ends. Leaving the workspace, leaving the joint limits or coming within ``singular_tol`` of a
 singularity raises an error that says where along the line it happens.
+
+"Inside the joint limits" is decided by one tolerance, :data:`~dhkin.limits.POSITION_TOL` [rad],
+for the start, every sample and the spline between samples; the first sample is the start
+configuration itself, and the branch followed is the one that reproduces it.
 """
 
 from __future__ import annotations
@@ -20,6 +24,8 @@ from scipy.interpolate import CubicSpline
 from dhkin._validate import FloatArray, joint_vector, positive_scalar, transform
 from dhkin.errors import DhkinError, InvalidInputError, UnreachableError
 from dhkin.ik.analytic import BRANCH_NAMES, flag_names
+from dhkin.limits import POSITION_TOL
+from dhkin.traj.limits import position_extremes
 from dhkin.traj.trajectory import Trajectory
 
 if TYPE_CHECKING:
@@ -85,6 +91,37 @@ def _distance_to_segment(p: FloatArray, a: FloatArray, b: FloatArray) -> FloatAr
     return np.linalg.norm(p - (a + u[:, None] * d), axis=1)
 
 
+def _branch_of(robot: Robot, T_start: FloatArray, q0: FloatArray) -> int:
+    """The canonical IK branch whose solution is ``q0`` (modulo 2π), whatever the limits say."""
+    start = robot.ik_batch(T_start[None], q_seed=q0)
+    wrapped = start.q[0] - q0[None, :]
+    distance = np.abs(np.angle(np.exp(1j * wrapped))).max(axis=1)
+    distance = np.where(start.valid[0], distance, np.inf)
+    branch = int(np.argmin(distance))
+    if not distance[branch] < 1e-6:  # pragma: no cover - FK of q0 is always solved
+        raise UnreachableError("out_of_reach", "no IK branch reproduces q_start")
+    return branch
+
+
+def _check_spline_range(robot: Robot, traj: Trajectory, duration: float) -> None:
+    """Raise if the spline between samples leaves the joint range (exact extremes)."""
+    lo, t_lo, hi, t_hi = position_extremes(traj)
+    for j in range(robot.n):
+        for value, time, bound, past in (
+            (lo[j], t_lo[j], robot.lower[j], robot.lower[j] - lo[j]),
+            (hi[j], t_hi[j], robot.upper[j], hi[j] - robot.upper[j]),
+        ):
+            if past > POSITION_TOL:
+                s = float(_quintic_scaling(np.array(time / duration)))
+                raise UnreachableError(
+                    "outside_limits",
+                    f"the line leaves the joint limits between samples at {100 * s:.1f} % of "
+                    f"the line (t = {time:.3f} s): {robot.joint_names[j]} = "
+                    f"{np.degrees(value):.4f} deg, past its limit {np.degrees(bound):.4f} deg by "
+                    f"{past:.3g} rad",
+                )
+
+
 def cartesian_line(
     robot: Robot,
     T_end: Any,
@@ -113,14 +150,12 @@ def cartesian_line(
     duration = positive_scalar(duration, "duration", "s")
     rate = positive_scalar(samples_per_second, "samples_per_second", "Hz")
     q0 = joint_vector(q_start, robot.n, "q_start", batch=False)
-    inside = robot.check_limits(q0, tol=1e-9)
+    inside = robot.check_limits(q0, tol=POSITION_TOL)
     if not inside.ok:
         raise InvalidInputError("q_start", q0.tolist(), "a configuration within the joint limits",
                                 str(inside))  # fmt: skip
     T_start = robot.fk(q0)
-    start = robot.ik_solutions(T_start, q_seed=q0)
-    k0 = int(np.argmin(np.abs(start.q - q0).max(axis=1)))
-    branch = int(start.branch[k0])
+    branch = _branch_of(robot, T_start, q0)
     k = max(20, int(np.ceil(duration * rate))) + 1
     t = np.linspace(0.0, duration, k)
     s = _quintic_scaling(t / duration)
@@ -138,7 +173,7 @@ def cartesian_line(
         qi = batch.q[i, branch]
         qi = qi + 2 * np.pi * np.round((q[i - 1] - qi) / (2 * np.pi))  # nearest 2π variant
         q[i] = qi
-        inside = robot.check_limits(qi, tol=1e-9)
+        inside = robot.check_limits(qi, tol=POSITION_TOL)
         if not inside.ok:
             raise UnreachableError(
                 "outside_limits", f"the line leaves the joint limits {where}: {inside}"
@@ -156,6 +191,7 @@ def cartesian_line(
     for p in range(4):
         c[:, p, :] = spline.c[3 - p]
     traj = Trajectory.trusted(t.copy(), c, "cartesian_line", robot.joint_names)
+    _check_spline_range(robot, traj, duration)
     mid = 0.5 * (t[1:] + t[:-1])
     p_mid = robot.fk(traj.evaluate(mid))[:, :3, 3]
     deviation = float(_distance_to_segment(p_mid, T_start[:3, 3], T_end[:3, 3]).max())

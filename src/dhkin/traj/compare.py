@@ -5,13 +5,13 @@ Used by ``dhkin plan``, ``dhkin demo`` and the trajectory notebook.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 from dhkin._validate import FloatArray
 from dhkin.errors import InvalidInputError
 from dhkin.paper import TABLE5_DEG, TABLE5_DURATIONS
-from dhkin.traj.limits import JointLimits, LimitCheck, check
+from dhkin.traj.limits import JointLimits, JointRangeError, LimitCheck, check
 from dhkin.traj.metrics import Metrics, metrics
 from dhkin.traj.polynomial import (
     cubic_through,
@@ -39,9 +39,12 @@ class Comparison:
         planned: method → trajectory at those durations.
         planned_checks: method → the limit check of the planned trajectory.
         scaled: method → the trajectory uniformly time-scaled onto the limits, plus
-            ``"time_optimal_353"``.
+            ``"time_optimal_353"`` (methods whose path leaves the joint range are missing here
+            and listed in :attr:`unscalable`).
         metrics: ``(method, "planned" | "scaled")`` → :class:`~dhkin.traj.metrics.Metrics`.
         limits: the limits used.
+        unscalable: method → the :class:`~dhkin.traj.limits.JointRangeError` that says which
+            joint leaves its range and by how much (no time scaling fixes that).
     """
 
     waypoints: FloatArray
@@ -51,6 +54,7 @@ class Comparison:
     scaled: dict[str, Trajectory]
     metrics: dict[tuple[str, str], Metrics]
     limits: JointLimits
+    unscalable: dict[str, JointRangeError] = field(default_factory=dict)
 
 
 def compare_methods(
@@ -63,14 +67,19 @@ def compare_methods(
     """Plan ``waypoints`` [rad] with each method at ``durations`` [s], check and scale them.
 
     The 3-5-3 needs exactly 4 points; with other counts it (and the time optimum) is skipped.
-    ``joint_names`` label the trajectories' joints.
+    ``joint_names`` label the trajectories' joints. A plan that leaves the joint range is kept
+    in :attr:`Comparison.planned` (its check says so) but not time-scaled: it is recorded in
+    :attr:`Comparison.unscalable` instead.
     """
     w = waypoints_array(waypoints)
+    if not isinstance(limits, JointLimits) or limits.n_joints != w.shape[1]:
+        raise InvalidInputError("limits", limits, f"a JointLimits for {w.shape[1]} joints")
     unknown = [m for m in methods if m not in _PLANNERS]
     if unknown:
         raise InvalidInputError("methods", unknown, f"names among {', '.join(_PLANNERS)}")
     d = durations_array(durations, len(w) - 1)
     planned, checks, scaled, table = {}, {}, {}, {}
+    unscalable: dict[str, JointRangeError] = {}
     for name in methods:
         if name == "hybrid_353" and len(w) != 4:
             continue
@@ -78,13 +87,22 @@ def compare_methods(
         if joint_names is not None:
             traj = traj.with_joint_names(joint_names)
         planned[name], checks[name] = traj, check(traj, limits)
-        scaled[name] = scale_to_limits(traj, limits).trajectory
-        table[(name, "planned")] = metrics(traj, w)
-        table[(name, "scaled")] = metrics(scaled[name], w)
-    if len(w) == 4:
-        best = time_optimal_353(w, limits.velocity, limits.acceleration, limits.jerk)
-        if joint_names is not None:
-            best = best.with_joint_names(joint_names)
-        scaled["time_optimal_353"] = best
-        table[("time_optimal_353", "scaled")] = metrics(best, w)
-    return Comparison(w, d, planned, checks, scaled, table, limits)
+        table[(name, "planned")] = metrics(traj, w, limits=limits)
+        try:
+            scaled[name] = scale_to_limits(traj, limits).trajectory
+        except JointRangeError as exc:
+            unscalable[name] = exc
+            continue
+        table[(name, "scaled")] = metrics(scaled[name], w, limits=limits)
+    if len(w) == 4 and limits.by_order():
+        try:
+            best = time_optimal_353(w, limits.velocity, limits.acceleration, limits.jerk,
+                                    lower=limits.lower, upper=limits.upper)  # fmt: skip
+        except JointRangeError as exc:
+            unscalable["time_optimal_353"] = exc
+        else:
+            if joint_names is not None:
+                best = best.with_joint_names(joint_names)
+            scaled["time_optimal_353"] = best
+            table[("time_optimal_353", "scaled")] = metrics(best, w, limits=limits)
+    return Comparison(w, d, planned, checks, scaled, table, limits, unscalable)

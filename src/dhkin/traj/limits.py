@@ -1,101 +1,94 @@
-"""Joint limits and exact limit checks of polynomial trajectories.
+"""Exact limit checks of polynomial trajectories (position range, velocity, acceleration, jerk).
 
-Peaks are exact, not sampled: on each segment the extremes of ``|q^(k)|`` lie at the segment's
+Peaks are exact, not sampled: on each segment the extremes of ``q^(k)`` lie at the segment's
 ends or at the real roots of ``q^(k+1)`` inside it, which numpy finds from the coefficients.
+:class:`~dhkin.limits.JointLimits` lives in :mod:`dhkin.limits` and is re-exported here.
 """
 
 from __future__ import annotations
 
-from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
-from dhkin._validate import FloatArray, as_float_array
-from dhkin.errors import InvalidInputError
-from dhkin.traj.trajectory import ORDER_NAMES, ORDER_UNITS, Trajectory
+from dhkin._validate import FloatArray
+from dhkin.errors import DhkinError, InvalidInputError
+from dhkin.limits import POSITION_TOL, JointLimits, real_array
+from dhkin.traj.trajectory import ORDER_NAMES, ORDER_UNITS, Trajectory, derivative_order
 
-__all__ = ["JointLimits", "LimitCheck", "Peak", "check", "peaks"]
-
-
-def _limit_vector(value: Any, n: int | None, argument: str, unit: str) -> FloatArray | None:
-    if value is None:
-        return None
-    expected = f"finite limits > 0 [{unit}], one per joint (or one for all)"
-    v = as_float_array(value, argument, expected)
-    if v.ndim == 0 and n is not None:
-        v = np.full(n, float(v))
-    if v.ndim != 1 or (n is not None and v.shape != (n,)):
-        raise InvalidInputError(argument, value, expected, f"shape is {v.shape}")
-    if not np.all(np.isfinite(v)) or np.any(v <= 0):
-        raise InvalidInputError(argument, value, expected)
-    return v.astype(float)
+__all__ = [
+    "JointLimits",
+    "JointRangeError",
+    "LimitCheck",
+    "Peak",
+    "check",
+    "peaks",
+    "position_extremes",
+    "range_peaks",
+]
 
 
-@dataclass(frozen=True)
-class JointLimits:
-    """Speed, acceleration and jerk limits per joint.
+class JointRangeError(DhkinError, ValueError):
+    """A trajectory leaves a joint's position range, which no time scaling can fix (the path is
+    the same at every speed).
 
     Attributes:
-        velocity: [rad/s], ``(n,)``.
-        acceleration: [rad/s²], ``(n,)`` or ``None`` (not limited).
-        jerk: [rad/s³], ``(n,)`` or ``None``.
-        sources: where each limit comes from, by name (``"velocity"``, …); a limit nobody
-            publishes is marked ``"assumed: …"``.
+        peak: the position peak that is out of range (:class:`Peak`, ``order`` 0).
+        joint: the joint's index (0-based).
+        overshoot: [rad] how far the joint goes past its range.
     """
 
-    velocity: FloatArray
-    acceleration: FloatArray | None = None
-    jerk: FloatArray | None = None
-    sources: Mapping[str, str] = field(default_factory=dict)
-
-    @classmethod
-    def create(cls, velocity: Any, acceleration: Any = None, jerk: Any = None,
-               sources: Mapping[str, str] | None = None) -> JointLimits:  # fmt: skip
-        """Validated limits; scalars are broadcast to the number of joints of ``velocity``."""
-        v = _limit_vector(velocity, None, "velocity", "rad/s")
-        if v is None:
-            raise InvalidInputError("velocity", None, "speed limits [rad/s], one per joint")
-        n = len(v)
-        return cls(
-            v,
-            _limit_vector(acceleration, n, "acceleration", "rad/s^2"),
-            _limit_vector(jerk, n, "jerk", "rad/s^3"),
-            dict(sources or {}),
-        )
-
-    @property
-    def n_joints(self) -> int:
-        """Number of joints."""
-        return len(self.velocity)
-
-    def by_order(self) -> dict[int, FloatArray]:
-        """``{1: velocity, 2: acceleration, 3: jerk}`` for the limits that are set."""
-        out = {1: self.velocity}
-        if self.acceleration is not None:
-            out[2] = self.acceleration
-        if self.jerk is not None:
-            out[3] = self.jerk
-        return out
+    def __init__(self, peak: Peak, what: str) -> None:
+        self.peak = peak
+        self.joint = peak.joint
+        self.overshoot = peak.overshoot
+        super().__init__(f"{what}: {peak}; time scaling cannot fix a position range violation")
 
 
 @dataclass(frozen=True)
 class Peak:
-    """The largest ``|q^(order)|`` of one joint: ``value`` in SI units at time ``time`` [s]."""
+    """The extreme of one joint's ``q^(order)`` against its limit, at time ``time`` [s].
+
+    For velocity, acceleration and jerk (``order`` 1–3) ``value`` is the peak of ``|q^(order)|``
+    [rad/s, rad/s², rad/s³] and ``limit`` its limit. For the position (``order`` 0) ``value`` is
+    the joint's extreme position [rad] nearest to (or furthest past) an end of its range,
+    ``limit`` that end and ``center`` the middle of the range, so that :attr:`ratio` is the
+    fraction of the half-range used.
+    """
 
     joint: int
     order: int
     value: float
     time: float
     limit: float = np.inf
+    center: float = 0.0
 
     @property
     def ratio(self) -> float:
-        """``value / limit`` (≤ 1 within the limit)."""
-        return self.value / self.limit
+        """``|value − center| / |limit − center|`` (≤ 1 within the limit; ``value / limit`` for
+        the rate limits)."""
+        return abs(self.value - self.center) / abs(self.limit - self.center)
+
+    @property
+    def overshoot(self) -> float:
+        """How far past its limit the peak goes (0 if within), in the order's SI unit."""
+        return max(0.0, abs(self.value - self.center) - abs(self.limit - self.center))
 
     def __str__(self) -> str:
+        if self.order == 0:
+            side = "upper" if self.limit > self.center else "lower"
+            where = (
+                f"past its {side} limit {self.limit:.6g} rad ({np.degrees(self.limit):.2f} deg) "
+                f"by {self.overshoot:.6g} rad ({np.degrees(self.overshoot):.2f} deg)"
+                if self.overshoot > POSITION_TOL
+                else f"{100 * self.ratio:.2f} % of the way from the middle to the {side} limit "
+                f"{self.limit:.6g} rad ({np.degrees(self.limit):.2f} deg)"
+            )
+            return (
+                f"joint {self.joint + 1} position {self.value:.6g} rad "
+                f"({np.degrees(self.value):.2f} deg) at t = {self.time:.4f} s, {where}"
+            )
         return (
             f"joint {self.joint + 1} {ORDER_NAMES[self.order]} peak {self.value:.6g} "
             f"{ORDER_UNITS[self.order]} at t = {self.time:.4f} s "
@@ -123,10 +116,44 @@ def _segment_peak(coeffs: FloatArray, h: float) -> tuple[float, float]:
     return float(values[i]), float(tau[i])
 
 
+def position_extremes(traj: Trajectory) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+    """Exact minimum and maximum position [rad] of each joint, and when [s]: ``(lo, t_lo, hi,
+    t_hi)``, each ``(n,)``."""
+    c = traj.derivative_coefficients(0)
+    n = traj.n_joints
+    lo, hi = np.full(n, np.inf), np.full(n, -np.inf)
+    t_lo, t_hi = np.zeros(n), np.zeros(n)
+    for k, h in enumerate(traj.durations):
+        for j in range(n):
+            tau = critical_times(c[k, :, j], float(h))
+            values = np.polynomial.polynomial.polyval(tau, c[k, :, j])
+            i, m = int(np.argmin(values)), int(np.argmax(values))
+            if values[i] < lo[j]:
+                lo[j], t_lo[j] = values[i], float(traj.breakpoints[k]) + tau[i]
+            if values[m] > hi[j]:
+                hi[j], t_hi[j] = values[m], float(traj.breakpoints[k]) + tau[m]
+    return lo, t_lo, hi, t_hi
+
+
+def range_peaks(traj: Trajectory, lower: Any, upper: Any) -> list[Peak]:
+    """Per joint, the exact extreme position that comes closest to (or goes furthest past) an end
+    of the range ``[lower, upper]`` [rad], as a :class:`Peak` of ``order`` 0."""
+    lo_lim = np.asarray(lower, dtype=float)
+    hi_lim = np.asarray(upper, dtype=float)
+    lo, t_lo, hi, t_hi = position_extremes(traj)
+    out = []
+    for j in range(traj.n_joints):
+        center = 0.5 * (lo_lim[j] + hi_lim[j])
+        below = Peak(j, 0, float(lo[j]), float(t_lo[j]), float(lo_lim[j]), float(center))
+        above = Peak(j, 0, float(hi[j]), float(t_hi[j]), float(hi_lim[j]), float(center))
+        out.append(above if above.ratio >= below.ratio else below)
+    return out
+
+
 def peaks(traj: Trajectory, order: int) -> list[Peak]:
-    """The exact peak of ``|q^(order)|`` (1 velocity, 2 acceleration, 3 jerk) per joint."""
-    if order not in (0, 1, 2, 3):
-        raise InvalidInputError("order", order, "0, 1, 2 or 3")
+    """The exact peak of ``|q^(order)|`` (0 position, 1 velocity, 2 acceleration, 3 jerk) per
+    joint (for the position against a range, see :func:`range_peaks`)."""
+    order = derivative_order(order)
     c = traj.derivative_coefficients(order)
     out = []
     for j in range(traj.n_joints):
@@ -144,14 +171,21 @@ class LimitCheck:
     """The result of :func:`check`.
 
     Attributes:
-        ok: no peak exceeds its limit (within ``tol``, relative).
-        peaks: per limited order (1, 2, 3) and joint, the exact peak with its limit.
+        peaks: per limit (position range first, then velocity, acceleration, jerk) and joint, the
+            exact peak with its limit.
         worst: the peak with the highest ratio to its limit.
+        tol: the relative excess still counted as within a limit (see :func:`check`).
     """
 
-    ok: bool
     peaks: tuple[Peak, ...]
     worst: Peak
+    tol: float = 1e-9
+
+    @property
+    def ok(self) -> bool:
+        """No peak exceeds its limit by more than ``tol`` (exactly when :attr:`violations` is
+        empty)."""
+        return not self.violations
 
     def per_joint(self) -> list[Peak]:
         """The worst peak (highest ratio to its limit) of each joint, in joint order."""
@@ -163,8 +197,14 @@ class LimitCheck:
 
     @property
     def violations(self) -> tuple[Peak, ...]:
-        """Peaks above their limit."""
-        return tuple(p for p in self.peaks if p.ratio > 1.0)
+        """Peaks above their limit by more than ``tol`` (relative), the worst first."""
+        bad = [p for p in self.peaks if p.ratio > 1.0 + self.tol]
+        return tuple(sorted(bad, key=lambda p: -p.ratio))
+
+    @property
+    def range_violations(self) -> tuple[Peak, ...]:
+        """The violations of the position range (which time scaling cannot fix)."""
+        return tuple(p for p in self.violations if p.order == 0)
 
     def __str__(self) -> str:
         if self.ok:
@@ -173,18 +213,32 @@ class LimitCheck:
 
 
 def check(traj: Trajectory, limits: JointLimits, tol: float = 1e-9) -> LimitCheck:
-    """The worst velocity / acceleration / jerk peak of each joint against ``limits``.
+    """The exact extremes of each joint against ``limits``: its position against the range
+    ``[lower, upper]`` and its velocity, acceleration and jerk peaks against their limits (the
+    limits that are set).
 
-    ``ok`` allows a relative excess of ``tol`` (rounding of a trajectory scaled exactly onto its
-    limit). Raises if the joint counts differ.
+    A peak violates its limit when its :attr:`Peak.ratio` exceeds ``1 + tol``: ``tol`` is the
+    relative excess allowed for rounding (a trajectory scaled exactly onto its limit); for the
+    position it is relative to the half-range. Raises if the joint counts differ.
     """
+    if not isinstance(traj, Trajectory):
+        raise InvalidInputError("traj", type(traj).__name__, "a Trajectory")
+    if not isinstance(limits, JointLimits):
+        raise InvalidInputError("limits", type(limits).__name__, "a JointLimits")
+    tol_value = real_array(tol, "tol", "a finite tolerance ≥ 0 (relative)")
+    if tol_value.ndim != 0 or not np.isfinite(tol_value) or tol_value < 0:
+        raise InvalidInputError("tol", tol, "a finite tolerance ≥ 0 (relative)")
     if limits.n_joints != traj.n_joints:
         raise InvalidInputError(
             "limits", f"{limits.n_joints} joints", f"limits for {traj.n_joints} joints"
         )
     found = []
+    if limits.lower is not None and limits.upper is not None:
+        found += range_peaks(traj, limits.lower, limits.upper)
     for order, lim in limits.by_order().items():
         for p in peaks(traj, order):
             found.append(Peak(p.joint, order, p.value, p.time, float(lim[p.joint])))
+    if not found:
+        raise InvalidInputError("limits", limits, "at least one limit for the check")
     worst = max(found, key=lambda p: p.ratio)
-    return LimitCheck(worst.ratio <= 1.0 + tol, tuple(found), worst)
+    return LimitCheck(tuple(found), worst, float(tol_value))

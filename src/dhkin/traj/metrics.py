@@ -8,7 +8,9 @@ from typing import Any
 import numpy as np
 
 from dhkin._validate import FloatArray
-from dhkin.traj.limits import critical_times, peaks
+from dhkin.errors import InvalidInputError
+from dhkin.limits import JointLimits
+from dhkin.traj.limits import peaks, position_extremes
 from dhkin.traj.polynomial import waypoints_array
 from dhkin.traj.trajectory import Trajectory
 
@@ -17,14 +19,7 @@ __all__ = ["Metrics", "comparison_table", "extremes", "metrics"]
 
 def extremes(traj: Trajectory) -> tuple[FloatArray, FloatArray]:
     """Exact minimum and maximum position [rad] of each joint over the whole trajectory."""
-    c = traj.derivative_coefficients(0)
-    lo = np.full(traj.n_joints, np.inf)
-    hi = np.full(traj.n_joints, -np.inf)
-    for k, h in enumerate(traj.durations):
-        for j in range(traj.n_joints):
-            tau = critical_times(c[k, :, j], float(h))
-            values = np.polynomial.polynomial.polyval(tau, c[k, :, j])
-            lo[j], hi[j] = min(lo[j], values.min()), max(hi[j], values.max())
+    lo, _, hi, _ = position_extremes(traj)
     return lo, hi
 
 
@@ -41,6 +36,9 @@ class Metrics:
         continuity: per interior breakpoint, the highest k such that derivatives 0…k are all
             continuous (2 = "C2": position, velocity, acceleration), −1 if the position jumps.
         overshoot: ``(n,)`` [rad] how far each joint leaves the range of its waypoints (0 if not).
+        position_min, position_max: ``(n,)`` [rad] each joint's exact extreme positions.
+        range_excess: ``(n,)`` [rad] how far each joint goes past its position range ``[lower,
+            upper]`` (0 inside), or ``None`` when no range was given.
     """
 
     method: str
@@ -51,16 +49,29 @@ class Metrics:
     jumps: FloatArray
     continuity: tuple[int, ...]
     overshoot: FloatArray
+    position_min: FloatArray | None = None
+    position_max: FloatArray | None = None
+    range_excess: FloatArray | None = None
 
 
-def metrics(traj: Trajectory, waypoints: Any = None, tol: float = 1e-9) -> Metrics:
-    """Peaks, continuity class at each breakpoint and overshoot of ``traj``.
+def metrics(
+    traj: Trajectory, waypoints: Any = None, tol: float = 1e-9, limits: JointLimits | None = None
+) -> Metrics:
+    """Peaks, continuity class at each breakpoint, overshoot and range excess of ``traj``.
 
     Args:
         traj: the trajectory.
         waypoints: ``(k, n)`` [rad] for the overshoot; default the positions at the breakpoints.
         tol: a jump is a discontinuity above ``tol`` times the derivative's peak (or 1e-12).
+        limits: with a position range, :attr:`Metrics.range_excess` says how far each joint
+            leaves it.
     """
+    if not isinstance(traj, Trajectory):
+        raise InvalidInputError("traj", type(traj).__name__, "a Trajectory")
+    if limits is not None and (
+        not isinstance(limits, JointLimits) or limits.n_joints != traj.n_joints
+    ):
+        raise InvalidInputError("limits", limits, f"a JointLimits for {traj.n_joints} joints")
     pk = [np.array([p.value for p in peaks(traj, k)]) for k in range(4)]
     m = traj.n_segments
     jumps = np.zeros((max(m - 1, 0), 4, traj.n_joints))
@@ -84,23 +95,39 @@ def metrics(traj: Trajectory, waypoints: Any = None, tol: float = 1e-9) -> Metri
         w = np.vstack([traj.evaluate(traj.breakpoints[:-1]), traj.evaluate(traj.duration)])
     else:
         w = waypoints_array(waypoints)
+    if w.shape[1] != traj.n_joints:
+        raise InvalidInputError("waypoints", waypoints, f"{traj.n_joints} joint positions per row")
     lo, hi = extremes(traj)
     over = np.maximum(0.0, np.maximum(hi - w.max(axis=0), w.min(axis=0) - lo))
-    return Metrics(traj.method, traj.duration, pk[1], pk[2], pk[3], jumps, tuple(continuity), over)
+    excess = None
+    if limits is not None and limits.lower is not None and limits.upper is not None:
+        excess = np.maximum(0.0, np.maximum(hi - limits.upper, limits.lower - lo))
+    return Metrics(traj.method, traj.duration, pk[1], pk[2], pk[3], jumps, tuple(continuity), over,
+                   lo, hi, excess)  # fmt: skip
 
 
 def comparison_table(results: list[Metrics], joint: int | None = None) -> str:
-    """A plain-text table for people, in degrees: one row per method (one joint, or the worst)."""
+    """A plain-text table for people, in degrees: one row per method (one joint, or the worst).
+
+    With range information (:func:`metrics` given ``limits``), the last column says how far the
+    joint goes past its position range (0.000 inside).
+    """
+    ranged = any(r.range_excess is not None for r in results)
     rows = [
         f"{'method':18s} {'T [s]':>8s} {'|v| [deg/s]':>12s} {'|a| [deg/s^2]':>14s} "
         f"{'|j| [deg/s^3]':>14s} {'continuity':>12s} {'overshoot [deg]':>16s}"
+        + (f" {'out of range [deg]':>19s}" if ranged else "")
     ]
     for r in results:
         pick = (lambda a: a[joint]) if joint is not None else np.max
         cont = ",".join("C" + str(c) if c >= 0 else "jump" for c in r.continuity) or "-"
-        rows.append(
+        row = (
             f"{r.method:18s} {r.duration:8.3f} {np.degrees(pick(r.peak_velocity)):12.2f} "
             f"{np.degrees(pick(r.peak_acceleration)):14.2f} {np.degrees(pick(r.peak_jerk)):14.1f} "
             f"{cont:>12s} {np.degrees(pick(r.overshoot)):16.3f}"
         )
+        if ranged:
+            excess = "-" if r.range_excess is None else f"{np.degrees(pick(r.range_excess)):.3f}"
+            row += f" {excess:>19s}"
+        rows.append(row)
     return "\n".join(rows)

@@ -30,8 +30,9 @@ from typing import Any
 
 import numpy as np
 
-from dhkin._validate import FloatArray, as_float_array, require_finite
+from dhkin._validate import FloatArray, require_finite
 from dhkin.errors import InvalidInputError
+from dhkin.limits import real_array
 from dhkin.traj._kernel353 import coefficients_353
 from dhkin.traj.trajectory import Trajectory
 
@@ -45,12 +46,19 @@ __all__ = [
     "quintic_through",
 ]
 
+MIN_DURATION = 1e-6  # [s]
+MAX_DURATION = 1e6  # [s]
+MAX_POSITION = 1e6  # [rad]
+"""Segment durations are accepted in ``[MIN_DURATION, MAX_DURATION]`` and positions up to
+``MAX_POSITION`` in magnitude: beyond them the power-basis coefficients (``Δ/h⁵``, ``h⁵``)
+underflow or overflow double precision, and the polynomial would miss its own waypoints."""
+
 
 def waypoints_array(waypoints: Any, min_points: int = 2, exactly: int | None = None) -> FloatArray:
     """``waypoints`` as a finite ``(k, n)`` array (rows are points) [rad]."""
     need = f"exactly {exactly}" if exactly else f"at least {min_points}"
     expected = f"a finite (k, n_joints) array of joint positions [rad], {need} rows"
-    w = as_float_array(waypoints, "waypoints", expected)
+    w = real_array(waypoints, "waypoints", expected)
     if w.ndim == 1 and exactly is None:
         w = w[:, None]  # one joint
     if w.ndim != 2 or w.shape[1] < 1:
@@ -58,25 +66,34 @@ def waypoints_array(waypoints: Any, min_points: int = 2, exactly: int | None = N
     if (exactly is not None and w.shape[0] != exactly) or w.shape[0] < min_points:
         raise InvalidInputError("waypoints", waypoints, expected, f"{w.shape[0]} row(s)")
     require_finite(w, waypoints, "waypoints", expected)
+    if np.any(np.abs(w) > MAX_POSITION):
+        raise InvalidInputError("waypoints", waypoints, expected,
+                                f"|position| > {MAX_POSITION:g} rad")  # fmt: skip
     return w
 
 
 def durations_array(durations: Any, count: int) -> FloatArray:
     """``durations`` as ``(count,)`` finite positive seconds (a scalar is repeated)."""
-    expected = f"{count} finite segment duration(s) > 0 [s]"
-    d = as_float_array(durations, "durations", expected)
+    expected = (
+        f"{count} finite segment duration(s) > 0 [s], each within "
+        f"[{MIN_DURATION:g}, {MAX_DURATION:g}] s"
+    )
+    d = real_array(durations, "durations", expected)
     if d.ndim == 0:
         d = np.full(count, float(d))
     if d.shape != (count,):
         raise InvalidInputError("durations", durations, expected, f"shape is {d.shape}")
     if not np.all(np.isfinite(d)) or np.any(d <= 0):
         raise InvalidInputError("durations", durations, expected)
-    return d
+    if np.any(d < MIN_DURATION) or np.any(d > MAX_DURATION):
+        raise InvalidInputError("durations", durations, expected,
+                                "outside the range double precision represents")  # fmt: skip
+    return np.array(d, dtype=float)
 
 
 def _state(value: Any, n: int, argument: str, unit: str) -> FloatArray:
     expected = f"a number or {n} numbers [{unit}]"
-    v = as_float_array(value, argument, expected)
+    v = real_array(value, argument, expected)
     v = np.broadcast_to(v, (n,)) if v.ndim == 0 else v
     if v.shape != (n,):
         raise InvalidInputError(argument, value, expected, f"shape is {v.shape}")
@@ -106,8 +123,8 @@ def quintic_coefficients(q0: FloatArray, qf: FloatArray, v0: FloatArray, vf: Flo
 def _ends(q0: Any, qf: Any) -> FloatArray:
     """Start and end positions as a ``(2, n)`` array [rad] (scalars mean one joint)."""
     expected = "finite joint positions [rad], q0 and qf of the same length"
-    a = np.atleast_1d(as_float_array(q0, "q0", expected))
-    b = np.atleast_1d(as_float_array(qf, "qf", expected))
+    a = np.atleast_1d(real_array(q0, "q0", expected))
+    b = np.atleast_1d(real_array(qf, "qf", expected))
     if a.ndim != 1 or a.shape != b.shape:
         raise InvalidInputError("qf", qf, expected, f"shapes {a.shape} and {b.shape}")
     return waypoints_array(np.stack([a, b]))
@@ -180,6 +197,8 @@ def hybrid_353(waypoints: Any, durations: Any) -> Trajectory:
     T = durations_array(durations, 3)
     c = np.empty((3, 6, w.shape[1]))
     coefficients_353(w, T, c)
+    if not np.all(np.isfinite(c)):  # pragma: no cover - excluded by the bounds above
+        raise InvalidInputError("durations", durations, "durations the coefficients represent")
     return Trajectory.trusted(_breaks(T), c, "hybrid_353")
 
 

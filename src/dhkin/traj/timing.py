@@ -25,12 +25,16 @@ import numpy as np
 
 from dhkin._validate import FloatArray
 from dhkin.errors import InvalidInputError
+from dhkin.limits import real_array
 from dhkin.traj import _kernel353 as K
-from dhkin.traj.limits import JointLimits, Peak, check
+from dhkin.traj.limits import JointLimits, JointRangeError, Peak, check
 from dhkin.traj.polynomial import hybrid_353, waypoints_array
 from dhkin.traj.trajectory import Trajectory
 
 __all__ = ["ScaledTrajectory", "min_duration_353", "scale_to_limits", "time_optimal_353"]
+
+MIN_RATIO = 1e-6
+"""The smallest duration ratio (of the total) :func:`min_duration_353` accepts."""
 
 
 @dataclass(frozen=True)
@@ -49,9 +53,22 @@ class ScaledTrajectory:
 
 
 def scale_to_limits(traj: Trajectory, limits: JointLimits) -> ScaledTrajectory:
-    """The uniformly time-scaled ``traj`` that just meets ``limits`` (shortest such)."""
+    """The uniformly time-scaled ``traj`` that just meets ``limits`` (shortest such).
+
+    Raises:
+        JointRangeError: ``traj`` leaves a joint's position range (``limits.lower`` /
+            ``limits.upper``); the path is the same at every speed, so no factor fixes it.
+        InvalidInputError: no velocity, acceleration or jerk limit is set, or nothing moves.
+    """
     result = check(traj, limits)
-    moving = [p for p in result.peaks if p.value > 0]
+    if result.range_violations:
+        raise JointRangeError(result.range_violations[0], f"{traj.method or 'the trajectory'}")
+    rates = limits.by_order()
+    if not rates:
+        raise InvalidInputError(
+            "limits", limits, "a velocity, acceleration or jerk limit to scale on"
+        )
+    moving = [p for p in result.peaks if p.order > 0 and p.value > 0]
     if not moving:
         raise InvalidInputError("traj", traj, "a trajectory that moves (every peak is 0)")
     binding = max(moving, key=lambda p: p.ratio ** (1.0 / p.order))
@@ -63,41 +80,77 @@ def scale_to_limits(traj: Trajectory, limits: JointLimits) -> ScaledTrajectory:
 
 # ------------------------------------------------------------------ the 3-5-3 time optimum
 def _limit_arrays(limits: JointLimits) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """Velocity, acceleration and jerk limits for the kernel (0 = not limited)."""
+    if not limits.by_order():
+        raise InvalidInputError("limits", limits, "a velocity, acceleration or jerk limit")
     n = limits.n_joints
-    a = limits.acceleration if limits.acceleration is not None else np.zeros(n)
-    j = limits.jerk if limits.jerk is not None else np.zeros(n)
-    return limits.velocity, a, j
+    out = []
+    for v in (limits.velocity, limits.acceleration, limits.jerk):
+        out.append(np.ascontiguousarray(v, dtype=float) if v is not None else np.zeros(n))
+    return out[0], out[1], out[2]
 
 
 def min_duration_353(waypoints: Any, ratios: Any, limits: JointLimits) -> FloatArray:
     """The shortest total time [s] of the 3-5-3 through ``waypoints`` at each row of duration
     ``ratios`` ``(K, 3)`` (exact peaks; compiled). The objective of :func:`time_optimal_353`."""
     w = waypoints_array(waypoints, exactly=4)
-    R = np.ascontiguousarray(np.atleast_2d(np.asarray(ratios, dtype=float)))
-    if R.ndim != 2 or R.shape[1] != 3 or np.any(R <= 0):
-        raise InvalidInputError("ratios", ratios, "(K, 3) positive duration ratios")
+    if not isinstance(limits, JointLimits) or limits.n_joints != w.shape[1]:
+        raise InvalidInputError("limits", limits, f"a JointLimits for {w.shape[1]} joints")
+    expected = (
+        f"(K, 3) finite positive duration ratios, each at least {MIN_RATIO:g} of its row's sum"
+    )
+    R = np.ascontiguousarray(np.atleast_2d(real_array(ratios, "ratios", expected)))
+    if R.ndim != 2 or R.shape[1] != 3:
+        raise InvalidInputError("ratios", ratios, expected, f"shape is {R.shape}")
+    if not np.all(np.isfinite(R)) or np.any(R <= 0):
+        raise InvalidInputError("ratios", ratios, expected)
+    if np.any(R / R.sum(axis=1, keepdims=True) < MIN_RATIO):
+        raise InvalidInputError("ratios", ratios, expected, "a segment too short to represent")
     return K.shortest_totals(np.ascontiguousarray(w), R, *_limit_arrays(limits))
 
 
 def time_optimal_353(
-    waypoints: Any, vmax: Any, amax: Any, jmax: Any = None, tol: float = 1e-11
+    waypoints: Any,
+    vmax: Any,
+    amax: Any,
+    jmax: Any = None,
+    tol: float = 1e-11,
+    lower: Any = None,
+    upper: Any = None,
 ) -> Trajectory:
     """The 3-5-3 through 4 points with the shortest total time within the limits.
 
     Args:
         waypoints: ``(4, n)`` joint positions [rad].
-        vmax: speed limits [rad/s] (one per joint, or one for all).
-        amax: acceleration limits [rad/s²], or ``None``.
-        jmax: jerk limits [rad/s³], or ``None``.
+        vmax: speed limits [rad/s] (one per joint, or one for all), or ``None``.
+        amax: acceleration limits [rad/s²] (one per joint, or one for all), or ``None``.
+        jmax: jerk limits [rad/s³] (one per joint, or one for all), or ``None``.
         tol: the ratio search stops when its simplex is smaller than this.
+        lower, upper: the joint range [rad], or ``None``: the optimum's path is checked against
+            it (the search is over the rate limits only).
 
     Returns:
         the optimal trajectory (``method="time_optimal_353"``), exactly on its binding limit.
+
+    Raises:
+        JointRangeError: the optimal plan leaves the joint range (no duration ratio is searched
+            for one that stays inside: the message names the joint and the overshoot).
+        InvalidInputError: bad waypoints or limits, or no rate limit at all.
     """
     w = np.ascontiguousarray(waypoints_array(waypoints, exactly=4))
-    limits = JointLimits.create(vmax, amax, jmax)
-    if limits.n_joints != w.shape[1]:
-        raise InvalidInputError("vmax", vmax, f"{w.shape[1]} limits, one per joint")
+    n = w.shape[1]
+    try:
+        limits = JointLimits.create(vmax, amax, jmax, lower, upper, n_joints=n)
+    except InvalidInputError as exc:  # name the argument as this function spells it
+        names = {"velocity": "vmax", "acceleration": "amax", "jerk": "jmax"}
+        arg = names.get(exc.argument, exc.argument)
+        raise InvalidInputError(arg, exc.value, exc.expected, f"{n} joints") from exc
+    if not limits.by_order():
+        raise InvalidInputError("vmax", vmax, "at least one of vmax, amax, jmax")
+    tol_value = real_array(tol, "tol", "a finite tolerance > 0")
+    if tol_value.ndim != 0 or not np.isfinite(tol_value) or tol_value <= 0:
+        raise InvalidInputError("tol", tol, "a finite tolerance > 0")
+    tol = float(tol_value)
     if np.all(np.diff(w, axis=0) == 0):
         raise InvalidInputError("waypoints", waypoints, "points that are not all the same")
     lims = _limit_arrays(limits)
@@ -110,7 +163,10 @@ def time_optimal_353(
             best_x, best_f = (r1, r3), float(f)
     r = np.array([best_x[0], 1.0 - best_x[0] - best_x[1], best_x[1]])
     traj = hybrid_353(w, r * best_f)
-    scaled = scale_to_limits(traj, limits).trajectory  # exact peaks: lands on the limit
+    try:
+        scaled = scale_to_limits(traj, limits).trajectory  # exact peaks: lands on the limit
+    except JointRangeError as exc:
+        raise JointRangeError(exc.peak, "the time-optimal 3-5-3 (within the rate limits)") from None
     return Trajectory(scaled.breakpoints, scaled.coefficients, "time_optimal_353")
 
 

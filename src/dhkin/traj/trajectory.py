@@ -15,6 +15,7 @@ from __future__ import annotations
 import csv
 import io
 import json
+import os
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -22,14 +23,25 @@ from typing import Any
 import numpy as np
 
 from dhkin._atomic import atomic_write_text
-from dhkin._validate import FloatArray, as_float_array, positive_scalar, require_finite
+from dhkin._validate import FloatArray, positive_scalar, require_finite
 from dhkin.errors import InvalidInputError
+from dhkin.limits import real_array
 
-__all__ = ["ORDER_NAMES", "ORDER_UNITS", "Sample", "Trajectory"]
+__all__ = ["ORDER_NAMES", "ORDER_UNITS", "Sample", "Trajectory", "derivative_order"]
 
 ORDER_NAMES = ("position", "velocity", "acceleration", "jerk")
 ORDER_UNITS = ("rad", "rad/s", "rad/s^2", "rad/s^3")
 TIME_TOL = 1e-12  # [s]
+
+
+def derivative_order(order: Any) -> int:
+    """``order`` as 0 (position), 1 (velocity), 2 (acceleration) or 3 (jerk); a whole number of
+    type ``int`` only (``1.0`` and ``True`` are refused)."""
+    if isinstance(order, (bool, np.bool_)) or not isinstance(order, (int, np.integer)):
+        raise InvalidInputError("order", order, "0, 1, 2 or 3 (an int)")
+    if order not in (0, 1, 2, 3):
+        raise InvalidInputError("order", order, "0, 1, 2 or 3 (an int)")
+    return int(order)
 
 
 @dataclass(frozen=True)
@@ -69,15 +81,28 @@ class Trajectory:
         method: str = "",
         joint_names: tuple[str, ...] | None = None,
     ) -> None:
-        b = as_float_array(breakpoints, "breakpoints", "increasing times [s] starting at 0")
-        c = as_float_array(coefficients, "coefficients", "an (m, d + 1, n) array")
-        if b.ndim != 1 or len(b) < 2 or abs(b[0]) > 0 or np.any(np.diff(b) <= 0):
-            raise InvalidInputError("breakpoints", breakpoints, "strictly increasing times from 0")
-        if c.ndim != 3 or c.shape[0] != len(b) - 1 or not 1 <= c.shape[1] <= 6:
+        b = real_array(breakpoints, "breakpoints", "increasing times [s] starting at 0")
+        c = real_array(coefficients, "coefficients", "an (m, d + 1, n) array")
+        if (
+            b.ndim != 1
+            or len(b) < 2
+            or not np.all(np.isfinite(b))
+            or abs(b[0]) > 0
+            or np.any(np.diff(b) <= 0)
+        ):
             raise InvalidInputError(
-                "coefficients", c.shape, f"shape ({len(b) - 1}, d + 1 ≤ 6, n) for {len(b)} breaks"
+                "breakpoints", breakpoints, "finite, strictly increasing times [s] from 0"
             )
+        if c.ndim != 3 or c.shape[0] != len(b) - 1 or not 1 <= c.shape[1] <= 6 or c.shape[2] < 1:
+            raise InvalidInputError(
+                "coefficients", c.shape,
+                f"shape ({len(b) - 1}, d + 1 ≤ 6, n ≥ 1) for {len(b)} breaks",
+            )  # fmt: skip
         require_finite(c, coefficients, "coefficients", "finite numbers")
+        if joint_names is not None:
+            joint_names = _names(joint_names, c.shape[2])
+        if not isinstance(method, str):
+            raise InvalidInputError("method", method, "a string (the planner's name)")
         pad = np.zeros((c.shape[0], 6, c.shape[2]))
         pad[:, : c.shape[1], :] = c
         self._set(b, pad, method, joint_names)
@@ -118,6 +143,7 @@ class Trajectory:
 
     def derivative_coefficients(self, order: int) -> FloatArray:
         """Local power-basis coefficients ``(m, 6, n)`` of the ``order``-th derivative (0–3)."""
+        order = derivative_order(order)
         while len(self._derivatives) <= order:
             self._derivatives.append(_derivative(self._derivatives[-1]))
         return self._derivatives[order]
@@ -131,7 +157,7 @@ class Trajectory:
     # ------------------------------------------------------------------ evaluation
     def _times(self, t: Any) -> FloatArray:
         expected = f"times within [0, {self.duration:.6g}] s"
-        array = as_float_array(t, "t", expected)
+        array = real_array(t, "t", expected)
         require_finite(array, t, "t", expected)
         if array.ndim > 1:
             raise InvalidInputError("t", t, "a scalar or a 1-D array of times [s]")
@@ -147,8 +173,7 @@ class Trajectory:
         Returns ``(n,)`` for a scalar ``t``, ``(k, n)`` for ``k`` times. At a breakpoint the
         value of the segment that starts there is used (the last segment at the end).
         """
-        if order not in (0, 1, 2, 3):
-            raise InvalidInputError("order", order, "0, 1, 2 or 3")
+        order = derivative_order(order)
         times = self._times(t)
         flat = np.atleast_1d(times)
         k = np.clip(np.searchsorted(self.breakpoints, flat, side="right") - 1, 0,
@@ -170,7 +195,7 @@ class Trajectory:
 
     def at_time(self, t: float) -> tuple[FloatArray, FloatArray, FloatArray]:
         """``(q, qd, qdd)`` at one time ``t`` [s], each ``(n,)``."""
-        value = as_float_array(t, "t", "one time [s]")
+        value = real_array(t, "t", "one time [s]")
         if value.ndim != 0:
             raise InvalidInputError("t", t, "one time [s]; use sample() for several")
         return self.sample(value)
@@ -203,9 +228,7 @@ class Trajectory:
 
     def with_joint_names(self, names: tuple[str, ...]) -> Trajectory:
         """The same trajectory with ``names`` for its joints (used in exports and plots)."""
-        names = tuple(names)
-        if len(names) != self.n_joints:
-            raise InvalidInputError("names", names, f"{self.n_joints} joint names")
+        names = _names(names, self.n_joints, "names")
         return Trajectory.trusted(self.breakpoints, self.coefficients, self.method, names)
 
     # ------------------------------------------------------------------ export
@@ -219,19 +242,20 @@ class Trajectory:
         data = np.column_stack([s.t, s.q * factor, s.qd * factor, s.qdd * factor, s.qddd * factor])
         return header, data
 
-    def to_csv(self, path: str | Path, rate: float = 1000.0, unit: str = "rad") -> Path:
+    def to_csv(self, path: str | os.PathLike[str], rate: float = 1000.0, unit: str = "rad") -> Path:
         """Write samples at ``rate`` [Hz] as CSV; the header names each column with its unit.
 
         ``unit`` is ``"rad"`` (SI, default) or ``"deg"``. The file is written atomically.
         """
         if unit not in ("rad", "deg"):
             raise InvalidInputError("unit", unit, "'rad' or 'deg'")
+        target = _path(path)
         header, data = self._table(rate, unit)
         buffer = io.StringIO()
         writer = csv.writer(buffer, lineterminator="\n")
         writer.writerow(header)
         writer.writerows([[repr(float(v)) for v in row] for row in data])
-        return atomic_write_text(path, buffer.getvalue())
+        return atomic_write_text(target, buffer.getvalue())
 
     def to_dict(self) -> dict[str, Any]:
         """The exact trajectory (breakpoints and coefficients) with its units, JSON-ready."""
@@ -245,14 +269,46 @@ class Trajectory:
             "coefficients": self.coefficients.tolist(),
         }
 
-    def to_json(self, path: str | Path) -> Path:
-        """Write :meth:`to_dict` as JSON, atomically."""
-        return atomic_write_text(path, json.dumps(self.to_dict(), indent=1) + "\n")
+    def to_json(self, path: str | os.PathLike[str]) -> Path:
+        """Write :meth:`to_dict` as JSON, atomically (``path``: a ``str`` or ``os.PathLike``)."""
+        return atomic_write_text(_path(path), json.dumps(self.to_dict(), indent=1) + "\n")
 
     @classmethod
-    def from_dict(cls, data: dict[str, Any]) -> Trajectory:
-        """Inverse of :meth:`to_dict`."""
+    def from_dict(cls, data: Any) -> Trajectory:
+        """Inverse of :meth:`to_dict`.
+
+        Raises:
+            InvalidInputError: ``data`` is not a ``dhkin.trajectory/1`` mapping, or a field is
+                missing or malformed (the message names the field).
+        """
+        expected = "a dhkin.trajectory/1 mapping"
         if not isinstance(data, dict) or data.get("format") != "dhkin.trajectory/1":
-            raise InvalidInputError("data", type(data).__name__, "a dhkin.trajectory/1 mapping")
+            raise InvalidInputError("data", type(data).__name__, expected)
+        for key in ("breakpoints", "coefficients"):
+            if key not in data:
+                raise InvalidInputError(f"data[{key!r}]", None, f"{expected} with {key!r}")
+        names = data.get("joint_names")
+        if names is not None and not isinstance(names, (list, tuple)):
+            raise InvalidInputError("data['joint_names']", names, "a list of joint names")
         return cls(data["breakpoints"], data["coefficients"], data.get("method", ""),
-                   tuple(data.get("joint_names") or ()) or None)  # fmt: skip
+                   tuple(names) if names else None)  # fmt: skip
+
+
+def _names(names: Any, n: int, argument: str = "joint_names") -> tuple[str, ...]:
+    expected = f"{n} distinct joint names (strings)"
+    if isinstance(names, str) or not isinstance(names, (list, tuple)):
+        raise InvalidInputError(argument, names, expected)
+    out = tuple(names)
+    if len(out) != n or not all(isinstance(x, str) for x in out) or len(set(out)) != n:
+        raise InvalidInputError(argument, names, expected)
+    return out
+
+
+def _path(path: Any) -> Path:
+    """``path`` (a ``str`` or ``os.PathLike``) as a :class:`~pathlib.Path`."""
+    if isinstance(path, bytes) or not isinstance(path, (str, os.PathLike)):
+        raise InvalidInputError("path", path, "a file path (str or os.PathLike)")
+    try:
+        return Path(os.fspath(path))
+    except TypeError as exc:
+        raise InvalidInputError("path", path, "a file path (str or os.PathLike)") from exc

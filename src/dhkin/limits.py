@@ -1,0 +1,222 @@
+"""The joint limits of a robot: position range, speed, acceleration and jerk, with their sources.
+
+One object, :class:`JointLimits`, carries every limit a plan is checked against; ``Robot.limits()``
+builds it from the robot's data and :mod:`dhkin.traj` checks trajectories against it. A limit that
+is ``None`` is not limited (its source says ``"not given"``). The arrays are read-only.
+
+:data:`POSITION_TOL` is the one tolerance [rad] by which a joint vector still counts as inside its
+range (rounding of values computed exactly on a bound).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from dhkin._validate import FloatArray, as_float_array
+from dhkin.errors import InvalidInputError
+
+__all__ = ["POSITION_TOL", "JointLimits", "real_array"]
+
+POSITION_TOL = 1e-9  # [rad]
+"""How far [rad] a joint may lie outside its range and still count as inside (rounding)."""
+
+_RATES = (
+    ("velocity", "rad/s"),
+    ("acceleration", "rad/s^2"),
+    ("jerk", "rad/s^3"),
+)
+
+
+def real_array(value: Any, argument: str, expected: str) -> FloatArray:
+    """``value`` as a float64 array; booleans, complex numbers and non-numbers are refused
+    (numpy would turn ``True`` into 1.0 and drop an imaginary part silently)."""
+    if isinstance(value, (bool, np.bool_)):
+        raise InvalidInputError(argument, value, expected, "a boolean is not a number")
+    if isinstance(value, (complex, np.complexfloating)):
+        raise InvalidInputError(argument, value, expected, "a complex number is not real")
+    if isinstance(value, (np.ndarray, list, tuple)):
+        try:
+            kind = np.asarray(value).dtype.kind
+        except (TypeError, ValueError, RecursionError) as exc:
+            raise InvalidInputError(argument, value, expected, "not numeric") from exc
+        if kind == "b":
+            raise InvalidInputError(argument, value, expected, "booleans are not numbers")
+        if kind == "c":
+            raise InvalidInputError(argument, value, expected, "complex numbers are not real")
+        if kind in "USV":
+            raise InvalidInputError(argument, value, expected, "not numeric")
+    try:
+        return as_float_array(value, argument, expected)
+    except RecursionError as exc:
+        raise InvalidInputError(argument, "a nested sequence", expected, "not numeric") from exc
+
+
+def _vector(value: Any, n: int | None, argument: str, expected: str) -> FloatArray | None:
+    """``value`` as an ``(n,)`` float array (a scalar is broadcast when ``n`` is known)."""
+    if value is None:
+        return None
+    v = real_array(value, argument, expected)
+    if v.ndim == 0:
+        if n is None:
+            raise InvalidInputError(
+                argument, value, expected, "one number for all needs the joint count"
+            )
+        v = np.full(n, float(v))
+    if v.ndim != 1 or len(v) == 0 or (n is not None and v.shape != (n,)):
+        raise InvalidInputError(argument, value, expected, f"shape is {v.shape}")
+    if not np.all(np.isfinite(v)):
+        raise InvalidInputError(argument, value, expected, "contains NaN or inf")
+    out = np.array(v, dtype=np.float64)
+    out.setflags(write=False)
+    return out
+
+
+def _joint_count(values: Mapping[str, Any], n_joints: int | None) -> int | None:
+    """The joint count: ``n_joints`` if given, else the length of the first vector given."""
+    if n_joints is not None:
+        if isinstance(n_joints, bool) or not isinstance(n_joints, (int, np.integer)):
+            raise InvalidInputError("n_joints", n_joints, "a whole number of joints ≥ 1")
+        if n_joints < 1:
+            raise InvalidInputError("n_joints", n_joints, "a whole number of joints ≥ 1")
+        return int(n_joints)
+    for name, value in values.items():
+        if value is None:
+            continue
+        v = real_array(value, name, "limits, one per joint (or one for all)")
+        if v.ndim == 1:
+            return len(v)
+    return None
+
+
+@dataclass(frozen=True)
+class JointLimits:
+    """Every limit of the joints; ``None`` means not limited.
+
+    Attributes:
+        velocity: speed limits [rad/s], ``(n,)`` or ``None``.
+        acceleration: [rad/s²], ``(n,)`` or ``None``.
+        jerk: [rad/s³], ``(n,)`` or ``None``.
+        lower: lower end of each joint's range [rad], ``(n,)`` or ``None`` (with ``upper``).
+        upper: upper end of each joint's range [rad], ``(n,)`` or ``None`` (with ``lower``).
+        sources: where each limit comes from, by field name (``"velocity"``, ``"lower"``, …); a
+            limit nobody publishes is marked ``"assumed: …"``, a missing one ``"not given"``.
+
+    The constructor validates and converts like :meth:`create` (which also broadcasts a number
+    given for all joints); the arrays are read-only.
+    """
+
+    velocity: FloatArray | None = None
+    acceleration: FloatArray | None = None
+    jerk: FloatArray | None = None
+    lower: FloatArray | None = None
+    upper: FloatArray | None = None
+    sources: Mapping[str, str] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        given = {
+            "velocity": self.velocity,
+            "acceleration": self.acceleration,
+            "jerk": self.jerk,
+            "lower": self.lower,
+            "upper": self.upper,
+        }
+        n = _joint_count(given, None)
+        if n is None and all(v is None for v in given.values()):
+            raise InvalidInputError(
+                "limits", None, "at least one limit (position range, velocity, acceleration, jerk)"
+            )
+        for name, unit in _RATES:
+            expected = f"finite limits > 0 [{unit}], one per joint (or one for all)"
+            v = _vector(given[name], n, name, expected)
+            if v is not None and np.any(v <= 0):
+                raise InvalidInputError(name, given[name], expected, "a limit ≤ 0")
+            object.__setattr__(self, name, v)
+        expected = "finite joint range ends [rad], one per joint (or one for all)"
+        lo = _vector(self.lower, n, "lower", expected)
+        hi = _vector(self.upper, n, "upper", expected)
+        if (lo is None) != (hi is None):
+            missing = "upper" if hi is None else "lower"
+            raise InvalidInputError(missing, None, "lower and upper given together")
+        if lo is not None and hi is not None and np.any(lo >= hi):
+            j = int(np.flatnonzero(lo >= hi)[0])
+            raise InvalidInputError(
+                "upper", self.upper, "upper > lower for every joint",
+                f"joint {j + 1}: lower {lo[j]:.6g} rad, upper {hi[j]:.6g} rad",
+            )  # fmt: skip
+        object.__setattr__(self, "lower", lo)
+        object.__setattr__(self, "upper", hi)
+        if not isinstance(self.sources, Mapping) or not all(
+            isinstance(k, str) and isinstance(v, str) for k, v in self.sources.items()
+        ):
+            raise InvalidInputError("sources", self.sources, "a mapping of limit name to text")
+        object.__setattr__(self, "sources", dict(self.sources))
+
+    @classmethod
+    def create(
+        cls,
+        velocity: Any = None,
+        acceleration: Any = None,
+        jerk: Any = None,
+        lower: Any = None,
+        upper: Any = None,
+        sources: Mapping[str, str] | None = None,
+        n_joints: int | None = None,
+    ) -> JointLimits:
+        """Validated limits; a single number is used for every joint ("one for all").
+
+        Args:
+            velocity: [rad/s], one per joint or one for all, or ``None``.
+            acceleration: [rad/s²], or ``None``.
+            jerk: [rad/s³], or ``None``.
+            lower, upper: the joint range [rad] (both or neither).
+            sources: where each limit comes from, by field name.
+            n_joints: the joint count, needed only when every limit given is a single number.
+
+        Raises:
+            InvalidInputError: a limit is not finite, not > 0 (rates), has the wrong length, or
+                ``lower ≥ upper``.
+        """
+        n = _joint_count(
+            {"velocity": velocity, "acceleration": acceleration, "jerk": jerk,
+             "lower": lower, "upper": upper},
+            n_joints,
+        )  # fmt: skip
+        if n is None and not all(v is None for v in (velocity, acceleration, jerk, lower, upper)):
+            raise InvalidInputError(
+                "n_joints", None, "the joint count when every limit is one number for all"
+            )
+        expected = "limits, one per joint (or one for all)"
+        return cls(
+            _vector(velocity, n, "velocity", expected) if velocity is not None else None,
+            _vector(acceleration, n, "acceleration", expected) if acceleration is not None
+            else None,
+            _vector(jerk, n, "jerk", expected) if jerk is not None else None,
+            _vector(lower, n, "lower", expected) if lower is not None else None,
+            _vector(upper, n, "upper", expected) if upper is not None else None,
+            dict(sources or {}),
+        )  # fmt: skip
+
+    @property
+    def n_joints(self) -> int:
+        """Number of joints."""
+        for v in (self.velocity, self.acceleration, self.jerk, self.lower, self.upper):
+            if v is not None:
+                return len(v)
+        raise AssertionError("unreachable: __post_init__ requires one limit")  # pragma: no cover
+
+    @property
+    def has_range(self) -> bool:
+        """Whether the position range (``lower``, ``upper``) is set."""
+        return self.lower is not None
+
+    def by_order(self) -> dict[int, FloatArray]:
+        """``{1: velocity, 2: acceleration, 3: jerk}`` for the rate limits that are set."""
+        out = {}
+        for order, v in ((1, self.velocity), (2, self.acceleration), (3, self.jerk)):
+            if v is not None:
+                out[order] = v
+        return out
