@@ -9,7 +9,9 @@ import pinocchio as pin
 import pytest
 
 import dhkin
+from dhkin.limits import POSITION_TOL
 from dhkin.traj.cartesian import SingularPathError, cartesian_line
+from dhkin.traj.metrics import extremes
 
 
 def test_line_is_straight_and_on_one_branch(m710: dhkin.Robot) -> None:
@@ -67,3 +69,33 @@ def test_bad_arguments(m710: dhkin.Robot) -> None:
         cartesian_line(m710, m710.fk(q0), 1.0, [0, math.nan, 0, 0, 0, 0])
     with pytest.raises(dhkin.InvalidInputError, match="within the joint limits.*J2 = 150"):
         cartesian_line(m710, m710.fk(q0), 1.0, np.radians([0, 150, 0, 0, 90, 0]))
+
+
+def test_start_on_the_limit_is_the_first_sample_on_its_own_branch(m710: dhkin.Robot) -> None:
+    """A start 5e-10 rad past J5's lower limit (inside the one tolerance): the line used to
+    start on another branch, 2.46 rad away from q_start, with no error."""
+    q0 = np.radians([10, 100, 10, 20, -125, 30])
+    q0[4] = m710.lower[4] - 5e-10
+    T1 = m710.fk(q0)
+    T1[:3, 3] += [0.0, 0.0, 0.05]
+    path = cartesian_line(m710, T1, 1.0, q0)
+    np.testing.assert_array_equal(path.q[0], q0)
+    # every step is small: the IK samples follow q0's branch, not another one
+    assert np.abs(np.diff(path.q, axis=0)).max() < 1e-3
+    np.testing.assert_allclose(m710.fk(path.q), path.T_base_flange, atol=1e-9)
+    assert path.branch.endswith("/flip")  # J5 < 0: the wrist is flipped at q0 itself
+    # every sample and the spline between them stay inside the range, under the same tolerance
+    lo, hi = extremes(path.trajectory)
+    assert np.all(lo >= m710.lower - POSITION_TOL) and np.all(hi <= m710.upper + POSITION_TOL)
+
+
+def test_line_leaving_the_range_says_where(m710: dhkin.Robot) -> None:
+    q0 = np.radians([10, 100, 10, 20, -125, 30])
+    T1 = m710.fk(q0)
+    T1[:3, 3] += [0.05, 0.0, 0.0]  # this way J5 goes below -125 deg at once
+    with pytest.raises(dhkin.UnreachableError, match=r"leaves the joint limits at 0\.0 % .*J5"):
+        cartesian_line(m710, T1, 1.0, q0)
+    # just outside the one tolerance, the start itself is refused
+    q0[4] = m710.lower[4] - 2 * POSITION_TOL
+    with pytest.raises(dhkin.InvalidInputError, match="q_start: got .*within the joint limits"):
+        cartesian_line(m710, T1, 1.0, q0)

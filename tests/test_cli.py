@@ -13,6 +13,7 @@ import pytest
 
 import dhkin
 from conftest import M710_DIR
+from dhkin.cli import main
 from test_dh import TABLE2
 
 
@@ -216,3 +217,73 @@ def test_demo_live_prints_a_loopback_url(tmp_path: Path) -> None:
     assert result.returncode == 0, result.stderr
     assert re.search(r"live viewer: http://127\.0\.0\.1:\d+/static/", result.stdout)
     assert "[5/5] streaming" in result.stderr
+
+
+def test_plan_reports_a_position_range_violation(tmp_path: Path, m710: dhkin.Robot) -> None:
+    """In-range waypoints whose 3-5-3 leaves J5's and J2's range: `plan` said "within limits"."""
+    from dhkin.traj import hybrid_353
+
+    deg = [[0, 90, 0, 0, 90, 0], [0, 130, 0, 0, 120, 0], [0, 60, 0, 0, -120, 0],
+           [0, 90, 0, 0, 90, 0]]  # fmt: skip
+    path = tmp_path / "w.csv"
+    path.write_text("\n".join(",".join(str(v) for v in row) for row in deg) + "\n")
+    result = run("plan", "--waypoints", str(path), "--durations", "4", "4", "4",
+                 "--out", str(tmp_path / "o"), "--rate", "20")  # fmt: skip
+    assert result.returncode == 0, result.stderr
+    out = result.stdout
+    assert "hybrid_353: within limits" not in out and "hybrid_353: EXCEEDS" in out
+    assert "hybrid_353: not time-scaled" in out and "time_optimal_353: not time-scaled" in out
+    # the printed extremes are the plan's own, by dense sampling
+    traj = hybrid_353(np.radians(deg), [4, 4, 4])
+    q = np.degrees(traj.evaluate(np.linspace(0, traj.duration, 400_001)))
+    j5 = re.search(r"joint 5 position \S+ rad \((\S+) deg\).*past its lower limit", out)
+    j2 = re.search(r"joint 2 position \S+ rad \((\S+) deg\).*past its upper limit", out)
+    assert j5 and j2, out
+    assert float(j5.group(1)) == pytest.approx(q[:, 4].min(), abs=0.006)
+    assert float(j2.group(1)) == pytest.approx(q[:, 1].max(), abs=0.006)
+    # the table's last column says how far past the range (J2 tabulated)
+    row = next(line for line in out.splitlines() if line.startswith("hybrid_353 "))
+    assert float(row.split()[-1]) == pytest.approx(q[:, 1].max() - 135, abs=0.001)
+
+
+def test_plan_parses_every_row_as_numbers(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """Rows with a letter were skipped: `1.5e1,…` vanished and 5 rows were planned as 4."""
+    path = tmp_path / "w.csv"
+    rows = ["0,90,0,0,90,0", "1.5e1,60,10,0,45,90", "30;70;-10;0;40;120  # a comment",
+            "2E1,80,0,0,60,0", "0,90,0,0,90,0"]  # fmt: skip
+    bom = "\ufeff"  # a UTF-8 byte-order mark, as spreadsheet programs write it
+    path.write_text(bom + "J1,J2,J3,J4,J5,J6\n" + "\n".join(rows) + "\n", encoding="utf-8")
+    result = run("plan", "--waypoints", str(path), "--method", "cubic", "--durations", "1",
+                 "--out", str(tmp_path / "o"), "--rate", "10")  # fmt: skip
+    assert result.returncode == 0, result.stderr
+    assert "5 waypoints, durations 1, 1, 1, 1 s" in result.stdout
+    csv = (tmp_path / "o" / "cubic.csv").read_text().splitlines()
+    at_1s = [float(v) for v in csv[1 + 10].split(",")]  # t = 1 s: the second waypoint
+    assert at_1s[0] == pytest.approx(1.0) and at_1s[1] == pytest.approx(15.0)
+    bad = [
+        ("0,90,0,0,90,0\nnan,60,10,0,45,90\n", r"line 2, column 1: got 'nan'"),
+        ("0,90,0,0,90,0\n0,inf,10,0,45,90\n", r"line 2, column 2: got 'inf'"),
+        ("0,90,0,0,90,0\nJ1,J2,J3,J4,J5,J6\n0,90,0,0,90,0\n", "line 2, column 1: got 'J1'"),
+        ("0,90,0,0,90,0\n1,2x,3,4,5,6\n", "line 2, column 2: got '2x'"),
+        ("J1,2,3,4,5,6\n0,90,0,0,90,0\n", "line 1, column 1: got 'J1'"),
+        ("0,90,0,0,90,0\n0,90,0,0,90\n", "line 2: got .*6 angles"),
+        ("0,90,0,0,90,0\n0,,0,0,90,0\n", "line 2, column 2: got ''"),
+    ]
+    path.write_bytes(b"\xff\xfe0,90\n")
+    result = run("plan", "--waypoints", str(path), "--out", str(tmp_path / "o"))
+    assert result.returncode == 2 and "UTF-8" in result.stderr
+    assert "Traceback" not in result.stderr
+    for text, message in bad:  # in-process: each fails before planning, with one message
+        path.write_text(text)
+        assert main(["plan", "--waypoints", str(path), "--out", str(tmp_path / "o")]) == 2
+        err = capsys.readouterr().err
+        assert re.search(message, err), (text, err)
+
+
+def test_plan_one_duration_for_every_segment(tmp_path: Path) -> None:
+    result = run("plan", "--durations", "2", "--method", "quintic", "--out", str(tmp_path / "o"),
+                 "--rate", "10")  # fmt: skip
+    assert result.returncode == 0, result.stderr
+    assert "4 waypoints, durations 2, 2, 2 s" in result.stdout
