@@ -98,13 +98,37 @@ class Peak:
 
 def critical_times(coeffs: FloatArray, h: float) -> FloatArray:
     """The segment's ends and the real roots in (0, h) of the derivative of the polynomial with
-    ascending ``coeffs``: where its extremes on [0, h] can be."""
-    c = np.trim_zeros(coeffs, "b")
-    candidates = [0.0, h]
-    if len(c) > 2:
-        roots = np.polynomial.polynomial.polyroots(np.polynomial.polynomial.polyder(c))
-        real = roots.real[np.abs(roots.imag) <= 1e-9 * max(1.0, h)]
-        candidates += [r for r in real if 0.0 < r < h]
+    ascending ``coeffs``: where its extremes on [0, h] can be.
+
+    The roots are found in the normalised time ``u = τ / h`` ∈ [0, 1], where terms whose size
+    over the segment (``|c_i| hⁱ``) is below 1e-15 of the largest are dropped (rounding residue
+    would otherwise put spurious, overflowing roots in the companion matrix), and each root is
+    polished by Newton steps. Every real part of a root in (0, 1) is kept, nearly-real complex
+    pairs and the unpolished roots included: an extra candidate can only be evaluated, never hide
+    an extreme.
+    """
+    scaled = coeffs * float(h) ** np.arange(len(coeffs))
+    size = np.abs(scaled)
+    candidates = [0.0, float(h)]
+    top = size.max() if len(size) else 0.0
+    if top > 0:
+        degree = int(np.flatnonzero(size > 1e-15 * top)[-1])
+        if degree >= 2:
+            d1 = np.polynomial.polynomial.polyder(scaled[: degree + 1])
+            d2 = np.polynomial.polynomial.polyder(d1)
+            roots = np.polynomial.polynomial.polyroots(d1)
+            u = roots.real[np.isfinite(roots) & (roots.real > -0.1) & (roots.real < 1.1)]
+            # Newton steps: the companion matrix loses the small roots' digits when another
+            # root is far away (a tiny top coefficient); the raw roots stay candidates too
+            polished = u.copy()
+            for _ in range(4):
+                slope = np.polynomial.polynomial.polyval(polished, d2)
+                step = np.polynomial.polynomial.polyval(polished, d1) / np.where(
+                    slope == 0, np.inf, slope
+                )
+                polished = polished - step
+            u = np.concatenate([u, polished[np.isfinite(polished)]])
+            candidates += [float(h) * x for x in u if 0.0 < x < 1.0]
     return np.array(candidates)
 
 

@@ -138,7 +138,7 @@ def cubic(q0: Any, qf: Any, duration: float, v0: Any = 0.0, vf: Any = 0.0) -> Tr
     c = cubic_coefficients(
         w[0], w[1], _state(v0, n, "v0", "rad/s"), _state(vf, n, "vf", "rad/s"), h
     )
-    return Trajectory([0.0, h], c[None], "cubic")
+    return _meets(Trajectory([0.0, h], c[None], "cubic"), w, "v0, vf", (v0, vf))
 
 
 def quintic(
@@ -152,7 +152,24 @@ def quintic(
         w[0], w[1], _state(v0, n, "v0", "rad/s"), _state(vf, n, "vf", "rad/s"),
         _state(a0, n, "a0", "rad/s^2"), _state(af, n, "af", "rad/s^2"), h,
     )  # fmt: skip
-    return Trajectory([0.0, h], c[None], "quintic")
+    traj = Trajectory([0.0, h], c[None], "quintic")
+    return _meets(traj, w, "v0, vf, a0, af", (v0, vf, a0, af))
+
+
+def _meets(traj: Trajectory, w: FloatArray, argument: str, value: Any) -> Trajectory:
+    """``traj`` if every segment ends on its waypoint to rounding, else an error: end states
+    too large for the durations make the power basis cancel catastrophically."""
+    c = traj.coefficients
+    with np.errstate(over="ignore", invalid="ignore"):
+        ends = traj.segment_ends()
+    tol = 1e-6 * max(1.0, float(np.abs(w).max()))  # rounding is far below; garbage far above
+    miss = float(np.abs(ends - w[1:]).max()) if np.all(np.isfinite(ends)) else np.inf
+    if not np.all(np.isfinite(c)) or not miss <= tol:
+        raise InvalidInputError(
+            argument, value, "values whose polynomial double precision represents",
+            f"the segments would miss their end points by {miss:.3g} rad",
+        )  # fmt: skip
+    return traj
 
 
 def _breaks(durations: FloatArray) -> FloatArray:
@@ -170,7 +187,7 @@ def cubic_through(waypoints: Any, durations: Any) -> Trajectory:
     h = durations_array(durations, len(w) - 1)[:, None]
     zero = np.zeros_like(w[1:])
     c = cubic_coefficients(w[:-1], w[1:], zero, zero, h)
-    return Trajectory(_breaks(h[:, 0]), c, "cubic")
+    return _meets(Trajectory(_breaks(h[:, 0]), c, "cubic"), w, "durations", durations)
 
 
 def quintic_through(waypoints: Any, durations: Any) -> Trajectory:
@@ -179,7 +196,7 @@ def quintic_through(waypoints: Any, durations: Any) -> Trajectory:
     h = durations_array(durations, len(w) - 1)[:, None]
     zero = np.zeros_like(w[1:])
     c = quintic_coefficients(w[:-1], w[1:], zero, zero, zero, zero, h)
-    return Trajectory(_breaks(h[:, 0]), c, "quintic")
+    return _meets(Trajectory(_breaks(h[:, 0]), c, "quintic"), w, "durations", durations)
 
 
 def hybrid_353(waypoints: Any, durations: Any) -> Trajectory:
@@ -197,9 +214,9 @@ def hybrid_353(waypoints: Any, durations: Any) -> Trajectory:
     T = durations_array(durations, 3)
     c = np.empty((3, 6, w.shape[1]))
     coefficients_353(w, T, c)
-    if not np.all(np.isfinite(c)):  # pragma: no cover - excluded by the bounds above
+    if not np.all(np.isfinite(c)):
         raise InvalidInputError("durations", durations, "durations the coefficients represent")
-    return Trajectory.trusted(_breaks(T), c, "hybrid_353")
+    return _meets(Trajectory.trusted(_breaks(T), c, "hybrid_353"), w, "durations", durations)
 
 
 def hybrid_353_system(durations: Any) -> tuple[FloatArray, tuple[str, ...]]:

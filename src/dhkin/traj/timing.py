@@ -100,7 +100,7 @@ def min_duration_353(waypoints: Any, ratios: Any, limits: JointLimits) -> FloatA
         f"(K, 3) finite positive duration ratios, each at least {MIN_RATIO:g} of its row's sum"
     )
     R = np.ascontiguousarray(np.atleast_2d(real_array(ratios, "ratios", expected)))
-    if R.ndim != 2 or R.shape[1] != 3:
+    if R.ndim != 2 or R.shape[1] != 3 or R.shape[0] == 0:
         raise InvalidInputError("ratios", ratios, expected, f"shape is {R.shape}")
     if not np.all(np.isfinite(R)) or np.any(R <= 0):
         raise InvalidInputError("ratios", ratios, expected)

@@ -32,6 +32,8 @@ __all__ = ["ORDER_NAMES", "ORDER_UNITS", "Sample", "Trajectory", "derivative_ord
 ORDER_NAMES = ("position", "velocity", "acceleration", "jerk")
 ORDER_UNITS = ("rad", "rad/s", "rad/s^2", "rad/s^3")
 TIME_TOL = 1e-12  # [s]
+MAX_SAMPLES = 10_000_000
+"""The most samples :meth:`Trajectory.times` makes (each is a row of four ``(n,)`` arrays)."""
 
 
 def derivative_order(order: Any) -> int:
@@ -202,8 +204,14 @@ class Trajectory:
 
     def times(self, rate: float) -> FloatArray:
         """Sample times [s] at ``rate`` [Hz]: ``0, 1/rate, …`` and the end point ``duration``."""
-        rate = positive_scalar(rate, "rate", "Hz")
-        n = int(np.floor(self.duration * rate + 1e-9))
+        rate = _positive(rate, "rate", "Hz")
+        count = self.duration * rate
+        if not count <= MAX_SAMPLES:
+            raise InvalidInputError(
+                "rate", rate, f"a rate giving at most {MAX_SAMPLES} samples",
+                f"{self.duration:.6g} s at {rate:.6g} Hz is {count:.3g} samples",
+            )  # fmt: skip
+        n = int(np.floor(count + 1e-9))
         t = np.arange(n + 1) / rate
         if self.duration - t[-1] > TIME_TOL:
             t = np.append(t, self.duration)
@@ -217,14 +225,29 @@ class Trajectory:
     # ------------------------------------------------------------------ transformations
     def scaled(self, factor: float) -> Trajectory:
         """The same path ``factor`` times slower (durations × factor; v ÷ factor, a ÷ factor²…)."""
-        factor = positive_scalar(factor, "factor", "unitless")
-        powers = factor ** -np.arange(6)
-        return Trajectory.trusted(
-            self.breakpoints * factor,
-            self.coefficients * powers[None, :, None],
-            self.method,
-            self.joint_names,
-        )
+        factor = _positive(factor, "factor", "unitless")
+        with np.errstate(over="ignore", under="ignore", invalid="ignore"):
+            powers = factor ** -np.arange(6)
+            b = self.breakpoints * factor
+            c = self.coefficients * powers[None, :, None]
+        out = Trajectory.trusted(b, c, self.method, self.joint_names)
+        ok = bool(np.all(np.isfinite(b)) and np.all(np.isfinite(c)) and np.all(np.diff(b) > 0))
+        if ok:
+            before, after = self.segment_ends(), out.segment_ends()
+            ok = bool(np.abs(after - before).max() <= 1e-6 * max(1.0, np.abs(before).max()))
+        if not ok:
+            raise InvalidInputError(
+                "factor", factor, "a time-scaling factor double precision represents",
+                "the scaled polynomials would not reproduce the path",
+            )  # fmt: skip
+        return out
+
+    def segment_ends(self) -> FloatArray:
+        """Positions [rad] at the end of each segment, from that segment's polynomial, ``(m, n)``
+        (the start of each is its constant coefficient)."""
+        c = self.coefficients
+        return np.stack([np.polynomial.polynomial.polyval(h, c[k])
+                         for k, h in enumerate(self.durations)])  # fmt: skip
 
     def with_joint_names(self, names: tuple[str, ...]) -> Trajectory:
         """The same trajectory with ``names`` for its joints (used in exports and plots)."""
@@ -302,6 +325,12 @@ def _names(names: Any, n: int, argument: str = "joint_names") -> tuple[str, ...]
     if len(out) != n or not all(isinstance(x, str) for x in out) or len(set(out)) != n:
         raise InvalidInputError(argument, names, expected)
     return out
+
+
+def _positive(value: Any, argument: str, unit: str) -> float:
+    """``value`` as a finite float > 0 (booleans and complex numbers refused)."""
+    real_array(value, argument, f"a finite number > 0 [{unit}]")
+    return positive_scalar(value, argument, unit)
 
 
 def _path(path: Any) -> Path:
