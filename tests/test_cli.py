@@ -204,6 +204,8 @@ def test_demo_runs_the_whole_job(tmp_path: Path) -> None:
     assert "IK of that pose: 32 solutions within the joint limits on 8 branches" in text
     assert "Table 4: rows 11, 13 reach the pose; the other 14 do not" in text
     assert "time_optimal_353 4.151 s" in text
+    # the limit check includes the joint range (Table 5 stays inside it)
+    assert "out of range [deg]" in text and "hybrid_353: within limits" in text
     assert "[4/4] writing plots" in result.stderr and "done in" in result.stderr
     files = {p.name for p in out.iterdir()}
     assert {"playback.html", "comparison_J2.png", "time_optimal_353_at_limits.csv", "cubic.json",
@@ -287,3 +289,21 @@ def test_plan_one_duration_for_every_segment(tmp_path: Path) -> None:
                  "--rate", "10")  # fmt: skip
     assert result.returncode == 0, result.stderr
     assert "4 waypoints, durations 2, 2, 2 s" in result.stdout
+
+
+def test_plan_for_a_table_without_rate_limits(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """A user's table with joint ranges but no speeds: `plan` raised on robot.limits()."""
+    text = "\n".join(
+        line
+        for line in (M710_DIR / "dh.toml").read_text().splitlines()
+        if not line.startswith(("velocity =", "acceleration =", "jerk ="))
+    )
+    table = tmp_path / "norates.toml"
+    table.write_text(text)
+    code = main(["plan", "--robot", str(table), "--out", str(tmp_path / "o"), "--rate", "10"])
+    out = capsys.readouterr().out
+    assert code == 0, out
+    assert "hybrid_353: within limits" in out  # the range is still checked
+    assert "none: the robot gives no velocity, acceleration or jerk limit" in out

@@ -448,3 +448,33 @@ def test_exports_take_path_like(tmp_path: Path) -> None:
     np.testing.assert_array_equal(back.coefficients, traj.coefficients)
     with pytest.raises(dhkin.InvalidInputError, match="path: got"):
         traj.to_json(b"/tmp/x.json")  # type: ignore[arg-type]
+
+
+def test_plot_draws_the_position_range(m710: dhkin.Robot) -> None:
+    from dhkin.plots import plot_joint
+
+    limits = m710.limits()
+    fig = plot_joint(hybrid_353(RANGE_W, [4, 4, 4]), 4, limits=limits)
+    position_axis = fig.axes[0]
+    levels = {
+        round(float(line.get_ydata()[0]), 9)
+        for line in position_axis.get_lines()
+        if len(set(np.asarray(line.get_ydata(), dtype=float))) == 1
+    }
+    assert limits.lower is not None and limits.upper is not None
+    assert round(float(np.degrees(limits.lower[4])), 9) in levels  # -125 deg
+    assert round(float(np.degrees(limits.upper[4])), 9) in levels  # +125 deg
+
+
+def test_time_optimal_without_a_speed_limit() -> None:
+    """velocity None (a table without speeds): the kernel used to divide by the missing limit."""
+    best = time_optimal_353(TABLE5, None, AMAX, JMAX)
+    limits = JointLimits.create(None, AMAX, JMAX)
+    result = check(best, limits)
+    assert result.ok and result.worst.ratio == pytest.approx(1.0, abs=1e-9)
+    assert result.worst.order in (2, 3)
+    m = 120
+    grid = np.array([(i, m - i - k, k) for i in range(1, m) for k in range(1, m - i)]) / m
+    assert best.duration <= min_duration_353(TABLE5, grid, limits).min() * (1 + 1e-12)
+    with pytest.raises(dhkin.InvalidInputError, match="at least one of vmax, amax, jmax"):
+        time_optimal_353(TABLE5, None, None)

@@ -312,6 +312,8 @@ def _cmd_plan(args: argparse.Namespace) -> int:
           f"acceleration: {_source_word(limits.sources.get('acceleration', ''))}, "
           f"jerk: {_source_word(limits.sources.get('jerk', ''))}):")  # fmt: skip
     scaled = [result.metrics[(m, "scaled")] for m in result.scaled]
+    if not limits.by_order():
+        print("  none: the robot gives no velocity, acceleration or jerk limit")
     if scaled:
         print(comparison_table(scaled, joint))
         print("(|j| is the peak within segments; where the continuity is C1 the acceleration "

@@ -69,7 +69,8 @@ def compare_methods(
     The 3-5-3 needs exactly 4 points; with other counts it (and the time optimum) is skipped.
     ``joint_names`` label the trajectories' joints. A plan that leaves the joint range is kept
     in :attr:`Comparison.planned` (its check says so) but not time-scaled: it is recorded in
-    :attr:`Comparison.unscalable` instead.
+    :attr:`Comparison.unscalable` instead. Without any velocity, acceleration or jerk limit
+    nothing is time-scaled.
     """
     w = waypoints_array(waypoints)
     if not isinstance(limits, JointLimits) or limits.n_joints != w.shape[1]:
@@ -88,6 +89,8 @@ def compare_methods(
             traj = traj.with_joint_names(joint_names)
         planned[name], checks[name] = traj, check(traj, limits)
         table[(name, "planned")] = metrics(traj, w, limits=limits)
+        if not limits.by_order():
+            continue  # no velocity, acceleration or jerk limit: nothing to scale onto
         try:
             scaled[name] = scale_to_limits(traj, limits).trajectory
         except JointRangeError as exc:

@@ -139,14 +139,14 @@ def time_optimal_353(
     """
     w = np.ascontiguousarray(waypoints_array(waypoints, exactly=4))
     n = w.shape[1]
+    if vmax is None and amax is None and jmax is None:
+        raise InvalidInputError("vmax", vmax, "at least one of vmax, amax, jmax")
     try:
         limits = JointLimits.create(vmax, amax, jmax, lower, upper, n_joints=n)
     except InvalidInputError as exc:  # name the argument as this function spells it
         names = {"velocity": "vmax", "acceleration": "amax", "jerk": "jmax"}
         arg = names.get(exc.argument, exc.argument)
         raise InvalidInputError(arg, exc.value, exc.expected, f"{n} joints") from exc
-    if not limits.by_order():
-        raise InvalidInputError("vmax", vmax, "at least one of vmax, amax, jmax")
     tol_value = real_array(tol, "tol", "a finite tolerance > 0")
     if tol_value.ndim != 0 or not np.isfinite(tol_value) or tol_value <= 0:
         raise InvalidInputError("tol", tol, "a finite tolerance > 0")
