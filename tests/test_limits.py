@@ -46,6 +46,9 @@ def test_create_keywords_scalars_and_read_only_arrays() -> None:
         lim.velocity = None  # type: ignore[misc]
     # one number for all needs the joint count from somewhere
     assert JointLimits.create(1.0, n_joints=4).n_joints == 4
+    assert lim == JointLimits.create([2.0] * 3, [1, 2, 3], None, [-1.0] * 3, [1, 2, 3],
+                                     {"velocity": "here"})  # fmt: skip
+    assert lim != JointLimits.create(2.0, [1, 2, 3], 5.0, -1.0, [1, 2, 3], {"velocity": "here"})
     only_range = JointLimits.create(lower=[-1, -2], upper=[1, 2])
     assert only_range.velocity is None and only_range.by_order() == {}
 

@@ -352,11 +352,12 @@ def test_ok_agrees_with_violations_under_one_tolerance() -> None:
         result = check(traj, limits)
         assert result.ok == (not result.violations)
         assert result.ok == (excess <= 1e-9)
-    # and for the position range
-    for excess in (0.0, 1e-10, 1e-6):
-        limits = JointLimits.create(lower=[-1.0], upper=[1.0 / (1 + excess)])
+    # and for the position range (q reaches 1.0 rad at the end): the one POSITION_TOL [rad]
+    for over in (0.0, 5e-10, 2e-9, 1e-6):
+        limits = JointLimits.create(lower=[-1.0], upper=[1.0 - over])
         result = check(traj, limits)
-        assert result.ok == (not result.violations) == (excess <= 1e-9)
+        assert result.ok == (not result.violations) == (over <= dhkin.traj.POSITION_TOL)
+        assert result.worst.overshoot == pytest.approx(over, abs=1e-15)
 
 
 def test_check_agrees_with_dense_sampling_on_positions() -> None:

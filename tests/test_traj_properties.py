@@ -133,8 +133,7 @@ def test_check_agrees_with_dense_sampling(
                 assert peak - 1e-12 * (1 + peak) <= p.value <= peak + miss[j]
                 sampled_past = peak - p.limit
             # a violation is reported exactly when dense sampling shows one (up to `miss`)
-            limit_scale = abs(p.limit - p.center)
-            tol = result.tol * limit_scale
+            tol = result.position_tol if order == 0 else result.tol * p.limit
             if sampled_past > tol + 1e-12:
                 assert p in result.violations, (order, j, sampled_past)
             if p in result.violations:

@@ -92,7 +92,10 @@ def _joint_count(values: Mapping[str, Any], n_joints: int | None) -> int | None:
     return None
 
 
-@dataclass(frozen=True)
+_FIELDS = ("velocity", "acceleration", "jerk", "lower", "upper")
+
+
+@dataclass(frozen=True, eq=False)
 class JointLimits:
     """Every limit of the joints; ``None`` means not limited.
 
@@ -199,6 +202,18 @@ class JointLimits:
             _vector(upper, n, "upper", expected) if upper is not None else None,
             dict(sources or {}),
         )  # fmt: skip
+
+    def __eq__(self, other: object) -> bool:
+        """Equal limits: the same arrays (or both ``None``) and the same sources."""
+        if not isinstance(other, JointLimits):
+            return NotImplemented
+        for name in _FIELDS:
+            a, b = getattr(self, name), getattr(other, name)
+            if (a is None) != (b is None) or (a is not None and not np.array_equal(a, b)):
+                return False
+        return dict(self.sources) == dict(other.sources)
+
+    __hash__ = None  # type: ignore[assignment]  # holds arrays
 
     @property
     def n_joints(self) -> int:

@@ -198,18 +198,28 @@ class LimitCheck:
         peaks: per limit (position range first, then velocity, acceleration, jerk) and joint, the
             exact peak with its limit.
         worst: the peak with the highest ratio to its limit.
-        tol: the relative excess still counted as within a limit (see :func:`check`).
+        tol: the relative excess of a velocity, acceleration or jerk limit still counted as
+            within it (see :func:`check`).
+        position_tol: [rad] how far past its range a joint may go and still count as inside
+            (:data:`~dhkin.limits.POSITION_TOL`, the tolerance used everywhere for the range).
     """
 
     peaks: tuple[Peak, ...]
     worst: Peak
     tol: float = 1e-9
+    position_tol: float = POSITION_TOL
 
     @property
     def ok(self) -> bool:
-        """No peak exceeds its limit by more than ``tol`` (exactly when :attr:`violations` is
+        """No peak exceeds its limit beyond the tolerances (exactly when :attr:`violations` is
         empty)."""
         return not self.violations
+
+    def exceeds(self, peak: Peak) -> bool:
+        """Whether ``peak`` is past its limit beyond the tolerance of its kind."""
+        if peak.order == 0:
+            return peak.overshoot > self.position_tol
+        return peak.ratio > 1.0 + self.tol
 
     def per_joint(self) -> list[Peak]:
         """The worst peak (highest ratio to its limit) of each joint, in joint order."""
@@ -221,8 +231,8 @@ class LimitCheck:
 
     @property
     def violations(self) -> tuple[Peak, ...]:
-        """Peaks above their limit by more than ``tol`` (relative), the worst first."""
-        bad = [p for p in self.peaks if p.ratio > 1.0 + self.tol]
+        """Peaks past their limit beyond the tolerances (:meth:`exceeds`), the worst first."""
+        bad = [p for p in self.peaks if self.exceeds(p)]
         return tuple(sorted(bad, key=lambda p: -p.ratio))
 
     @property
@@ -241,9 +251,11 @@ def check(traj: Trajectory, limits: JointLimits, tol: float = 1e-9) -> LimitChec
     ``[lower, upper]`` and its velocity, acceleration and jerk peaks against their limits (the
     limits that are set).
 
-    A peak violates its limit when its :attr:`Peak.ratio` exceeds ``1 + tol``: ``tol`` is the
-    relative excess allowed for rounding (a trajectory scaled exactly onto its limit); for the
-    position it is relative to the half-range. Raises if the joint counts differ.
+    A velocity, acceleration or jerk peak violates its limit when its :attr:`Peak.ratio` exceeds
+    ``1 + tol`` (``tol``: the relative excess allowed for rounding of a trajectory scaled exactly
+    onto its limit); a position, when it goes past its range by more than
+    :data:`~dhkin.limits.POSITION_TOL` [rad], the one tolerance of "inside the range" (the same
+    as :func:`~dhkin.traj.cartesian.cartesian_line`'s). Raises if the joint counts differ.
     """
     if not isinstance(traj, Trajectory):
         raise InvalidInputError("traj", type(traj).__name__, "a Trajectory")
