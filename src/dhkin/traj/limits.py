@@ -96,46 +96,67 @@ class Peak:
         )
 
 
+def _horner(c: FloatArray, x: FloatArray) -> FloatArray:
+    """The polynomial with ascending coefficients ``c`` at ``x`` (no numpy dispatch overhead)."""
+    y = np.zeros_like(x)
+    for a in c[::-1]:
+        y = y * x + a
+    return y
+
+
+def _derivative_roots(d1: FloatArray) -> FloatArray:
+    """Real parts of the roots of the polynomial with ascending coefficients ``d1`` (its top one
+    nonzero): closed form up to degree 2, else the companion matrix and Newton steps."""
+    if len(d1) == 2:
+        return np.array([-d1[0] / d1[1]])
+    if len(d1) == 3:
+        c, b, a = d1
+        disc = b * b - 4.0 * a * c
+        if disc < 0:
+            return np.array([-b / (2.0 * a)])  # the real part: nearest to an extreme
+        q = -0.5 * (b + np.copysign(np.sqrt(disc), b))
+        return np.array([q / a, c / q]) if q != 0 else np.array([0.0])
+    roots = np.polynomial.polynomial.polyroots(d1)
+    u = roots.real[np.isfinite(roots) & (roots.real > -0.1) & (roots.real < 1.1)]
+    # Newton steps: the companion matrix loses the small roots' digits when another root is far
+    # away (a tiny top coefficient); the raw roots stay candidates too
+    d2 = d1[1:] * np.arange(1, len(d1))
+    polished = u.copy()
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        for _ in range(4):
+            polished = polished - _horner(d1, polished) / _horner(d2, polished)
+    return np.concatenate([u, polished[np.isfinite(polished)]])
+
+
 def critical_times(coeffs: FloatArray, h: float) -> FloatArray:
     """The segment's ends and the real roots in (0, h) of the derivative of the polynomial with
     ascending ``coeffs``: where its extremes on [0, h] can be.
 
     The roots are found in the normalised time ``u = τ / h`` ∈ [0, 1], where terms whose size
     over the segment (``|c_i| hⁱ``) is below 1e-15 of the largest are dropped (rounding residue
-    would otherwise put spurious, overflowing roots in the companion matrix), and each root is
-    polished by Newton steps. Every real part of a root in (0, 1) is kept, nearly-real complex
-    pairs and the unpolished roots included: an extra candidate can only be evaluated, never hide
-    an extreme.
+    would otherwise put spurious, overflowing roots in the companion matrix); the roots of
+    quadratic and linear derivatives are in closed form, higher ones are polished by Newton
+    steps. Every real part of a root in (0, 1) is kept, nearly-real complex pairs and unpolished
+    roots included: an extra candidate can only be evaluated, never hide an extreme.
     """
-    scaled = coeffs * float(h) ** np.arange(len(coeffs))
+    h = float(h)
+    scaled = coeffs * h ** np.arange(len(coeffs))
     size = np.abs(scaled)
-    candidates = [0.0, float(h)]
     top = size.max() if len(size) else 0.0
-    if top > 0:
-        degree = int(np.flatnonzero(size > 1e-15 * top)[-1])
-        if degree >= 2:
-            d1 = np.polynomial.polynomial.polyder(scaled[: degree + 1])
-            d2 = np.polynomial.polynomial.polyder(d1)
-            roots = np.polynomial.polynomial.polyroots(d1)
-            u = roots.real[np.isfinite(roots) & (roots.real > -0.1) & (roots.real < 1.1)]
-            # Newton steps: the companion matrix loses the small roots' digits when another
-            # root is far away (a tiny top coefficient); the raw roots stay candidates too
-            polished = u.copy()
-            for _ in range(4):
-                slope = np.polynomial.polynomial.polyval(polished, d2)
-                step = np.polynomial.polynomial.polyval(polished, d1) / np.where(
-                    slope == 0, np.inf, slope
-                )
-                polished = polished - step
-            u = np.concatenate([u, polished[np.isfinite(polished)]])
-            candidates += [float(h) * x for x in u if 0.0 < x < 1.0]
-    return np.array(candidates)
+    if not top > 0:
+        return np.array([0.0, h])
+    degree = int(np.flatnonzero(size > 1e-15 * top)[-1])
+    if degree < 2:
+        return np.array([0.0, h])
+    u = _derivative_roots(scaled[1 : degree + 1] * np.arange(1, degree + 1))
+    inside = u[(u > 0.0) & (u < 1.0)]
+    return np.concatenate([[0.0, h], h * inside])
 
 
 def _segment_peak(coeffs: FloatArray, h: float) -> tuple[float, float]:
     """Max of |p| on [0, h] and where, for ascending coefficients ``coeffs`` of p."""
     tau = critical_times(coeffs, h)
-    values = np.abs(np.polynomial.polynomial.polyval(tau, coeffs))
+    values = np.abs(_horner(coeffs, tau))
     i = int(np.argmax(values))
     return float(values[i]), float(tau[i])
 
@@ -150,7 +171,7 @@ def position_extremes(traj: Trajectory) -> tuple[FloatArray, FloatArray, FloatAr
     for k, h in enumerate(traj.durations):
         for j in range(n):
             tau = critical_times(c[k, :, j], float(h))
-            values = np.polynomial.polynomial.polyval(tau, c[k, :, j])
+            values = _horner(c[k, :, j], tau)
             i, m = int(np.argmin(values)), int(np.argmax(values))
             if values[i] < lo[j]:
                 lo[j], t_lo[j] = values[i], float(traj.breakpoints[k]) + tau[i]

@@ -65,8 +65,8 @@ def waypoints_array(waypoints: Any, min_points: int = 2, exactly: int | None = N
         raise InvalidInputError("waypoints", waypoints, expected, f"shape is {w.shape}")
     if (exactly is not None and w.shape[0] != exactly) or w.shape[0] < min_points:
         raise InvalidInputError("waypoints", waypoints, expected, f"{w.shape[0]} row(s)")
-    require_finite(w, waypoints, "waypoints", expected)
-    if np.any(np.abs(w) > MAX_POSITION):
+    if not np.abs(w).max() <= MAX_POSITION:  # also false for NaN
+        require_finite(w, waypoints, "waypoints", expected)
         raise InvalidInputError("waypoints", waypoints, expected,
                                 f"|position| > {MAX_POSITION:g} rad")  # fmt: skip
     return w
@@ -83,9 +83,9 @@ def durations_array(durations: Any, count: int) -> FloatArray:
         d = np.full(count, float(d))
     if d.shape != (count,):
         raise InvalidInputError("durations", durations, expected, f"shape is {d.shape}")
-    if not np.all(np.isfinite(d)) or np.any(d <= 0):
-        raise InvalidInputError("durations", durations, expected)
-    if np.any(d < MIN_DURATION) or np.any(d > MAX_DURATION):
+    if not (d.min() >= MIN_DURATION and d.max() <= MAX_DURATION):  # also false for NaN
+        if not np.all(np.isfinite(d)) or np.any(d <= 0):
+            raise InvalidInputError("durations", durations, expected)
         raise InvalidInputError("durations", durations, expected,
                                 "outside the range double precision represents")  # fmt: skip
     return np.array(d, dtype=float)
@@ -159,12 +159,10 @@ def quintic(
 def _meets(traj: Trajectory, w: FloatArray, argument: str, value: Any) -> Trajectory:
     """``traj`` if every segment ends on its waypoint to rounding, else an error: end states
     too large for the durations make the power basis cancel catastrophically."""
-    c = traj.coefficients
     with np.errstate(over="ignore", invalid="ignore"):
-        ends = traj.segment_ends()
+        miss = float(np.abs(traj.segment_ends() - w[1:]).max())  # NaN if not finite
     tol = 1e-6 * max(1.0, float(np.abs(w).max()))  # rounding is far below; garbage far above
-    miss = float(np.abs(ends - w[1:]).max()) if np.all(np.isfinite(ends)) else np.inf
-    if not np.all(np.isfinite(c)) or not miss <= tol:
+    if not miss <= tol:
         raise InvalidInputError(
             argument, value, "values whose polynomial double precision represents",
             f"the segments would miss their end points by {miss:.3g} rad",
@@ -214,8 +212,6 @@ def hybrid_353(waypoints: Any, durations: Any) -> Trajectory:
     T = durations_array(durations, 3)
     c = np.empty((3, 6, w.shape[1]))
     coefficients_353(w, T, c)
-    if not np.all(np.isfinite(c)):
-        raise InvalidInputError("durations", durations, "durations the coefficients represent")
     return _meets(Trajectory.trusted(_breaks(T), c, "hybrid_353"), w, "durations", durations)
 
 

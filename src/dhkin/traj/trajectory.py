@@ -32,6 +32,7 @@ __all__ = ["ORDER_NAMES", "ORDER_UNITS", "Sample", "Trajectory", "derivative_ord
 ORDER_NAMES = ("position", "velocity", "acceleration", "jerk")
 ORDER_UNITS = ("rad", "rad/s", "rad/s^2", "rad/s^3")
 TIME_TOL = 1e-12  # [s]
+_POWERS = np.arange(6)
 MAX_SAMPLES = 10_000_000
 """The most samples :meth:`Trajectory.times` makes (each is a row of four ``(n,)`` arrays)."""
 
@@ -233,7 +234,8 @@ class Trajectory:
         out = Trajectory.trusted(b, c, self.method, self.joint_names)
         ok = bool(np.all(np.isfinite(b)) and np.all(np.isfinite(c)) and np.all(np.diff(b) > 0))
         if ok:
-            before, after = self.segment_ends(), out.segment_ends()
+            with np.errstate(over="ignore", invalid="ignore"):
+                before, after = self.segment_ends(), out.segment_ends()
             ok = bool(np.abs(after - before).max() <= 1e-6 * max(1.0, np.abs(before).max()))
         if not ok:
             raise InvalidInputError(
@@ -245,9 +247,9 @@ class Trajectory:
     def segment_ends(self) -> FloatArray:
         """Positions [rad] at the end of each segment, from that segment's polynomial, ``(m, n)``
         (the start of each is its constant coefficient)."""
-        c = self.coefficients
-        return np.stack([np.polynomial.polynomial.polyval(h, c[k])
-                         for k, h in enumerate(self.durations)])  # fmt: skip
+        b = self.breakpoints
+        powers = (b[1:] - b[:-1])[:, None] ** _POWERS  # (m, 6)
+        return np.einsum("mi,min->mn", powers, self.coefficients)
 
     def with_joint_names(self, names: tuple[str, ...]) -> Trajectory:
         """The same trajectory with ``names`` for its joints (used in exports and plots)."""
