@@ -479,3 +479,20 @@ def test_time_optimal_without_a_speed_limit() -> None:
     assert best.duration <= min_duration_353(TABLE5, grid, limits).min() * (1 + 1e-12)
     with pytest.raises(dhkin.InvalidInputError, match="at least one of vmax, amax, jmax"):
         time_optimal_353(TABLE5, None, None)
+
+
+def test_peaks_survive_tiny_and_far_roots() -> None:
+    """A 1e-50 residue as the top coefficient made the companion matrix overflow: check saw a
+    velocity peak of 3.0 for 3.27 rad/s and an acceleration peak of 6 for 12 rad/s². The second
+    plan has a far root (-4e11) that costs the near one digits unless it is polished."""
+    for joint, points in ((1, (1.0, 0.0, 4.2850647e-50, 1.0)), (2, (1e-12, 2.0, 2.0, 0.0))):
+        w = np.zeros((4, 6))
+        w[:, joint] = points
+        traj = hybrid_353(w, [1, 1, 1])
+        t = np.linspace(0, traj.duration, 300_001)
+        for order in (1, 2):
+            sampled = np.abs(traj.evaluate(t, order)[:, joint]).max()
+            exact = peaks(traj, order)[joint].value
+            # never below what sampling sees; above it by at most |q^(k+1)| dt / 2
+            slope = peaks(traj, order + 1)[joint].value
+            assert sampled - 1e-12 * sampled <= exact <= sampled + slope * (t[1] - t[0]) / 2

@@ -120,10 +120,11 @@ def test_check_agrees_with_dense_sampling(
                 lo, hi = values[0][:, j].min(), values[0][:, j].max()
                 exact = p.value
                 # the exact extreme is at or beyond the sampled one, by at most `miss`
+                rounding = 1e-12 * (1 + abs(exact))  # the same value, evaluated another way
                 if p.limit > p.center:
-                    assert hi - 1e-12 <= exact <= hi + miss[j]
+                    assert hi - rounding <= exact <= hi + miss[j]
                 else:
-                    assert lo - miss[j] <= exact <= lo + 1e-12
+                    assert lo - miss[j] <= exact <= lo + rounding
                 # and it is the side that comes closer to (or further past) the range
                 over_hi = hi - limits.upper[j]
                 over_lo = limits.lower[j] - lo
