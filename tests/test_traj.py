@@ -496,3 +496,38 @@ def test_peaks_survive_tiny_and_far_roots() -> None:
             # never below what sampling sees; above it by at most |q^(k+1)| dt / 2
             slope = peaks(traj, order + 1)[joint].value
             assert sampled - 1e-12 * sampled <= exact <= sampled + slope * (t[1] - t[0]) / 2
+
+
+def test_derivatives_from_many_threads() -> None:
+    """The derivative cache was extended in place: two threads extending it at once left the
+    velocity where the jerk should be (16 % of the calls wrong with a short switch interval)."""
+    import sys
+    import threading
+
+    reference = [hybrid_353(TABLE5, 2.0).derivative_coefficients(k) for k in range(4)]
+
+    def work(traj: Trajectory, barrier: threading.Barrier, out: dict, i: int) -> None:
+        barrier.wait()
+        order = 3 - i % 3
+        out[i] = (order, traj.derivative_coefficients(order))
+
+    wrong = total = 0
+    interval = sys.getswitchinterval()
+    sys.setswitchinterval(1e-6)
+    try:
+        for _ in range(100):
+            traj = hybrid_353(TABLE5, 2.0)  # a fresh, empty cache
+            barrier = threading.Barrier(8)
+            out: dict[int, tuple[int, np.ndarray]] = {}
+            threads = [threading.Thread(target=work, args=(traj, barrier, out, i))
+                       for i in range(8)]  # fmt: skip
+            for thread in threads:
+                thread.start()
+            for thread in threads:
+                thread.join()
+            for order, c in out.values():
+                total += 1
+                wrong += not np.array_equal(c, reference[order])
+    finally:
+        sys.setswitchinterval(interval)
+    assert total == 800 and wrong == 0

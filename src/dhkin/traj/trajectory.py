@@ -108,10 +108,12 @@ class Trajectory:
             raise InvalidInputError("method", method, "a string (the planner's name)")
         pad = np.zeros((c.shape[0], 6, c.shape[2]))
         pad[:, : c.shape[1], :] = c
-        self._set(b, pad, method, joint_names)
+        self._set(np.array(b, dtype=np.float64), pad, method, joint_names)
 
     def _set(self, b: FloatArray, c: FloatArray, method: str,
              joint_names: tuple[str, ...] | None) -> None:  # fmt: skip
+        b.setflags(write=False)  # the derivatives are cached: the polynomials must not change
+        c.setflags(write=False)
         self.breakpoints: FloatArray = b
         self.coefficients: FloatArray = c
         self.method = method
@@ -123,7 +125,8 @@ class Trajectory:
     def trusted(cls, breakpoints: FloatArray, coefficients: FloatArray, method: str = "",
                 joint_names: tuple[str, ...] | None = None) -> Trajectory:  # fmt: skip
         """A trajectory from arrays the caller has already checked: float breakpoints from 0,
-        strictly increasing, and finite ``(m, 6, n)`` coefficients (the planners use this)."""
+        strictly increasing, and finite ``(m, 6, n)`` coefficients (the planners use this). The
+        arrays become the trajectory's own, read-only."""
         traj = cls.__new__(cls)
         traj._set(breakpoints, coefficients, method, joint_names)
         return traj
@@ -147,9 +150,15 @@ class Trajectory:
     def derivative_coefficients(self, order: int) -> FloatArray:
         """Local power-basis coefficients ``(m, 6, n)`` of the ``order``-th derivative (0–3)."""
         order = derivative_order(order)
-        while len(self._derivatives) <= order:
-            self._derivatives.append(_derivative(self._derivatives[-1]))
-        return self._derivatives[order]
+        cache = self._derivatives
+        if len(cache) <= order:  # extend a copy, then publish it: safe from several threads
+            cache = list(cache)
+            while len(cache) <= order:
+                derivative = _derivative(cache[-1])
+                derivative.setflags(write=False)
+                cache.append(derivative)
+            self._derivatives = cache
+        return cache[order]
 
     def __repr__(self) -> str:
         return (
