@@ -191,9 +191,15 @@ def nelder_mead(w, start, size, vlim, alim, jlim, xtol, max_iter):
 
 @njit(cache=True, nogil=True)
 def coefficients_353(w, T, out):
-    """The 3-5-3's local coefficients into ``out`` (3, 6, n) (closed form; see polynomial.py)."""
+    """The 3-5-3's local coefficients into ``out`` (3, 6, n) (closed form; see polynomial.py).
+
+    Returns how far [rad] the quintic's end misses the third point, the largest over the joints
+    (rounding; large only when the durations are too far apart for double precision). The cubics
+    meet their points by construction.
+    """
     t1, t2, t3 = T[0], T[1], T[2]
     c = np.empty(6)
+    miss = 0.0
     for j in range(w.shape[1]):
         d1, d3 = w[1, j] - w[0, j], w[3, j] - w[2, j]
         for s in range(3):
@@ -205,8 +211,15 @@ def coefficients_353(w, T, out):
                  -6.0 * d3 / t3**2, t2, c)  # fmt: skip
         for i in range(6):
             out[1, i, j] = c[i]
+        end = c[5]
+        for i in range(4, -1, -1):
+            end = end * t2 + c[i]
+        miss = max(miss, abs(end - w[2, j]))
+        if end != end:  # NaN: max() would drop it
+            miss = math.inf
         k = d3 / t3**3
         out[2, 0, j] = w[3, j] - k * t3**3
         out[2, 1, j] = 3.0 * k * t3**2
         out[2, 2, j] = -3.0 * k * t3
         out[2, 3, j] = k
+    return miss

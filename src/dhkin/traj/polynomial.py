@@ -56,37 +56,43 @@ underflow or overflow double precision, and the polynomial would miss its own wa
 
 def waypoints_array(waypoints: Any, min_points: int = 2, exactly: int | None = None) -> FloatArray:
     """``waypoints`` as a finite ``(k, n)`` array (rows are points) [rad]."""
-    need = f"exactly {exactly}" if exactly else f"at least {min_points}"
-    expected = f"a finite (k, n_joints) array of joint positions [rad], {need} rows"
-    w = real_array(waypoints, "waypoints", expected)
+
+    def expected() -> str:  # built only for an error: this runs in every plan
+        need = f"exactly {exactly}" if exactly else f"at least {min_points}"
+        return f"a finite (k, n_joints) array of joint positions [rad], {need} rows"
+
+    w = real_array(waypoints, "waypoints", "a finite (k, n_joints) array of joint positions [rad]")
     if w.ndim == 1 and exactly is None:
         w = w[:, None]  # one joint
     if w.ndim != 2 or w.shape[1] < 1:
-        raise InvalidInputError("waypoints", waypoints, expected, f"shape is {w.shape}")
+        raise InvalidInputError("waypoints", waypoints, expected(), f"shape is {w.shape}")
     if (exactly is not None and w.shape[0] != exactly) or w.shape[0] < min_points:
-        raise InvalidInputError("waypoints", waypoints, expected, f"{w.shape[0]} row(s)")
+        raise InvalidInputError("waypoints", waypoints, expected(), f"{w.shape[0]} row(s)")
     if not np.abs(w).max() <= MAX_POSITION:  # also false for NaN
-        require_finite(w, waypoints, "waypoints", expected)
-        raise InvalidInputError("waypoints", waypoints, expected,
+        require_finite(w, waypoints, "waypoints", expected())
+        raise InvalidInputError("waypoints", waypoints, expected(),
                                 f"|position| > {MAX_POSITION:g} rad")  # fmt: skip
     return w
 
 
 def durations_array(durations: Any, count: int) -> FloatArray:
     """``durations`` as ``(count,)`` finite positive seconds (a scalar is repeated)."""
-    expected = (
-        f"{count} finite segment duration(s) > 0 [s], each within "
-        f"[{MIN_DURATION:g}, {MAX_DURATION:g}] s"
-    )
-    d = real_array(durations, "durations", expected)
+
+    def expected() -> str:  # built only for an error: this runs in every plan
+        return (
+            f"{count} finite segment duration(s) > 0 [s], each within "
+            f"[{MIN_DURATION:g}, {MAX_DURATION:g}] s"
+        )
+
+    d = real_array(durations, "durations", "finite segment durations > 0 [s]")
     if d.ndim == 0:
         d = np.full(count, float(d))
     if d.shape != (count,):
-        raise InvalidInputError("durations", durations, expected, f"shape is {d.shape}")
+        raise InvalidInputError("durations", durations, expected(), f"shape is {d.shape}")
     if not (d.min() >= MIN_DURATION and d.max() <= MAX_DURATION):  # also false for NaN
         if not np.all(np.isfinite(d)) or np.any(d <= 0):
-            raise InvalidInputError("durations", durations, expected)
-        raise InvalidInputError("durations", durations, expected,
+            raise InvalidInputError("durations", durations, expected())
+        raise InvalidInputError("durations", durations, expected(),
                                 "outside the range double precision represents")  # fmt: skip
     return np.array(d, dtype=float)
 
@@ -211,8 +217,13 @@ def hybrid_353(waypoints: Any, durations: Any) -> Trajectory:
     w = np.ascontiguousarray(waypoints_array(waypoints, exactly=4))
     T = durations_array(durations, 3)
     c = np.empty((3, 6, w.shape[1]))
-    coefficients_353(w, T, c)
-    return _meets(Trajectory.trusted(_breaks(T), c, "hybrid_353"), w, "durations", durations)
+    miss = coefficients_353(w, T, c)
+    if not miss <= 1e-6 * max(1.0, float(np.abs(w).max())):  # as in _meets
+        raise InvalidInputError(
+            "durations", durations, "durations whose polynomials double precision represents",
+            f"the quintic would miss its end point by {miss:.3g} rad",
+        )  # fmt: skip
+    return Trajectory.trusted(_breaks(T), c, "hybrid_353")
 
 
 def hybrid_353_system(durations: Any) -> tuple[FloatArray, tuple[str, ...]]:

@@ -13,6 +13,7 @@ starts or after it ends.
 from __future__ import annotations
 
 import csv
+import functools
 import io
 import json
 import os
@@ -118,7 +119,7 @@ class Trajectory:
         self.coefficients: FloatArray = c
         self.method = method
         self.n_joints = int(c.shape[2])
-        self.joint_names = joint_names or tuple(f"q{i + 1}" for i in range(self.n_joints))
+        self.joint_names = joint_names or _default_names(self.n_joints)
         self._derivatives: list[FloatArray] = [c]
 
     @classmethod
@@ -326,6 +327,12 @@ class Trajectory:
             raise InvalidInputError("data['joint_names']", names, "a list of joint names")
         return cls(data["breakpoints"], data["coefficients"], data.get("method", ""),
                    tuple(names) if names else None)  # fmt: skip
+
+
+@functools.lru_cache(maxsize=64)
+def _default_names(n: int) -> tuple[str, ...]:
+    """``("q1", …, "qn")``."""
+    return tuple(f"q{i + 1}" for i in range(n))
 
 
 def _names(names: Any, n: int, argument: str = "joint_names") -> tuple[str, ...]:
