@@ -30,8 +30,9 @@ from typing import Any
 
 import numpy as np
 
-from dhkin._validate import FloatArray, as_float_array, require_finite
+from dhkin._validate import FloatArray, require_finite
 from dhkin.errors import InvalidInputError
+from dhkin.limits import real_array
 from dhkin.traj._kernel353 import coefficients_353
 from dhkin.traj.trajectory import Trajectory
 
@@ -45,38 +46,60 @@ __all__ = [
     "quintic_through",
 ]
 
+MIN_DURATION = 1e-6  # [s]
+MAX_DURATION = 1e6  # [s]
+MAX_POSITION = 1e6  # [rad]
+"""Segment durations are accepted in ``[MIN_DURATION, MAX_DURATION]`` and positions up to
+``MAX_POSITION`` in magnitude: beyond them the power-basis coefficients (``Δ/h⁵``, ``h⁵``)
+underflow or overflow double precision, and the polynomial would miss its own waypoints."""
+
 
 def waypoints_array(waypoints: Any, min_points: int = 2, exactly: int | None = None) -> FloatArray:
     """``waypoints`` as a finite ``(k, n)`` array (rows are points) [rad]."""
-    need = f"exactly {exactly}" if exactly else f"at least {min_points}"
-    expected = f"a finite (k, n_joints) array of joint positions [rad], {need} rows"
-    w = as_float_array(waypoints, "waypoints", expected)
+
+    def expected() -> str:  # built only for an error: this runs in every plan
+        need = f"exactly {exactly}" if exactly else f"at least {min_points}"
+        return f"a finite (k, n_joints) array of joint positions [rad], {need} rows"
+
+    w = real_array(waypoints, "waypoints", "a finite (k, n_joints) array of joint positions [rad]")
     if w.ndim == 1 and exactly is None:
         w = w[:, None]  # one joint
     if w.ndim != 2 or w.shape[1] < 1:
-        raise InvalidInputError("waypoints", waypoints, expected, f"shape is {w.shape}")
+        raise InvalidInputError("waypoints", waypoints, expected(), f"shape is {w.shape}")
     if (exactly is not None and w.shape[0] != exactly) or w.shape[0] < min_points:
-        raise InvalidInputError("waypoints", waypoints, expected, f"{w.shape[0]} row(s)")
-    require_finite(w, waypoints, "waypoints", expected)
+        raise InvalidInputError("waypoints", waypoints, expected(), f"{w.shape[0]} row(s)")
+    if not np.abs(w).max() <= MAX_POSITION:  # also false for NaN
+        require_finite(w, waypoints, "waypoints", expected())
+        raise InvalidInputError("waypoints", waypoints, expected(),
+                                f"|position| > {MAX_POSITION:g} rad")  # fmt: skip
     return w
 
 
 def durations_array(durations: Any, count: int) -> FloatArray:
     """``durations`` as ``(count,)`` finite positive seconds (a scalar is repeated)."""
-    expected = f"{count} finite segment duration(s) > 0 [s]"
-    d = as_float_array(durations, "durations", expected)
+
+    def expected() -> str:  # built only for an error: this runs in every plan
+        return (
+            f"{count} finite segment duration(s) > 0 [s], each within "
+            f"[{MIN_DURATION:g}, {MAX_DURATION:g}] s"
+        )
+
+    d = real_array(durations, "durations", "finite segment durations > 0 [s]")
     if d.ndim == 0:
         d = np.full(count, float(d))
     if d.shape != (count,):
-        raise InvalidInputError("durations", durations, expected, f"shape is {d.shape}")
-    if not np.all(np.isfinite(d)) or np.any(d <= 0):
-        raise InvalidInputError("durations", durations, expected)
-    return d
+        raise InvalidInputError("durations", durations, expected(), f"shape is {d.shape}")
+    if not (d.min() >= MIN_DURATION and d.max() <= MAX_DURATION):  # also false for NaN
+        if not np.all(np.isfinite(d)) or np.any(d <= 0):
+            raise InvalidInputError("durations", durations, expected())
+        raise InvalidInputError("durations", durations, expected(),
+                                "outside the range double precision represents")  # fmt: skip
+    return np.array(d, dtype=float)
 
 
 def _state(value: Any, n: int, argument: str, unit: str) -> FloatArray:
     expected = f"a number or {n} numbers [{unit}]"
-    v = as_float_array(value, argument, expected)
+    v = real_array(value, argument, expected)
     v = np.broadcast_to(v, (n,)) if v.ndim == 0 else v
     if v.shape != (n,):
         raise InvalidInputError(argument, value, expected, f"shape is {v.shape}")
@@ -106,8 +129,8 @@ def quintic_coefficients(q0: FloatArray, qf: FloatArray, v0: FloatArray, vf: Flo
 def _ends(q0: Any, qf: Any) -> FloatArray:
     """Start and end positions as a ``(2, n)`` array [rad] (scalars mean one joint)."""
     expected = "finite joint positions [rad], q0 and qf of the same length"
-    a = np.atleast_1d(as_float_array(q0, "q0", expected))
-    b = np.atleast_1d(as_float_array(qf, "qf", expected))
+    a = np.atleast_1d(real_array(q0, "q0", expected))
+    b = np.atleast_1d(real_array(qf, "qf", expected))
     if a.ndim != 1 or a.shape != b.shape:
         raise InvalidInputError("qf", qf, expected, f"shapes {a.shape} and {b.shape}")
     return waypoints_array(np.stack([a, b]))
@@ -121,7 +144,7 @@ def cubic(q0: Any, qf: Any, duration: float, v0: Any = 0.0, vf: Any = 0.0) -> Tr
     c = cubic_coefficients(
         w[0], w[1], _state(v0, n, "v0", "rad/s"), _state(vf, n, "vf", "rad/s"), h
     )
-    return Trajectory([0.0, h], c[None], "cubic")
+    return _meets(Trajectory([0.0, h], c[None], "cubic"), w, "v0, vf", (v0, vf))
 
 
 def quintic(
@@ -135,7 +158,22 @@ def quintic(
         w[0], w[1], _state(v0, n, "v0", "rad/s"), _state(vf, n, "vf", "rad/s"),
         _state(a0, n, "a0", "rad/s^2"), _state(af, n, "af", "rad/s^2"), h,
     )  # fmt: skip
-    return Trajectory([0.0, h], c[None], "quintic")
+    traj = Trajectory([0.0, h], c[None], "quintic")
+    return _meets(traj, w, "v0, vf, a0, af", (v0, vf, a0, af))
+
+
+def _meets(traj: Trajectory, w: FloatArray, argument: str, value: Any) -> Trajectory:
+    """``traj`` if every segment ends on its waypoint to rounding, else an error: end states
+    too large for the durations make the power basis cancel catastrophically."""
+    with np.errstate(over="ignore", invalid="ignore"):
+        miss = float(np.abs(traj.segment_ends() - w[1:]).max())  # NaN if not finite
+    tol = 1e-6 * max(1.0, float(np.abs(w).max()))  # rounding is far below; garbage far above
+    if not miss <= tol:
+        raise InvalidInputError(
+            argument, value, "values whose polynomial double precision represents",
+            f"the segments would miss their end points by {miss:.3g} rad",
+        )  # fmt: skip
+    return traj
 
 
 def _breaks(durations: FloatArray) -> FloatArray:
@@ -153,7 +191,7 @@ def cubic_through(waypoints: Any, durations: Any) -> Trajectory:
     h = durations_array(durations, len(w) - 1)[:, None]
     zero = np.zeros_like(w[1:])
     c = cubic_coefficients(w[:-1], w[1:], zero, zero, h)
-    return Trajectory(_breaks(h[:, 0]), c, "cubic")
+    return _meets(Trajectory(_breaks(h[:, 0]), c, "cubic"), w, "durations", durations)
 
 
 def quintic_through(waypoints: Any, durations: Any) -> Trajectory:
@@ -162,7 +200,7 @@ def quintic_through(waypoints: Any, durations: Any) -> Trajectory:
     h = durations_array(durations, len(w) - 1)[:, None]
     zero = np.zeros_like(w[1:])
     c = quintic_coefficients(w[:-1], w[1:], zero, zero, zero, zero, h)
-    return Trajectory(_breaks(h[:, 0]), c, "quintic")
+    return _meets(Trajectory(_breaks(h[:, 0]), c, "quintic"), w, "durations", durations)
 
 
 def hybrid_353(waypoints: Any, durations: Any) -> Trajectory:
@@ -179,7 +217,12 @@ def hybrid_353(waypoints: Any, durations: Any) -> Trajectory:
     w = np.ascontiguousarray(waypoints_array(waypoints, exactly=4))
     T = durations_array(durations, 3)
     c = np.empty((3, 6, w.shape[1]))
-    coefficients_353(w, T, c)
+    miss = coefficients_353(w, T, c)
+    if not miss <= 1e-6 * max(1.0, float(np.abs(w).max())):  # as in _meets
+        raise InvalidInputError(
+            "durations", durations, "durations whose polynomials double precision represents",
+            f"the quintic would miss its end point by {miss:.3g} rad",
+        )  # fmt: skip
     return Trajectory.trusted(_breaks(T), c, "hybrid_353")
 
 
