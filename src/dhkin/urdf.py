@@ -36,7 +36,7 @@ from lxml import etree
 from dhkin._atomic import atomic_write_text
 from dhkin._validate import file_path, real_scalar
 from dhkin.dh import BASE_LINK, FLANGE_FRAME, DHTable
-from dhkin.errors import DhkinError, InvalidInputError
+from dhkin.errors import InvalidInputError
 from dhkin.transforms import rot_x, rot_z, rpy_from_matrix
 
 __all__ = [
@@ -270,17 +270,12 @@ def write_urdf(
         the path written.
 
     Raises:
-        InvalidInputError: bad arguments, or the file cannot be written (the reason is given).
+        InvalidInputError: bad arguments, or a path that cannot name a file (no such folder, a
+            folder, a name too long).
+        OSError: the system refused the write (permissions, a full disk); the old file is kept.
     """
     text = table_to_urdf(table, link_radius)
-    target = file_path(path, "path")
-    try:
-        return atomic_write_text(target, text)
-    except DhkinError:
-        raise
-    except OSError as exc:
-        reason = exc.strerror or type(exc).__name__
-        raise InvalidInputError("path", str(target), "a writable file path", reason) from None
+    return atomic_write_text(file_path(path, "path"), text)
 
 
 def _parser() -> etree.XMLParser:
