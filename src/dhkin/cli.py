@@ -362,9 +362,8 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     methods = ("cubic", "quintic", "hybrid_353") if args.method == "all" else (args.method,)
     limits = robot.limits()
     result = compare_methods(w, durations, limits, methods, robot.joint_names)
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
     _check_sampling([*result.planned.values(), *result.scaled.values()], args.rate, robot.n)
+    out = _output_folder(args.out)
     written = write_comparison(result, out, joint, rate=args.rate)
     dur = ", ".join(f"{d:g}" for d in result.durations)
     print(f"{len(w)} waypoints, durations {dur} s; joint {joint + 1} (peaks in deg, continuity at "

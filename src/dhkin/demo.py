@@ -10,6 +10,7 @@
 
 from __future__ import annotations
 
+import math
 import sys
 import time
 from collections.abc import Callable
@@ -19,6 +20,8 @@ from typing import Any, TextIO
 import numpy as np
 import pinocchio as pin
 
+from dhkin._validate import file_path, real_scalar
+from dhkin.errors import InvalidInputError
 from dhkin.paper import TABLE2, TABLE4, TABLE5_DEG, TABLE5_DURATIONS
 from dhkin.registry import load
 
@@ -57,8 +60,15 @@ def run_demo(out: str | Path = "dhkin-demo", live: bool = False, hold: float = 0
     from dhkin.traj.metrics import comparison_table
     from dhkin.viewer import Viewer, export_html
 
+    if not isinstance(live, bool):
+        raise InvalidInputError("live", live, "True or False")
+    hold = real_scalar(hold, "hold", "a finite time >= 0 [s]")
+    if not (math.isfinite(hold) and hold >= 0):
+        raise InvalidInputError("hold", hold, "a finite time >= 0 [s]")
     log = stream or sys.stderr
-    out = Path(out)
+    out = file_path(out, "out")
+    if out.exists() and not out.is_dir():
+        raise InvalidInputError("out", str(out), "a folder (or a name for a new one)", "a file")
     out.mkdir(parents=True, exist_ok=True)
     progress = _Progress(5 if live else 4, log)
     robot = progress("loading the M-710iC/50 (D-H table -> URDF -> Pinocchio)",
