@@ -23,8 +23,8 @@ def main() -> None:
     parser.add_argument("--n", type=int, default=1_000_000)
     args = parser.parse_args()
     robot = dhkin.load("m710ic50")
-    workspace.sample(robot, 10)  # load the compiled kernel
-    best = min(_time(lambda: workspace.sample(robot, args.n, seed=0)) for _ in range(3))
+    workspace.sample_positions(robot, 10)  # load the compiled kernel
+    best = min(_time(lambda: workspace.sample_positions(robot, args.n, seed=0)) for _ in range(3))
     m = 20_000
     Q = np.random.default_rng(0).uniform(robot.lower, robot.upper, (m, 6))
     data = robot.model.createData()
@@ -37,7 +37,7 @@ def main() -> None:
 
     t_pin = min(_time(pinocchio_loop) for _ in range(3)) * args.n / m
     print(f"{args.n} flange positions, uniform joint vectors (random numbers included)")
-    print(f"{'dhkin workspace.sample':40s} {best:8.3f} s")
+    print(f"{'dhkin workspace.sample_positions':40s} {best:8.3f} s")
     print(f"{'Pinocchio framesForwardKinematics loop':40s} {t_pin:8.3f} s (from {m} samples)")
     print(f"ratio Pinocchio / dhkin: {t_pin / best:.1f}")
 

@@ -25,9 +25,9 @@ from dhkin import workspace
 from dhkin.plots import plot_reachability, plot_workspace
 
 robot = dhkin.load("m710ic50")
-workspace.sample(robot, 10)  # load the compiled kernel
+workspace.sample_positions(robot, 10)  # load the compiled kernel
 t = time.perf_counter()
-points = workspace.sample(robot, 1_000_000, seed=0)
+points = workspace.sample_positions(robot, 1_000_000, seed=0)
 print(f"1e6 samples in {time.perf_counter() - t:.3f} s")
 stats = workspace.reach_statistics(robot, 1_000_000, seed=0)
 print(stats.table())

@@ -20,7 +20,7 @@ def test_line_is_straight_and_on_one_branch(m710: dhkin.Robot) -> None:
     T1 = T0.copy()
     T1[:3, 3] += [-0.3, 0.5, -0.4]
     T1[:3, :3] = T0[:3, :3] @ pin.exp3(np.array([0.2, -0.1, 0.4]))
-    path = cartesian_line(m710, T1, 2.0, q0)
+    path = cartesian_line(m710, q0, T1, 2.0)
     assert path.branch == "front/up/noflip"
     np.testing.assert_allclose(path.q[0], q0, atol=1e-12)
     np.testing.assert_allclose(m710.fk(path.q), path.T_base_flange, atol=1e-9)
@@ -47,7 +47,7 @@ def test_line_leaving_the_workspace(m710: dhkin.Robot) -> None:
     T1 = m710.fk(q0)
     T1[:3, 3] += [2.0, 0.0, 0.0]
     with pytest.raises(dhkin.UnreachableError, match=r"leaves the workspace at .* % of the line"):
-        cartesian_line(m710, T1, 2.0, q0)
+        cartesian_line(m710, q0, T1, 2.0)
 
 
 def test_line_through_the_wrist_singularity(m710: dhkin.Robot) -> None:
@@ -55,30 +55,30 @@ def test_line_through_the_wrist_singularity(m710: dhkin.Robot) -> None:
     qa = np.radians([0, 90, 0, 30, 20, 0])
     qb = np.radians([0, 90, 0, 30, -20, 0])
     with pytest.raises(SingularPathError, match="wrist") as info:
-        cartesian_line(m710, m710.fk(qb), 2.0, qa)
+        cartesian_line(m710, qa, m710.fk(qb), 2.0)
     assert info.value.kind == "wrist" and 0 < info.value.fraction < 1
 
 
 def test_bad_arguments(m710: dhkin.Robot) -> None:
     q0 = m710.configuration("home")
     with pytest.raises(dhkin.InvalidInputError, match="duration: got -1"):
-        cartesian_line(m710, m710.fk(q0), -1, q0)
+        cartesian_line(m710, q0, m710.fk(q0), -1)
     with pytest.raises(dhkin.InvalidInputError, match="T_end: got"):
-        cartesian_line(m710, np.eye(3), 1.0, q0)
-    with pytest.raises(dhkin.InvalidInputError, match="q_start: got"):
-        cartesian_line(m710, m710.fk(q0), 1.0, [0, math.nan, 0, 0, 0, 0])
+        cartesian_line(m710, q0, np.eye(3), 1.0)
+    with pytest.raises(dhkin.InvalidInputError, match="q_seed: got"):
+        cartesian_line(m710, [0, math.nan, 0, 0, 0, 0], m710.fk(q0), 1.0)
     with pytest.raises(dhkin.InvalidInputError, match="within the joint limits.*J2 = 150"):
-        cartesian_line(m710, m710.fk(q0), 1.0, np.radians([0, 150, 0, 0, 90, 0]))
+        cartesian_line(m710, np.radians([0, 150, 0, 0, 90, 0]), m710.fk(q0), 1.0)
 
 
 def test_start_on_the_limit_is_the_first_sample_on_its_own_branch(m710: dhkin.Robot) -> None:
     """A start 5e-10 rad past J5's lower limit (inside the one tolerance): the line used to
-    start on another branch, 2.46 rad away from q_start, with no error."""
+    start on another branch, 2.46 rad away from q_seed, with no error."""
     q0 = np.radians([10, 100, 10, 20, -125, 30])
     q0[4] = m710.lower[4] - 5e-10
     T1 = m710.fk(q0)
     T1[:3, 3] += [0.0, 0.0, 0.05]
-    path = cartesian_line(m710, T1, 1.0, q0)
+    path = cartesian_line(m710, q0, T1, 1.0)
     np.testing.assert_array_equal(path.q[0], q0)
     # every step is small: the IK samples follow q0's branch, not another one
     assert np.abs(np.diff(path.q, axis=0)).max() < 1e-3
@@ -94,8 +94,8 @@ def test_line_leaving_the_range_says_where(m710: dhkin.Robot) -> None:
     T1 = m710.fk(q0)
     T1[:3, 3] += [0.05, 0.0, 0.0]  # this way J5 goes below -125 deg at once
     with pytest.raises(dhkin.UnreachableError, match=r"leaves the joint limits at 0\.0 % .*J5"):
-        cartesian_line(m710, T1, 1.0, q0)
+        cartesian_line(m710, q0, T1, 1.0)
     # just outside the one tolerance, the start itself is refused
     q0[4] = m710.lower[4] - 2 * POSITION_TOL
-    with pytest.raises(dhkin.InvalidInputError, match="q_start: got .*within the joint limits"):
-        cartesian_line(m710, T1, 1.0, q0)
+    with pytest.raises(dhkin.InvalidInputError, match="q_seed: got .*within the joint limits"):
+        cartesian_line(m710, q0, T1, 1.0)

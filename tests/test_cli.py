@@ -271,8 +271,8 @@ def test_plan_reports_a_position_range_violation(tmp_path: Path, m710: dhkin.Rob
     # the printed extremes are the plan's own, by dense sampling
     traj = hybrid_353(np.radians(deg), [4, 4, 4])
     q = np.degrees(traj.evaluate(np.linspace(0, traj.duration, 400_001)))
-    j5 = re.search(r"joint 5 position \S+ rad \((\S+) deg\).*past its lower limit", out)
-    j2 = re.search(r"joint 2 position \S+ rad \((\S+) deg\).*past its upper limit", out)
+    j5 = re.search(r"J5 position \S+ rad \((\S+) deg\).*past its lower limit", out)
+    j2 = re.search(r"J2 position \S+ rad \((\S+) deg\).*past its upper limit", out)
     assert j5 and j2, out
     assert float(j5.group(1)) == pytest.approx(q[:, 4].min(), abs=0.006)
     assert float(j2.group(1)) == pytest.approx(q[:, 1].max(), abs=0.006)

@@ -81,7 +81,10 @@ def test_no_numeric_solution_outside_the_set(m710: dhkin.Robot) -> None:
     rows = m710.ik_all(T)
     found = set()
     for q0 in random_q(m710, 150, seed=31):
-        res = m710.ik_numeric(T, q0=q0, restarts=0, max_iterations=100)
+        try:
+            res = m710.ik_numeric(T, q_seed=q0, restarts=0, max_iterations=100)
+        except dhkin.NotConvergedError:
+            continue
         if res.success:
             d = np.abs(rows - res.q).max(axis=1)
             assert d.min() < 1e-7, res.q
@@ -109,7 +112,8 @@ def test_batch_matches_ik_all(m710: dhkin.Robot) -> None:
     q = random_q(m710, 500, seed=34)
     T = m710.fk(q)
     batch = m710.ik_batch(T)
-    Q, valid = batch
+    Q, valid, in_limits, flags = batch  # every field, in order
+    assert in_limits is batch.in_limits and flags is batch.flags
     assert Q.shape == (500, 8, 6) and valid.shape == (500, 8)
     outside = valid & ~batch.in_limits
     assert np.all((Q[outside] > -math.pi) & (Q[outside] <= math.pi))
@@ -358,7 +362,7 @@ def test_bad_batches_and_seeds(m710: dhkin.Robot) -> None:
     bad[2, 0, 0] = 2.0
     with pytest.raises(dhkin.InvalidInputError, match="transform 2: rotation is not orthonormal"):
         m710.ik_batch(bad)
-    with pytest.raises(dhkin.InvalidInputError, match="q_near: got"):
+    with pytest.raises(dhkin.InvalidInputError, match="q_seed: got"):
         m710.ik(np.eye(4), [0, 0])
     with pytest.raises(dhkin.InvalidInputError, match="q_seed: got"):
         m710.ik_all(np.eye(4), q_seed=[np.nan] * 6)

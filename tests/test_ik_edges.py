@@ -92,7 +92,7 @@ def test_shoulder_family_gives_in_limit_rows_when_the_seed_q1_is_outside() -> No
     assert_in_limits(table, sol.q)
     assert np.all(sol.flags & SHOULDER_SINGULAR)
     assert all("shoulder_singular" in names for names in sol.flag_names)
-    q_ik = robot.ik(T, q_near=np.zeros(6))
+    q_ik = robot.ik(T, q_seed=np.zeros(6))
     assert residual(table, q_ik[None], T) <= RT_TOL
     assert 1.0 <= q_ik[0] <= 3.0
     # with the original as seed, its own q1 is kept and the original comes back
@@ -382,12 +382,12 @@ def test_complex_seeds_and_weights_raise(m710: dhkin.Robot) -> None:
     T = m710.fk(m710.configuration("home"))
     with pytest.raises(dhkin.InvalidInputError, match="q_seed: .*dtype is complex"):
         m710.ik_all(T, q_seed=np.zeros(6) + 1j)
-    with pytest.raises(dhkin.InvalidInputError, match="q_near: .*dtype is complex"):
+    with pytest.raises(dhkin.InvalidInputError, match="q_seed: .*dtype is complex"):
         m710.ik(T, np.zeros(6) + 1j)
     with pytest.raises(dhkin.InvalidInputError, match="weights: .*dtype is bool"):
         m710.ik(T, np.zeros(6), weights=[True] * 6)
-    with pytest.raises(dhkin.InvalidInputError, match="q0: .*dtype is complex"):
-        m710.ik_numeric(T, q0=np.zeros(6) + 1j)
+    with pytest.raises(dhkin.InvalidInputError, match="q_seed: .*dtype is complex"):
+        m710.ik_numeric(T, q_seed=np.zeros(6) + 1j)
 
 
 @pytest.mark.parametrize(

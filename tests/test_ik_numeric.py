@@ -15,11 +15,12 @@ def test_converges_to_reachable_targets(name: str, request: pytest.FixtureReques
     failures = 0
     for q_goal in random_q(robot, 30, seed=50):
         T = robot.fk(q_goal)
-        res = robot.ik_numeric(T)
-        assert robot.check_limits(res.q).ok
-        if not res.success:
+        try:
+            res = robot.ik_numeric(T)
+        except dhkin.NotConvergedError:
             failures += 1
             continue
+        assert res.success and robot.check_limits(res.q).ok
         assert res.position_error < 1e-10 and res.rotation_error < 1e-10
         # the residuals are what they say: recompute them from FK
         T_q = robot.fk(res.q)
@@ -31,7 +32,10 @@ def test_converges_to_reachable_targets(name: str, request: pytest.FixtureReques
 def test_reports_failure_honestly(m710: dhkin.Robot) -> None:
     T = np.eye(4)
     T[:3, 3] = [3.0, 0.0, 1.0]  # out of reach
-    res = m710.ik_numeric(T, restarts=2, max_iterations=50)
+    with pytest.raises(dhkin.NotConvergedError, match=r"no solution .* misses by") as info:
+        m710.ik_numeric(T, restarts=2, max_iterations=50)
+    assert isinstance(info.value, dhkin.UnreachableError) and info.value.reason == "not_converged"
+    res = info.value.result
     assert not res.success
     assert res.position_error > 0.5
     np.testing.assert_allclose(np.linalg.norm(m710.fk(res.q)[:3, 3] - T[:3, 3]),
@@ -44,7 +48,7 @@ def test_other_frames_and_bad_input(ur5: dhkin.Robot) -> None:
     T = ur5.fk(q, frame="wrist_2_link")
     res = ur5.ik_numeric(T, frame="wrist_2_link")
     assert res.success
-    with pytest.raises(dhkin.InvalidInputError, match="q0: got"):
-        ur5.ik_numeric(T, q0=[0, 0])
+    with pytest.raises(dhkin.InvalidInputError, match="q_seed: got"):
+        ur5.ik_numeric(T, q_seed=[0, 0])
     with pytest.raises(dhkin.InvalidInputError, match="T: got"):
         ur5.ik_numeric(np.zeros((4, 4)))

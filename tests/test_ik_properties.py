@@ -293,7 +293,7 @@ def test_bad_seeds_raise_a_dhkin_error(m710: dhkin.Robot, seed: object) -> None:
         lambda s: m710.ik(T, s),
         lambda s: m710.ik_batch(T[None], q_seed=s),
         lambda s: m710.ik(T, np.zeros(6), weights=s),
-        lambda s: m710.ik_numeric(T, q0=s, restarts=0),
+        lambda s: m710.ik_numeric(T, q_seed=s, restarts=0),
     ):
         with pytest.raises(dhkin.InvalidInputError):
             call(seed)

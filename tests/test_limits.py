@@ -57,7 +57,7 @@ def test_create_keywords_scalars_and_read_only_arrays() -> None:
     ("kwargs", "match"),
     [
         ({"velocity": 1.0}, "n_joints: got None"),
-        ({"velocity": [1, 2], "lower": [0, 0], "upper": [1, 0]}, r"upper > lower.*joint 2"),
+        ({"velocity": [1, 2], "lower": [0, 0], "upper": [1, 0]}, r"upper > lower.*J2: lower"),
         ({"velocity": [1, 2], "lower": [0, 0]}, "upper: got None.*together"),
         ({"velocity": [1, np.nan]}, "velocity: got .*NaN"),
         ({"velocity": [1, 2], "upper": [np.inf, 1], "lower": [0, 0]}, "upper: got"),

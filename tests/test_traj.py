@@ -129,18 +129,18 @@ def test_check_reports_the_worst_violation() -> None:
     worst = result.worst
     t = np.linspace(0, fast.duration, 100_001)
     t = np.sort(np.concatenate([t, fast.breakpoints, fast.breakpoints[1:] - 1e-12]))
-    value = np.abs(fast.evaluate(t, worst.order)[:, worst.joint]).max()
+    value = np.abs(fast.evaluate(t, worst.order)[:, worst.index]).max()
     assert worst.value == pytest.approx(value, rel=1e-6)
     # the peak is at worst.time (from one side, where the jerk jumps at a breakpoint)
-    sides = [fast.evaluate(min(max(worst.time + d, 0), fast.duration), worst.order)[worst.joint]
+    sides = [fast.evaluate(min(max(worst.time + d, 0), fast.duration), worst.order)[worst.index]
              for d in (-1e-12, 0.0)]  # fmt: skip
     assert max(abs(v) for v in sides) == pytest.approx(worst.value, rel=1e-9)
-    assert "joint" in str(result) and "%" in str(result)
+    assert f"J{worst.index + 1} " in str(result) and "%" in str(result)
     per_joint = result.per_joint()
-    assert [p.joint for p in per_joint] == list(range(6))
+    assert [p.index for p in per_joint] == list(range(6))
     assert max(per_joint, key=lambda p: p.ratio) == worst
     for p in per_joint:  # each is the largest ratio among that joint's orders
-        assert p.ratio == max(q.ratio for q in result.peaks if q.joint == p.joint)
+        assert p.ratio == max(q.ratio for q in result.peaks if q.index == p.index)
 
 
 @pytest.mark.parametrize("method", ["cubic", "quintic", "hybrid_353"])
@@ -210,7 +210,7 @@ def test_time_optimal_without_jerk_and_other_waypoints() -> None:
 
 def test_sampling_export_and_round_trip(tmp_path: Path) -> None:
     traj = hybrid_353(TABLE5, [2, 2, 2])
-    q, qd, qdd = traj.sample(np.array([0.0, 1.0, 6.0]))
+    q, qd, qdd = traj.state(np.array([0.0, 1.0, 6.0]))
     assert q.shape == qd.shape == qdd.shape == (3, 6)
     q1, _, _ = traj.at_time(1.0)
     np.testing.assert_array_equal(q1, q[1])
@@ -299,7 +299,7 @@ def test_check_finds_the_range_violation_of_in_range_waypoints(m710: dhkin.Robot
     result = check(traj, limits)
     assert not result.ok
     t, q = dense(traj)
-    by_joint = {p.joint: p for p in result.range_violations}
+    by_joint = {p.index: p for p in result.range_violations}
     assert set(by_joint) == {1, 4}  # J2 and J5
     j5, j2 = by_joint[4], by_joint[1]
     # the exact extremes against dense sampling (independent of the root finding)
@@ -312,7 +312,7 @@ def test_check_finds_the_range_violation_of_in_range_waypoints(m710: dhkin.Robot
     assert np.degrees(j5.value) == pytest.approx(-223.9, abs=0.05)
     assert np.degrees(j2.value) == pytest.approx(145.7, abs=0.05)
     text = str(result)
-    assert "joint 5 position" in text and "past its lower limit" in text and "-223.92 deg" in text
+    assert "J5 position" in text and "past its lower limit" in text and "-223.92 deg" in text
     assert result.worst is j5
     # metrics say how far past the range, the same numbers
     m = metrics(traj, RANGE_W, limits=limits)
@@ -324,9 +324,10 @@ def test_check_finds_the_range_violation_of_in_range_waypoints(m710: dhkin.Robot
 def test_time_scaling_refuses_a_range_violation(m710: dhkin.Robot) -> None:
     limits = m710.limits()
     traj = hybrid_353(RANGE_W, [4, 4, 4])
-    with pytest.raises(dhkin.traj.JointRangeError, match="joint 5 position.*cannot fix") as info:
+    with pytest.raises(dhkin.traj.JointRangeError, match="J5 position.*cannot fix") as info:
         scale_to_limits(traj, limits)
-    assert info.value.joint == 4 and info.value.overshoot > np.radians(98)
+    assert info.value.index == 4 and info.value.joint == "q5"
+    assert info.value.overshoot > np.radians(98)
     with pytest.raises(dhkin.traj.JointRangeError, match="time-optimal 3-5-3") as info:
         time_optimal_353(RANGE_W, limits.velocity, limits.acceleration, limits.jerk,
                          lower=limits.lower, upper=limits.upper)  # fmt: skip
@@ -334,7 +335,7 @@ def test_time_scaling_refuses_a_range_violation(m710: dhkin.Robot) -> None:
     rate_optimal = time_optimal_353(RANGE_W, limits.velocity, limits.acceleration, limits.jerk)
     _, q = dense(rate_optimal)
     peak = info.value.peak
-    assert peak.order == 0 and peak.joint == 4
+    assert peak.order == 0 and peak.index == 4
     assert 0 <= q[:, 4].min() - peak.value <= sampling_bound(rate_optimal, 400_001)
     assert info.value.overshoot == pytest.approx(np.radians(-125) - peak.value, abs=1e-12)
     # the comparison keeps the planned trajectory and says why it is not scaled
@@ -368,10 +369,10 @@ def test_check_agrees_with_dense_sampling_on_positions() -> None:
         _, q = dense(traj, 100_001)
         lower, upper = q.min(axis=0) + 1e-3, q.max(axis=0) + 1.0  # only the lower ends bind
         result = check(traj, JointLimits.create(lower=lower, upper=upper))
-        assert {p.joint for p in result.range_violations} == {0, 1, 2}
+        assert {p.index for p in result.range_violations} == {0, 1, 2}
         bound = sampling_bound(traj, 100_001)
         for p in result.range_violations:
-            assert 0 <= q[:, p.joint].min() - p.value <= bound
+            assert 0 <= q[:, p.index].min() - p.value <= bound
             assert p.overshoot == pytest.approx(1e-3, abs=bound)
 
 

@@ -110,7 +110,7 @@ def test_check_agrees_with_dense_sampling(
     limits = JointLimits.create(*rates, lower=mid - half + shift, upper=mid + half + shift)
     result = check(traj, limits)
     assert result.ok == (not result.violations)
-    by_key = {(p.joint, p.order): p for p in result.peaks}
+    by_key = {(p.index, p.order): p for p in result.peaks}
     assert len(by_key) == 4 * n
     for order in range(4):
         miss = _slope_bound(traj, order) * dt / 2 + 1e-9 * (1 + np.abs(values[order]).max())
@@ -164,9 +164,9 @@ def test_scaling_keeps_the_path_or_refuses_a_range_violation(
         with pytest.raises(dhkin.traj.JointRangeError) as info:
             scale_to_limits(traj, limits)
         peak = info.value.peak
-        assert info.value.overshoot > 0 and peak.joint == info.value.joint
+        assert info.value.overshoot > 0 and peak.index == info.value.index
         # dense sampling agrees that this joint leaves the range (up to the sampling's miss)
-        j = peak.joint
+        j = peak.index
         miss = _slope_bound(traj, 0)[j] * traj.duration / 2000 / 2 + 1e-9
         past = max(q[:, j].max() - upper[j], lower[j] - q[:, j].min())
         assert past >= info.value.overshoot - miss

@@ -135,7 +135,7 @@ def test_live_page_shows_the_pose(m710: dhkin.Robot, tmp_path: Path) -> None:
         viewer.show(q2)
         np.testing.assert_allclose(_settled(page, m710.fk(q2)), m710.fk(q2), atol=FLOAT32)
         # a workspace point cloud and a target triad arrive as scene objects
-        cloud = workspace.sample(m710, 1000, seed=0)
+        cloud = workspace.sample_positions(m710, 1000, seed=0)
         viewer.points("workspace", cloud)
         viewer.triad("target", m710.fk(q))
         page.wait_for_function(

@@ -13,7 +13,7 @@ from dhkin import workspace as W
 
 
 def test_samples_are_fk_of_uniform_joint_vectors(m710: dhkin.Robot) -> None:
-    P = W.sample(m710, 5000, seed=3)
+    P = W.sample_positions(m710, 5000, seed=3)
     assert P.shape == (5000, 3)
     # the same stream of joint vectors through Pinocchio's FK
     q = W._chunk_q(m710.dh, np.random.SeedSequence(3).spawn(1)[0], 5000)
@@ -62,17 +62,17 @@ def test_shoulder_points_standard(m710: dhkin.Robot) -> None:
 
 
 def test_seeded_and_chunk_independent(m710: dhkin.Robot) -> None:
-    a = W.sample(m710, W.CHUNK + 10, seed=7)
-    b = W.sample(m710, W.CHUNK + 10, seed=7)
+    a = W.sample_positions(m710, W.CHUNK + 10, seed=7)
+    b = W.sample_positions(m710, W.CHUNK + 10, seed=7)
     np.testing.assert_array_equal(a, b)
-    assert not np.array_equal(a, W.sample(m710, W.CHUNK + 10, seed=8))
+    assert not np.array_equal(a, W.sample_positions(m710, W.CHUNK + 10, seed=8))
     # a prefix of the same seed is the same samples
-    np.testing.assert_array_equal(W.sample(m710, 100, seed=7), a[:100])
+    np.testing.assert_array_equal(W.sample_positions(m710, 100, seed=7), a[:100])
 
 
 def test_reach_statistics_against_geometry(m710: dhkin.Robot) -> None:
     s = W.reach_statistics(m710, 200_000, seed=1)
-    P = W.sample(m710, 200_000, seed=1)
+    P = W.sample_positions(m710, 200_000, seed=1)
     assert s.max_reach == pytest.approx(np.linalg.norm(P, axis=1).max())
     assert s.z_max == pytest.approx(P[:, 2].max()) and s.z_min == pytest.approx(P[:, 2].min())
     # the shoulder sphere cannot exceed a2 + |(a3, d4)| + d6 plus the lateral offset d2 + d3
@@ -100,9 +100,9 @@ def test_reachability_map_agrees_with_ik_all(m710: dhkin.Robot) -> None:
 
 def test_unsupported_and_bad_input(ur5: dhkin.Robot, m710: dhkin.Robot) -> None:
     with pytest.raises(dhkin.UnsupportedRobotError, match="needs a D-H robot"):
-        W.sample(ur5, 10)
+        W.sample_positions(ur5, 10)
     with pytest.raises(dhkin.InvalidInputError, match="n: got 0"):
-        W.sample(m710, 0)
+        W.sample_positions(m710, 0)
     with pytest.raises(dhkin.InvalidInputError, match="voxel: got -1"):
         W.reachability_map(m710, voxel=-1)
     with pytest.raises(dhkin.InvalidInputError, match="n_orientations: got 0"):
@@ -122,9 +122,11 @@ def client():
 
 def test_local_cluster_gives_the_same_result(m710: dhkin.Robot, client) -> None:
     n = 3 * W.CHUNK + 123
-    local = W.sample(m710, n, seed=11)
+    local = W.sample_positions(m710, n, seed=11)
     seen = []
-    remote = W.sample(m710, n, seed=11, client=client, progress=lambda d, t: seen.append((d, t)))
+    remote = W.sample_positions(
+        m710, n, seed=11, client=client, progress=lambda d, t: seen.append((d, t))
+    )
     np.testing.assert_array_equal(remote, local)
     assert seen[-1] == (4, 4)
     assert W.reach_statistics(m710, n, 11, client) == W.reach_statistics(m710, n, 11)
@@ -164,7 +166,7 @@ def test_workspace_command_local_and_on_the_cluster(tmp_path, client) -> None:
 @pytest.mark.parametrize("seed", [-1, float("nan"), "a", 1.5, True, None])
 def test_sample_refuses_a_bad_seed(m710: dhkin.Robot, seed: object) -> None:
     with pytest.raises(dhkin.InvalidInputError, match=r"seed: got .*expected a whole number ≥ 0"):
-        W.sample(m710, 10, seed)  # type: ignore[arg-type]
+        W.sample_positions(m710, 10, seed)  # type: ignore[arg-type]
     with pytest.raises(dhkin.InvalidInputError, match=r"seed: got"):
         W.reach_statistics(m710, 10, seed)  # type: ignore[arg-type]
 
@@ -174,7 +176,7 @@ def test_sample_refuses_a_bad_count(m710: dhkin.Robot, n: object) -> None:
     with pytest.raises(
         dhkin.InvalidInputError, match=r"n: got .*expected a whole number of samples"
     ):
-        W.sample(m710, n)  # type: ignore[arg-type]
+        W.sample_positions(m710, n)  # type: ignore[arg-type]
 
 
 def test_work_that_cannot_fit_is_refused_before_it_starts(
@@ -190,10 +192,11 @@ def test_work_that_cannot_fit_is_refused_before_it_starts(
     with pytest.raises(dhkin.InsufficientMemoryError,
                        match=r"n: got 10000000, .*10000000 flange positions needs about 0\.2\d* "
                              r"GiB; the limit is 0\.078\d* GiB") as info:  # fmt: skip
-        W.sample(m710, 10**7)
+        W.sample_positions(m710, 10**7)
     assert started == [] and info.value.needed == pytest.approx(2.4e8, rel=0.05)
     assert isinstance(info.value, MemoryError)  # generic handlers keep working
-    assert W.sample(m710, 10).shape == (10, 3) and len(started) == 1  # small ones still run
+    # small ones still run
+    assert W.sample_positions(m710, 10).shape == (10, 3) and len(started) == 1
     # a reachability grid of 2 cm voxels (~1.2e7 points, >1 GB): refused before the grid
     with pytest.raises(dhkin.InsufficientMemoryError, match=r"voxel: got 0\.02, .*a grid of"):
         W.reachability_map(m710, 0.02)

@@ -18,6 +18,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from dhkin.errors import InvalidInputError
+from dhkin.tolerances import ROTATION_ATOL
 
 FloatArray = NDArray[np.float64]
 
@@ -113,7 +114,9 @@ def tolerance(value: Any, argument: str = "tol", unit: str = "rad") -> float:
     return x
 
 
-def transform(T: Any, argument: str = "T", batch: bool = False, atol: float = 1e-6) -> FloatArray:
+def transform(
+    T: Any, argument: str = "T", batch: bool = False, atol: float = ROTATION_ATOL
+) -> FloatArray:
     """``T`` as a homogeneous transform ``(4, 4)`` (or ``(N, 4, 4)`` if ``batch``).
 
     The rotation part must be orthonormal with determinant +1 within ``atol`` and the last row

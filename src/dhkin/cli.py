@@ -190,6 +190,7 @@ def _target_pose(args: argparse.Namespace, robot: Any) -> np.ndarray:
 
 
 def _cmd_ik(args: argparse.Namespace) -> int:
+    from dhkin.errors import NotConvergedError
     from dhkin.ik import flag_names
     from dhkin.registry import load
     from dhkin.transforms import rpy_from_matrix
@@ -200,7 +201,10 @@ def _cmd_ik(args: argparse.Namespace) -> int:
     if args.near is not None:
         near = _angles(args.near, args.rad, "--near")
     if args.numeric:
-        res = robot.ik_numeric(T, q0=near)
+        try:
+            res = robot.ik_numeric(T, q_seed=near)
+        except NotConvergedError as exc:  # no solution: print the table without a row
+            res = exc.result
         rows = res.q[None, :] if res.success else np.zeros((0, robot.n))
         names = ["numeric"] * len(rows)
         flags = [f"residual {res.position_error:.2e} m, {res.rotation_error:.2e} rad"] * len(rows)
@@ -477,7 +481,7 @@ def _cmd_workspace(args: argparse.Namespace) -> int:
     client = _client(args.scheduler, args.timeout) if args.scheduler else None
     try:
         t = time.perf_counter()
-        points = workspace.sample(robot, n, args.seed, client, _Bar("sampling    "))
+        points = workspace.sample_positions(robot, n, args.seed, client, _Bar("sampling    "))
         t_sample = time.perf_counter() - t
         stats = workspace.reach_statistics(robot, n, args.seed, client)
         rmap = workspace.reachability_map(robot, args.voxel, args.orientations, client,

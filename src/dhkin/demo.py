@@ -92,7 +92,7 @@ def run_demo(out: str | Path = "dhkin-demo", live: bool = False, hold: float = 0
     figures["durations_at_limits"] = {k: v.duration for k, v in result.scaled.items()}
     figures["within_limits"] = {k: c.ok for k, c in result.planned_checks.items()}
     figures["range_violations"] = {
-        k: [(p.joint, p.value, p.overshoot) for p in c.range_violations]
+        k: [(p.index, p.value, p.overshoot) for p in c.range_violations]
         for k, c in result.planned_checks.items()
     }
 

@@ -17,6 +17,7 @@ __all__ = [
     "DhkinError",
     "InsufficientMemoryError",
     "InvalidInputError",
+    "NotConvergedError",
     "UnknownFrameError",
     "UnknownRobotError",
     "UnreachableError",
@@ -164,7 +165,8 @@ class UnreachableError(DhkinError):
     """No joint vector reaches the target pose (within the joint limits, if asked).
 
     Attributes:
-        reason: ``"out_of_reach"`` or ``"outside_limits"``.
+        reason: ``"out_of_reach"``, ``"outside_limits"`` or (:class:`NotConvergedError`, a
+            numeric solver) ``"not_converged"``.
         detail: a sentence for people.
     """
 
@@ -172,3 +174,22 @@ class UnreachableError(DhkinError):
         self.reason = reason
         self.detail = detail
         super().__init__(detail)
+
+
+class NotConvergedError(UnreachableError):
+    """A numeric solver found no joint vector within its tolerances (``"not_converged"``).
+
+    Attributes:
+        result: the solver's best iterate with its residuals (for
+            :meth:`~dhkin.robot.Robot.ik_numeric`, a :class:`~dhkin.ik.numeric.NumericIKResult`
+            with ``success`` False), so the miss can still be inspected.
+    """
+
+    def __init__(self, result: Any) -> None:
+        self.result = result
+        super().__init__(
+            "not_converged",
+            f"T: no solution within the tolerances after {result.iterations} iteration(s) and "
+            f"{result.restarts} restart(s); the best iterate misses by "
+            f"{result.position_error:.3g} m and {result.rotation_error:.3g} rad (see .result)",
+        )

@@ -18,11 +18,23 @@ import numpy as np
 
 from dhkin._validate import FloatArray, as_float_array
 from dhkin.errors import InvalidInputError
+from dhkin.tolerances import POSITION_TOL as _POSITION_TOL
 
-__all__ = ["POSITION_TOL", "JointLimits", "real_array"]
+__all__ = ["POSITION_TOL", "JointLimits", "joint_label", "real_array"]
 
-POSITION_TOL = 1e-9  # [rad]
-"""How far [rad] a joint may lie outside its range and still count as inside (rounding)."""
+POSITION_TOL = _POSITION_TOL  # [rad]
+"""How far [rad] a joint may lie outside its range and still count as inside (rounding);
+defined in :mod:`dhkin.tolerances`."""
+
+
+def joint_label(index: int, name: str = "") -> str:
+    """How messages name a joint: its 1-based number, then its name when that says more
+    (``joint_label(1, "shoulder_lift")`` is ``"J2 (shoulder_lift)"``; ``joint_label(1, "J2")``
+    and ``joint_label(1, "q2")``, the name of an unnamed trajectory joint, are ``"J2"``).
+    Reports carry ``index`` (0-based) and ``joint`` (the name) as data."""
+    label = f"J{index + 1}"
+    return label if name in ("", label, f"q{index + 1}") else f"{label} ({name})"
+
 
 _RATES = (
     ("velocity", "rad/s"),
@@ -153,7 +165,7 @@ class JointLimits:
             j = int(np.flatnonzero(lo >= hi)[0])
             raise InvalidInputError(
                 "upper", self.upper, "upper > lower for every joint",
-                f"joint {j + 1}: lower {lo[j]:.6g} rad, upper {hi[j]:.6g} rad",
+                f"{joint_label(j)}: lower {lo[j]:.6g} rad, upper {hi[j]:.6g} rad",
             )  # fmt: skip
         object.__setattr__(self, "lower", lo)
         object.__setattr__(self, "upper", hi)

@@ -24,13 +24,27 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
+from dhkin._deprecation import MISSING, renamed_keyword
 from dhkin._validate import FloatArray, as_float_array, joint_vector, tolerance, transform
 from dhkin.dh import DHTable
-from dhkin.errors import InvalidInputError, UnknownFrameError, UnsupportedRobotError
+from dhkin.errors import (
+    InvalidInputError,
+    NotConvergedError,
+    UnknownFrameError,
+    UnsupportedRobotError,
+)
 from dhkin.ik.analytic import AnalyticIK, IKBatch, IKSolutions, refuse_non_real
 from dhkin.ik.numeric import OPTIONS as NUMERIC_OPTIONS
 from dhkin.ik.numeric import NumericIKResult, solve_dls
-from dhkin.limits import JointLimits
+from dhkin.limits import JointLimits, joint_label
+from dhkin.tolerances import (
+    COLLINEAR_TOL,
+    DEGENERATE_TOL,
+    MODEL_LIMIT_RTOL,
+    MODEL_POSE_ATOL,
+    RANK_RTOL,
+    SINGULARITY_TOL,
+)
 from dhkin.urdf import FLANGE_FRAME
 
 __all__ = [
@@ -51,7 +65,8 @@ class LimitViolation:
 
     Attributes:
         joint: joint name.
-        index: joint index (0-based).
+        index: joint index (0-based). Messages say ``J<index + 1>`` and the name (see
+            :func:`~dhkin.limits.joint_label`).
         value: the joint value [rad].
         lower: lower limit [rad].
         upper: upper limit [rad].
@@ -69,8 +84,8 @@ class LimitViolation:
         side = "above upper" if self.value > self.upper else "below lower"
         bound = self.upper if self.value > self.upper else self.lower
         return (
-            f"{self.joint} = {np.degrees(self.value):.4f} deg is {np.degrees(self.excess):.4f} deg "
-            f"{side} limit {np.degrees(bound):.4f} deg"
+            f"{joint_label(self.index, self.joint)} = {np.degrees(self.value):.4f} deg is "
+            f"{np.degrees(self.excess):.4f} deg {side} limit {np.degrees(bound):.4f} deg"
         )
 
 
@@ -161,7 +176,7 @@ def _closest_points(
     b = float(u1 @ u2)
     denom = 1.0 - b * b
     d, e = float(u1 @ w0), float(u2 @ w0)
-    if denom < 1e-12:
+    if denom < DEGENERATE_TOL:
         return p1, p2 + e * u2
     s = (b * e - d) / denom
     t = (e - b * d) / denom
@@ -175,8 +190,8 @@ def _meeting_point(u: FloatArray, p: FloatArray) -> FloatArray:
 
 
 # tolerances of the model-against-table check at construction
-_LIMIT_RTOL = 1e-9  # [rad] or relative: URDF numbers are written to round trip
-_POSE_ATOL = 1e-9  # [m] and rotation entries, over the check configurations
+_LIMIT_RTOL = MODEL_LIMIT_RTOL  # [rad] or relative: URDF numbers are written to round trip
+_POSE_ATOL = MODEL_POSE_ATOL  # [m] and rotation entries, over the check configurations
 
 
 def _readonly(values: Any) -> FloatArray:
@@ -556,11 +571,11 @@ class Robot:
         c45, c54 = _closest_points(p[3], u[3], p[4], u[4])
         c46, c64 = _closest_points(p[3], u[3], p[5], u[5])
         spherical = bool(
-            np.linalg.norm(c45 - c54) < 1e-9
-            and np.linalg.norm(c46 - c64) < 1e-9
-            and np.linalg.norm(c45 - c46) < 1e-9
+            np.linalg.norm(c45 - c54) < COLLINEAR_TOL
+            and np.linalg.norm(c46 - c64) < COLLINEAR_TOL
+            and np.linalg.norm(c45 - c46) < COLLINEAR_TOL
         )
-        parallel = bool(np.linalg.norm(np.cross(u[1], u[2])) < 1e-9)
+        parallel = bool(np.linalg.norm(np.cross(u[1], u[2])) < COLLINEAR_TOL)
         # the wrist centre's offset along the J2 axis, measured from the J1 axis
         offset = float(u[1] @ (c45 - p[0])) if parallel else 0.0
         return ArmStructure(spherical, parallel, offset)
@@ -583,7 +598,7 @@ class Robot:
         return _meeting_point(u, p)
 
     def singularities(
-        self, q: Any, tol: float = 1e-3, frame: str | None = None
+        self, q: Any, tol: float = SINGULARITY_TOL, frame: str | None = None
     ) -> SingularityReport:
         """Singular values, manipulability and the kind of singularity at ``q`` [rad], ``(n,)``.
 
@@ -601,7 +616,7 @@ class Robot:
         sv = np.asarray(np.linalg.svd(J, compute_uv=False), dtype=np.float64)
         rank_n = min(J.shape)
         manip = float(np.prod(sv[:rank_n]))
-        cond = float(sv[0] / sv[rank_n - 1]) if sv[rank_n - 1] > 1e-15 * sv[0] else float("inf")
+        cond = float(sv[0] / sv[rank_n - 1]) if sv[rank_n - 1] > RANK_RTOL * sv[0] else float("inf")
         s = self.structure
         measures: dict[str, float] = {}
         if s is not None and s.spherical_wrist and s.parallel_23:
@@ -612,7 +627,7 @@ class Robot:
             n_arm /= np.linalg.norm(n_arm)
             measures["elbow"] = float(abs(n_arm @ (wc - p[1])))
             n_sh = np.cross(u[0], u[1])
-            if np.linalg.norm(n_sh) > 1e-9:
+            if np.linalg.norm(n_sh) > COLLINEAR_TOL:
                 n_sh /= np.linalg.norm(n_sh)
                 measures["shoulder"] = float(abs(n_sh @ (wc - p[0])))
             kinds = tuple(k for k in SINGULARITY_KINDS if measures.get(k, np.inf) < tol)
@@ -662,46 +677,60 @@ class Robot:
         """:meth:`ik_all` with each row's branch, its name and its singularity flags."""
         return self.ik_solver.solutions(T, q_seed)
 
-    def ik(self, T: Any, q_near: Any, weights: Any = None) -> FloatArray:
-        """The in-limit solution nearest to ``q_near`` [rad], ``(6,)``.
+    def ik(
+        self, T: Any, q_seed: Any = None, weights: Any = None, *, q_near: Any = MISSING
+    ) -> FloatArray:
+        """The in-limit solution nearest to ``q_seed`` [rad], ``(6,)`` (required).
 
-        The distance is ``sqrt(Σ wᵢ·(qᵢ − q_nearᵢ)²)`` with ``weights`` (default all 1).
+        The distance is ``sqrt(Σ wᵢ·(qᵢ − q_seedᵢ)²)`` with ``weights`` (default all 1). The old
+        keyword ``q_near`` still works for one release (with a ``DeprecationWarning``).
 
         Raises:
-            UnreachableError: ``reason`` ``"out_of_reach"`` or ``"outside_limits"``.
+            UnreachableError: no solution: ``reason`` ``"out_of_reach"`` or ``"outside_limits"``.
         """
-        return self.ik_solver.nearest(T, q_near, weights)
+        q_seed = renamed_keyword("Robot.ik", "q_seed", q_seed, q_near=q_near)
+        return self.ik_solver.nearest(T, q_seed, weights)
 
     def ik_batch(self, T: Any, q_seed: Any = None) -> IKBatch:
-        """The 8 canonical branches of each pose of ``T`` ``(N, 4, 4)``; unpacks as ``q, valid``.
+        """The 8 canonical branches of each pose of ``T`` ``(N, 4, 4)``.
 
-        ``q`` is ``(N, 8, 6)`` [rad], ``valid`` ``(N, 8)``; the result also carries ``in_limits``
-        and ``flags`` (see :class:`~dhkin.ik.IKBatch`). A branch flagged ``in_limits`` has its
-        in-limit joint values (the value in (−π, π] when that is within the range, else the
-        nearest 2π variant that is); the other branches have their angles in (−π, π].
+        Unpacks as ``q, valid, in_limits, flags = robot.ik_batch(T)`` (all its fields, in order;
+        see :class:`~dhkin.ik.IKBatch`): ``q`` ``(N, 8, 6)`` [rad], masks ``(N, 8)``. A branch
+        flagged ``in_limits`` has its in-limit joint values (the value in (−π, π] when that is
+        within the range, else the nearest 2π variant that is); the other branches have their
+        angles in (−π, π].
         Safe to call from many threads (launches are serialised under numba's ``workqueue``
         threading layer, which is not threadsafe).
         """
         return self.ik_solver.batch(T, q_seed)
 
     def ik_numeric(
-        self, T: Any, q0: Any = None, frame: str | None = None, **options: Any
+        self, T: Any, q_seed: Any = None, frame: str | None = None, **options: Any
     ) -> NumericIKResult:
         """Damped-least-squares IK of ``frame`` (default the tip) for any robot.
 
         Args:
             T: target ``T_base_frame`` (4×4, [m]).
-            q0: start [rad]; default the ``home`` configuration, else the middle of the limits.
+            q_seed: start of the iteration [rad]; default the ``home`` configuration, else the
+                middle of the limits. The old keyword ``q0`` still works for one release (with a
+                ``DeprecationWarning``).
             frame: frame to place.
             **options: passed to :func:`dhkin.ik.numeric.solve_dls` (tolerances, restarts, ...;
                 the names are in ``dhkin.ik.numeric.OPTIONS``).
 
         Returns:
-            a :class:`~dhkin.ik.numeric.NumericIKResult` with ``success`` and the residuals.
+            a :class:`~dhkin.ik.numeric.NumericIKResult` that converged (``success`` is True),
+            with its residuals.
 
         Raises:
-            InvalidInputError: a bad ``T``, ``q0`` or option (unknown name or bad value), named.
+            NotConvergedError: no solution within the tolerances after every restart (an
+                :class:`~dhkin.errors.UnreachableError`, ``reason`` ``"not_converged"``); its
+                ``result`` is the best iterate with its residuals.
+            InvalidInputError: a bad ``T``, ``q_seed`` or option (unknown name or bad value), named.
         """
+        q_seed = renamed_keyword(
+            "Robot.ik_numeric", "q_seed", q_seed, q0=options.pop("q0", MISSING)
+        )
         unknown = sorted(set(options) - set(NUMERIC_OPTIONS))
         if unknown:
             raise InvalidInputError(
@@ -711,13 +740,16 @@ class Robot:
             )
         refuse_non_real(T, "T", "a finite homogeneous transform of shape (4, 4)")
         T = transform(T, "T")
-        if q0 is None:
-            q0 = self.configurations.get(
+        if q_seed is None:
+            q_seed = self.configurations.get(
                 "home", 0.5 * (np.clip(self.lower, -4, 4) + np.clip(self.upper, -4, 4))
             )
-        refuse_non_real(q0, "q0", f"a finite joint vector of shape ({self.n},)")
-        q0 = joint_vector(q0, self.n, "q0", batch=False)
-        return solve_dls(self.model, self._frame_id(frame), T, q0, **options)
+        refuse_non_real(q_seed, "q_seed", f"a finite joint vector of shape ({self.n},)")
+        q_seed = joint_vector(q_seed, self.n, "q_seed", batch=False)
+        result = solve_dls(self.model, self._frame_id(frame), T, q_seed, **options)
+        if not result.success:
+            raise NotConvergedError(result)
+        return result
 
     # ------------------------------------------------------------------ visuals
     def visual_model(self) -> Any:

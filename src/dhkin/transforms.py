@@ -11,6 +11,7 @@ import math
 import numpy as np
 
 from dhkin._validate import FloatArray
+from dhkin.tolerances import GIMBAL_TOL
 
 __all__ = ["matrix_from_rpy", "rot_x", "rot_y", "rot_z", "rpy_from_matrix"]
 
@@ -46,6 +47,6 @@ def rpy_from_matrix(R: FloatArray) -> tuple[float, float, float]:
     R = np.asarray(R, dtype=float)
     cos_pitch = math.hypot(R[0, 0], R[1, 0])
     pitch = math.atan2(-R[2, 0], cos_pitch)
-    if cos_pitch < 1e-12:
+    if cos_pitch < GIMBAL_TOL:
         return math.atan2(-R[1, 2], R[1, 1]), pitch, 0.0
     return math.atan2(R[2, 1], R[2, 2]), pitch, math.atan2(R[1, 0], R[0, 0])

@@ -37,6 +37,7 @@ from dhkin._atomic import atomic_write_text
 from dhkin._validate import file_path, real_scalar
 from dhkin.dh import BASE_LINK, FLANGE_FRAME, DHTable
 from dhkin.errors import DhkinError, InvalidInputError
+from dhkin.tolerances import COLLINEAR_TOL, DEGENERATE_TOL, ZERO_TEXT_TOL
 from dhkin.transforms import rot_x, rot_z, rpy_from_matrix
 
 __all__ = [
@@ -72,7 +73,7 @@ PALETTE: tuple[tuple[float, float, float, float], ...] = (
 def _fmt(x: float) -> str:
     """Shortest round-trip text of ``x``; values within 1e-14 of 0 are written ``0``."""
     x = float(x)
-    if abs(x) < 1e-14:
+    if abs(x) < ZERO_TEXT_TOL:
         return "0"
     text = repr(x)
     return text[:-2] if text.endswith(".0") else text
@@ -119,11 +120,11 @@ def _cylinder(
     """A visual cylinder of ``radius`` [m] from p0 to p1 (link frame)."""
     u = p1 - p0
     length = float(np.linalg.norm(u))
-    if length < 1e-9:
+    if length < COLLINEAR_TOL:
         return
     ux, uy, uz = u / length
     pitch = math.atan2(math.hypot(ux, uy), uz)
-    yaw = math.atan2(uy, ux) if math.hypot(ux, uy) > 1e-12 else 0.0
+    yaw = math.atan2(uy, ux) if math.hypot(ux, uy) > DEGENERATE_TOL else 0.0
     visual = etree.SubElement(link, "visual", name=name)
     etree.SubElement(visual, "origin", xyz=_vec((p0 + p1) / 2, 6), rpy=_vec((0.0, pitch, yaw), 6))
     geometry = etree.SubElement(visual, "geometry")

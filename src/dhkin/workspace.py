@@ -1,7 +1,7 @@
 """Workspace analysis: Monte Carlo flange positions, reach statistics, a reachability map.
 
-* :func:`sample`: flange positions [m] of joint vectors drawn uniformly in the limit box, through
-  a compiled position-only D-H product (a million samples in a fraction of a second).
+* :func:`sample_positions`: flange positions [m] of joint vectors drawn uniformly in the limit
+  box, through a compiled position-only D-H product (a million samples in a fraction of a second).
 * :func:`reach_statistics`: maximum reach, z range, and the radius of the reach sphere about the
   J2 axis (the largest distance of the flange from the J2 axis's shoulder point).
 * :func:`reachability_map`: per voxel, the fraction of a fixed set of flange orientations that
@@ -23,6 +23,7 @@ from typing import Any
 import numpy as np
 
 from dhkin import _memory
+from dhkin._deprecation import deprecated_alias
 from dhkin._jit import njit
 from dhkin._validate import FloatArray, positive_scalar
 from dhkin.dh import DHTable, link_transform
@@ -38,6 +39,7 @@ __all__ = [
     "reach_statistics",
     "reachability_map",
     "sample",
+    "sample_positions",
 ]
 
 CHUNK = 1 << 17  # samples per chunk (fixed: it defines the random stream of a seed)
@@ -101,7 +103,7 @@ def _sample_chunk(table: DHTable, seq: np.random.SeedSequence, size: int) -> Flo
 
 
 MAX_SAMPLES = 1 << 62  # a bound far beyond any machine; keeps counts in int64
-POSITION_BYTES = 3 * _memory.FLOAT  # one flange position of sample()'s result
+POSITION_BYTES = 3 * _memory.FLOAT  # one flange position of sample_positions()'s result
 TASK_BYTES = 1024  # one chunk's task and SeedSequence, held until the run ends (measured ~700)
 
 
@@ -160,8 +162,8 @@ def _run(
             queue.add(f)
 
 
-def sample(robot: Robot, n: int, seed: int = 0, client: Any = None,
-           progress: Callable[[int, int], None] | None = None) -> FloatArray:  # fmt: skip
+def sample_positions(robot: Robot, n: int, seed: int = 0, client: Any = None,
+                     progress: Callable[[int, int], None] | None = None) -> FloatArray:  # fmt: skip
     """``n`` Monte Carlo flange positions [m], ``(n, 3)``, joints uniform in their limits.
 
     Args:
@@ -187,6 +189,11 @@ def sample(robot: Robot, n: int, seed: int = 0, client: Any = None,
         start = chunks[i][0]
         out[start : start + len(result)] = result
     return out
+
+
+sample = deprecated_alias(
+    sample_positions, "dhkin.workspace.sample", "dhkin.workspace.sample_positions"
+)
 
 
 @dataclass(frozen=True)

@@ -78,11 +78,26 @@ from typing import Any
 import numba
 import numpy as np
 
+from dhkin._deprecation import MISSING, renamed_keyword
 from dhkin._validate import FloatArray, joint_vector
 from dhkin._validate import transform as check_transform
 from dhkin.dh import DHTable
 from dhkin.errors import InvalidInputError, UnreachableError, UnsupportedRobotError
 from dhkin.ik import _kernel as K
+from dhkin.tolerances import (
+    COLLINEAR_TOL,
+    DEGENERATE_TOL,
+    DUPLICATE_TOL,
+    IK_FREE_TOL,
+    IK_LIMIT_TOL,
+    IK_POLISH_ABOVE,
+    IK_POLISH_TOL,
+    IK_REACH_TOL,
+    IK_SING_TOL,
+    IK_TWIST_TOL,
+    IK_WRIST_TOL,
+    ROTATION_ATOL,
+)
 
 __all__ = [
     "APPROXIMATE",
@@ -125,7 +140,7 @@ def flag_names(flags: int) -> tuple[str, ...]:
 
 @dataclass(frozen=True)
 class IKSolutions:
-    """Every in-limit solution of one pose.
+    """Every in-limit solution of one pose (its arrays are read-only).
 
     Attributes:
         q: joint vectors [rad], ``(k, 6)``, in branch order then ascending 2π variants.
@@ -140,6 +155,9 @@ class IKSolutions:
     branch: np.ndarray
     flags: np.ndarray
     n_branches: int
+
+    def __post_init__(self) -> None:
+        _freeze(self.q, self.branch, self.flags)
 
     def __len__(self) -> int:
         return len(self.q)
@@ -157,7 +175,9 @@ class IKSolutions:
 
 @dataclass(frozen=True)
 class IKBatch:
-    """The eight canonical branches of N poses. Unpacks as ``q, valid = robot.ik_batch(T)``.
+    """The eight canonical branches of N poses; its arrays are read-only.
+
+    Unpacks to all its fields, in order: ``q, valid, in_limits, flags = robot.ik_batch(T)``.
 
     Attributes:
         q: ``(N, 8, 6)`` [rad]; NaN where a branch does not exist. A branch within the limits
@@ -174,8 +194,18 @@ class IKBatch:
     in_limits: np.ndarray
     flags: np.ndarray
 
+    def __post_init__(self) -> None:
+        _freeze(self.q, self.valid, self.in_limits, self.flags)
+
     def __iter__(self) -> Iterator[np.ndarray]:
-        return iter((self.q, self.valid))
+        return iter((self.q, self.valid, self.in_limits, self.flags))
+
+
+def _freeze(*arrays: np.ndarray) -> None:
+    """Make result arrays read-only (they are the caller's own: nothing else holds them)."""
+    for array in arrays:
+        if isinstance(array, np.ndarray):
+            array.setflags(write=False)
 
 
 def _is_number(value: Any) -> bool:
@@ -217,7 +247,9 @@ def _launch_batch(*args: Any) -> None:
                 _layer_threadsafe = numba.threading_layer() != "workqueue"
 
 
-_POLISH_ABOVE = 1e-12  # [rad] twist deviations up to this are solved as exact (effect ≲ 1e-12 m)
+_POLISH_ABOVE = (
+    IK_POLISH_ABOVE  # [rad] twist deviations up to this are solved as exact (effect ≲ 1e-12 m)
+)
 _MAX_ROWS = 1 << 20  # rows one pose may expand to in ik_all (2π variants of wide ranges)
 _Q1_STEP = math.radians(0.5)  # [rad] grid step of the free q1 at the shoulder singularity
 
@@ -292,12 +324,12 @@ class AnalyticIK:
     def __init__(
         self,
         table: DHTable,
-        reach_tol: float = 1e-9,
-        wrist_tol: float = 1e-10,
-        sing_tol: float = 1e-7,
-        limit_tol: float = 1e-10,
-        twist_tol: float = 1e-4,
-        polish_tol: float = 1e-10,
+        reach_tol: float = IK_REACH_TOL,
+        wrist_tol: float = IK_WRIST_TOL,
+        sing_tol: float = IK_SING_TOL,
+        limit_tol: float = IK_LIMIT_TOL,
+        twist_tol: float = IK_TWIST_TOL,
+        polish_tol: float = IK_POLISH_TOL,
     ) -> None:
         tols = {
             "reach_tol": reach_tol,
@@ -331,10 +363,10 @@ class AnalyticIK:
         P[K.P_PHI] = math.atan2(-P[K.P_S3] * eq.d[3], eq.a[2])
         P[K.P_OFFSET0 : K.P_OFFSET0 + 6] = table.theta_offset
         P[K.P_REACH_TOL], P[K.P_WRIST_TOL], P[K.P_SING_TOL] = reach_tol, wrist_tol, sing_tol
-        P[K.P_ORTHO_TOL] = 1e-6
+        P[K.P_ORTHO_TOL] = ROTATION_ATOL
         P[K.P_LOWER : K.P_LOWER + 6] = table.lower
         P[K.P_UPPER : K.P_UPPER + 6] = table.upper
-        P[K.P_LIMIT_TOL], P[K.P_DUP_TOL] = limit_tol, 1e-9
+        P[K.P_LIMIT_TOL], P[K.P_DUP_TOL] = limit_tol, DUPLICATE_TOL
         P[K.P_SIGN0 : K.P_SIGN0 + 6] = eq.sign
         if eq.base_inv is not None:
             P[K.P_HAS_BASE] = 1.0
@@ -347,7 +379,7 @@ class AnalyticIK:
         P[K.P_TD0 : K.P_TD0 + 6] = eq.d
         span = (table.upper - table.lower + 2 * limit_tol) / (2 * math.pi)
         P[K.P_NVAR] = max(1, int(np.floor(span.max())) + 2)
-        P[K.P_FREE_TOL] = 1e-10
+        P[K.P_FREE_TOL] = IK_FREE_TOL
         P[K.P_MAX_ROWS] = _MAX_ROWS
         P[K.P_Q1_STEP] = _Q1_STEP
         P.setflags(write=False)
@@ -379,10 +411,16 @@ class AnalyticIK:
             )
         a, d = eq.a, eq.d
         lengths = [
-            (abs(a[3]) < 1e-12 and abs(a[4]) < 1e-12, "a4 and a5 must be 0 (spherical wrist)"),
-            (abs(d[4]) < 1e-12, "d5 must be 0 (spherical wrist)"),
-            (abs(a[5]) < 1e-12, "a6 must be 0 (the flange on the J6 axis)"),
-            (abs(a[1]) > 1e-9 and math.hypot(a[2], d[3]) > 1e-9, "a2 and (a3, d4) non-zero"),
+            (
+                abs(a[3]) < DEGENERATE_TOL and abs(a[4]) < DEGENERATE_TOL,
+                "a4 and a5 must be 0 (spherical wrist)",
+            ),
+            (abs(d[4]) < DEGENERATE_TOL, "d5 must be 0 (spherical wrist)"),
+            (abs(a[5]) < DEGENERATE_TOL, "a6 must be 0 (the flange on the J6 axis)"),
+            (
+                abs(a[1]) > COLLINEAR_TOL and math.hypot(a[2], d[3]) > COLLINEAR_TOL,
+                "a2 and (a3, d4) non-zero",
+            ),
         ]
         problems += [msg for ok, msg in lengths if not ok]
         if table.convention == "modified":
@@ -444,10 +482,13 @@ class AnalyticIK:
             rows = rows[(info[:, 1] & APPROXIMATE) == 0]
         return rows
 
-    def nearest(self, T: Any, q_near: Any, weights: Any = None) -> FloatArray:
-        """The in-limit solution nearest to ``q_near`` [rad] in the weighted joint distance
-        ``sqrt(Σ wᵢ·(qᵢ − q_nearᵢ)²)`` (weights default to 1; no wrapping: a 2π variant is another
-        position of the joint).
+    def nearest(
+        self, T: Any, q_seed: Any = None, weights: Any = None, *, q_near: Any = MISSING
+    ) -> FloatArray:
+        """The in-limit solution nearest to ``q_seed`` [rad] (required) in the weighted joint
+        distance ``sqrt(Σ wᵢ·(qᵢ − q_seedᵢ)²)`` (weights default to 1; no wrapping: a 2π variant
+        is another position of the joint). The old keyword ``q_near`` still works for one
+        release (with a ``DeprecationWarning``).
 
         Rows flagged ``APPROXIMATE`` (inexact twists, polishing stalled) are never returned.
 
@@ -456,8 +497,13 @@ class AnalyticIK:
                 approximately), ``"outside_limits"`` when branches exist but none within the
                 joint limits.
         """
-        refuse_non_real(q_near, "q_near", "a finite joint vector of shape (6,)")
-        q_near = joint_vector(q_near, 6, "q_near", batch=False)
+        q_seed = renamed_keyword("AnalyticIK.nearest", "q_seed", q_seed, q_near=q_near)
+        if q_seed is None:
+            raise InvalidInputError(
+                "q_seed", None, "a finite joint vector of shape (6,): the solution nearest to it"
+            )
+        refuse_non_real(q_seed, "q_seed", "a finite joint vector of shape (6,)")
+        q_seed = joint_vector(q_seed, 6, "q_seed", batch=False)
         if weights is None:
             w = np.ones(6)
         else:
@@ -465,7 +511,7 @@ class AnalyticIK:
             w = joint_vector(weights, 6, "weights", batch=False)
             if np.any(w < 0) or not np.any(w > 0):
                 raise InvalidInputError("weights", weights, "6 non-negative weights, not all 0")
-        sol = self.solutions(T, q_near)
+        sol = self.solutions(T, q_seed)
         if len(sol) == 0:
             if sol.n_branches == 0:
                 raise UnreachableError(
@@ -483,7 +529,7 @@ class AnalyticIK:
                 f"above polish_tol = {self.params[K.P_POLISH_TOL]:g}; see ik_solutions)",
             )
         rows = sol.q[exact]
-        d = ((rows - q_near) ** 2) @ w
+        d = ((rows - q_seed) ** 2) @ w
         return rows[int(np.argmin(d))].copy()
 
     def batch(self, T: Any, q_seed: Any = None) -> IKBatch:

@@ -16,8 +16,10 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
+from dhkin._deprecation import MISSING, renamed_keyword
 from dhkin._validate import FloatArray
 from dhkin.errors import InvalidInputError
+from dhkin.tolerances import NUMERIC_DAMPING, NUMERIC_POSITION_TOL, NUMERIC_ROTATION_TOL
 
 __all__ = ["OPTIONS", "NumericIKResult", "solve_dls"]
 
@@ -83,24 +85,26 @@ def solve_dls(
     model: pin.Model,
     frame_id: int,
     T_target: FloatArray,
-    q0: FloatArray,
+    q_seed: Any = None,
     *,
-    position_tol: float = 1e-10,
-    rotation_tol: float = 1e-10,
+    position_tol: float = NUMERIC_POSITION_TOL,
+    rotation_tol: float = NUMERIC_ROTATION_TOL,
     max_iterations: int = 200,
-    damping: float = 1e-8,
+    damping: float = NUMERIC_DAMPING,
     max_step: float = 0.5,
     restarts: int = 50,
     stall_iterations: int = 25,
     seed: int = 0,
+    q0: Any = MISSING,
 ) -> NumericIKResult:
-    """Damped least squares from ``q0`` [rad] to the frame pose ``T_target`` [m].
+    """Damped least squares from ``q_seed`` [rad] to the frame pose ``T_target`` [m].
 
     Args:
         model: Pinocchio model (nq == nv).
         frame_id: the frame to place.
         T_target: ``(4, 4)`` target ``T_base_frame``.
-        q0: start [rad], ``(nq,)``.
+        q_seed: start [rad], ``(nq,)`` (the old keyword ``q0`` still works for one release,
+            with a ``DeprecationWarning``).
         position_tol: [m] success threshold on the position error.
         rotation_tol: [rad] success threshold on the rotation error.
         max_iterations: per start.
@@ -112,11 +116,18 @@ def solve_dls(
             (stuck on a joint limit or in a local minimum) and the next restart begins.
         seed: seed of the restarts (an integer ≥ 0).
 
+    Returns:
+        the result, converged or not (``success``): this is the low-level solver;
+        :meth:`~dhkin.robot.Robot.ik_numeric` raises when it did not converge.
+
     Raises:
-        InvalidInputError: an option out of its range (named in the message).
+        InvalidInputError: an option out of its range (named in the message), or no start.
 
     Thread safety: every call works on its own ``pin.Data``.
     """
+    q_seed = renamed_keyword("solve_dls", "q_seed", q_seed, q0=q0)
+    if q_seed is None:
+        raise InvalidInputError("q_seed", None, "a start joint vector [rad]")
     position_tol = _real(position_tol, "position_tol", "a finite number > 0 [m]", 0.0, True)
     rotation_tol = _real(rotation_tol, "rotation_tol", "a finite number > 0 [rad]", 0.0, True)
     damping = _real(damping, "damping", "a finite number >= 0", 0.0, False)
@@ -130,7 +141,7 @@ def solve_dls(
     lower, upper = model.lowerPositionLimit, model.upperPositionLimit
     oMdes = pin.SE3(T_target[:3, :3].copy(), T_target[:3, 3].copy())
     rng = np.random.default_rng(seed)
-    q = np.clip(np.asarray(q0, dtype=float), lower, upper)
+    q = np.clip(np.asarray(q_seed, dtype=float), lower, upper)
     best = (np.inf, q.copy())
     total = 0
     for attempt in range(restarts + 1):

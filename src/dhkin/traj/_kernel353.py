@@ -12,6 +12,7 @@ import math
 import numpy as np
 
 from dhkin._jit import njit
+from dhkin.tolerances import POLYNOMIAL_RELATIVE_EPS, SEGMENT_RATIO_MIN
 
 GRID = 32  # brackets for the roots of the quintic's acceleration
 
@@ -88,7 +89,7 @@ def _quintic_peaks(c, h):
                 xn = x - fx / dj if dj != 0.0 else 0.5 * (lo + hi)
                 if not lo < xn < hi:
                     xn = 0.5 * (lo + hi)
-                if abs(xn - x) <= 1e-15 * h:
+                if abs(xn - x) <= POLYNOMIAL_RELATIVE_EPS * h:
                     x = xn
                     break
                 x = xn
@@ -139,7 +140,7 @@ def shortest_totals(w, R, vlim, alim, jlim):
 def _total(w, x0, x1, vlim, alim, jlim):
     r = np.empty(3)
     r[0], r[1], r[2] = x0, 1.0 - x0 - x1, x1
-    if r[0] <= 1e-9 or r[1] <= 1e-9 or r[2] <= 1e-9:
+    if r[0] <= SEGMENT_RATIO_MIN or r[1] <= SEGMENT_RATIO_MIN or r[2] <= SEGMENT_RATIO_MIN:
         return 1e300
     return shortest_total(w, r, vlim, alim, jlim)
 
@@ -159,7 +160,7 @@ def nelder_mead(w, start, size, vlim, alim, jlim, xtol, max_iter):
         P, F = P[order].copy(), F[order].copy()
         spread = max(abs(P[1, 0] - P[0, 0]), abs(P[1, 1] - P[0, 1]),
                      abs(P[2, 0] - P[0, 0]), abs(P[2, 1] - P[0, 1]))  # fmt: skip
-        if spread < xtol or F[2] - F[0] <= 1e-15 * F[0]:
+        if spread < xtol or F[2] - F[0] <= POLYNOMIAL_RELATIVE_EPS * F[0]:
             break
         c0, c1 = 0.5 * (P[0, 0] + P[1, 0]), 0.5 * (P[0, 1] + P[1, 1])
         r0, r1 = 2.0 * c0 - P[2, 0], 2.0 * c1 - P[2, 1]

@@ -21,10 +21,12 @@ import numpy as np
 import pinocchio as pin
 from scipy.interpolate import CubicSpline
 
+from dhkin._deprecation import MISSING, renamed_keyword, warn_deprecated
 from dhkin._validate import FloatArray, joint_vector, positive_scalar, transform
 from dhkin.errors import DhkinError, InvalidInputError, UnreachableError
 from dhkin.ik.analytic import BRANCH_NAMES, flag_names
 from dhkin.limits import POSITION_TOL
+from dhkin.tolerances import PATH_BRANCH_TOL, SINGULARITY_TOL
 from dhkin.traj.limits import position_extremes
 from dhkin.traj.trajectory import Trajectory
 
@@ -98,8 +100,8 @@ def _branch_of(robot: Robot, T_start: FloatArray, q0: FloatArray) -> int:
     distance = np.abs(np.angle(np.exp(1j * wrapped))).max(axis=1)
     distance = np.where(start.valid[0], distance, np.inf)
     branch = int(np.argmin(distance))
-    if not distance[branch] < 1e-6:  # pragma: no cover - FK of q0 is always solved
-        raise UnreachableError("out_of_reach", "no IK branch reproduces q_start")
+    if not distance[branch] < PATH_BRANCH_TOL:  # pragma: no cover - FK of q0 is always solved
+        raise UnreachableError("out_of_reach", "no IK branch reproduces q_seed")
     return branch
 
 
@@ -124,19 +126,27 @@ def _check_spline_range(robot: Robot, traj: Trajectory, duration: float) -> None
 
 def cartesian_line(
     robot: Robot,
-    T_end: Any,
-    duration: float,
-    q_start: Any,
+    q_seed: Any = MISSING,
+    T_end: Any = MISSING,
+    duration: Any = MISSING,
     samples_per_second: float = 200.0,
-    singular_tol: float = 1e-3,
+    singular_tol: float = SINGULARITY_TOL,
+    *,
+    q_start: Any = MISSING,
 ) -> CartesianPath:
-    """The flange from its pose at ``q_start`` straight to ``T_end`` in ``duration`` [s].
+    """The flange from its pose at ``q_seed`` straight to ``T_end`` in ``duration`` [s].
+
+    Start before goal: ``cartesian_line(robot, q_seed, T_end, duration)``. The old order
+    ``cartesian_line(robot, T_end, duration, q_start)`` (recognised by the 4×4 pose in second
+    place) and the old keyword ``q_start`` still work for one release, with a
+    ``DeprecationWarning``.
 
     Args:
         robot: a robot with closed-form IK.
+        q_seed: start configuration [rad], within the limits: the line starts at its flange pose
+            and follows its IK branch.
         T_end: target ``T_base_flange`` (4×4, [m]).
         duration: [s].
-        q_start: start configuration [rad]; its IK branch is followed.
         samples_per_second: IK samples per second (at least 20 in all).
         singular_tol: the path may not come closer than this to a singularity (the measures of
             :meth:`Robot.singularities`: |sin| between J4 and J6 axes, distances in [m]).
@@ -146,13 +156,25 @@ def cartesian_line(
             and the message says where).
         SingularPathError: it passes within ``singular_tol`` of a singularity.
     """
+    if np.ndim(q_seed) == 2 and np.shape(q_seed) == (4, 4):  # the old order: a pose, not a q
+        warn_deprecated(
+            "cartesian_line(robot, T_end, duration, q_start)",
+            "cartesian_line(robot, q_seed, T_end, duration)",
+        )
+        q_seed, T_end, duration = duration, q_seed, T_end
+    q_seed = renamed_keyword("cartesian_line", "q_seed", q_seed, MISSING, q_start=q_start)
+    for name, value in (("q_seed", q_seed), ("T_end", T_end), ("duration", duration)):
+        if value is MISSING:
+            raise InvalidInputError(
+                name, None, "a value: cartesian_line(robot, q_seed, T_end, duration)"
+            )
     T_end = transform(T_end, "T_end")
     duration = positive_scalar(duration, "duration", "s")
     rate = positive_scalar(samples_per_second, "samples_per_second", "Hz")
-    q0 = joint_vector(q_start, robot.n, "q_start", batch=False)
+    q0 = joint_vector(q_seed, robot.n, "q_seed", batch=False)
     inside = robot.check_limits(q0, tol=POSITION_TOL)
     if not inside.ok:
-        raise InvalidInputError("q_start", q0.tolist(), "a configuration within the joint limits",
+        raise InvalidInputError("q_seed", q0.tolist(), "a configuration within the joint limits",
                                 str(inside))  # fmt: skip
     T_start = robot.fk(q0)
     branch = _branch_of(robot, T_start, q0)

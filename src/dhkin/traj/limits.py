@@ -14,7 +14,8 @@ import numpy as np
 
 from dhkin._validate import FloatArray
 from dhkin.errors import DhkinError, InvalidInputError
-from dhkin.limits import POSITION_TOL, JointLimits, real_array
+from dhkin.limits import POSITION_TOL, JointLimits, joint_label, real_array
+from dhkin.tolerances import LIMIT_CHECK_RTOL, POLYNOMIAL_RELATIVE_EPS
 from dhkin.traj.trajectory import ORDER_NAMES, ORDER_UNITS, Trajectory, derivative_order
 
 __all__ = [
@@ -35,12 +36,14 @@ class JointRangeError(DhkinError, ValueError):
 
     Attributes:
         peak: the position peak that is out of range (:class:`Peak`, ``order`` 0).
-        joint: the joint's index (0-based).
+        index: the joint's index (0-based).
+        joint: the joint's name.
         overshoot: [rad] how far the joint goes past its range.
     """
 
     def __init__(self, peak: Peak, what: str) -> None:
         self.peak = peak
+        self.index = peak.index
         self.joint = peak.joint
         self.overshoot = peak.overshoot
         super().__init__(f"{what}: {peak}; time scaling cannot fix a position range violation")
@@ -55,14 +58,23 @@ class Peak:
     the joint's extreme position [rad] nearest to (or furthest past) an end of its range,
     ``limit`` that end and ``center`` the middle of the range, so that :attr:`ratio` is the
     fraction of the half-range used.
+
+    The joint is ``index`` (0-based) and ``joint`` (its name, from the trajectory's
+    ``joint_names``); messages say ``J<index + 1>`` and the name.
     """
 
-    joint: int
+    index: int
     order: int
     value: float
     time: float
     limit: float = np.inf
     center: float = 0.0
+    joint: str = ""
+
+    @property
+    def label(self) -> str:
+        """``"J2"``, or ``"J2 (name)"`` when the name says more (see :func:`joint_label`)."""
+        return joint_label(self.index, self.joint)
 
     @property
     def ratio(self) -> float:
@@ -86,11 +98,11 @@ class Peak:
                 f"{self.limit:.6g} rad ({np.degrees(self.limit):.2f} deg)"
             )
             return (
-                f"joint {self.joint + 1} position {self.value:.6g} rad "
+                f"{self.label} position {self.value:.6g} rad "
                 f"({np.degrees(self.value):.2f} deg) at t = {self.time:.4f} s, {where}"
             )
         return (
-            f"joint {self.joint + 1} {ORDER_NAMES[self.order]} peak {self.value:.6g} "
+            f"{self.label} {ORDER_NAMES[self.order]} peak {self.value:.6g} "
             f"{ORDER_UNITS[self.order]} at t = {self.time:.4f} s "
             f"({100 * self.ratio:.2f} % of {self.limit:.6g})"
         )
@@ -145,7 +157,7 @@ def critical_times(coeffs: FloatArray, h: float) -> FloatArray:
     top = size.max() if len(size) else 0.0
     if not top > 0:
         return np.array([0.0, h])
-    degree = int(np.flatnonzero(size > 1e-15 * top)[-1])
+    degree = int(np.flatnonzero(size > POLYNOMIAL_RELATIVE_EPS * top)[-1])
     if degree < 2:
         return np.array([0.0, h])
     u = _derivative_roots(scaled[1 : degree + 1] * np.arange(1, degree + 1))
@@ -189,8 +201,9 @@ def range_peaks(traj: Trajectory, lower: Any, upper: Any) -> list[Peak]:
     out = []
     for j in range(traj.n_joints):
         center = 0.5 * (lo_lim[j] + hi_lim[j])
-        below = Peak(j, 0, float(lo[j]), float(t_lo[j]), float(lo_lim[j]), float(center))
-        above = Peak(j, 0, float(hi[j]), float(t_hi[j]), float(hi_lim[j]), float(center))
+        name = traj.joint_names[j]
+        below = Peak(j, 0, float(lo[j]), float(t_lo[j]), float(lo_lim[j]), float(center), name)
+        above = Peak(j, 0, float(hi[j]), float(t_hi[j]), float(hi_lim[j]), float(center), name)
         out.append(above if above.ratio >= below.ratio else below)
     return out
 
@@ -207,7 +220,7 @@ def peaks(traj: Trajectory, order: int) -> list[Peak]:
             value, tau = _segment_peak(c[k, :, j], float(h))
             if value > best[0]:
                 best = (value, float(traj.breakpoints[k]) + tau)
-        out.append(Peak(j, order, best[0], best[1]))
+        out.append(Peak(j, order, best[0], best[1], joint=traj.joint_names[j]))
     return out
 
 
@@ -227,7 +240,7 @@ class LimitCheck:
 
     peaks: tuple[Peak, ...]
     worst: Peak
-    tol: float = 1e-9
+    tol: float = LIMIT_CHECK_RTOL
     position_tol: float = POSITION_TOL
 
     @property
@@ -246,8 +259,8 @@ class LimitCheck:
         """The worst peak (highest ratio to its limit) of each joint, in joint order."""
         worst: dict[int, Peak] = {}
         for p in self.peaks:
-            if p.joint not in worst or p.ratio > worst[p.joint].ratio:
-                worst[p.joint] = p
+            if p.index not in worst or p.ratio > worst[p.index].ratio:
+                worst[p.index] = p
         return [worst[j] for j in sorted(worst)]
 
     @property
@@ -267,7 +280,7 @@ class LimitCheck:
         return "; ".join(str(p) for p in self.violations)
 
 
-def check(traj: Trajectory, limits: JointLimits, tol: float = 1e-9) -> LimitCheck:
+def check(traj: Trajectory, limits: JointLimits, tol: float = LIMIT_CHECK_RTOL) -> LimitCheck:
     """The exact extremes of each joint against ``limits``: its position against the range
     ``[lower, upper]`` and its velocity, acceleration and jerk peaks against their limits (the
     limits that are set).
@@ -294,7 +307,7 @@ def check(traj: Trajectory, limits: JointLimits, tol: float = 1e-9) -> LimitChec
         found += range_peaks(traj, limits.lower, limits.upper)
     for order, lim in limits.by_order().items():
         for p in peaks(traj, order):
-            found.append(Peak(p.joint, order, p.value, p.time, float(lim[p.joint])))
+            found.append(Peak(p.index, order, p.value, p.time, float(lim[p.index]), joint=p.joint))
     if not found:
         raise InvalidInputError("limits", limits, "at least one limit for the check")
     worst = max(found, key=lambda p: p.ratio)

@@ -10,6 +10,7 @@ import numpy as np
 from dhkin._validate import FloatArray
 from dhkin.errors import InvalidInputError
 from dhkin.limits import JointLimits
+from dhkin.tolerances import DERIVATIVE_JUMP_TOL, LIMIT_CHECK_RTOL
 from dhkin.traj.limits import peaks, position_extremes
 from dhkin.traj.polynomial import waypoints_array
 from dhkin.traj.trajectory import Trajectory
@@ -55,7 +56,10 @@ class Metrics:
 
 
 def metrics(
-    traj: Trajectory, waypoints: Any = None, tol: float = 1e-9, limits: JointLimits | None = None
+    traj: Trajectory,
+    waypoints: Any = None,
+    tol: float = LIMIT_CHECK_RTOL,
+    limits: JointLimits | None = None,
 ) -> Metrics:
     """Peaks, continuity class at each breakpoint, overshoot and range excess of ``traj``.
 
@@ -85,8 +89,8 @@ def metrics(
             jumps[i - 1, k] = right - left
         cls = -1
         for k in range(4):
-            scale = np.maximum(pk[k], 1e-12)
-            if np.all(np.abs(jumps[i - 1, k]) <= tol * scale + 1e-12):
+            scale = np.maximum(pk[k], DERIVATIVE_JUMP_TOL)
+            if np.all(np.abs(jumps[i - 1, k]) <= tol * scale + DERIVATIVE_JUMP_TOL):
                 cls = k
             else:
                 break

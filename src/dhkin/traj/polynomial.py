@@ -33,6 +33,7 @@ import numpy as np
 from dhkin._validate import FloatArray, require_finite
 from dhkin.errors import InvalidInputError
 from dhkin.limits import real_array
+from dhkin.tolerances import REPRODUCE_RTOL
 from dhkin.traj._kernel353 import coefficients_353
 from dhkin.traj.trajectory import Trajectory
 
@@ -167,7 +168,9 @@ def _meets(traj: Trajectory, w: FloatArray, argument: str, value: Any) -> Trajec
     too large for the durations make the power basis cancel catastrophically."""
     with np.errstate(over="ignore", invalid="ignore"):
         miss = float(np.abs(traj.segment_ends() - w[1:]).max())  # NaN if not finite
-    tol = 1e-6 * max(1.0, float(np.abs(w).max()))  # rounding is far below; garbage far above
+    tol = REPRODUCE_RTOL * max(
+        1.0, float(np.abs(w).max())
+    )  # rounding is far below; garbage far above
     if not miss <= tol:
         raise InvalidInputError(
             argument, value, "values whose polynomial double precision represents",
@@ -218,7 +221,7 @@ def hybrid_353(waypoints: Any, durations: Any) -> Trajectory:
     T = durations_array(durations, 3)
     c = np.empty((3, 6, w.shape[1]))
     miss = coefficients_353(w, T, c)
-    if not miss <= 1e-6 * max(1.0, float(np.abs(w).max())):  # as in _meets
+    if not miss <= REPRODUCE_RTOL * max(1.0, float(np.abs(w).max())):  # as in _meets
         raise InvalidInputError(
             "durations", durations, "durations whose polynomials double precision represents",
             f"the quintic would miss its end point by {miss:.3g} rad",

@@ -26,6 +26,7 @@ import numpy as np
 from dhkin._validate import FloatArray
 from dhkin.errors import InvalidInputError
 from dhkin.limits import real_array
+from dhkin.tolerances import TIME_OPTIMAL_TOL
 from dhkin.traj import _kernel353 as K
 from dhkin.traj.limits import JointLimits, JointRangeError, Peak, check
 from dhkin.traj.polynomial import hybrid_353, waypoints_array
@@ -73,8 +74,8 @@ def scale_to_limits(traj: Trajectory, limits: JointLimits) -> ScaledTrajectory:
         raise InvalidInputError("traj", traj, "a trajectory that moves (every peak is 0)")
     binding = max(moving, key=lambda p: p.ratio ** (1.0 / p.order))
     factor = binding.ratio ** (1.0 / binding.order)
-    after = Peak(binding.joint, binding.order, binding.value / factor**binding.order,
-                 binding.time * factor, binding.limit)  # fmt: skip
+    after = Peak(binding.index, binding.order, binding.value / factor**binding.order,
+                 binding.time * factor, binding.limit, joint=binding.joint)  # fmt: skip
     return ScaledTrajectory(traj.scaled(factor), factor, after)
 
 
@@ -114,7 +115,7 @@ def time_optimal_353(
     vmax: Any,
     amax: Any,
     jmax: Any = None,
-    tol: float = 1e-11,
+    tol: float = TIME_OPTIMAL_TOL,
     lower: Any = None,
     upper: Any = None,
 ) -> Trajectory:

@@ -24,15 +24,18 @@ from typing import Any
 import numpy as np
 
 from dhkin._atomic import atomic_write_text
+from dhkin._deprecation import warn_deprecated
 from dhkin._validate import FloatArray, positive_scalar, require_finite
 from dhkin.errors import InvalidInputError
 from dhkin.limits import real_array
+from dhkin.tolerances import COUNT_EPS, REPRODUCE_RTOL
+from dhkin.tolerances import TIME_TOL as _TIME_TOL
 
 __all__ = ["ORDER_NAMES", "ORDER_UNITS", "Sample", "Trajectory", "derivative_order"]
 
 ORDER_NAMES = ("position", "velocity", "acceleration", "jerk")
 ORDER_UNITS = ("rad", "rad/s", "rad/s^2", "rad/s^3")
-TIME_TOL = 1e-12  # [s]
+TIME_TOL = _TIME_TOL  # [s] (see dhkin.tolerances)
 _POWERS = np.arange(6)
 MAX_SAMPLES = 10_000_000
 """The most samples :meth:`Trajectory.times` makes (each is a row of four ``(n,)`` arrays)."""
@@ -115,8 +118,8 @@ class Trajectory:
              joint_names: tuple[str, ...] | None) -> None:  # fmt: skip
         b.setflags(write=False)  # the derivatives are cached: the polynomials must not change
         c.setflags(write=False)
-        self.breakpoints: FloatArray = b
-        self.coefficients: FloatArray = c
+        self._breakpoints: FloatArray = b
+        self._coefficients: FloatArray = c
         self.method = method
         self.n_joints = int(c.shape[2])
         self.joint_names = joint_names or _default_names(self.n_joints)
@@ -133,6 +136,16 @@ class Trajectory:
         return traj
 
     # ------------------------------------------------------------------ shape
+    @property
+    def breakpoints(self) -> FloatArray:
+        """``(m + 1,)`` times [s], read-only (the derivatives are cached from the polynomials)."""
+        return self._breakpoints
+
+    @property
+    def coefficients(self) -> FloatArray:
+        """``(m, 6, n)`` power-basis coefficients in local time, read-only."""
+        return self._coefficients
+
     @property
     def duration(self) -> float:
         """Total duration [s]."""
@@ -198,9 +211,15 @@ class Trajectory:
             value = value * tau + c[:, i, :]
         return value[0] if times.ndim == 0 else value
 
-    def sample(self, t: Any) -> tuple[FloatArray, FloatArray, FloatArray]:
-        """``(q, qd, qdd)`` at times ``t`` [s], each ``(len(t), n)`` (``(n,)`` for a scalar)."""
+    def state(self, t: Any) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """The state ``(q, qd, qdd)`` [rad, rad/s, rad/s²] at times ``t`` [s], each
+        ``(len(t), n)`` (``(n,)`` for a scalar)."""
         return self.evaluate(t, 0), self.evaluate(t, 1), self.evaluate(t, 2)
+
+    def sample(self, t: Any) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """Deprecated name of :meth:`state` (removed in the next release)."""
+        warn_deprecated("Trajectory.sample(t)", "Trajectory.state(t)")
+        return self.state(t)
 
     def jerk(self, t: Any) -> FloatArray:
         """Jerk [rad/s³] at times ``t`` [s]."""
@@ -210,8 +229,8 @@ class Trajectory:
         """``(q, qd, qdd)`` at one time ``t`` [s], each ``(n,)``."""
         value = real_array(t, "t", "one time [s]")
         if value.ndim != 0:
-            raise InvalidInputError("t", t, "one time [s]; use sample() for several")
-        return self.sample(value)
+            raise InvalidInputError("t", t, "one time [s]; use state() for several")
+        return self.state(value)
 
     def times(self, rate: float) -> FloatArray:
         """Sample times [s] at ``rate`` [Hz]: ``0, 1/rate, …`` and the end point ``duration``."""
@@ -222,14 +241,15 @@ class Trajectory:
                 "rate", rate, f"a rate giving at most {MAX_SAMPLES} samples",
                 f"{self.duration:.6g} s at {rate:.6g} Hz is {count:.3g} samples",
             )  # fmt: skip
-        n = int(np.floor(count + 1e-9))
+        n = int(np.floor(count + COUNT_EPS))
         t = np.arange(n + 1) / rate
         if self.duration - t[-1] > TIME_TOL:
             t = np.append(t, self.duration)
         return t
 
     def sample_at_rate(self, rate: float) -> Sample:
-        """Samples at a fixed control rate [Hz] (e.g. 1000), the end point included."""
+        """A :class:`Sample` (times and ``q``, ``qd``, ``qdd``, ``qddd``) at a fixed control rate
+        [Hz] (e.g. 1000), the end point included."""
         t = self.times(rate)
         return Sample(t, *(self.evaluate(t, k) for k in range(4)))
 
@@ -246,7 +266,9 @@ class Trajectory:
         if ok:
             with np.errstate(over="ignore", invalid="ignore"):
                 before, after = self.segment_ends(), out.segment_ends()
-            ok = bool(np.abs(after - before).max() <= 1e-6 * max(1.0, np.abs(before).max()))
+            ok = bool(
+                np.abs(after - before).max() <= REPRODUCE_RTOL * max(1.0, np.abs(before).max())
+            )
         if not ok:
             raise InvalidInputError(
                 "factor", factor, "a time-scaling factor double precision represents",

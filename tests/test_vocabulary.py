@@ -1,0 +1,237 @@
+"""One vocabulary across the API (see the package docstring): the seed's name, how "no solution"
+is said, what results unpack to, start before goal, how joints are named, read-only results, and
+the old names that keep working for one release with a ``DeprecationWarning``."""
+
+from __future__ import annotations
+
+import inspect
+import warnings
+
+import numpy as np
+import pytest
+
+import dhkin
+from conftest import random_q
+from dhkin import tolerances as tol
+from dhkin import workspace
+from dhkin._deprecation import MISSING, deprecated_alias, renamed_keyword
+from dhkin.ik.numeric import solve_dls
+from dhkin.traj import cubic, hybrid_353
+from dhkin.traj.cartesian import cartesian_line
+
+TABLE5 = np.radians(
+    [[0, 90, 0, 0, 90, 0], [45, 60, -20, 0, 40, 120], [0, 110, -40, 0, -110, 240],
+     [0, 90, -10, 0, -100, 360]]
+)  # fmt: skip
+
+
+def _no_warning(call, *args, **kwargs):  # type: ignore[no-untyped-def]
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", DeprecationWarning)
+        return call(*args, **kwargs)
+
+
+# ------------------------------------------------------------------ the shared helper
+def test_renamed_keyword_warns_once_and_refuses_both_names() -> None:
+    assert renamed_keyword("f", "q_seed", 1, q_near=MISSING) == 1
+    with pytest.warns(DeprecationWarning, match=r"f\(q_near=\.\.\.\) is deprecated.*f\(q_seed="):
+        assert renamed_keyword("f", "q_seed", None, q_near=2) == 2
+    with pytest.raises(dhkin.InvalidInputError, match="q_near: .*keywords q_seed, q_near"):
+        renamed_keyword("f", "q_seed", 1, q_near=2)
+    old = deprecated_alias(lambda x: 2 * x, "old", "new")
+    with pytest.warns(DeprecationWarning, match="old is deprecated .*use new"):
+        assert old(3) == 6
+
+
+def test_the_warning_points_at_the_callers_line(m710: dhkin.Robot) -> None:
+    T = m710.fk(m710.configuration("check"))
+    with pytest.warns(DeprecationWarning, match="q_near") as record:
+        m710.ik(T, q_near=np.zeros(6))
+    assert record[0].filename == __file__
+
+
+# ------------------------------------------------------------------ one name for the seed
+def test_old_seed_keywords_give_the_same_answers(m710: dhkin.Robot, ur5: dhkin.Robot) -> None:
+    T = m710.fk(m710.configuration("check"))
+    home = m710.configuration("home")
+    new = _no_warning(m710.ik, T, q_seed=home)
+    with pytest.warns(DeprecationWarning, match=r"Robot.ik\(q_near=...\)"):
+        np.testing.assert_array_equal(m710.ik(T, q_near=home), new)
+    with pytest.warns(DeprecationWarning, match=r"AnalyticIK.nearest\(q_near=...\)"):
+        np.testing.assert_array_equal(m710.ik_solver.nearest(T, q_near=home), new)
+    # the nearest solution really is the nearest of the complete set
+    rows = m710.ik_all(T)
+    np.testing.assert_array_equal(new, rows[np.argmin(((rows - home) ** 2).sum(axis=1))])
+
+    q = ur5.configuration("home") + 0.3
+    T_ur5 = ur5.fk(q)
+    start = ur5.configuration("home")
+    res = _no_warning(ur5.ik_numeric, T_ur5, q_seed=start)
+    with pytest.warns(DeprecationWarning, match=r"Robot.ik_numeric\(q0=...\)"):
+        old = ur5.ik_numeric(T_ur5, q0=start)
+    np.testing.assert_array_equal(old.q, res.q)
+    with pytest.warns(DeprecationWarning, match=r"solve_dls\(q0=...\)"):
+        low = solve_dls(ur5.model, ur5.model.getFrameId(ur5.tip_frame), T_ur5, q0=start)
+    np.testing.assert_array_equal(low.q, res.q)
+    with pytest.raises(dhkin.InvalidInputError, match="q0: .*q_seed, q0"):
+        ur5.ik_numeric(T_ur5, q_seed=start, q0=start)
+    with pytest.raises(dhkin.InvalidInputError, match="q_seed: got None"):
+        m710.ik(T)
+
+
+# ------------------------------------------------------------------ one way to say "no solution"
+def test_ik_numeric_raises_when_it_does_not_converge_and_keeps_the_result(
+    m710: dhkin.Robot,
+) -> None:
+    """It returned ``success=False`` silently; a single-answer call now raises, with the miss."""
+    T = np.eye(4)
+    T[:3, 3] = [3.0, 0.0, 1.0]  # 3 m out: beyond the arm's reach (about 2.05 m)
+    with pytest.raises(dhkin.NotConvergedError, match="not_converged|no solution") as info:
+        m710.ik_numeric(T, restarts=1, max_iterations=30)
+    exc = info.value
+    assert isinstance(exc, dhkin.UnreachableError) and exc.reason == "not_converged"
+    res = exc.result
+    assert not res.success
+    # the residual on the exception is the real distance, from FK of the best iterate
+    miss = float(np.linalg.norm(m710.fk(res.q)[:3, 3] - T[:3, 3]))
+    assert res.position_error == pytest.approx(miss, rel=1e-12) and miss > 0.5
+    # the closed form says the same pose has no solution, each call in its own way
+    assert m710.ik_all(T).shape == (0, 6)
+    with pytest.raises(dhkin.UnreachableError, match="out of reach") as closed:
+        m710.ik(T, np.zeros(6))
+    assert closed.value.reason == "out_of_reach"
+    batch = m710.ik_batch(T[None])
+    assert not batch.valid.any() and not batch.in_limits.any() and np.isnan(batch.q).all()
+
+
+# ------------------------------------------------------------------ results unpack to all they hold
+def test_ik_batch_unpacks_to_all_its_fields_and_its_arrays_are_read_only(
+    m710: dhkin.Robot,
+) -> None:
+    T = m710.fk(random_q(m710, 5, seed=3))
+    batch = m710.ik_batch(T)
+    q, valid, in_limits, flags = batch
+    assert q is batch.q and valid is batch.valid
+    assert in_limits is batch.in_limits and flags is batch.flags
+    for array in (q, valid, in_limits, flags):
+        with pytest.raises(ValueError, match="read-only"):
+            array[0, 0] = 0
+    sol = m710.ik_solutions(T[0])
+    for array in (sol.q, sol.branch, sol.flags):
+        with pytest.raises(ValueError, match="read-only"):
+            array[0] = 0
+    # every in-limit row of the batch reaches its pose (FK of the rows, not the solver)
+    for i in range(len(T)):
+        rows = q[i][in_limits[i]]
+        np.testing.assert_allclose(m710.fk(rows), np.repeat(T[i : i + 1], len(rows), 0), atol=1e-9)
+
+
+# ------------------------------------------------------------------ names that say what they return
+def test_state_sample_at_rate_and_sample_positions(m710: dhkin.Robot) -> None:
+    traj = hybrid_353(TABLE5, [2.0, 2.0, 2.0])
+    t = np.array([0.0, 1.3, 6.0])
+    q, qd, qdd = _no_warning(traj.state, t)
+    np.testing.assert_allclose(q[[0, -1]], TABLE5[[0, 3]], atol=1e-12)  # the end waypoints
+    np.testing.assert_allclose(qd[[0, -1]], 0.0, atol=1e-12)  # at rest at both ends
+    np.testing.assert_allclose(qdd[[0, -1]], 0.0, atol=1e-12)
+    with pytest.warns(DeprecationWarning, match=r"Trajectory.sample\(t\).*Trajectory.state\(t\)"):
+        old = traj.sample(t)
+    for a, b in zip(old, (q, qd, qdd)):
+        np.testing.assert_array_equal(a, b)
+    s = traj.sample_at_rate(10.0)
+    assert s.t[-1] == traj.duration and s.q.shape == (61, 6)
+
+    p = _no_warning(workspace.sample_positions, m710, 100, seed=4)
+    with pytest.warns(DeprecationWarning, match="dhkin.workspace.sample is deprecated"):
+        np.testing.assert_array_equal(workspace.sample(m710, 100, seed=4), p)
+
+
+# ------------------------------------------------------------------ start before goal
+def test_cartesian_line_takes_the_start_first_and_the_old_order_still_works(
+    m710: dhkin.Robot,
+) -> None:
+    q_start = m710.configuration("home")
+    T_end = m710.fk(q_start)
+    T_end[:3, 3] += [0.1, -0.2, 0.1]
+    path = _no_warning(cartesian_line, m710, q_start, T_end, 1.0)
+    np.testing.assert_array_equal(path.q[0], q_start)
+    np.testing.assert_allclose(m710.fk(path.q[-1]), T_end, atol=1e-9)  # ends on the goal
+    with pytest.warns(DeprecationWarning, match=r"\(robot, T_end, duration, q_start\)"):
+        old = cartesian_line(m710, T_end, 1.0, q_start)
+    np.testing.assert_array_equal(old.q, path.q)
+    with pytest.warns(DeprecationWarning, match=r"cartesian_line\(q_start=...\)"):
+        kw = cartesian_line(m710, T_end=T_end, duration=1.0, q_start=q_start)
+    np.testing.assert_array_equal(kw.q, path.q)
+    with pytest.raises(dhkin.InvalidInputError, match="duration: .*cartesian_line"):
+        cartesian_line(m710, q_start, T_end)
+
+
+# ------------------------------------------------------------------ joints named the same way
+def test_reports_carry_index_and_name_and_messages_say_j_number(
+    m710: dhkin.Robot, ur5: dhkin.Robot
+) -> None:
+    q = ur5.configuration("home").copy()
+    q[1] = ur5.upper[1] + 0.5
+    (v,) = ur5.check_limits(q).violations
+    assert (v.index, v.joint) == (1, ur5.joint_names[1])
+    assert str(v).startswith(f"J2 ({ur5.joint_names[1]}) = ")
+    # a trajectory with the robot's names: every peak carries the index and the name
+    traj = cubic(np.zeros(6), np.full(6, 0.5), 1.0).with_joint_names(m710.joint_names)
+    limits = dhkin.traj.JointLimits.create(velocity=0.1, n_joints=6)
+    result = dhkin.traj.check(traj, limits)
+    for p in result.peaks:
+        assert p.joint == m710.joint_names[p.index]
+    worst = result.worst
+    # the exact peak of a rest-to-rest cubic: 1.5·Δ/T at mid-time (independent of the roots)
+    assert worst.value == pytest.approx(0.75, rel=1e-12) and worst.time == pytest.approx(0.5)
+    assert str(worst).startswith(f"J{worst.index + 1} velocity peak")  # names "J1".."J6"
+    named = cubic(np.zeros(2), np.ones(2), 1.0).with_joint_names(("base", "elbow"))
+    lim2 = dhkin.traj.JointLimits.create(velocity=1.0, n_joints=2)
+    assert "J2 (elbow) velocity peak" in str(dhkin.traj.check(named, lim2))
+
+
+# ------------------------------------------------------------------ immutable trajectories
+def test_trajectory_polynomials_cannot_change_under_the_derivative_cache() -> None:
+    """``traj.coefficients = …`` used to succeed and leave the cached derivatives of the old
+    polynomials: the velocity no longer belonged to the position."""
+    c = np.zeros((1, 4, 1))
+    c[0, :, 0] = [0.0, 0.0, 3.0, -2.0]  # q = 3t² − 2t³ on [0, 1]
+    traj = dhkin.traj.Trajectory([0.0, 1.0], c)
+    before = traj.evaluate(0.25, 1)  # caches the velocity's coefficients
+    c[0, 2, 0] = 100.0  # the caller's array is copied, not shared
+    with pytest.raises(AttributeError):
+        traj.coefficients = 2 * traj.coefficients  # type: ignore[misc]
+    with pytest.raises(AttributeError):
+        traj.breakpoints = np.array([0.0, 2.0])  # type: ignore[misc]
+    for array in (traj.breakpoints, traj.coefficients, traj.derivative_coefficients(1)):
+        with pytest.raises(ValueError, match="read-only"):
+            array[0] = 1.0
+    # the velocity still is the derivative of the position (central difference, q'' bounded by 6)
+    h = 1e-6
+    fd = (traj.evaluate(0.25 + h) - traj.evaluate(0.25 - h)) / (2 * h)
+    np.testing.assert_allclose(traj.evaluate(0.25, 1), fd, atol=1e-8)
+    np.testing.assert_array_equal(traj.evaluate(0.25, 1), before)
+    assert traj.evaluate(0.25, 1)[0] == pytest.approx(6 * 0.25 - 6 * 0.25**2, abs=1e-15)
+
+
+# ------------------------------------------------------------------ one tolerance module
+def test_tolerances_kept_their_values_and_are_the_defaults() -> None:
+    """Moving the literals into :mod:`dhkin.tolerances` changed no value."""
+    assert (tol.POSITION_TOL, tol.TIME_TOL, tol.ROTATION_ATOL) == (1e-9, 1e-12, 1e-6)
+    assert (tol.IK_REACH_TOL, tol.IK_WRIST_TOL, tol.IK_SING_TOL) == (1e-9, 1e-10, 1e-7)
+    assert (tol.IK_LIMIT_TOL, tol.IK_TWIST_TOL, tol.IK_POLISH_TOL) == (1e-10, 1e-4, 1e-10)
+    assert (tol.IK_POLISH_ABOVE, tol.IK_FREE_TOL, tol.DUPLICATE_TOL) == (1e-12, 1e-10, 1e-9)
+    assert (tol.SINGULARITY_TOL, tol.LIMIT_CHECK_RTOL, tol.TIME_OPTIMAL_TOL) == (1e-3, 1e-9, 1e-11)
+    assert (tol.NUMERIC_POSITION_TOL, tol.NUMERIC_ROTATION_TOL, tol.NUMERIC_DAMPING) == (
+        1e-10, 1e-10, 1e-8,
+    )  # fmt: skip
+    assert dhkin.limits.POSITION_TOL is tol.POSITION_TOL
+    defaults = inspect.signature(dhkin.ik.AnalyticIK).parameters
+    assert {k: defaults[k].default for k in ("reach_tol", "wrist_tol", "sing_tol")} == {
+        "reach_tol": tol.IK_REACH_TOL, "wrist_tol": tol.IK_WRIST_TOL, "sing_tol": tol.IK_SING_TOL,
+    }  # fmt: skip
+    assert inspect.signature(dhkin.Robot.singularities).parameters["tol"].default == 1e-3
+    assert inspect.signature(cartesian_line).parameters["singular_tol"].default == 1e-3
+    for name in tol.__all__:
+        value = getattr(tol, name)
+        assert isinstance(value, float) and 0 < value < 1, name
