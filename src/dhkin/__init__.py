@@ -12,6 +12,48 @@ The modules: :mod:`dhkin.dh` (tables), :mod:`dhkin.urdf` (the generator), :mod:`
 (FK, Jacobians, singularities), :mod:`dhkin.ik`, :mod:`dhkin.traj`, :mod:`dhkin.workspace`,
 :mod:`dhkin.viewer`, :mod:`dhkin.plots`, :mod:`dhkin.paper` (the paper's printed tables).
 Units are SI and radians throughout; see the README for the conventions.
+
+Vocabulary (one name per concept, across the API):
+
+==========================  ===================================================================
+concept                     the rule
+==========================  ===================================================================
+seed joint vector           ``q_seed`` [rad], wherever a solver starts from or stays near a
+                            joint vector. ``Robot.ik``: the solution nearest to it (required).
+                            ``ik_all`` / ``ik_solutions`` / ``ik_batch``: where a joint is free
+                            (θ5 = 0: q4; wrist centre on the J1 axis: q1) its value comes from
+                            here. ``ik_numeric`` / ``solve_dls``: the start of the iteration.
+                            ``cartesian_line``: the start configuration, whose branch is
+                            followed. Old names ``q_near``, ``q0``, ``q_start`` warn
+                            (``DeprecationWarning``) and are removed in the next release.
+"no solution"               single-answer calls raise :class:`UnreachableError` (``reason``:
+                            ``out_of_reach``, ``outside_limits``; ``ik_numeric`` raises its
+                            subclass :class:`NotConvergedError`, ``not_converged``, whose
+                            ``result`` holds the best iterate and its residuals); batches
+                            answer with masks (``IKBatch.valid``, ``in_limits``); every-solution
+                            calls return the set, empty when there is none (``ik_all``:
+                            ``(0, 6)``; ``ik_solutions``: ``len() == 0``, ``n_branches`` says
+                            whether any branch reached the pose outside the limits).
+results unpack to all       ``q, valid, in_limits, flags = robot.ik_batch(T)``: a result that
+they hold                   unpacks gives every field, in order (or use the attributes).
+names say what they return  ``Trajectory.state(t) -> (q, qd, qdd)``, ``Trajectory.at_time(t)``
+                            (one time), ``Trajectory.sample_at_rate(rate) -> Sample``,
+                            ``workspace.sample_positions(robot, n, seed) -> (n, 3)`` [m].
+                            ``Trajectory.sample`` and ``workspace.sample`` warn.
+start before goal           ``cartesian_line(robot, q_seed, T_end, duration)``, like
+                            ``cubic(q0, qf, duration)``; the old goal-first order warns.
+joints                      every report carries ``index`` (0-based) and ``joint`` (the name):
+                            ``LimitViolation``, ``Peak``, ``JointRangeError``. Messages say
+                            ``J2``, or ``J2 (name)`` when the name says more
+                            (:func:`dhkin.limits.joint_label`).
+results are read-only       limits, configurations, ``Trajectory`` breakpoints and
+                            coefficients (not reassignable either: their derivatives are
+                            cached), ``JointLimits`` arrays, ``IKSolutions`` and ``IKBatch``
+                            arrays. Writing raises ``ValueError``; copy to edit.
+tolerances                  every threshold that decides a result is a named, documented
+                            constant of :mod:`dhkin.tolerances` (unit and reason); arguments
+                            that take a tolerance default to it.
+==========================  ===================================================================
 """
 
 from __future__ import annotations
@@ -56,7 +98,7 @@ _LAZY = {
     "write_urdf": "dhkin.urdf",
 }
 _SUBMODULES = {"cli", "demo", "dh", "errors", "ik", "paper", "plots", "registry", "robot",
-               "traj", "transforms", "urdf", "viewer", "workspace"}  # fmt: skip
+               "tolerances", "traj", "transforms", "urdf", "viewer", "workspace"}  # fmt: skip
 
 
 def __getattr__(name: str) -> Any:
