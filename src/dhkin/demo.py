@@ -21,6 +21,7 @@ import pinocchio as pin
 
 from dhkin.paper import TABLE2, TABLE4, TABLE5_DEG, TABLE5_DURATIONS
 from dhkin.registry import load
+from dhkin.tolerances import TABLE4_POSITION_TOL, TABLE4_ROTATION_TOL
 
 __all__ = ["run_demo"]
 
@@ -79,7 +80,11 @@ def run_demo(out: str | Path = "dhkin-demo", live: bool = False, hold: float = 0
 
     sol, verdict = progress("inverse kinematics of the Table 2 pose", ik)
     worst = max(max(_pose_error(robot, q, T)) for q in sol.q)
-    true_rows = [i + 1 for i, (p, r) in enumerate(verdict) if p < 2e-4 and r < 1e-4]
+    true_rows = [
+        i + 1
+        for i, (p, r) in enumerate(verdict)
+        if p < TABLE4_POSITION_TOL and r < TABLE4_ROTATION_TOL
+    ]
     figures.update(ik_solutions=len(sol), ik_branches=sol.n_branches, ik_worst_error=worst,
                    table4_true_rows=true_rows)  # fmt: skip
 

@@ -10,6 +10,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from dhkin.tolerances import TABLE2_TOL as _TABLE2_TOL
+
 __all__ = ["TABLE2", "TABLE2_Q", "TABLE2_TOL", "TABLE4", "TABLE5_DEG", "TABLE5_DURATIONS"]
 
 # Table 2: the joint vector [rad] as printed (30°, 120°, 30°, ... rounded) and the pose.
@@ -22,7 +24,7 @@ TABLE2 = np.array(
         [0.0, 0.0, 0.0, 1.0],
     ]
 )
-TABLE2_TOL = 5e-4  # the table's rounding (4 printed decimals, errors up to 4.1e-4)
+TABLE2_TOL = _TABLE2_TOL  # the table's rounding (4 printed decimals, errors up to 4.1e-4)
 
 # Table 4 [rad]: "all 16 solutions" of the Table 2 pose.
 TABLE4 = np.array(

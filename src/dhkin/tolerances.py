@@ -41,6 +41,9 @@ __all__ = [
     "ROTATION_ATOL",
     "SEGMENT_RATIO_MIN",
     "SINGULARITY_TOL",
+    "TABLE2_TOL",
+    "TABLE4_POSITION_TOL",
+    "TABLE4_ROTATION_TOL",
     "TIME_OPTIMAL_TOL",
     "TIME_TOL",
     "ZERO_TEXT_TOL",
@@ -168,6 +171,19 @@ TIME_OPTIMAL_TOL = 1e-11
 COUNT_EPS = 1e-9
 """[samples] ``duration·rate`` within this below a whole number counts as that number (so a
 1000 Hz grid over 2 s has 2001 points, not 2000, despite rounding)."""
+
+# ---------------------------------------------------------------- the paper's printed tables
+TABLE2_TOL = 5e-4
+"""[m and unitless] The paper's Table 2 pose is printed to 4 decimals: its entries differ from the
+exact D-H product by up to 4.1e-4."""
+
+TABLE4_POSITION_TOL = 2e-4
+"""[m] A row of the paper's Table 4 (printed to 4–5 digits) "reaches" the Table 2 pose when its
+flange is this close to it (rows 11 and 13 miss by 8.5e-5 and 1.0e-5 m; rows 12 and 14 are as
+close but turned by 145° and more, every other row misses by 0.2 m or more)."""
+
+TABLE4_ROTATION_TOL = 1e-4
+"""[rad] The same verdict on the orientation error (rows 11 and 13: 5.8e-5 and 5.9e-6 rad)."""
 
 # ---------------------------------------------------------------- text
 ZERO_TEXT_TOL = 1e-14

@@ -25,7 +25,7 @@ from dhkin._deprecation import MISSING, renamed_keyword, warn_deprecated
 from dhkin._validate import FloatArray, joint_vector, positive_scalar, transform
 from dhkin.errors import DhkinError, InvalidInputError, UnreachableError
 from dhkin.ik.analytic import BRANCH_NAMES, flag_names
-from dhkin.limits import POSITION_TOL
+from dhkin.limits import POSITION_TOL, joint_label
 from dhkin.tolerances import PATH_BRANCH_TOL, SINGULARITY_TOL
 from dhkin.traj.limits import position_extremes
 from dhkin.traj.trajectory import Trajectory
@@ -118,7 +118,7 @@ def _check_spline_range(robot: Robot, traj: Trajectory, duration: float) -> None
                 raise UnreachableError(
                     "outside_limits",
                     f"the line leaves the joint limits between samples at {100 * s:.1f} % of "
-                    f"the line (t = {time:.3f} s): {robot.joint_names[j]} = "
+                    f"the line (t = {time:.3f} s): {joint_label(j, robot.joint_names[j])} = "
                     f"{np.degrees(value):.4f} deg, past its limit {np.degrees(bound):.4f} deg by "
                     f"{past:.3g} rad",
                 )
