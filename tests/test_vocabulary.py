@@ -4,7 +4,9 @@ the old names that keep working for one release with a ``DeprecationWarning``.""
 
 from __future__ import annotations
 
+import copy
 import inspect
+import pickle
 import warnings
 
 import numpy as np
@@ -212,6 +214,21 @@ def test_trajectory_polynomials_cannot_change_under_the_derivative_cache() -> No
     np.testing.assert_allclose(traj.evaluate(0.25, 1), fd, atol=1e-8)
     np.testing.assert_array_equal(traj.evaluate(0.25, 1), before)
     assert traj.evaluate(0.25, 1)[0] == pytest.approx(6 * 0.25 - 6 * 0.25**2, abs=1e-15)
+
+
+def test_copies_of_a_trajectory_are_read_only_too() -> None:
+    """A deep copy or an unpickled trajectory had writable arrays next to a copied derivative
+    cache: editing its coefficients changed the position but not the cached velocity."""
+    c = np.zeros((1, 4, 1))
+    c[0, :, 0] = [0.0, 0.0, 3.0, -2.0]  # q = 3t² − 2t³, q' = 6t − 6t²
+    traj = dhkin.traj.Trajectory([0.0, 1.0], c)
+    traj.evaluate(0.5, 1)  # cache the velocity
+    for other in (copy.copy(traj), copy.deepcopy(traj), pickle.loads(pickle.dumps(traj))):
+        for array in (other.breakpoints, other.coefficients, other.derivative_coefficients(1)):
+            with pytest.raises(ValueError, match="read-only"):
+                array[0] = 1.0
+        assert other.evaluate(0.5, 1)[0] == pytest.approx(1.5, abs=1e-15)
+        assert other.evaluate(0.5)[0] == pytest.approx(0.5, abs=1e-15)
 
 
 # ------------------------------------------------------------------ one tolerance module

@@ -135,6 +135,15 @@ class Trajectory:
         traj._set(breakpoints, coefficients, method, joint_names)
         return traj
 
+    def __getstate__(self) -> tuple[Any, ...]:
+        return self._breakpoints, self._coefficients, self.method, self.joint_names
+
+    def __setstate__(self, state: tuple[Any, ...]) -> None:
+        """Pickled and deep-copied trajectories get read-only arrays of their own and a fresh
+        derivative cache (numpy would hand back writable copies)."""
+        b, c, method, names = state
+        self._set(np.array(b, dtype=np.float64), np.array(c, dtype=np.float64), method, names)
+
     # ------------------------------------------------------------------ shape
     @property
     def breakpoints(self) -> FloatArray:
