@@ -60,7 +60,9 @@ class NumericIKResult:
 
     Attributes:
         q: the last iterate [rad], within the joint limits.
-        success: both errors below the tolerances.
+        success: both errors below the tolerances (always True from
+            :meth:`~dhkin.robot.Robot.ik_numeric`, which raises
+            :class:`~dhkin.errors.NotConvergedError` otherwise, this result on it).
         position_error: ``|p(q) − p_target|`` [m].
         rotation_error: angle of ``R(q)ᵀ·R_target`` [rad].
         iterations: steps taken, over all restarts.
