@@ -18,7 +18,7 @@ from hypothesis import settings
 import dhkin
 
 ROOT = Path(__file__).resolve().parents[1]
-M710_DIR = ROOT / "robots" / "m710ic50"
+M710_DIR = ROOT / "src" / "dhkin" / "robots" / "m710ic50"  # robots/ links here
 FK_ATOL = 1e-12
 
 

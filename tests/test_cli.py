@@ -235,7 +235,7 @@ def test_help_documents_the_exit_codes() -> None:
 def test_readme_documents_the_same_exit_codes() -> None:
     from dhkin.cli import EXIT_CODES
 
-    readme = (M710_DIR.parents[1] / "README.md").read_text()
+    readme = (M710_DIR.parents[3] / "README.md").read_text()
     rows = re.findall(r"^\| (\d+) \| ", readme, re.M)
     assert sorted(map(int, rows)) == sorted(EXIT_CODES)
 

@@ -29,7 +29,6 @@ def _unwritable_install(tmp_path: Path) -> dict[str, str]:
     site = tmp_path / "site"
     skip = shutil.ignore_patterns("__pycache__", "*.pyc")
     shutil.copytree(ROOT / "src" / "dhkin", site / "dhkin", ignore=skip)
-    shutil.copytree(ROOT / "robots", site / "dhkin" / "robots", ignore=skip)
     for package in ("dhkin", "dhkin/ik", "dhkin/traj"):
         (site / package / "__pycache__").write_text("")  # a file where numba wants a folder
     blocker = tmp_path / "blocker"
@@ -65,7 +64,7 @@ def test_no_writable_cache_compiles_in_memory_and_says_so_once(tmp_path: Path) -
     fk = _python(["-m", "dhkin.cli", "fk", "30", "120", "30", "30", "30", "30"], env, tmp_path)
     assert fk.returncode == 0, fk.stderr
     assert "position [mm]: x 164.707  y 149.076  z 2371.685" in fk.stdout
-    assert "Traceback" not in fk.stderr and fk.stderr.count("dhkin: note: numba cannot") == 1
+    assert fk.stderr == ""  # fk compiles nothing: numba is not even imported, so no note
 
     ik = _python(["-m", "dhkin.cli", "ik", "--config", "check"], env, tmp_path)
     assert ik.returncode == 0, ik.stderr

@@ -1,7 +1,10 @@
-"""A built wheel (not the source tree) ships the robot files and loads the M-710iC/50."""
+"""A built wheel (not the source tree) ships the robot files and loads the M-710iC/50; a bare
+source checkout loads them too; the declared dependency bounds are the tested versions."""
 
 from __future__ import annotations
 
+import os
+import re
 import shutil
 import subprocess
 import sys
@@ -21,8 +24,13 @@ def test_wheel_ships_robot_data_and_loads(tmp_path: Path) -> None:
     for name in ("pyproject.toml", "README.md", "LICENSE"):
         shutil.copy(ROOT / name, source / name)
     skip = shutil.ignore_patterns("*.egg-info", "__pycache__")
-    for name in ("src", "robots"):
-        shutil.copytree(ROOT / name, source / name, ignore=skip)
+    shutil.copytree(ROOT / "src", source / "src", ignore=skip)
+    # a robot whose meshes sit in nested subfolders, as a mesh-based description's do
+    extra = source / "src" / "dhkin" / "robots" / "meshy"
+    (extra / "meshes" / "visual").mkdir(parents=True)
+    (extra / "meshy.urdf").write_text("<robot name='meshy'/>\n")
+    (extra / "meshes" / "visual" / "link1.stl").write_bytes(b"solid link1\nendsolid link1\n")
+    (extra / "meshes" / "collision.dae").write_text("<COLLADA/>\n")
     dist = tmp_path / "dist"
     build = subprocess.run(
         [
@@ -45,10 +53,17 @@ def test_wheel_ships_robot_data_and_loads(tmp_path: Path) -> None:
     assert {
         "dhkin/robots/m710ic50/dh.toml",
         "dhkin/robots/m710ic50/m710ic50.urdf",
+        "dhkin/robots/meshy/meshy.urdf",
+        "dhkin/robots/meshy/meshes/visual/link1.stl",
+        "dhkin/robots/meshy/meshes/collision.dae",
         "dhkin/py.typed",
         "dhkin/cli.py",
     } <= names
-    assert not any(n.startswith(("tests/", "robots/")) for n in names)
+    assert not any(n.startswith(("tests/", "robots/")) or n.endswith(".pyc") for n in names)
+    # every file of the source tree's robot folders is in the wheel
+    shipped = {p.relative_to(source / "src").as_posix() for p in
+               (source / "src" / "dhkin" / "robots").rglob("*") if p.is_file()}  # fmt: skip
+    assert shipped <= names, shipped - names
 
     target = tmp_path / "site"
     install = subprocess.run(
@@ -92,3 +107,66 @@ def test_wheel_ships_robot_data_and_loads(tmp_path: Path) -> None:
     )
     assert result.returncode == 0, result.stderr[-2000:]
     assert abs(float(result.stdout) - 2.3721) < 5e-4
+
+
+@pytest.mark.slow
+def test_source_checkout_loads_its_robots(tmp_path: Path) -> None:
+    # a copy of src/ alone on PYTHONPATH (no install of it, no editable finder answering for
+    # it: every dhkin module must come from the copy) finds the embedded robot's files
+    skip = shutil.ignore_patterns("*.egg-info", "__pycache__")
+    shutil.copytree(ROOT / "src", tmp_path / "src", ignore=skip)
+    src = str(tmp_path / "src")
+    code = (
+        "import sys, dhkin; r = dhkin.load('m710ic50'); "
+        "print(r.fk(r.configuration('check'))[2, 3]); "
+        "from dhkin.registry import embedded_file; print(embedded_file('m710ic50', 'dh.toml')); "
+        "bad = [n for n, m in sys.modules.items() if n.startswith('dhkin') "
+        "and not (getattr(m, '__file__', None) or sys.argv[1]).startswith(sys.argv[1])]; "
+        "assert not bad, bad"
+    )
+    env = {**os.environ, "PYTHONPATH": src, "PYTHONDONTWRITEBYTECODE": "1"}
+    result = subprocess.run(
+        [sys.executable, "-c", code, src],
+        capture_output=True,
+        text=True,
+        cwd=tmp_path,
+        env=env,
+        timeout=120,
+    )
+    assert result.returncode == 0, result.stderr[-2000:]
+    z, path = result.stdout.split()
+    assert abs(float(z) - 2.3721) < 5e-4
+    assert path == str(tmp_path / "src" / "dhkin" / "robots" / "m710ic50" / "dh.toml")
+
+
+def test_top_level_robots_folder_is_the_package_data() -> None:
+    # the user-visible folder of a checkout is the package's own, not a copy that could drift
+    link = ROOT / "robots"
+    assert link.is_symlink() and os.readlink(link) == "src/dhkin/robots"
+    assert (link / "m710ic50" / "dh.toml").samefile(
+        ROOT / "src" / "dhkin" / "robots" / "m710ic50" / "dh.toml"
+    )
+
+
+def _pins() -> dict[str, str]:
+    pins = {}
+    for line in (ROOT / "constraints.txt").read_text().splitlines():
+        if "==" in line and not line.startswith("#"):
+            name, version = line.split("==")
+            pins[re.sub(r"[-_.]+", "-", name).lower()] = version.strip()
+    return pins
+
+
+def test_dependency_lower_bounds_are_the_tested_versions() -> None:
+    import tomllib
+
+    project = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]
+    pins = _pins()
+    for requirement in project["dependencies"]:
+        spec = requirement.split(";")[0].strip()
+        if ";" in requirement and "python_version < '3.11'" in requirement:
+            continue  # a backport CI (Python 3.11) does not install
+        name, bound = re.fullmatch(r"([A-Za-z0-9_.-]+)>=(\S+)", spec).groups()
+        key = re.sub(r"[-_.]+", "-", name).lower()
+        assert key in pins, f"{name} is not pinned in constraints.txt"
+        assert bound == pins[key], f"{name}>={bound} but CI tests {pins[key]}"

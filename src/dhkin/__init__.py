@@ -17,6 +17,7 @@ Units are SI and radians throughout; see the README for the conventions.
 from __future__ import annotations
 
 import importlib
+import sys
 from typing import TYPE_CHECKING, Any
 
 from dhkin.errors import (
@@ -58,8 +59,36 @@ _SUBMODULES = {"cli", "demo", "dh", "errors", "ik", "paper", "plots", "registry"
                "traj", "transforms", "urdf", "viewer", "workspace"}  # fmt: skip
 
 
+def _version() -> str:
+    """The version written once, in pyproject.toml: read from the checkout's pyproject.toml when
+    this package runs from a source tree (``PYTHONPATH=src``, an editable install), else from the
+    installed distribution's metadata."""
+    from pathlib import Path
+
+    pyproject = Path(__file__).resolve().parents[2] / "pyproject.toml"
+    if Path(__file__).resolve().parent.parent.name == "src" and pyproject.is_file():
+        if sys.version_info >= (3, 11):
+            import tomllib
+        else:  # pragma: no cover - Python 3.10
+            import tomli as tomllib
+        try:
+            project = tomllib.loads(pyproject.read_text(encoding="utf-8")).get("project", {})
+        except (OSError, ValueError):
+            project = {}
+        if project.get("name") == "dhkin" and isinstance(project.get("version"), str):
+            return str(project["version"])
+    from importlib import metadata
+
+    try:
+        return metadata.version("dhkin")
+    except metadata.PackageNotFoundError:
+        return "0+unknown"  # neither installed nor in its source tree
+
+
 def __getattr__(name: str) -> Any:
-    if name in _LAZY:
+    if name == "__version__":
+        value: Any = _version()
+    elif name in _LAZY:
         value = getattr(importlib.import_module(_LAZY[name]), name)
     elif name in _SUBMODULES:
         value = importlib.import_module(f"dhkin.{name}")
@@ -73,7 +102,8 @@ def __dir__() -> list[str]:
     return sorted(set(globals()) | set(__all__) | _SUBMODULES)
 
 
-__version__ = "0.1.0"
+__version__: str  # from the package metadata, on first use (see _version)
+
 
 __all__ = [
     "DHJoint",

@@ -11,7 +11,6 @@ from __future__ import annotations
 import contextlib
 import errno
 import os
-import secrets
 import stat
 import threading
 from pathlib import Path
@@ -79,7 +78,7 @@ def atomic_write_bytes(path: str | Path, data: bytes) -> Path:
             raise _naming(exc, path) from exc
         return path
     # the name is chosen before the file exists, so that cleanup knows it whenever we stop
-    tmp = folder / f".{target.name[:200]}.{secrets.token_hex(6)}.tmp"
+    tmp = folder / f".{target.name[:200]}.{os.urandom(6).hex()}.tmp"
     try:
         fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o600)
         try:

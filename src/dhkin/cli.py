@@ -19,8 +19,9 @@ def _on_early_sigint(signum: int, frame: object) -> None:
     raise KeyboardInterrupt
 
 
-# Ctrl-C while the command starts: the same one line, no traceback. numpy turns an interrupt
-# during its C-extension import into an ImportError, so the SIGINT itself is noted here.
+# Ctrl-C while the command starts: the same one line, no traceback. numpy (imported by the
+# commands that need it) turns an interrupt during its C-extension import into an ImportError,
+# so the SIGINT itself is noted here.
 _previous = _signal.getsignal(_signal.SIGINT)
 if _previous is _signal.default_int_handler:
     _signal.signal(_signal.SIGINT, _on_early_sigint)
@@ -34,11 +35,8 @@ try:
     from collections.abc import Iterator, Sequence
     from contextlib import contextmanager
     from pathlib import Path
-    from typing import Any, NoReturn
+    from typing import TYPE_CHECKING, Any, NoReturn
 
-    import numpy as np
-
-    from dhkin import __version__
     from dhkin.errors import DhkinError, InvalidInputError, UnreachableError
 except (KeyboardInterrupt, ImportError):
     if not _started:
@@ -48,6 +46,8 @@ except (KeyboardInterrupt, ImportError):
 finally:
     if _previous is _signal.default_int_handler:
         _signal.signal(_signal.SIGINT, _previous)
+if TYPE_CHECKING:
+    import numpy as np
 if _started:  # interrupted, but nothing raised it where it landed
     sys.stderr.write("dhkin: interrupted\n")
     raise SystemExit(130)
@@ -81,6 +81,8 @@ class _Parser(argparse.ArgumentParser):
 
 
 def _angles(values: Sequence[str], rad: bool, argument: str = "q") -> np.ndarray:
+    import numpy as np
+
     try:
         q = np.array([float(v) for v in values], dtype=float)
     except ValueError as exc:
@@ -112,6 +114,8 @@ def _robot_and_q(args: argparse.Namespace) -> tuple[Any, np.ndarray]:
 
 
 def _cmd_fk(args: argparse.Namespace) -> int:
+    import numpy as np
+
     from dhkin.transforms import rpy_from_matrix
 
     robot, q = _robot_and_q(args)
@@ -160,6 +164,8 @@ def _cmd_fk(args: argparse.Namespace) -> int:
 
 
 def _target_pose(args: argparse.Namespace, robot: Any) -> np.ndarray:
+    import numpy as np
+
     from dhkin.transforms import matrix_from_rpy
 
     given = [x for x in ("xyz", "config", "from_q") if getattr(args, x) is not None]
@@ -190,6 +196,8 @@ def _target_pose(args: argparse.Namespace, robot: Any) -> np.ndarray:
 
 
 def _cmd_ik(args: argparse.Namespace) -> int:
+    import numpy as np
+
     from dhkin.ik import flag_names
     from dhkin.registry import load
     from dhkin.transforms import rpy_from_matrix
@@ -293,6 +301,8 @@ def _read_waypoints(spec: str) -> np.ndarray:
     allowed only as the first row. Every other row must hold finite numbers, all rows the same
     count: the file is planned completely or refused, naming the row and column.
     """
+    import numpy as np
+
     from dhkin.paper import TABLE5_DEG
 
     if spec == "table5":
@@ -340,6 +350,8 @@ def _number(cell: str) -> float | None:
 
 
 def _cmd_plan(args: argparse.Namespace) -> int:
+    import numpy as np
+
     from dhkin.paper import TABLE5_DURATIONS
     from dhkin.plots import write_comparison
     from dhkin.registry import load
@@ -504,6 +516,8 @@ def _cmd_workspace(args: argparse.Namespace) -> int:
 
 
 def _cmd_urdf(args: argparse.Namespace) -> int:
+    import numpy as np
+
     from dhkin.dh import load_table
     from dhkin.urdf import MIN_LINK_RADIUS, table_to_urdf, write_urdf
 
@@ -533,6 +547,8 @@ def build_parser() -> argparse.ArgumentParser:
     """The argument parser of the ``dhkin`` command."""
     import textwrap
 
+    import dhkin
+
     epilog = "exit status:\n" + "\n".join(
         textwrap.fill(text, 79, initial_indent=f"  {code:<4d} ", subsequent_indent=" " * 7)
         for code, text in EXIT_CODES.items()
@@ -543,7 +559,7 @@ def build_parser() -> argparse.ArgumentParser:
         epilog=epilog,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    parser.add_argument("--version", action="version", version=f"dhkin {__version__}")
+    parser.add_argument("--version", action="version", version=f"dhkin {dhkin.__version__}")
     sub = parser.add_subparsers(
         dest="command", required=True, metavar="COMMAND", parser_class=_Parser
     )

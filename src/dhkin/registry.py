@@ -1,7 +1,8 @@
 """The robots dhkin knows by name, and :func:`load`.
 
-* ``m710ic50``: the FANUC M-710iC/50 from its D-H table (``robots/m710ic50``, shipped inside the
-  package): URDF generated from the table, ``flange`` tip frame, the paper's configurations.
+* ``m710ic50``: the FANUC M-710iC/50 from its D-H table (``dhkin/robots/m710ic50`` inside the
+  package; the ``robots/`` folder of a source checkout links there): URDF generated from the
+  table, ``flange`` tip frame, the paper's configurations.
 * ``ur5``, ``panda``: from example-robot-data (their own URDFs and meshes, Pinocchio-loaded); the
   Panda's two finger joints are locked, leaving the 7-joint arm.
 
@@ -12,7 +13,6 @@ from __future__ import annotations
 
 import os
 from collections.abc import Callable
-from importlib import resources
 from pathlib import Path
 from typing import Any
 
@@ -32,12 +32,15 @@ from dhkin.urdf import (
     unknown_velocity_joints,
 )
 
-__all__ = ["embedded_file", "from_table", "from_urdf", "load", "robot_names"]
+__all__ = ["ROBOTS_DIR", "embedded_file", "from_table", "from_urdf", "load", "robot_names"]
+
+ROBOTS_DIR = Path(__file__).resolve().parent / "robots"  # one folder per embedded robot
 
 
 def embedded_file(name: str, filename: str) -> Path:
-    """Path of a file shipped with the embedded robot ``name`` (e.g. ``"dh.toml"``)."""
-    path = Path(str(resources.files("dhkin.robots") / name / filename))
+    """Path of a file shipped with the embedded robot ``name`` (e.g. ``"dh.toml"``), in the
+    package's ``robots`` folder (an installed wheel, or ``src/dhkin/robots`` of a checkout)."""
+    path = ROBOTS_DIR / name / filename
     if not path.is_file():
         raise UnknownRobotError(name, robot_names())
     return path

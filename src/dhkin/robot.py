@@ -19,7 +19,7 @@ import threading
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from types import MappingProxyType
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pinocchio as pin
@@ -27,11 +27,12 @@ import pinocchio as pin
 from dhkin._validate import FloatArray, as_float_array, joint_vector, tolerance, transform
 from dhkin.dh import DHTable
 from dhkin.errors import InvalidInputError, UnknownFrameError, UnsupportedRobotError
-from dhkin.ik.analytic import AnalyticIK, IKBatch, IKSolutions, refuse_non_real
-from dhkin.ik.numeric import OPTIONS as NUMERIC_OPTIONS
-from dhkin.ik.numeric import NumericIKResult, solve_dls
 from dhkin.limits import JointLimits
 from dhkin.urdf import FLANGE_FRAME
+
+if TYPE_CHECKING:  # the IK layer sits above the model: loaded on first use of an ik_* method
+    from dhkin.ik.analytic import AnalyticIK, IKBatch, IKSolutions
+    from dhkin.ik.numeric import NumericIKResult
 
 __all__ = [
     "SINGULARITY_KINDS",
@@ -636,6 +637,8 @@ class Robot:
                     self.name,
                     "closed-form IK needs a D-H table with the tip at 'flange'; use ik_numeric",
                 )
+            from dhkin.ik.analytic import AnalyticIK
+
             self._ik = AnalyticIK(self.dh)
         return self._ik
 
@@ -702,6 +705,10 @@ class Robot:
         Raises:
             InvalidInputError: a bad ``T``, ``q0`` or option (unknown name or bad value), named.
         """
+        from dhkin.ik.analytic import refuse_non_real
+        from dhkin.ik.numeric import OPTIONS as NUMERIC_OPTIONS
+        from dhkin.ik.numeric import solve_dls
+
         unknown = sorted(set(options) - set(NUMERIC_OPTIONS))
         if unknown:
             raise InvalidInputError(

@@ -1,0 +1,141 @@
+"""How long dhkin takes to start, each figure from fresh processes (median of ``--runs``).
+
+Run:  python benchmarks/bench_startup.py [--runs 5] [--cold-runs 5]
+
+Rows (anchor = what the row is compared with in the same run; goal as a ratio or in seconds):
+
+* ``dhkin --version``: wall time of the command and its peak RSS; anchor ``python -c pass``;
+* ``import dhkin`` and ``import dhkin.registry`` (the model core: what ``dhkin.load`` needs),
+  timed inside the process; anchor ``import pinocchio`` in a process of its own; goal ≤ 1.3×;
+* ``dhkin fk 30 120 30 30 30 30``: wall time of the command; goal ≤ 0.3 s;
+* first ``ik_all`` in a new process, numba cache warm (filled by a run before): the call alone,
+  the IK layer's import and cache load included; goal ≤ 0.05 s;
+* first ``ik_all`` with a cold cache (``NUMBA_CACHE_DIR`` a fresh folder each run, as after a
+  fresh install): the call alone; goal ≤ 2 s.
+
+Where the time of ``import dhkin`` + the first ``fk`` goes: ``python -X importtime -c "import
+dhkin; r = dhkin.load('m710ic50'); r.fk(r.configuration('check'))" 2> imports.txt``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import shutil
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+PY = sys.executable
+_bin = Path(PY).parent / "dhkin"
+DHKIN = [str(_bin)] if _bin.is_file() else [PY, "-m", "dhkin.cli"]
+
+_FIRST_IK = (
+    "import time, dhkin\n"
+    "r = dhkin.load('m710ic50')\n"
+    "T = r.fk(r.configuration('check'))\n"
+    "t = time.perf_counter(); q = r.ik_all(T); dt = time.perf_counter() - t\n"
+    "assert len(q) > 0\n"
+    "print(dt)"
+)
+
+
+def _run(argv: list[str], env: dict[str, str] | None = None) -> tuple[float, float, str]:
+    """(wall seconds, peak RSS [MB], stdout) of one fresh process."""
+    with tempfile.TemporaryFile() as out, tempfile.TemporaryFile() as err:
+        t = time.perf_counter()
+        proc = subprocess.Popen(argv, stdout=out, stderr=err, env=env)
+        _, status, usage = os.wait4(proc.pid, 0)  # reaps it, with its own resource usage
+        wall = time.perf_counter() - t
+        proc.returncode = os.waitstatus_to_exitcode(status)
+        out.seek(0)
+        err.seek(0)
+        if proc.returncode != 0:
+            raise SystemExit(f"{argv} failed: {err.read().decode()[-2000:]}")
+        return wall, usage.ru_maxrss / 1024, out.read().decode()  # ru_maxrss: KiB on Linux
+
+
+def _runs(n: int, argv: list[str], env: dict[str, str] | None = None) -> list[tuple[float, ...]]:
+    rows = []
+    for _ in range(n):
+        wall, rss, out = _run(argv, env)
+        inner = float(out.split()[-1]) if out.strip() and _is_number(out.split()[-1]) else wall
+        rows.append((wall, rss, inner))
+    return rows
+
+
+def _is_number(text: str) -> bool:
+    try:
+        float(text)
+    except ValueError:
+        return False
+    return True
+
+
+def _median(rows: list[tuple[float, ...]], column: int) -> float:
+    return statistics.median(r[column] for r in rows)
+
+
+def _timed_import(module: str) -> list[str]:
+    return [PY, "-c", f"import time; t = time.perf_counter(); import {module}; "
+            "print(time.perf_counter() - t)"]  # fmt: skip
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--runs", type=int, default=7, help="processes per row (median)")
+    parser.add_argument("--cold-runs", type=int, default=5, help="processes for the cold row")
+    args = parser.parse_args()
+    n = max(args.runs, 5)
+
+    rows: list[tuple[str, str, str, str, str]] = []  # what, now, anchor, ratio, goal
+
+    base = _runs(n, [PY, "-c", "pass"])
+    version = _runs(n, [*DHKIN, "--version"])
+    rows.append(("python -c pass", f"{_median(base, 0):.3f} s, {_median(base, 1):.0f} MB",
+                 "-", "-", "-"))  # fmt: skip
+    rows.append(("dhkin --version", f"{_median(version, 0):.3f} s, {_median(version, 1):.0f} MB",
+                 "python -c pass", f"{_median(version, 0) / _median(base, 0):.2f} ×",
+                 "≤ 0.1 s, nothing heavy imported"))  # fmt: skip
+
+    pin_import = _median(_runs(n, _timed_import("pinocchio")), 2)
+    rows.append(("import pinocchio", f"{pin_import:.3f} s", "-", "-", "anchor"))
+    for module in ("dhkin", "dhkin.registry"):
+        t = _median(_runs(n, _timed_import(module)), 2)
+        rows.append((f"import {module}", f"{t:.3f} s", "import pinocchio",
+                     f"{t / pin_import:.2f} ×", "≤ 1.3 ×"))  # fmt: skip
+
+    fk = _runs(n, [*DHKIN, "fk", "30", "120", "30", "30", "30", "30"])
+    rows.append(("dhkin fk 30 120 30 30 30 30", f"{_median(fk, 0):.3f} s, "
+                 f"{_median(fk, 1):.0f} MB", "python -c pass",
+                 f"{_median(fk, 0) / _median(base, 0):.2f} ×", "≤ 0.3 s"))  # fmt: skip
+
+    _run([PY, "-c", _FIRST_IK])  # fills the default cache
+    warm = _runs(n, [PY, "-c", _FIRST_IK])
+    rows.append(("first ik_all, new process, cache warm", f"{_median(warm, 2):.4f} s",
+                 "EAIK: none", "-", "≤ 0.05 s"))  # fmt: skip
+
+    cold = []
+    for _ in range(max(args.cold_runs, 5)):
+        folder = tempfile.mkdtemp(prefix="dhkin-numba-")
+        try:
+            cold += _runs(1, [PY, "-c", _FIRST_IK], {**os.environ, "NUMBA_CACHE_DIR": folder})
+        finally:
+            shutil.rmtree(folder, ignore_errors=True)
+    rows.append(("first ik_all, cold cache (fresh NUMBA_CACHE_DIR)",
+                 f"{_median(cold, 2):.3f} s (process {_median(cold, 0):.2f} s)", "EAIK: none",
+                 "-", "≤ 2 s"))  # fmt: skip
+
+    print(f"python {sys.version.split()[0]}, {os.cpu_count()} cores; median of {n} processes "
+          f"({max(args.cold_runs, 5)} for the cold cache)")  # fmt: skip
+    head = ("what", "now", "anchor", "ratio", "goal")
+    widths = [max(len(r[i]) for r in [head, *rows]) for i in range(5)]
+    for r in [head, tuple("-" * w for w in widths), *rows]:
+        print("| " + " | ".join(c.ljust(w) for c, w in zip(r, widths)) + " |")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,126 @@
+"""The import graph: layers import downwards only, and the command starts without heavy imports.
+
+Each check runs in a fresh interpreter and looks at ``sys.modules``, so it sees what an import
+really loads (not what the sources say); tests/import_graph.py reads the same from the sources.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+
+import pytest
+
+from conftest import ROOT
+from import_graph import CORE, graph, upward
+
+pytestmark = pytest.mark.slow
+
+# the layers above the model: none may be loaded by importing a module of the core
+UPPER = ("dhkin.ik", "dhkin.traj", "dhkin.workspace", "dhkin.viewer", "dhkin.plots",
+         "dhkin.demo", "dhkin.cli")  # fmt: skip
+# third-party modules only the upper layers need
+UPPER_THIRD_PARTY = ("numba", "scipy", "matplotlib", "meshcat", "yourdfpy", "example_robot_data")
+HEAVY = ("numpy", "pinocchio", "numba", "scipy", "matplotlib", "lxml", "meshcat")
+
+
+def _loaded(code: str, *, source_tree: bool = False) -> list[str]:
+    """Top-level names in ``sys.modules`` after running ``code`` in a fresh interpreter."""
+    env = {k: v for k, v in os.environ.items() if not k.startswith("DHKIN")}
+    if source_tree:
+        env["PYTHONPATH"] = str(ROOT / "src")
+    script = f"{code}\nimport sys, json; print(json.dumps(sorted(sys.modules)))"
+    result = subprocess.run(
+        [sys.executable, "-c", script], capture_output=True, text=True, env=env, timeout=120
+    )
+    assert result.returncode == 0, result.stderr[-2000:]
+    return json.loads(result.stdout.splitlines()[-1])
+
+
+def _under(modules: list[str], prefixes: tuple[str, ...]) -> list[str]:
+    return [m for m in modules if any(m == p or m.startswith(p + ".") for p in prefixes)]
+
+
+def test_sources_have_no_upward_import() -> None:
+    g = graph()
+    assert "dhkin.robot" in g and "dhkin.ik.analytic" in g
+    assert upward(g) == []
+
+
+@pytest.mark.parametrize("module", CORE)
+def test_core_module_loads_no_upper_layer(module: str) -> None:
+    modules = _loaded(f"import {module}")
+    assert module in modules
+    assert _under(modules, UPPER) == []
+    assert _under(modules, UPPER_THIRD_PARTY) == []
+
+
+def test_robot_fk_loads_no_upper_layer() -> None:
+    # the whole model path a user takes: load, FK, Jacobian, limits, singularities
+    modules = _loaded(
+        "import dhkin\n"
+        "r = dhkin.load('m710ic50')\n"
+        "q = r.configuration('check')\n"
+        "r.fk(q); r.jacobian(q); r.check_limits(q); r.singularities(q)"
+    )
+    assert "pinocchio" in modules
+    assert _under(modules, UPPER) == []
+    assert _under(modules, UPPER_THIRD_PARTY) == []
+
+
+def test_ik_loads_its_layer_on_first_use() -> None:
+    modules = _loaded(
+        "import dhkin\nr = dhkin.load('m710ic50')\nr.ik_all(r.fk(r.configuration('check')))"
+    )
+    assert {"dhkin.ik", "dhkin.ik.analytic", "numba"} <= set(modules)
+    assert _under(modules, ("dhkin.traj", "dhkin.viewer", "dhkin.plots", "matplotlib")) == []
+
+
+def test_import_dhkin_is_light() -> None:
+    modules = _loaded("import dhkin; dhkin.DhkinError; dhkin.__version__")
+    assert _under(modules, HEAVY) == []
+    assert _under(modules, ("dhkin",)) == ["dhkin", "dhkin.errors"]
+
+
+@pytest.mark.parametrize("argv", [["--version"], ["--help"], ["fk", "--help"]])
+def test_command_without_work_imports_nothing_heavy(argv: list[str]) -> None:
+    modules = _loaded(
+        f"import sys; sys.argv = ['dhkin', *{argv!r}]\n"
+        "from dhkin.cli import main\n"
+        "try:\n    main()\nexcept SystemExit:\n    pass"
+    )
+    assert _under(modules, HEAVY) == []
+
+
+def test_fk_command_imports_no_ik_traj_or_viewer() -> None:
+    modules = _loaded(
+        "import contextlib, io\n"
+        "from dhkin.cli import main\n"
+        "with contextlib.redirect_stdout(io.StringIO()):\n"
+        "    assert main(['fk', '30', '120', '30', '30', '30', '30']) == 0"
+    )
+    assert "pinocchio" in modules
+    assert _under(modules, UPPER[:-1]) == []
+    assert _under(modules, UPPER_THIRD_PARTY) == []
+
+
+def test_version_is_the_one_in_pyproject() -> None:
+    import tomllib
+
+    expected = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]["version"]
+    version = subprocess.run(
+        [sys.executable, "-m", "dhkin.cli", "--version"], capture_output=True, text=True, timeout=60
+    )
+    assert version.stdout.strip() == f"dhkin {expected}"
+    # and from a bare source checkout (no install), the same
+    code = "import dhkin, sys; print(dhkin.__version__, dhkin.__file__)"
+    env = {**os.environ, "PYTHONPATH": str(ROOT / "src")}
+    out = subprocess.run(
+        [sys.executable, "-I", "-c", f"import sys; sys.path.insert(0, {str(ROOT / 'src')!r}); "
+         + code], capture_output=True, text=True, env=env, timeout=60,
+    )  # fmt: skip
+    assert out.returncode == 0, out.stderr[-2000:]
+    version_text, file = out.stdout.split()
+    assert version_text == expected and file.startswith(str(ROOT / "src"))
