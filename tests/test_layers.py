@@ -107,7 +107,7 @@ def test_fk_command_imports_no_ik_traj_or_viewer() -> None:
 
 
 def test_version_is_the_one_in_pyproject() -> None:
-    import tomllib
+    from test_packaging import tomllib
 
     expected = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]["version"]
     version = subprocess.run(

@@ -15,6 +15,11 @@ import pytest
 
 from conftest import ROOT
 
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover - Python 3.10
+    import tomli as tomllib
+
 
 @pytest.mark.slow
 def test_wheel_ships_robot_data_and_loads(tmp_path: Path) -> None:
@@ -94,6 +99,7 @@ def test_wheel_ships_robot_data_and_loads(tmp_path: Path) -> None:
         "import sys; sys.path.insert(0, sys.argv[1]); import dhkin; "
         "import dhkin.ik, dhkin.traj, dhkin.viewer, dhkin.workspace, dhkin.cli, dhkin.demo; "
         "r = dhkin.load('m710ic50'); print(r.fk(r.configuration('check'))[2, 3]); "
+        "print(dhkin.__version__); "
         "bad = [m.__name__ for n, m in sys.modules.items() if n.startswith('dhkin') "
         "and not (getattr(m, '__file__', None) or sys.argv[1]).startswith(sys.argv[1])]; "
         "assert not bad, bad"
@@ -106,7 +112,10 @@ def test_wheel_ships_robot_data_and_loads(tmp_path: Path) -> None:
         timeout=120,
     )
     assert result.returncode == 0, result.stderr[-2000:]
-    assert abs(float(result.stdout) - 2.3721) < 5e-4
+    z, version = result.stdout.split()
+    assert abs(float(z) - 2.3721) < 5e-4
+    # the version an installed wheel reports is the one written in pyproject.toml
+    assert version == tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]["version"]
 
 
 @pytest.mark.slow
@@ -158,8 +167,6 @@ def _pins() -> dict[str, str]:
 
 
 def test_dependency_lower_bounds_are_the_tested_versions() -> None:
-    import tomllib
-
     project = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]
     pins = _pins()
     for requirement in project["dependencies"]:

@@ -17,7 +17,6 @@ Units are SI and radians throughout; see the README for the conventions.
 from __future__ import annotations
 
 import importlib
-import sys
 from typing import TYPE_CHECKING, Any
 
 from dhkin.errors import (
@@ -60,23 +59,33 @@ _SUBMODULES = {"cli", "demo", "dh", "errors", "ik", "paper", "plots", "registry"
 
 
 def _version() -> str:
-    """The version written once, in pyproject.toml: read from the checkout's pyproject.toml when
-    this package runs from a source tree (``PYTHONPATH=src``, an editable install), else from the
-    installed distribution's metadata."""
+    """The version, written once, in pyproject.toml (cheap to read: ``dhkin --version`` must not
+    wait for :mod:`importlib.metadata`, which costs more than the rest of the command).
+
+    From a source tree (``PYTHONPATH=src``, an editable install) it is the checkout's
+    pyproject.toml; installed, the ``Version`` of the distribution's metadata beside the package
+    (``dhkin-*.dist-info/METADATA``), else what :mod:`importlib.metadata` finds.
+    """
+    import re
     from pathlib import Path
 
-    pyproject = Path(__file__).resolve().parents[2] / "pyproject.toml"
-    if Path(__file__).resolve().parent.parent.name == "src" and pyproject.is_file():
-        if sys.version_info >= (3, 11):
-            import tomllib
-        else:  # pragma: no cover - Python 3.10
-            import tomli as tomllib
-        try:
-            project = tomllib.loads(pyproject.read_text(encoding="utf-8")).get("project", {})
-        except (OSError, ValueError):
-            project = {}
-        if project.get("name") == "dhkin" and isinstance(project.get("version"), str):
-            return str(project["version"])
+    here = Path(__file__).resolve().parent
+    pyproject = here.parent.parent / "pyproject.toml"
+    if here.parent.name == "src" and pyproject.is_file():
+        text = pyproject.read_text(encoding="utf-8")
+        project = re.search(r"^\[project\]\s*$(.*?)(?=^\[|\Z)", text, re.M | re.S)
+        body = project.group(1) if project else ""
+        name = re.search(r'^name\s*=\s*"([^"]+)"', body, re.M)
+        version = re.search(r'^version\s*=\s*"([^"]+)"', body, re.M)
+        if name and name.group(1) == "dhkin" and version:
+            return version.group(1)
+    found = sorted(here.parent.glob("dhkin-*.dist-info/METADATA"))
+    if len(found) == 1:
+        for line in found[0].read_text(encoding="utf-8").splitlines():
+            if line.startswith("Version:"):
+                return line.partition(":")[2].strip()
+            if not line:  # the headers end here
+                break
     from importlib import metadata
 
     try:
