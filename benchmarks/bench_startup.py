@@ -7,7 +7,8 @@ Rows (anchor = what the row is compared with in the same run; goal as a ratio or
 * ``dhkin --version``: wall time of the command and its peak RSS; anchor ``python -c pass``;
 * ``import dhkin`` and ``import dhkin.registry`` (the model core: what ``dhkin.load`` needs),
   timed inside the process; anchor ``import pinocchio`` in a process of its own; goal ≤ 1.3×;
-* ``dhkin fk 30 120 30 30 30 30``: wall time of the command; goal ≤ 0.3 s;
+* ``dhkin fk 30 120 30 30 30 30``: wall time of the command; anchor a process that only imports
+  Pinocchio (which FK cannot do without); goal ≤ 0.3 s;
 * first ``ik_all`` in a new process, numba cache warm (filled by a run before): the call alone,
   the IK layer's import and cache load included; goal ≤ 0.05 s;
 * first ``ik_all`` with a cold cache (``NUMBA_CACHE_DIR`` a fresh folder each run, as after a
@@ -43,8 +44,14 @@ _FIRST_IK = (
 )
 
 
+# Bytecode as an installed package has it (pip compiles it on install): a process started with
+# PYTHONDONTWRITEBYTECODE would compile every dhkin module again on every start.
+ENV = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
+
+
 def _run(argv: list[str], env: dict[str, str] | None = None) -> tuple[float, float, str]:
     """(wall seconds, peak RSS [MB], stdout) of one fresh process."""
+    env = ENV if env is None else env
     with tempfile.TemporaryFile() as out, tempfile.TemporaryFile() as err:
         t = time.perf_counter()
         proc = subprocess.Popen(argv, stdout=out, stderr=err, env=env)
@@ -93,6 +100,7 @@ def main() -> None:
 
     rows: list[tuple[str, str, str, str, str]] = []  # what, now, anchor, ratio, goal
 
+    _run([PY, "-m", "compileall", "-q", str(Path(__file__).resolve().parents[1] / "src")])
     base = _runs(n, [PY, "-c", "pass"])
     version = _runs(n, [*DHKIN, "--version"])
     rows.append(("python -c pass", f"{_median(base, 0):.3f} s, {_median(base, 1):.0f} MB",
@@ -108,10 +116,13 @@ def main() -> None:
         rows.append((f"import {module}", f"{t:.3f} s", "import pinocchio",
                      f"{t / pin_import:.2f} ×", "≤ 1.3 ×"))  # fmt: skip
 
+    pin_process = _runs(n, [PY, "-c", "import pinocchio"])
     fk = _runs(n, [*DHKIN, "fk", "30", "120", "30", "30", "30", "30"])
+    rows.append(("python -c 'import pinocchio'", f"{_median(pin_process, 0):.3f} s, "
+                 f"{_median(pin_process, 1):.0f} MB", "-", "-", "anchor"))  # fmt: skip
     rows.append(("dhkin fk 30 120 30 30 30 30", f"{_median(fk, 0):.3f} s, "
-                 f"{_median(fk, 1):.0f} MB", "python -c pass",
-                 f"{_median(fk, 0) / _median(base, 0):.2f} ×", "≤ 0.3 s"))  # fmt: skip
+                 f"{_median(fk, 1):.0f} MB", "python -c 'import pinocchio'",
+                 f"{_median(fk, 0) / _median(pin_process, 0):.2f} ×", "≤ 0.3 s"))  # fmt: skip
 
     _run([PY, "-c", _FIRST_IK])  # fills the default cache
     warm = _runs(n, [PY, "-c", _FIRST_IK])
@@ -122,7 +133,7 @@ def main() -> None:
     for _ in range(max(args.cold_runs, 5)):
         folder = tempfile.mkdtemp(prefix="dhkin-numba-")
         try:
-            cold += _runs(1, [PY, "-c", _FIRST_IK], {**os.environ, "NUMBA_CACHE_DIR": folder})
+            cold += _runs(1, [PY, "-c", _FIRST_IK], {**ENV, "NUMBA_CACHE_DIR": folder})
         finally:
             shutil.rmtree(folder, ignore_errors=True)
     rows.append(("first ik_all, cold cache (fresh NUMBA_CACHE_DIR)",
