@@ -101,8 +101,46 @@ _SUBMODULES = {"cli", "demo", "dh", "errors", "ik", "paper", "plots", "registry"
                "tolerances", "traj", "transforms", "urdf", "viewer", "workspace"}  # fmt: skip
 
 
+def _version() -> str:
+    """The version, written once, in pyproject.toml (cheap to read: ``dhkin --version`` must not
+    wait for :mod:`importlib.metadata`, which costs more than the rest of the command).
+
+    From a source tree (``PYTHONPATH=src``, an editable install) it is the checkout's
+    pyproject.toml; installed, the ``Version`` of the distribution's metadata beside the package
+    (``dhkin-*.dist-info/METADATA``), else what :mod:`importlib.metadata` finds.
+    """
+    import re
+    from pathlib import Path
+
+    here = Path(__file__).resolve().parent
+    pyproject = here.parent.parent / "pyproject.toml"
+    if here.parent.name == "src" and pyproject.is_file():
+        text = pyproject.read_text(encoding="utf-8")
+        project = re.search(r"^\[project\]\s*$(.*?)(?=^\[|\Z)", text, re.M | re.S)
+        body = project.group(1) if project else ""
+        name = re.search(r'^name\s*=\s*"([^"]+)"', body, re.M)
+        version = re.search(r'^version\s*=\s*"([^"]+)"', body, re.M)
+        if name and name.group(1) == "dhkin" and version:
+            return version.group(1)
+    found = sorted(here.parent.glob("dhkin-*.dist-info/METADATA"))
+    if len(found) == 1:
+        for line in found[0].read_text(encoding="utf-8").splitlines():
+            if line.startswith("Version:"):
+                return line.partition(":")[2].strip()
+            if not line:  # the headers end here
+                break
+    from importlib import metadata
+
+    try:
+        return metadata.version("dhkin")
+    except metadata.PackageNotFoundError:
+        return "0+unknown"  # neither installed nor in its source tree
+
+
 def __getattr__(name: str) -> Any:
-    if name in _LAZY:
+    if name == "__version__":
+        value: Any = _version()
+    elif name in _LAZY:
         value = getattr(importlib.import_module(_LAZY[name]), name)
     elif name in _SUBMODULES:
         value = importlib.import_module(f"dhkin.{name}")
@@ -116,7 +154,8 @@ def __dir__() -> list[str]:
     return sorted(set(globals()) | set(__all__) | _SUBMODULES)
 
 
-__version__ = "0.1.0"
+__version__: str  # from the package metadata, on first use (see _version)
+
 
 __all__ = [
     "DHJoint",

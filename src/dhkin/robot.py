@@ -19,7 +19,7 @@ import threading
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from types import MappingProxyType
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pinocchio as pin
@@ -33,9 +33,6 @@ from dhkin.errors import (
     UnknownFrameError,
     UnsupportedRobotError,
 )
-from dhkin.ik.analytic import AnalyticIK, IKBatch, IKSolutions, refuse_non_real
-from dhkin.ik.numeric import OPTIONS as NUMERIC_OPTIONS
-from dhkin.ik.numeric import NumericIKResult, solve_dls
 from dhkin.limits import JointLimits, joint_label
 from dhkin.tolerances import (
     COLLINEAR_TOL,
@@ -46,6 +43,10 @@ from dhkin.tolerances import (
     SINGULARITY_TOL,
 )
 from dhkin.urdf import FLANGE_FRAME
+
+if TYPE_CHECKING:  # the IK layer sits above the model: loaded on first use of an ik_* method
+    from dhkin.ik.analytic import AnalyticIK, IKBatch, IKSolutions
+    from dhkin.ik.numeric import NumericIKResult
 
 __all__ = [
     "SINGULARITY_KINDS",
@@ -651,6 +652,8 @@ class Robot:
                     self.name,
                     "closed-form IK needs a D-H table with the tip at 'flange'; use ik_numeric",
                 )
+            from dhkin.ik.analytic import AnalyticIK
+
             self._ik = AnalyticIK(self.dh)
         return self._ik
 
@@ -728,6 +731,10 @@ class Robot:
                 ``result`` is the best iterate with its residuals.
             InvalidInputError: a bad ``T``, ``q_seed`` or option (unknown name or bad value), named.
         """
+        from dhkin.ik.analytic import refuse_non_real
+        from dhkin.ik.numeric import OPTIONS as NUMERIC_OPTIONS
+        from dhkin.ik.numeric import solve_dls
+
         q_seed = renamed_keyword(
             "Robot.ik_numeric", "q_seed", q_seed, q0=options.pop("q0", MISSING)
         )
