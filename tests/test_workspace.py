@@ -18,12 +18,23 @@ def test_samples_are_fk_of_uniform_joint_vectors(m710: dhkin.Robot) -> None:
     # the same stream of joint vectors through Pinocchio's FK
     q = W._chunk_q(m710.dh, np.random.SeedSequence(3).spawn(1)[0], 5000)
     assert m710.within_limits(q).all()
-    np.testing.assert_allclose(P, m710.fk(q)[:, :3, 3], atol=1e-12)
+    np.testing.assert_allclose(P, _pinocchio_positions(m710, q), atol=1e-12)
     # and the compiled product matches Pinocchio on arbitrary q too (modified D-H included)
-    out = np.empty((200, 3))
     Q = random_q(m710, 200, seed=4)
-    W._positions(m710.dh.alpha, m710.dh.a, m710.dh.d, m710.dh.theta_offset, True, Q, out)
-    np.testing.assert_allclose(out, m710.fk(Q)[:, :3, 3], atol=1e-12)
+    np.testing.assert_allclose(m710.dh._chain.positions(Q), _pinocchio_positions(m710, Q),
+                               atol=1e-12)  # fmt: skip
+
+
+def _pinocchio_positions(robot: dhkin.Robot, Q: np.ndarray) -> np.ndarray:
+    """The flange positions [m] of Pinocchio's frames, one joint vector at a time."""
+    import pinocchio as pin
+
+    data, fid = robot.model.createData(), robot.model.getFrameId("flange")
+    out = []
+    for q in Q:
+        pin.framesForwardKinematics(robot.model, data, q)
+        out.append(data.oMf[fid].translation.copy())
+    return np.array(out)
 
 
 def test_modified_convention_positions() -> None:
@@ -38,8 +49,8 @@ def test_modified_convention_positions() -> None:
     robot = from_table(table)
     Q = rng.uniform(-3, 3, (100, 6))
     out = np.empty((100, 3))
-    W._positions(table.alpha, table.a, table.d, table.theta_offset, False, Q, out)
-    np.testing.assert_allclose(out, robot.fk(Q)[:, :3, 3], atol=1e-12)
+    table._chain.positions_into(Q, out)
+    np.testing.assert_allclose(out, _pinocchio_positions(robot, Q), atol=1e-12)
     _assert_on_j2_axis(robot, Q)
 
 

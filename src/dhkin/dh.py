@@ -18,6 +18,7 @@ when built, however it is built, and its configurations are read-only.
 from __future__ import annotations
 
 import difflib
+import functools
 import math
 import os
 import re
@@ -26,12 +27,15 @@ import unicodedata
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field, fields
 from types import MappingProxyType
-from typing import Any, Literal
+from typing import TYPE_CHECKING, Any, Literal
 
 import numpy as np
 
 from dhkin._validate import FloatArray, as_float_array, file_path, joint_vector, read_text_file
 from dhkin.errors import DHTableError, InvalidInputError
+
+if TYPE_CHECKING:
+    from dhkin._dhkernel import DHChain
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -53,7 +57,7 @@ __all__ = [
 
 Convention = Literal["standard", "modified"]
 CONVENTIONS: tuple[str, ...] = ("standard", "modified")
-FK_CHUNK = 1 << 16  # joint vectors per block of the batched product (bounds its memory)
+FK_CHUNK = 1 << 16  # joint vectors per block of the batched product (= dhkin._dhkernel.BLOCK)
 MAX_JOINTS = 64  # a serial chain longer than this is a mistake, not a robot
 MAX_TABLE_BYTES = 1 << 20  # [bytes] a D-H file larger than 1 MiB is not a D-H table
 MAX_NAME_LENGTH = 64  # characters of a robot, joint or configuration name
@@ -263,6 +267,13 @@ class DHTable:
         """Joint jerk limits [rad/s³], shape ``(n,)``; NaN where unknown."""
         return self._optional("jerk")
 
+    @functools.cached_property
+    def _chain(self) -> DHChain:
+        """The table as the compiled D-H product sees it (built, and numba loaded, on first use)."""
+        from dhkin._dhkernel import DHChain
+
+        return DHChain(self.alpha, self.a, self.d, self.theta_offset, self.convention == "modified")
+
     def link_transforms(self, q: Any) -> FloatArray:
         """The D-H link transforms ``T_{i-1,i}`` at joint angles ``q``.
 
@@ -273,28 +284,23 @@ class DHTable:
             shape ``(n, 4, 4)`` or ``(N, n, 4, 4)``.
         """
         q = joint_vector(q, self.n)
-        theta = q + self.theta_offset
-        return link_transform(self.alpha, self.a, self.d, theta, self.convention)
+        return self._chain.links(q + self.theta_offset)
 
     def fk(self, q: Any) -> FloatArray:
-        """The raw D-H product ``T_base_tip = T_01 · T_12 ⋯ T_{n-1,n}`` (no Pinocchio).
+        """The D-H product ``T_base_tip = T_01 · T_12 ⋯ T_{n-1,n}`` (compiled, no Pinocchio).
 
         Args:
-            q: joint angles [rad], shape ``(n,)`` or ``(N, n)``.
+            q: joint angles [rad], shape ``(n,)`` or ``(N, n)``; a batch is computed in blocks
+                into one ``(N, 4, 4)`` array (its only allocation of that size).
 
         Returns:
             ``(4, 4)`` or ``(N, 4, 4)`` homogeneous transforms, lengths in [m].
+
+        Raises:
+            InvalidInputError: ``q`` is not a finite joint vector (or batch) of this table.
+            InsufficientMemoryError: the result does not fit in the available memory.
         """
-        q = joint_vector(q, self.n)
-        if q.ndim == 2 and len(q) > FK_CHUNK:  # bound the (N, n, 4, 4) intermediate
-            return np.concatenate(
-                [self.fk(q[i : i + FK_CHUNK]) for i in range(0, len(q), FK_CHUNK)]
-            )
-        links = self.link_transforms(q)
-        result = links[..., 0, :, :]
-        for i in range(1, self.n):
-            result = result @ links[..., i, :, :]
-        return result
+        return self._chain.fk(q)
 
 
 def link_transform(
@@ -312,28 +318,11 @@ def link_transform(
     Returns:
         array of shape ``broadcast_shape + (4, 4)``.
     """
-    alpha, a, d, theta = np.broadcast_arrays(
-        *(np.asarray(x, dtype=np.float64) for x in (alpha, a, d, theta))
-    )
-    ct, st = np.cos(theta), np.sin(theta)
-    ca, sa = np.cos(alpha), np.sin(alpha)
-    zero, one = np.zeros_like(ct), np.ones_like(ct)
-    if convention == "standard":
-        rows = [
-            [ct, -st * ca, st * sa, a * ct],
-            [st, ct * ca, -ct * sa, a * st],
-            [zero, sa, ca, d],
-        ]
-    elif convention == "modified":
-        rows = [
-            [ct, -st, zero, a],
-            [st * ca, ct * ca, -sa, -sa * d],
-            [st * sa, ct * sa, ca, ca * d],
-        ]
-    else:
+    if convention not in CONVENTIONS:
         raise DHTableError("<table>", "convention", convention, f"one of {CONVENTIONS}")
-    rows.append([zero, zero, zero, one])
-    return np.stack([np.stack(r, axis=-1) for r in rows], axis=-2)
+    from dhkin._dhkernel import link_transforms
+
+    return link_transforms(alpha, a, d, theta, convention == "modified")
 
 
 # --------------------------------------------------------------------------------------------

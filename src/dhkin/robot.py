@@ -498,24 +498,48 @@ class Robot:
             frame: frame name; default :attr:`tip_frame`.
 
         Returns:
-            ``(4, 4)`` or ``(N, 4, 4)``, lengths in [m]. Single poses come from Pinocchio's frame
-            placement; batches of the tip frame of a D-H robot from the vectorised D-H product
-            (the model was checked against the table at construction, so both agree to rounding).
+            ``(4, 4)`` or ``(N, 4, 4)``, lengths in [m]. The tip frame of a D-H robot comes from
+            the compiled D-H product (the model was checked against the table at construction, so
+            it agrees with Pinocchio's frame to rounding); other frames and robots without a table
+            from Pinocchio's frame placement. A batch is written into one ``(N, 4, 4)`` array.
+
+        Raises:
+            InvalidInputError: ``q`` is not a finite joint vector (or batch) of this robot.
+            UnknownFrameError: ``frame`` is not a frame of the model.
+            InsufficientMemoryError: the batch's result does not fit in the available memory.
         """
+        fid = self._tip_id if frame is None else self._frame_id(frame)
+        chain = self._chain(fid)
+        if chain is not None:
+            return chain.fk(q)
         q = joint_vector(q, self.n)
-        fid = self._frame_id(frame)
-        if q.ndim == 2:
-            if self.dh is not None and fid == self._tip_id and self.tip_frame == FLANGE_FRAME:
-                return self.dh.fk(q)
-            if not len(q):
-                return np.zeros((0, 4, 4))
-            data = self.data
-            return np.stack([self._placement(data, qi, fid) for qi in q])
-        return self._placement(self.data, q, fid)
+        if q.ndim == 1:
+            return self._placement(self.data, q, fid)
+        out = self._batch_output(q, (4, 4), "poses (4×4)")
+        model, data = self._model, self.data
+        for i in range(len(q)):
+            pin.forwardKinematics(model, data, q[i])
+            out[i] = pin.updateFramePlacement(model, data, fid).homogeneous
+        return out
+
+    def _chain(self, fid: int) -> Any:
+        """The table's compiled D-H chain when frame ``fid`` is its tip (``flange``), else None."""
+        if self._dh is not None and fid == self._tip_id and self._tip_frame == FLANGE_FRAME:
+            return self._dh._chain
+        return None
+
+    def _batch_output(self, q: FloatArray, tail: tuple[int, ...], what: str) -> FloatArray:
+        """One uninitialised ``(N,) + tail`` result for the batch ``q``, after checking it fits."""
+        from dhkin import _memory
+
+        count = len(q)
+        nbytes = float(count) * float(np.prod(tail)) * _memory.FLOAT
+        _memory.require(nbytes, "q", f"an array of shape {q.shape}", f"{count} {what}")
+        return np.empty((count, *tail))
 
     def _placement(self, data: pin.Data, q: FloatArray, fid: int) -> FloatArray:
         pin.forwardKinematics(self.model, data, q)
-        return pin.updateFramePlacement(self.model, data, fid).homogeneous.copy()
+        return pin.updateFramePlacement(self.model, data, fid).homogeneous  # a new array
 
     def _jacobian(self, data: pin.Data, q: FloatArray, fid: int) -> FloatArray:
         J = pin.computeFrameJacobian(
@@ -526,18 +550,34 @@ class Robot:
     def jacobian(self, q: Any, frame: str | None = None) -> FloatArray:
         """Geometric Jacobian of ``frame`` (default the tip) at ``q`` [rad], world-aligned axes.
 
+        The tip of a D-H robot is computed by the compiled D-H product (joint axes and origins of
+        the D-H frames), everything else by Pinocchio (``LOCAL_WORLD_ALIGNED``); both agree to
+        rounding. A batch is written into one ``(N, 6, n)`` array.
+
         Returns:
             ``(6, n)`` (or ``(N, 6, n)`` for a batch): rows 0–2 map joint speeds [rad/s] to the
             frame origin's linear velocity [m/s], rows 3–5 to its angular velocity [rad/s].
+
+        Raises:
+            InvalidInputError: ``q`` is not a finite joint vector (or batch) of this robot.
+            UnknownFrameError: ``frame`` is not a frame of the model.
+            InsufficientMemoryError: the batch's result does not fit in the available memory.
         """
+        fid = self._tip_id if frame is None else self._frame_id(frame)
+        chain = self._chain(fid)
+        if chain is not None:
+            return chain.jacobian(q)
         q = joint_vector(q, self.n)
-        fid = self._frame_id(frame)
         data = self.data
-        if q.ndim == 2:
-            if not len(q):
-                return np.zeros((0, 6, self.n))
-            return np.stack([self._jacobian(data, qi, fid) for qi in q])
-        return self._jacobian(data, q, fid)
+        if q.ndim == 1:
+            return self._jacobian(data, q, fid)
+        out = self._batch_output(q, (6, self.n), "Jacobians (6×n)")
+        model, world_aligned = self._model, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+        for i in range(len(q)):
+            out[i] = pin.computeFrameJacobian(model, data, q[i], fid, world_aligned).reshape(
+                6, self.n
+            )
+        return out
 
     def manipulability(self, q: Any, frame: str | None = None) -> float:
         """Yoshikawa's manipulability ``sqrt(det(J·Jᵀ))`` at ``q`` [rad], shape ``(n,)``."""

@@ -33,11 +33,12 @@ from typing import Any
 import numpy as np
 from lxml import etree
 
+from dhkin import _dhproduct
 from dhkin._atomic import atomic_write_text
 from dhkin._validate import file_path, real_scalar
 from dhkin.dh import BASE_LINK, FLANGE_FRAME, DHTable
 from dhkin.errors import DhkinError, InvalidInputError
-from dhkin.transforms import rot_x, rot_z, rpy_from_matrix
+from dhkin.transforms import rpy_from_matrix
 
 __all__ = [
     "BASE_LINK",
@@ -90,23 +91,21 @@ def _next_origin(table: DHTable, k: int) -> tuple[np.ndarray, np.ndarray, list[n
     """From link k (0 = base) to the next joint (or the flange for k = n).
 
     Returns the origin's translation, its rotation, and the polyline of points [m] in link k's
-    frame that the visual follows from link k's origin to that next origin.
+    frame that the visual follows from link k's origin to that next origin. The origin is the
+    constant part of a D-H row, the link product of :func:`dhkin._dhproduct.link` at θ = offset
+    (q = 0): standard row k−1 (``Rz(offset)·Tz(d)·Tx(a)·Rx(α)``), modified row k
+    (``Rx(α)·Tx(a)·Rz(offset)·Tz(d)``).
     """
     n = table.n
-    if table.convention == "standard":
-        if k == 0:
-            return np.zeros(3), np.eye(3), []
-        j = table.joints[k - 1]
-        c, s = math.cos(j.theta_offset), math.sin(j.theta_offset)
-        p_d = np.array([0.0, 0.0, j.d])
-        p_a = np.array([j.a * c, j.a * s, j.d])
-        return p_a, rot_z(j.theta_offset) @ rot_x(j.alpha), [np.zeros(3), p_d, p_a]
-    if k == n:
+    modified = table.convention == "modified"
+    row = k if modified else k - 1
+    if row < 0 or row >= n:  # standard joint 1, modified flange: the frame itself
         return np.zeros(3), np.eye(3), []
-    j = table.joints[k]
-    p_a = np.array([j.a, 0.0, 0.0])
-    p_d = p_a + rot_x(j.alpha) @ np.array([0.0, 0.0, j.d])
-    return p_d, rot_x(j.alpha) @ rot_z(j.theta_offset), [np.zeros(3), p_a, p_d]
+    j = table.joints[row]
+    P = _dhproduct.parameters([j.alpha], [j.a], [j.d], [j.theta_offset])
+    T = _dhproduct.link_matrix(P, 0, modified, j.theta_offset)
+    corner = np.array([j.a, 0.0, 0.0]) if modified else np.array([0.0, 0.0, j.d])
+    return T[:3, 3], T[:3, :3], [np.zeros(3), corner, T[:3, 3]]
 
 
 def _origin(parent: etree._Element, xyz: np.ndarray, R: np.ndarray) -> None:

@@ -23,7 +23,6 @@ from typing import Any
 import numpy as np
 
 from dhkin import _memory
-from dhkin._jit import njit
 from dhkin._validate import FloatArray, positive_scalar
 from dhkin.dh import DHTable, link_transform
 from dhkin.errors import InvalidInputError, UnsupportedRobotError
@@ -44,36 +43,6 @@ CHUNK = 1 << 17  # samples per chunk (fixed: it defines the random stream of a s
 MAX_IN_FLIGHT = 8  # chunks submitted to a cluster at once
 
 
-@njit(nogil=True)
-def _positions(alpha, a, d, offset, standard, Q, out):  # pragma: no cover - compiled
-    """Flange positions (k, 3) of joint vectors Q (k, n) by the D-H product (compiled)."""
-    n = Q.shape[1]
-    ca, sa = np.cos(alpha), np.sin(alpha)
-    for k in range(Q.shape[0]):
-        R00, R01, R02, R10, R11, R12, R20, R21, R22 = 1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0
-        px = py = pz = 0.0
-        for i in range(n):
-            ct, st = math.cos(Q[k, i] + offset[i]), math.sin(Q[k, i] + offset[i])
-            if standard:
-                L00, L01, L02, L03 = ct, -st * ca[i], st * sa[i], a[i] * ct
-                L10, L11, L12, L13 = st, ct * ca[i], -ct * sa[i], a[i] * st
-                L20, L21, L22, L23 = 0.0, sa[i], ca[i], d[i]
-            else:
-                L00, L01, L02, L03 = ct, -st, 0.0, a[i]
-                L10, L11, L12, L13 = st * ca[i], ct * ca[i], -sa[i], -sa[i] * d[i]
-                L20, L21, L22, L23 = st * sa[i], ct * sa[i], ca[i], ca[i] * d[i]
-            px += R00 * L03 + R01 * L13 + R02 * L23
-            py += R10 * L03 + R11 * L13 + R12 * L23
-            pz += R20 * L03 + R21 * L13 + R22 * L23
-            R00, R01, R02 = (R00 * L00 + R01 * L10 + R02 * L20, R00 * L01 + R01 * L11 + R02 * L21,
-                             R00 * L02 + R01 * L12 + R02 * L22)  # fmt: skip
-            R10, R11, R12 = (R10 * L00 + R11 * L10 + R12 * L20, R10 * L01 + R11 * L11 + R12 * L21,
-                             R10 * L02 + R11 * L12 + R12 * L22)  # fmt: skip
-            R20, R21, R22 = (R20 * L00 + R21 * L10 + R22 * L20, R20 * L01 + R21 * L11 + R22 * L21,
-                             R20 * L02 + R21 * L12 + R22 * L22)  # fmt: skip
-        out[k, 0], out[k, 1], out[k, 2] = px, py, pz
-
-
 def _table(robot: Robot) -> DHTable:
     if robot.dh is None or robot.tip_frame != "flange":
         raise UnsupportedRobotError(robot.name, "workspace sampling needs a D-H robot")
@@ -90,8 +59,7 @@ def _chunk_positions(table: DHTable, seq: np.random.SeedSequence, size: int
     """Joint vectors ``(size, n)`` of one chunk and their flange positions ``(size, 3)``."""
     Q = _chunk_q(table, seq, size)
     p = np.empty((size, 3))
-    _positions(table.alpha, table.a, table.d, table.theta_offset,
-               table.convention == "standard", Q, p)  # fmt: skip
+    table._chain.positions_into(Q, p)  # the compiled D-H product shared with fk
     return Q, p
 
 
