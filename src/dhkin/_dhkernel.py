@@ -28,6 +28,7 @@ from dhkin.errors import InvalidInputError
 
 __all__ = ["BLOCK", "DHChain", "link_transforms"]
 
+_F64 = np.dtype(np.float64)
 BLOCK = 1 << 16  # joint vectors per block: bounds the copy of a non-contiguous batch
 
 _OFFSET = _dhproduct.OFFSET
@@ -181,12 +182,13 @@ class DHChain:
     ``q`` of shape ``(n,)`` or ``(N, n)``, real and finite. Results are new arrays.
     """
 
-    __slots__ = ("P", "modified", "n")
+    __slots__ = ("P", "_one", "modified", "n", "shape")
 
     def __init__(self, alpha: Any, a: Any, d: Any, offset: Any, modified: bool) -> None:
         self.P = _dhproduct.parameters(alpha, a, d, offset)
         self.modified = bool(modified)
         self.n = int(self.P.shape[0])
+        self.shape = (self.n,)
 
     # -------------------------------------------------------------- argument handling
     def _joints(self, q: Any, argument: str) -> FloatArray:
@@ -236,14 +238,23 @@ class DHChain:
     # -------------------------------------------------------------- public operations
     def fk(self, q: Any, argument: str = "q") -> FloatArray:
         """``T_base_tip`` ``(4, 4)`` or ``(N, 4, 4)`` of ``q`` [rad], lengths in [m]."""
-        Q = self._joints(q, argument)
-        if Q.ndim == 1:
-            out = np.empty((4, 4))
-            q1 = Q if Q.flags.c_contiguous else np.ascontiguousarray(Q)
-            if not kernel("_fk_one_kernel")(self.P, self.modified, q1, out):
-                raise self._refuse(q, argument)
-            return out
-        return self._batch("_fk_kernel", q, Q, (4, 4), argument, "poses (4×4)")
+        if type(q) is np.ndarray and q.shape == self.shape and q.dtype == _F64 \
+                and q.flags.c_contiguous:  # fmt: skip
+            Q = q  # the common single call, checked with the fewest Python steps
+        else:
+            Q = self._joints(q, argument)
+            if Q.ndim == 2:
+                return self._batch("_fk_kernel", q, Q, (4, 4), argument, "poses (4×4)")
+            if not Q.flags.c_contiguous:
+                Q = np.ascontiguousarray(Q)
+        out = np.empty((4, 4))
+        try:
+            one = self._one
+        except AttributeError:
+            one = self._one = kernel("_fk_one_kernel")
+        if not one(self.P, self.modified, Q, out):
+            raise self._refuse(q, argument)
+        return out
 
     def positions(self, q: Any, argument: str = "q") -> FloatArray:
         """Tip positions [m], ``(3,)`` or ``(N, 3)``, of ``q`` [rad]."""

@@ -524,9 +524,15 @@ class Robot:
 
     def _chain(self, fid: int) -> Any:
         """The table's compiled D-H chain when frame ``fid`` is its tip (``flange``), else None."""
-        if self._dh is not None and fid == self._tip_id and self._tip_frame == FLANGE_FRAME:
-            return self._dh._chain
-        return None
+        if fid != self._tip_id:
+            return None
+        try:
+            return self._tip_chain
+        except AttributeError:  # first call: decide once (the table and tip never change)
+            dh = self._dh
+            chain = dh._chain if dh is not None and self._tip_frame == FLANGE_FRAME else None
+            self._tip_chain = chain
+            return chain
 
     def _batch_output(self, q: FloatArray, tail: tuple[int, ...], what: str) -> FloatArray:
         """One uninitialised ``(N,) + tail`` result for the batch ``q``, after checking it fits."""

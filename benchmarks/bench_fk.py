@@ -1,0 +1,151 @@
+"""Forward kinematics and Jacobians of the FANUC M-710iC/50: dhkin beside Pinocchio, one process.
+
+Run:  python benchmarks/bench_fk.py [--batch 1000000] [--jacobian-peak 10000000]
+
+Every row times dhkin and its anchor in the same run and prints the ratio (dhkin / anchor) and
+the goal. Single calls are medians of many calls; Pinocchio loops over a batch are timed on a
+20 000-vector subset and scaled. Peak memory rows run in a fresh subprocess each, and report the
+peak resident set (``VmHWM``, its high-water mark reset just before the call through
+``/proc/self/clear_refs``) less the resident set before the call, divided by the result's size
+(Linux).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import resource
+import subprocess
+import sys
+import time
+from collections.abc import Callable
+
+import numpy as np
+import pinocchio as pin
+
+import dhkin
+from dhkin import workspace
+
+try:
+    from timing import median_time
+except ImportError:  # run from another folder
+    sys.path.insert(0, str(__import__("pathlib").Path(__file__).parent))
+    from timing import median_time
+
+SUBSET = 20_000
+WORLD_ALIGNED = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+
+
+def _once(fn: Callable[[], object]) -> float:
+    best = float("inf")
+    for _ in range(3):
+        t = time.perf_counter()
+        fn()
+        best = min(best, time.perf_counter() - t)
+    return best
+
+
+def _high_water() -> int:
+    """The peak resident set [bytes] of this process's memory (``VmHWM``, which ``clear_refs``
+    resets; ``ru_maxrss`` also carries the parent's peak from before the ``exec``)."""
+    with open("/proc/self/status") as f:
+        for line in f:
+            if line.startswith("VmHWM:"):
+                return int(line.split()[1]) * 1024
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
+
+
+def _peak_child(call: str, count: int) -> None:
+    """In a subprocess: the growth of the peak RSS [bytes] during one batch call, as JSON."""
+    robot = dhkin.load("m710ic50")
+    Q = np.random.default_rng(0).uniform(robot.lower, robot.upper, (count, robot.n))
+    getattr(robot, call)(Q[:2])  # load the kernel
+    with open("/proc/self/clear_refs", "w") as f:  # reset the high-water mark to the RSS now
+        f.write("5")
+    with open("/proc/self/statm") as f:
+        before = int(f.read().split()[1]) * resource.getpagesize()
+    result = getattr(robot, call)(Q)
+    after = _high_water()
+    print(json.dumps({"growth": after - before, "output": result.nbytes, "peak": after}))
+
+
+def _peak(call: str, count: int) -> dict[str, float]:
+    out = subprocess.run(
+        [sys.executable, __file__, "--peak-child", call, str(count)],
+        check=True, capture_output=True, text=True,
+    ).stdout  # fmt: skip
+    return json.loads(out.strip().splitlines()[-1])
+
+
+def _row(what: str, ours: float, anchor: float, anchor_name: str, goal: str, unit: str) -> None:
+    scale, label = (1e6, "µs") if unit == "us" else (1.0, "s")
+    print(
+        f"{what:30s} {ours * scale:10.3f} {label:2s} | {anchor_name:34s} "
+        f"{anchor * scale:10.3f} {label:2s} | ratio {ours / anchor:6.2f} | goal {goal}"
+    )
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--batch", type=int, default=1_000_000)
+    parser.add_argument("--jacobian-peak", type=int, default=10_000_000)
+    parser.add_argument("--peak-child", nargs=2, metavar=("CALL", "COUNT"), help=argparse.SUPPRESS)
+    args = parser.parse_args()
+    if args.peak_child:
+        _peak_child(args.peak_child[0], int(args.peak_child[1]))
+        return
+
+    robot = dhkin.load("m710ic50")
+    model, data = robot.model, robot.model.createData()
+    fid = model.getFrameId("flange")
+    q = robot.configuration("check")
+    rng = np.random.default_rng(0)
+    Q = rng.uniform(robot.lower, robot.upper, (args.batch, robot.n))
+    sub = Q[:SUBSET]
+    robot.fk(Q[:2]), robot.jacobian(Q[:2]), workspace.sample(robot, 10)  # load the kernels
+
+    def pin_fk() -> object:
+        pin.forwardKinematics(model, data, q)
+        return pin.updateFramePlacement(model, data, fid).homogeneous
+
+    def pin_fk_loop() -> None:
+        for qi in sub:
+            pin.forwardKinematics(model, data, qi)
+            pin.updateFramePlacement(model, data, fid).homogeneous  # noqa: B018
+
+    def pin_jac_loop() -> None:
+        for qi in sub:
+            pin.computeFrameJacobian(model, data, qi, fid, WORLD_ALIGNED)
+
+    def pin_position_loop() -> None:
+        for qi in sub:
+            pin.forwardKinematics(model, data, qi)
+            pin.updateFramePlacement(model, data, fid).translation  # noqa: B018
+
+    scale = args.batch / SUBSET
+    print(f"FANUC M-710iC/50, batches of {args.batch} joint vectors, one process, one thread")
+    _row("fk, one q (4×4)", median_time(lambda: robot.fk(q), 20_000), median_time(pin_fk, 20_000),
+         "Pinocchio fk + frame placement", "≤ 2 µs", "us")  # fmt: skip
+    _row(f"fk, {args.batch} q", _once(lambda: robot.fk(Q)), _once(pin_fk_loop) * scale,
+         "Python loop over Pinocchio", "≤ 0.1 s", "s")  # fmt: skip
+    _row("jacobian, one q (6×6)", median_time(lambda: robot.jacobian(q), 20_000),
+         median_time(lambda: pin.computeFrameJacobian(model, data, q, fid, WORLD_ALIGNED), 20_000),
+         "Pinocchio computeFrameJacobian", "—", "us")  # fmt: skip
+    _row(f"jacobian, {args.batch} q", _once(lambda: robot.jacobian(Q)),
+         _once(pin_jac_loop) * scale, "Python loop over Pinocchio", "—", "s")  # fmt: skip
+    _row(f"workspace positions, {args.batch}", _once(lambda: workspace.sample(robot, args.batch)),
+         _once(pin_position_loop) * scale, "Python loop over Pinocchio", "—", "s")  # fmt: skip
+
+    for call, count in (("fk", args.batch), ("jacobian", args.jacobian_peak)):
+        if count <= 0:
+            continue
+        r = _peak(call, count)
+        print(
+            f"{call + ', ' + str(count) + ' q, peak memory':30s} growth {r['growth'] / 2**30:6.3f} "
+            f"GiB for a {r['output'] / 2**30:6.3f} GiB result = {r['growth'] / r['output']:5.2f} × "
+            f"(process peak {r['peak'] / 2**30:.2f} GiB) | goal ≤ 1.5 ×"
+        )
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,241 @@
+"""The compiled D-H product (FK, tip positions, Jacobians) against Pinocchio's frames.
+
+The reference is a Pinocchio model built here, joint by joint, from elementary rotations and
+translations of each D-H row (no dhkin code: not the URDF writer, not the link product), so the
+kernels are checked against an independent implementation for both conventions, with offsets,
+on random tables and joint vectors (inside and far outside the limits).
+"""
+
+from __future__ import annotations
+
+import math
+import tracemalloc
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+import dhkin
+from conftest import assert_pose_close
+from dhkin import _dhkernel, _memory
+from dhkin.dh import DHTable, table_from_arrays
+from dhkin.errors import InsufficientMemoryError, InvalidInputError
+from dhkin.registry import from_table
+
+WORLD_ALIGNED = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+
+
+def _rz(t: float) -> np.ndarray:
+    c, s = math.cos(t), math.sin(t)
+    return np.array([[c, -s, 0, 0], [s, c, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1.0]])
+
+
+def _rx(t: float) -> np.ndarray:
+    c, s = math.cos(t), math.sin(t)
+    return np.array([[1, 0, 0, 0], [0, c, -s, 0], [0, s, c, 0], [0, 0, 0, 1.0]])
+
+
+def _translation(x: float, y: float, z: float) -> np.ndarray:
+    T = np.eye(4)
+    T[:3, 3] = x, y, z
+    return T
+
+
+def reference_model(table: DHTable) -> tuple[pin.Model, int]:
+    """A Pinocchio chain of revolute-z joints placed by the elementary D-H transforms, and the id
+    of its tip frame ``flange``."""
+    model = pin.Model()
+    parent = 0
+    standard = table.convention == "standard"
+    before = np.eye(4)  # standard: the constant part of the previous row
+    for j in table.joints:
+        turn_and_rise = _rz(j.theta_offset) @ _translation(0, 0, j.d)
+        if standard:  # joint i turns about z of frame i-1: Rz(q) · Rz(offset) Tz(d) Tx(a) Rx(α)
+            row = turn_and_rise @ _translation(j.a, 0, 0) @ _rx(j.alpha)
+            placement, before = before, row
+        else:  # joint i turns about z of frame i: Rx(α) Tx(a) Rz(offset) Tz(d) · Rz(q)
+            placement = _rx(j.alpha) @ _translation(j.a, 0, 0) @ turn_and_rise
+        parent = model.addJoint(parent, pin.JointModelRZ(), pin.SE3(placement), j.name)
+    tip = before if standard else np.eye(4)
+    fid = model.addFrame(pin.Frame("flange", parent, pin.SE3(tip), pin.FrameType.OP_FRAME))
+    return model, fid
+
+
+def random_table(seed: int, convention: str) -> DHTable:
+    """A random chain of 1 to 7 joints: twists and offsets both random and on the quarter turns
+    (where the sines and cosines are exactly 0 and ±1), lengths in ±1 m, some zero."""
+    rng = np.random.default_rng(seed)
+    n = int(rng.integers(1, 8))
+    quarter = np.array([0.0, math.pi / 2, -math.pi / 2, math.pi])
+
+    def angles() -> np.ndarray:
+        return np.where(rng.random(n) < 0.4, rng.choice(quarter, n), rng.uniform(-4, 4, n))
+
+    def lengths() -> np.ndarray:
+        return np.where(rng.random(n) < 0.25, 0.0, rng.uniform(-1, 1, n))
+
+    return table_from_arrays(
+        f"rand{seed}", angles(), lengths(), lengths(), [-3.0] * n, [3.0] * n,
+        convention=convention, theta_offset=angles(),
+    )  # fmt: skip
+
+
+def random_joints(table: DHTable, count: int, seed: int) -> np.ndarray:
+    """Joint vectors [rad]: most in ±2π, some far outside any limit (±60 rad)."""
+    rng = np.random.default_rng(seed)
+    Q = rng.uniform(-2 * math.pi, 2 * math.pi, (count, table.n))
+    Q[::7] = rng.uniform(-60, 60, Q[::7].shape)
+    return Q
+
+
+CASES = [(seed, convention) for convention in ("standard", "modified") for seed in range(12)]
+
+
+@pytest.mark.parametrize(("seed", "convention"), CASES)
+def test_fk_and_jacobian_equal_pinocchio_frames(seed: int, convention: str) -> None:
+    table = random_table(seed, convention)
+    model, fid = reference_model(table)
+    data = model.createData()
+    robot = from_table(table)
+    Q = random_joints(table, 40, seed + 100)
+    T_table, T_robot, J_robot = table.fk(Q), robot.fk(Q), robot.jacobian(Q)
+    P = table._chain.positions(Q)
+    for k, q in enumerate(Q):
+        pin.framesForwardKinematics(model, data, q)
+        T_ref = data.oMf[fid].homogeneous
+        J_ref = pin.computeFrameJacobian(model, data, q, fid, WORLD_ALIGNED).reshape(6, table.n)
+        assert_pose_close(T_table[k], T_ref)
+        assert_pose_close(T_robot[k], T_ref)
+        assert_pose_close(table.fk(q), T_ref)
+        assert_pose_close(robot.fk(q), T_ref)
+        assert_pose_close(P[k], T_ref[:3, 3])
+        assert_pose_close(J_robot[k], J_ref)
+        assert_pose_close(robot.jacobian(q), J_ref)
+
+
+def test_the_m710_tip_equals_its_pinocchio_model(m710: dhkin.Robot) -> None:
+    """The robot's own (URDF-built) model, Jacobian and placement, against the kernels."""
+    data, fid = m710.model.createData(), m710.model.getFrameId("flange")
+    Q = random_joints(m710.dh, 200, 7)
+    T, J = m710.fk(Q), m710.jacobian(Q)
+    for k, q in enumerate(Q):
+        pin.framesForwardKinematics(m710.model, data, q)
+        assert_pose_close(T[k], data.oMf[fid].homogeneous)
+        assert_pose_close(J[k], pin.computeFrameJacobian(m710.model, data, q, fid, WORLD_ALIGNED))
+    assert m710.manipulability(Q[0]) == pytest.approx(
+        math.sqrt(np.linalg.det(J[0] @ J[0].T)), rel=1e-9
+    )
+
+
+def test_any_layout_gives_the_same_answer_with_one_compiled_kernel(m710: dhkin.Robot) -> None:
+    """Fortran-ordered, strided, read-only and integer batches: the same numbers, and each kernel
+    keeps the one specialisation of its signature (no recompilation per layout)."""
+    Q = random_joints(m710.dh, 300, 3)
+    expected_T, expected_J = m710.fk(Q), m710.jacobian(Q)
+    readonly = Q.copy()
+    readonly.setflags(write=False)
+    wide = np.zeros((300, 12))
+    wide[:, ::2] = Q
+    for layout in (np.asfortranarray(Q), wide[:, ::2], readonly, Q[::-1][::-1]):
+        np.testing.assert_array_equal(m710.fk(layout), expected_T)
+        np.testing.assert_array_equal(m710.jacobian(layout), expected_J)
+        np.testing.assert_array_equal(m710.fk(layout[5]), expected_T[5])
+    np.testing.assert_array_equal(m710.fk(np.zeros((2, 6), dtype=int)), m710.fk(np.zeros((2, 6))))
+    m710.dh._chain.positions(Q)
+    for name in ("_fk_kernel", "_fk_one_kernel", "_jacobian_kernel", "_positions_kernel"):
+        assert len(_dhkernel.kernel(name).signatures) == 1, name
+
+
+@pytest.mark.parametrize("call", ["fk", "jacobian"])
+def test_a_non_finite_joint_vector_in_a_batch_is_refused(m710: dhkin.Robot, call: str) -> None:
+    fn = getattr(m710, call)
+    Q = random_joints(m710.dh, 100_000, 1)
+    Q[70_001, 3] = np.nan  # in the second block
+    with pytest.raises(InvalidInputError, match=r"q: .*contains NaN or inf"):
+        fn(Q)
+    with pytest.raises(InvalidInputError, match=r"q: .*contains NaN or inf"):
+        fn([0, 0, 0, 0, np.inf, 0])
+    with pytest.raises(InvalidInputError, match=r"shape \(6,\) or \(N, 6\).*shape is \(3, 5\)"):
+        fn(np.zeros((3, 5)))
+    with pytest.raises(InvalidInputError, match=r"q: .*complex"):
+        fn(np.zeros(6, dtype=complex))
+
+
+def test_empty_batches(m710: dhkin.Robot, ur5: dhkin.Robot) -> None:
+    for robot in (m710, ur5):
+        assert robot.fk(np.zeros((0, 6))).shape == (0, 4, 4)
+        assert robot.jacobian(np.zeros((0, 6))).shape == (0, 6, 6)
+    assert m710.dh.fk(np.zeros((0, 6))).shape == (0, 4, 4)
+
+
+@pytest.mark.parametrize("name", ["ur5", "panda"])
+def test_pinocchio_batches_fill_one_array(name: str, request: pytest.FixtureRequest) -> None:
+    """Robots without a D-H table: the batch equals Pinocchio one q at a time, any layout."""
+    robot = request.getfixturevalue(name)
+    rng = np.random.default_rng(4)
+    Q = np.asfortranarray(rng.uniform(robot.lower, robot.upper, (30, robot.n)))
+    T, J = robot.fk(Q), robot.jacobian(Q)
+    data, fid = robot.model.createData(), robot.model.getFrameId(robot.tip_frame)
+    for k, q in enumerate(np.ascontiguousarray(Q)):
+        pin.framesForwardKinematics(robot.model, data, q)
+        assert_pose_close(T[k], data.oMf[fid].homogeneous)
+        assert_pose_close(J[k], pin.computeFrameJacobian(robot.model, data, q, fid, WORLD_ALIGNED))
+    assert robot.fk(Q[0]) is not robot.fk(Q[0])  # a new array each call, not Pinocchio's buffer
+    first = robot.fk(Q[0])
+    robot.fk(Q[1])
+    assert_pose_close(first, T[0])
+
+
+def _peak(fn: object, *args: object) -> tuple[int, object]:
+    tracemalloc.start()
+    try:
+        result = fn(*args)  # type: ignore[operator]
+        return tracemalloc.get_traced_memory()[1], result
+    finally:
+        tracemalloc.stop()
+
+
+@pytest.mark.parametrize(
+    ("name", "call", "count"),
+    [("m710ic50", "fk", 200_000), ("m710ic50", "jacobian", 100_000),
+     ("ur5", "fk", 4000), ("ur5", "jacobian", 4000)],
+)  # fmt: skip
+def test_batches_peak_at_their_output(name: str, call: str, count: int) -> None:
+    """The peak of the numpy allocations during a batch stays within 1.5 × the result (it used
+    to concatenate blocks or stack per-q copies: ≥ 2 ×)."""
+    robot = dhkin.load(name)
+    Q = np.random.default_rng(0).uniform(robot.lower, robot.upper, (count, robot.n))
+    getattr(robot, call)(Q[:2])  # load the kernel first
+    peak, result = _peak(getattr(robot, call), Q)
+    assert isinstance(result, np.ndarray)
+    assert peak <= 1.5 * result.nbytes, (peak, result.nbytes)
+
+
+@pytest.mark.parametrize("name", ["m710ic50", "ur5"])
+def test_a_batch_that_cannot_fit_is_refused_before_allocating(
+    name: str, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    robot = dhkin.load(name)
+    Q = np.zeros((1000, robot.n))
+    monkeypatch.setattr(_memory, "available_bytes", lambda: 100_000)  # limit 80 000 bytes
+    with pytest.raises(InsufficientMemoryError, match=r"q: .*1000 poses .*needs about"):
+        robot.fk(Q)
+    with pytest.raises(InsufficientMemoryError, match=r"q: .*1000 Jacobians .*needs about"):
+        robot.jacobian(Q)
+    robot.fk(Q[:100])  # 12.8 kB fits
+    if robot.dh is not None:
+        with pytest.raises(InsufficientMemoryError, match=r"q: .*1000 poses"):
+            robot.dh.fk(Q)
+
+
+def test_link_transforms_are_the_kernel_links_and_the_elementary_product() -> None:
+    table = random_table(3, "modified")
+    q = random_joints(table, 1, 0)[0]
+    L = table.link_transforms(q)
+    T = np.eye(4)
+    for j, Lk, qk in zip(table.joints, L, q):
+        theta = qk + j.theta_offset
+        elementary = _rx(j.alpha) @ _translation(j.a, 0, 0) @ _rz(theta) @ _translation(0, 0, j.d)
+        assert_pose_close(Lk, elementary)
+        T = T @ Lk
+    assert_pose_close(T, table.fk(q))
