@@ -239,3 +239,32 @@ def test_link_transforms_are_the_kernel_links_and_the_elementary_product() -> No
         assert_pose_close(Lk, elementary)
         T = T @ Lk
     assert_pose_close(T, table.fk(q))
+
+
+def test_angles_beyond_the_reduction_range_use_libm() -> None:
+    """Joint values of millions of radians (the compiled cosine hands over to libm's beyond
+    4e6 rad): still Pinocchio's frames. Zero offsets, so that θ = q exactly in both."""
+    table = table_from_arrays(
+        "far", [0.4, -1.3, 2.0], [0.3, 0.0, -0.7], [0.1, 0.5, 0.0], [-3] * 3, [3] * 3
+    )
+    model, fid = reference_model(table)
+    data = model.createData()
+    Q = np.array([[3.9e6, 4.1e6, -5e6], [1e9, -2.5e8, 7.0], [-4.0e6, 4.0e6, 1e12]])
+    T, J = table.fk(Q), from_table(table).jacobian(Q)
+    for k, q in enumerate(Q):
+        pin.framesForwardKinematics(model, data, q)
+        assert_pose_close(T[k], data.oMf[fid].homogeneous)
+        assert_pose_close(table.fk(q), T[k])
+        assert_pose_close(J[k], pin.computeFrameJacobian(model, data, q, fid, WORLD_ALIGNED))
+
+
+def test_the_compiled_cosine_and_sine_are_libms_to_rounding() -> None:
+    rng = np.random.default_rng(9)
+    near_quarters = np.arange(-200, 200) * (math.pi / 2)
+    x = np.concatenate([
+        rng.uniform(-7, 7, 20_000), rng.uniform(-4e6, 4e6, 5_000),
+        near_quarters, near_quarters + 1e-9, near_quarters - 3e-13, [0.0, -0.0, math.pi / 4],
+    ])  # fmt: skip
+    cos_sin = np.array([_dhkernel._cos_sin(v) for v in x])
+    assert np.abs(cos_sin[:, 0] - np.cos(x)).max() <= 4.5e-16
+    assert np.abs(cos_sin[:, 1] - np.sin(x)).max() <= 4.5e-16

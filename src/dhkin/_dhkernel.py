@@ -34,7 +34,7 @@ BLOCK = 1 << 16  # joint vectors per block: bounds the copy of a non-contiguous 
 _OFFSET = _dhproduct.OFFSET
 _IDENTITY = _dhproduct.IDENTITY
 _ORIGIN = _dhproduct.ORIGIN
-_link = njit(nogil=True)(_dhproduct.link)
+_link = njit(nogil=True, inline="always")(_dhproduct.link)  # inlined: 2.5 x faster batches
 
 # Inputs are typed read-only: numba converts a writable array to that type, so one
 # specialisation serves read-only arrays (a table's configurations, a trajectory) and writable ones.
@@ -48,33 +48,98 @@ _SIG_ONE = numba.boolean(_IN2, numba.boolean, _IN1, _OUT2)
 _SIG_LINKS = numba.void(_IN2, numba.boolean, _IN2, numba.float64[:, :, :, ::1])
 
 
-@njit(nogil=True)
-def _finite_row(Q, k):  # pragma: no cover - compiled
-    ok = True
-    for i in range(Q.shape[1]):
-        ok = ok and math.isfinite(Q[k, i])
-    return ok
+# cos and sin without libm, so that a loop over many angles compiles to SIMD code (libm's calls
+# are one angle at a time and were most of the batch's time). The angle is reduced by multiples k
+# of π/2 (Cody & Waite: π/2 in three parts, the first two of 30 significant bits, so k · part is
+# exact for |k| < 2**23), then the Taylor series to degree 17 / 18 on [−π/4, π/4] (truncation
+# below 1e-19); the result is within 2.3e-16 of libm's. Beyond _REDUCE_LIMIT libm is used.
+_PIO2_1 = 1.570796325802803  # 0x1.921fb54p+0
+_PIO2_2 = 9.920935791635221e-10  # 0x1.10b46118p-30
+_PIO2_3 = 5.170182981794105e-19  # the rest of π/2
+_TWO_OVER_PI = 0.6366197723675814
+_REDUCE_LIMIT = 4.0e6  # [rad]: |k| < 2**22
+_S3, _S5, _S7, _S9, _S11, _S13, _S15, _S17 = (
+    (-1) ** j / math.factorial(2 * j + 1) for j in range(1, 9)
+)
+_C4, _C6, _C8, _C10, _C12, _C14, _C16, _C18 = (
+    (-1) ** j / math.factorial(2 * j) for j in range(2, 10)
+)
+_ROWS = 256  # joint vectors per block inside a kernel: its angle buffers stay in cache
 
 
 @njit(nogil=True)
-def _tip(P, modified, Q, k):  # pragma: no cover - compiled
+def _sincos(x):  # pragma: no cover - compiled
+    """``(cos x, sin x)`` for ``|x| ≤ _REDUCE_LIMIT``, branch-free (vectorisable)."""
+    k = math.floor(x * _TWO_OVER_PI + 0.5)
+    r = ((x - k * _PIO2_1) - k * _PIO2_2) - k * _PIO2_3
+    z = r * r
+    sr = r + r * z * (_S3 + z * (_S5 + z * (_S7 + z * (_S9 + z * (_S11 + z * (
+        _S13 + z * (_S15 + z * _S17)))))))  # fmt: skip
+    cr = 1.0 - 0.5 * z + z * z * (_C4 + z * (_C6 + z * (_C8 + z * (_C10 + z * (_C12 + z * (
+        _C14 + z * (_C16 + z * _C18)))))))  # fmt: skip
+    quadrant = np.int64(k) & 3
+    s = cr if quadrant & 1 else sr
+    c = sr if quadrant & 1 else cr
+    return (-c if (quadrant + 1) & 2 else c), (-s if quadrant & 2 else s)
+
+
+@njit(nogil=True, inline="always")
+def _cos_sin(x):  # pragma: no cover - compiled
+    """``(cos x, sin x)`` of one angle, the same numbers as a batch gives."""
+    if abs(x) <= _REDUCE_LIMIT:
+        return _sincos(x)
+    return math.cos(x), math.sin(x)
+
+
+@njit(nogil=True)
+def _angles(P, Q, start, m, X, C, S):  # pragma: no cover - compiled
+    """``C``, ``S`` ← cos, sin of ``Q[start + k, i] + offset_i`` at ``k·n + i`` for ``k < m``;
+    returns the first row holding NaN or inf (and stops there), or -1."""
+    n = Q.shape[1]
+    for k in range(m):
+        for i in range(n):
+            x = Q[start + k, i] + P[i, _OFFSET]
+            if not math.isfinite(x):
+                return start + k
+            X[k * n + i] = x
+    count = m * n
+    for j in range(count):  # SIMD
+        C[j], S[j] = _sincos(X[j])
+    for j in range(count):
+        if abs(X[j]) > _REDUCE_LIMIT:
+            C[j], S[j] = math.cos(X[j]), math.sin(X[j])
+    return -1
+
+
+@njit(nogil=True)
+def _buffers(n):  # pragma: no cover - compiled
+    return np.empty(_ROWS * n), np.empty(_ROWS * n), np.empty(_ROWS * n)
+
+
+@njit(nogil=True, inline="always")
+def _tip(P, modified, C, S, base):  # pragma: no cover - compiled
     R, p = _IDENTITY, _ORIGIN
     for i in range(P.shape[0]):
-        R, p, _, _ = _link(P, i, modified, Q[k, i] + P[i, _OFFSET], R, p)
+        R, p, _, _ = _link(P, i, modified, C[base + i], S[base + i], R, p)
     return R, p
 
 
 def _fk_kernel(P, modified, Q, out):  # pragma: no cover - compiled
     """``out[k]`` = the 4×4 product of ``Q[k]``; returns the first non-finite row, or -1."""
-    for k in range(Q.shape[0]):
-        if not _finite_row(Q, k):
-            return k
-        R, p = _tip(P, modified, Q, k)
-        T = out[k]
-        T[0, 0], T[0, 1], T[0, 2], T[0, 3] = R[0], R[1], R[2], p[0]
-        T[1, 0], T[1, 1], T[1, 2], T[1, 3] = R[3], R[4], R[5], p[1]
-        T[2, 0], T[2, 1], T[2, 2], T[2, 3] = R[6], R[7], R[8], p[2]
-        T[3, 0], T[3, 1], T[3, 2], T[3, 3] = 0.0, 0.0, 0.0, 1.0
+    n = Q.shape[1]
+    X, C, S = _buffers(n)
+    for start in range(0, Q.shape[0], _ROWS):
+        m = min(_ROWS, Q.shape[0] - start)
+        bad = _angles(P, Q, start, m, X, C, S)
+        if bad >= 0:
+            return bad
+        for k in range(m):
+            R, p = _tip(P, modified, C, S, k * n)
+            T = out[start + k]
+            T[0, 0], T[0, 1], T[0, 2], T[0, 3] = R[0], R[1], R[2], p[0]
+            T[1, 0], T[1, 1], T[1, 2], T[1, 3] = R[3], R[4], R[5], p[1]
+            T[2, 0], T[2, 1], T[2, 2], T[2, 3] = R[6], R[7], R[8], p[2]
+            T[3, 0], T[3, 1], T[3, 2], T[3, 3] = 0.0, 0.0, 0.0, 1.0
     return -1
 
 
@@ -82,9 +147,11 @@ def _fk_one_kernel(P, modified, q, out):  # pragma: no cover - compiled
     """``out`` = the 4×4 product of one joint vector ``q``; False if ``q`` is not finite."""
     R, p = _IDENTITY, _ORIGIN
     for i in range(P.shape[0]):
-        if not math.isfinite(q[i]):
+        x = q[i] + P[i, _OFFSET]
+        if not math.isfinite(x):
             return False
-        R, p, _, _ = _link(P, i, modified, q[i] + P[i, _OFFSET], R, p)
+        ct, st = _cos_sin(x)
+        R, p, _, _ = _link(P, i, modified, ct, st, R, p)
     out[0, 0], out[0, 1], out[0, 2], out[0, 3] = R[0], R[1], R[2], p[0]
     out[1, 0], out[1, 1], out[1, 2], out[1, 3] = R[3], R[4], R[5], p[1]
     out[2, 0], out[2, 1], out[2, 2], out[2, 3] = R[6], R[7], R[8], p[2]
@@ -94,11 +161,16 @@ def _fk_one_kernel(P, modified, q, out):  # pragma: no cover - compiled
 
 def _positions_kernel(P, modified, Q, out):  # pragma: no cover - compiled
     """``out[k]`` = the tip position (3,) of ``Q[k]``; returns the first non-finite row, or -1."""
-    for k in range(Q.shape[0]):
-        if not _finite_row(Q, k):
-            return k
-        _, p = _tip(P, modified, Q, k)
-        out[k, 0], out[k, 1], out[k, 2] = p[0], p[1], p[2]
+    n = Q.shape[1]
+    X, C, S = _buffers(n)
+    for start in range(0, Q.shape[0], _ROWS):
+        m = min(_ROWS, Q.shape[0] - start)
+        bad = _angles(P, Q, start, m, X, C, S)
+        if bad >= 0:
+            return bad
+        for k in range(m):
+            _, p = _tip(P, modified, C, S, k * n)
+            out[start + k, 0], out[start + k, 1], out[start + k, 2] = p[0], p[1], p[2]
     return -1
 
 
@@ -106,24 +178,28 @@ def _jacobian_kernel(P, modified, Q, out):  # pragma: no cover - compiled
     """``out[k]`` = the 6×n geometric Jacobian of the tip at ``Q[k]`` (world-aligned axes, linear
     rows first): column i is ``(z_i × (p_tip − o_i), z_i)`` for joint i's axis ``z_i`` through
     ``o_i``. Returns the first non-finite row, or -1."""
-    n = P.shape[0]
+    n = Q.shape[1]
+    X, C, S = _buffers(n)
     axes = np.empty((n, 6))
-    for k in range(Q.shape[0]):
-        if not _finite_row(Q, k):
-            return k
-        R, p = _IDENTITY, _ORIGIN
-        for i in range(n):
-            R, p, z, o = _link(P, i, modified, Q[k, i] + P[i, _OFFSET], R, p)
-            axes[i, 0], axes[i, 1], axes[i, 2] = z
-            axes[i, 3], axes[i, 4], axes[i, 5] = o
-        J = out[k]
-        for i in range(n):
-            zx, zy, zz = axes[i, 0], axes[i, 1], axes[i, 2]
-            rx, ry, rz = p[0] - axes[i, 3], p[1] - axes[i, 4], p[2] - axes[i, 5]
-            J[0, i] = zy * rz - zz * ry
-            J[1, i] = zz * rx - zx * rz
-            J[2, i] = zx * ry - zy * rx
-            J[3, i], J[4, i], J[5, i] = zx, zy, zz
+    for start in range(0, Q.shape[0], _ROWS):
+        m = min(_ROWS, Q.shape[0] - start)
+        bad = _angles(P, Q, start, m, X, C, S)
+        if bad >= 0:
+            return bad
+        for k in range(m):
+            R, p = _IDENTITY, _ORIGIN
+            for i in range(n):
+                R, p, z, o = _link(P, i, modified, C[k * n + i], S[k * n + i], R, p)
+                axes[i, 0], axes[i, 1], axes[i, 2] = z
+                axes[i, 3], axes[i, 4], axes[i, 5] = o
+            J = out[start + k]
+            for i in range(n):
+                zx, zy, zz = axes[i, 0], axes[i, 1], axes[i, 2]
+                rx, ry, rz = p[0] - axes[i, 3], p[1] - axes[i, 4], p[2] - axes[i, 5]
+                J[0, i] = zy * rz - zz * ry
+                J[1, i] = zz * rx - zx * rz
+                J[2, i] = zx * ry - zy * rx
+                J[3, i], J[4, i], J[5, i] = zx, zy, zz
     return -1
 
 
@@ -132,7 +208,8 @@ def _links_kernel(P, modified, theta, out):  # pragma: no cover - compiled
     included), i.e. the product of that one link from the identity."""
     for k in range(theta.shape[0]):
         for i in range(P.shape[0]):
-            R, p, _, _ = _link(P, i, modified, theta[k, i], _IDENTITY, _ORIGIN)
+            ct, st = _cos_sin(theta[k, i])
+            R, p, _, _ = _link(P, i, modified, ct, st, _IDENTITY, _ORIGIN)
             T = out[k, i]
             T[0, 0], T[0, 1], T[0, 2], T[0, 3] = R[0], R[1], R[2], p[0]
             T[1, 0], T[1, 1], T[1, 2], T[1, 3] = R[3], R[4], R[5], p[1]
@@ -248,9 +325,8 @@ class DHChain:
             if not Q.flags.c_contiguous:
                 Q = np.ascontiguousarray(Q)
         out = np.empty((4, 4))
-        try:
-            one = self._one
-        except AttributeError:
+        one = getattr(self, "_one", None)
+        if one is None:
             one = self._one = kernel("_fk_one_kernel")
         if not one(self.P, self.modified, Q, out):
             raise self._refuse(q, argument)

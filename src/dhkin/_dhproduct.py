@@ -47,10 +47,11 @@ Vec3 = tuple[float, float, float]
 
 
 def link(
-    P: FloatArray, i: int, modified: bool, theta: float, R: tuple[float, ...], p: Vec3
+    P: FloatArray, i: int, modified: bool, ct: float, st: float, R: tuple[float, ...], p: Vec3
 ) -> tuple[tuple[float, ...], Vec3, Vec3, Vec3]:
-    """Apply link ``i`` of ``P`` at joint angle ``theta`` [rad] (offset included) to the frame
-    ``(R, p)``: ``R`` a 9-tuple (row-major rotation), ``p`` a 3-tuple [m].
+    """Apply link ``i`` of ``P`` at the joint angle θ (offset included) whose cosine and sine are
+    ``ct`` and ``st`` to the frame ``(R, p)``: ``R`` a 9-tuple (row-major rotation), ``p`` a
+    3-tuple [m].
 
     Returns:
         ``(R', p', z, o)``: the frame after the link, and the axis ``z`` (unit, 3-tuple) and a point
@@ -58,7 +59,6 @@ def link(
     """
     R00, R01, R02, R10, R11, R12, R20, R21, R22 = R
     px, py, pz = p
-    ct, st = math.cos(theta), math.sin(theta)
     ca, sa, a, d = P[i, CA], P[i, SA], P[i, A], P[i, D]
     if modified:  # Rx(α) · Tx(a) · Rz(θ) · Tz(d)
         R01, R02 = R01 * ca + R02 * sa, R02 * ca - R01 * sa
@@ -85,7 +85,7 @@ def link(
 def link_matrix(P: FloatArray, i: int, modified: bool, theta: float) -> FloatArray:
     """Link ``i``'s own transform ``T_{i-1,i}`` ``(4, 4)`` at ``theta`` [rad] (offset included),
     computed in plain Python (for a few constant transforms, e.g. the URDF's joint origins)."""
-    R, p, _, _ = link(P, i, modified, float(theta), IDENTITY, ORIGIN)
+    R, p, _, _ = link(P, i, modified, math.cos(theta), math.sin(theta), IDENTITY, ORIGIN)
     T = np.eye(4)
     T[:3, :3] = np.reshape(R, (3, 3))
     T[:3, 3] = p

@@ -508,8 +508,14 @@ class Robot:
             UnknownFrameError: ``frame`` is not a frame of the model.
             InsufficientMemoryError: the batch's result does not fit in the available memory.
         """
-        fid = self._tip_id if frame is None else self._frame_id(frame)
-        chain = self._chain(fid)
+        if frame is None:  # the common call, in the fewest Python steps
+            fid = self._tip_id
+            chain: Any = getattr(self, "_tip_chain", False)
+            if chain is False:
+                chain = self._chain(fid)
+        else:
+            fid = self._frame_id(frame)
+            chain = self._chain(fid)
         if chain is not None:
             return chain.fk(q)
         q = joint_vector(q, self.n)
@@ -526,13 +532,12 @@ class Robot:
         """The table's compiled D-H chain when frame ``fid`` is its tip (``flange``), else None."""
         if fid != self._tip_id:
             return None
-        try:
-            return self._tip_chain
-        except AttributeError:  # first call: decide once (the table and tip never change)
+        chain = getattr(self, "_tip_chain", False)
+        if chain is False:  # first call: decide once (the table and the tip never change)
             dh = self._dh
             chain = dh._chain if dh is not None and self._tip_frame == FLANGE_FRAME else None
             self._tip_chain = chain
-            return chain
+        return chain
 
     def _batch_output(self, q: FloatArray, tail: tuple[int, ...], what: str) -> FloatArray:
         """One uninitialised ``(N,) + tail`` result for the batch ``q``, after checking it fits."""
