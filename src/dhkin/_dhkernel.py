@@ -349,10 +349,13 @@ class DHChain:
         [m/s] of the tip's origin, rows 3–5 angular velocity [rad/s], in the base's axes, per unit
         joint speed [rad/s]."""
         Q = self._joints(q, argument)
-        tail = (6, self.n)
-        if Q.ndim == 1:
-            return self._batch("_jacobian_kernel", q, Q[None, :], tail, argument, "Jacobians")[0]
-        return self._batch("_jacobian_kernel", q, Q, tail, argument, "Jacobians (6×n)")
+        if Q.ndim == 2:
+            return self._batch("_jacobian_kernel", q, Q, (6, self.n), argument, "Jacobians (6×n)")
+        out = np.empty((1, 6, self.n))
+        one = np.ascontiguousarray(Q).reshape(1, self.n)
+        if kernel("_jacobian_kernel")(self.P, self.modified, one, out) >= 0:
+            raise self._refuse(q, argument)
+        return out[0]
 
     def links(self, theta: FloatArray) -> FloatArray:
         """Each link's own transform ``T_{i-1,i}`` ``(..., n, 4, 4)`` at the joint angles

@@ -252,8 +252,8 @@ class Robot:
 
     One source for each fact: a robot with a D-H table takes its limits from the table, and its
     model must agree with the table (joint names, limits and the ``flange`` pose are checked at
-    construction), so that batched FK (the D-H product) and single FK (Pinocchio) give the same
-    poses. Without a table, the limits come from the model.
+    construction), so that the D-H product (FK and Jacobians of the tip) and Pinocchio (every
+    other frame) give the same poses. Without a table, the limits come from the model.
 
     Every method may be called from many threads at once: each thread computes in its own
     Pinocchio ``Data``.
