@@ -112,8 +112,10 @@ def _angles(P, Q, start, m, X, C, S):  # pragma: no cover - compiled
 
 
 @njit(nogil=True)
-def _buffers(n):  # pragma: no cover - compiled
-    return np.empty(_ROWS * n), np.empty(_ROWS * n), np.empty(_ROWS * n)
+def _buffers(n, count):  # pragma: no cover - compiled
+    """The angle, cosine and sine buffers of a block of ``min(count, _ROWS)`` joint vectors."""
+    size = min(count, _ROWS) * n
+    return np.empty(size), np.empty(size), np.empty(size)
 
 
 @njit(nogil=True, inline="always")
@@ -127,7 +129,7 @@ def _tip(P, modified, C, S, base):  # pragma: no cover - compiled
 def _fk_kernel(P, modified, Q, out):  # pragma: no cover - compiled
     """``out[k]`` = the 4×4 product of ``Q[k]``; returns the first non-finite row, or -1."""
     n = Q.shape[1]
-    X, C, S = _buffers(n)
+    X, C, S = _buffers(n, Q.shape[0])
     for start in range(0, Q.shape[0], _ROWS):
         m = min(_ROWS, Q.shape[0] - start)
         bad = _angles(P, Q, start, m, X, C, S)
@@ -162,7 +164,7 @@ def _fk_one_kernel(P, modified, q, out):  # pragma: no cover - compiled
 def _positions_kernel(P, modified, Q, out):  # pragma: no cover - compiled
     """``out[k]`` = the tip position (3,) of ``Q[k]``; returns the first non-finite row, or -1."""
     n = Q.shape[1]
-    X, C, S = _buffers(n)
+    X, C, S = _buffers(n, Q.shape[0])
     for start in range(0, Q.shape[0], _ROWS):
         m = min(_ROWS, Q.shape[0] - start)
         bad = _angles(P, Q, start, m, X, C, S)
@@ -179,7 +181,7 @@ def _jacobian_kernel(P, modified, Q, out):  # pragma: no cover - compiled
     rows first): column i is ``(z_i × (p_tip − o_i), z_i)`` for joint i's axis ``z_i`` through
     ``o_i``. Returns the first non-finite row, or -1."""
     n = Q.shape[1]
-    X, C, S = _buffers(n)
+    X, C, S = _buffers(n, Q.shape[0])
     axes = np.empty((n, 6))
     for start in range(0, Q.shape[0], _ROWS):
         m = min(_ROWS, Q.shape[0] - start)
@@ -348,14 +350,19 @@ class DHChain:
         """Geometric Jacobian of the tip, ``(6, n)`` or ``(N, 6, n)``: rows 0–2 linear velocity
         [m/s] of the tip's origin, rows 3–5 angular velocity [rad/s], in the base's axes, per unit
         joint speed [rad/s]."""
-        Q = self._joints(q, argument)
-        if Q.ndim == 2:
-            return self._batch("_jacobian_kernel", q, Q, (6, self.n), argument, "Jacobians (6×n)")
-        out = np.empty((1, 6, self.n))
-        one = np.ascontiguousarray(Q).reshape(1, self.n)
-        if kernel("_jacobian_kernel")(self.P, self.modified, one, out) >= 0:
+        if type(q) is np.ndarray and q.shape == self.shape and q.dtype == _F64 \
+                and q.flags.c_contiguous:  # fmt: skip
+            Q = q  # the common single call, checked with the fewest Python steps
+        else:
+            Q = self._joints(q, argument)
+            if Q.ndim == 2:
+                tail = (6, self.n)
+                return self._batch("_jacobian_kernel", q, Q, tail, argument, "Jacobians (6×n)")
+            Q = np.ascontiguousarray(Q)
+        out = np.empty((6, self.n))
+        if kernel("_jacobian_kernel")(self.P, self.modified, Q[None], out[None]) >= 0:
             raise self._refuse(q, argument)
-        return out[0]
+        return out
 
     def links(self, theta: FloatArray) -> FloatArray:
         """Each link's own transform ``T_{i-1,i}`` ``(..., n, 4, 4)`` at the joint angles

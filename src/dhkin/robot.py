@@ -575,7 +575,9 @@ class Robot:
             InsufficientMemoryError: the batch's result does not fit in the available memory.
         """
         fid = self._tip_id if frame is None else self._frame_id(frame)
-        chain = self._chain(fid)
+        chain: Any = getattr(self, "_tip_chain", False) if frame is None else None
+        if chain is False or frame is not None:
+            chain = self._chain(fid)
         if chain is not None:
             return chain.jacobian(q)
         q = joint_vector(q, self.n)
