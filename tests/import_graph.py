@@ -23,7 +23,8 @@ LAYERS: tuple[tuple[str, tuple[str, ...]], ...] = (
               "dhkin.transforms", "dhkin.paper")),
     ("model", ("dhkin.dh", "dhkin.urdf", "dhkin.limits", "dhkin._meshes", "dhkin.robot",
                "dhkin.registry", "dhkin.robots")),
-    ("jit", ("dhkin._jit",)),  # numba: compiled kernels, loaded only by the layers above
+    # numba and the compiled kernels (the batch D-H product, loaded by dh.py on first batch)
+    ("jit", ("dhkin._jit", "dhkin._dhkernel")),
     ("ik", ("dhkin.ik",)),
     ("traj", ("dhkin.traj", "dhkin.workspace")),
     ("view", ("dhkin.viewer", "dhkin.plots", "dhkin._meshcat_server")),

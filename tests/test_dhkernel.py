@@ -139,7 +139,7 @@ def test_any_layout_gives_the_same_answer_with_one_compiled_kernel(m710: dhkin.R
     for layout in (np.asfortranarray(Q), wide[:, ::2], readonly, Q[::-1][::-1]):
         np.testing.assert_array_equal(m710.fk(layout), expected_T)
         np.testing.assert_array_equal(m710.jacobian(layout), expected_J)
-        np.testing.assert_array_equal(m710.fk(layout[5]), expected_T[5])
+        np.testing.assert_array_equal(m710.dh.fk(layout[5]), expected_T[5])  # the one-q kernel
     np.testing.assert_array_equal(m710.fk(np.zeros((2, 6), dtype=int)), m710.fk(np.zeros((2, 6))))
     m710.dh._chain.positions(Q)
     for name in ("_fk_kernel", "_fk_one_kernel", "_jacobian_kernel", "_positions_kernel"):

@@ -12,7 +12,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import dhkin
-from conftest import assert_pose_close, random_q
+from conftest import FK_ATOL, assert_pose_close, random_q
 from test_dh import TABLE2, elementary_product
 
 
@@ -75,8 +75,8 @@ def test_batch_jacobian_and_manipulability(m710: dhkin.Robot) -> None:
     q = random_q(m710, 5, seed=13)
     Js = m710.jacobian(q)
     assert Js.shape == (5, 6, 6)
-    for qi, Ji in zip(q, Js):
-        np.testing.assert_array_equal(Ji, m710.jacobian(qi))
+    for qi, Ji in zip(q, Js):  # the batch kernel against Pinocchio's single Jacobian
+        np.testing.assert_allclose(Ji, m710.jacobian(qi), rtol=0, atol=FK_ATOL)
         assert m710.manipulability(qi) == pytest.approx(
             math.sqrt(np.linalg.det(Ji @ Ji.T)), rel=1e-9
         )

@@ -25,7 +25,7 @@ import numpy as np
 
 from dhkin._validate import FloatArray
 
-__all__ = ["IDENTITY", "ORIGIN", "link", "link_matrix", "parameters"]
+__all__ = ["IDENTITY", "ORIGIN", "chain_pose", "link", "link_matrix", "parameters"]
 
 # Columns of the parameter array P, one row per link.
 CA, SA, A, D, OFFSET = range(5)
@@ -86,6 +86,19 @@ def link_matrix(P: FloatArray, i: int, modified: bool, theta: float) -> FloatArr
     """Link ``i``'s own transform ``T_{i-1,i}`` ``(4, 4)`` at ``theta`` [rad] (offset included),
     computed in plain Python (for a few constant transforms, e.g. the URDF's joint origins)."""
     R, p, _, _ = link(P, i, modified, math.cos(theta), math.sin(theta), IDENTITY, ORIGIN)
+    T = np.eye(4)
+    T[:3, :3] = np.reshape(R, (3, 3))
+    T[:3, 3] = p
+    return T
+
+
+def chain_pose(P: FloatArray, modified: bool, theta: Any) -> FloatArray:
+    """The whole product ``T_0n`` ``(4, 4)`` at the joint angles ``theta`` ``(n,)`` [rad] (offsets
+    included), in plain Python: for a few configurations where loading numba would cost more
+    (the check of a model against its table when a robot is built)."""
+    R, p = IDENTITY, ORIGIN
+    for i, th in enumerate(np.asarray(theta, dtype=np.float64)):
+        R, p, _, _ = link(P, i, modified, math.cos(th), math.sin(th), R, p)
     T = np.eye(4)
     T[:3, :3] = np.reshape(R, (3, 3))
     T[:3, 3] = p

@@ -24,6 +24,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import pinocchio as pin
 
+from dhkin import _dhproduct
 from dhkin._deprecation import MISSING, renamed_keyword
 from dhkin._validate import FloatArray, as_float_array, joint_vector, tolerance, transform
 from dhkin.dh import DHTable
@@ -236,12 +237,16 @@ def _check_model_against_table(model: pin.Model, table: DHTable) -> None:
         raise InvalidInputError(
             "model", "no 'flange' frame", "a model with the D-H table's tip frame 'flange'"
         )
-    rng = np.random.default_rng(0)
+    # 16 configurations spread over the limits (an additive recurrence with irrational steps:
+    # deterministic, and no random-number generator to import), and q = 0
     lo, hi = np.clip(table.lower, -np.pi, np.pi), np.clip(table.upper, -np.pi, np.pi)
-    qs = np.vstack([np.zeros(table.n), rng.uniform(lo, hi, size=(16, table.n))])
+    u = (np.arange(1, 17)[:, None] * np.sqrt(np.arange(table.n) + 2.0)) % 1.0
+    qs = np.vstack([np.zeros(table.n), lo + u * (hi - lo)])
     data, fid = model.createData(), model.getFrameId(FLANGE_FRAME)
-    T_table = table.fk(qs)
-    for q, T in zip(qs, T_table):
+    P = _dhproduct.parameters(table.alpha, table.a, table.d, table.theta_offset)
+    modified = table.convention == "modified"
+    for q in qs:
+        T = _dhproduct.chain_pose(P, modified, q + table.theta_offset)
         pin.framesForwardKinematics(model, data, q)
         err = float(np.abs(data.oMf[fid].homogeneous - T).max())
         if not err <= _POSE_ATOL:
@@ -514,29 +519,23 @@ class Robot:
             frame: frame name; default :attr:`tip_frame`.
 
         Returns:
-            ``(4, 4)`` or ``(N, 4, 4)``, lengths in [m]. The tip frame of a D-H robot comes from
-            the compiled D-H product (the model was checked against the table at construction, so
-            it agrees with Pinocchio's frame to rounding); other frames and robots without a table
-            from Pinocchio's frame placement. A batch is written into one ``(N, 4, 4)`` array.
+            ``(4, 4)`` or ``(N, 4, 4)``, lengths in [m]. One pose comes from Pinocchio's frame
+            placement; a batch of the tip frame of a D-H robot from the compiled D-H product (the
+            model was checked against the table at construction, so the two agree to rounding),
+            other batches from Pinocchio, each written into one ``(N, 4, 4)`` array.
 
         Raises:
             InvalidInputError: ``q`` is not a finite joint vector (or batch) of this robot.
             UnknownFrameError: ``frame`` is not a frame of the model.
             InsufficientMemoryError: the batch's result does not fit in the available memory.
         """
-        if frame is None:  # the common call, in the fewest Python steps
-            fid = self._tip_id
-            chain: Any = getattr(self, "_tip_chain", False)
-            if chain is False:
-                chain = self._chain(fid)
-        else:
-            fid = self._frame_id(frame)
-            chain = self._chain(fid)
+        fid = self._tip_id if frame is None else self._frame_id(frame)
+        q = joint_vector(q, self.n)
+        if q.ndim == 1:  # one pose: Pinocchio's frame (no kernel to load for a single call)
+            return self._placement(self.data, q, fid)
+        chain = self._chain(fid)
         if chain is not None:
             return chain.fk(q)
-        q = joint_vector(q, self.n)
-        if q.ndim == 1:
-            return self._placement(self.data, q, fid)
         out = self._batch_output(q, (4, 4), "poses (4×4)")
         model, data = self._model, self.data
         for i in range(len(q)):
@@ -577,9 +576,10 @@ class Robot:
     def jacobian(self, q: Any, frame: str | None = None) -> FloatArray:
         """Geometric Jacobian of ``frame`` (default the tip) at ``q`` [rad], world-aligned axes.
 
-        The tip of a D-H robot is computed by the compiled D-H product (joint axes and origins of
-        the D-H frames), everything else by Pinocchio (``LOCAL_WORLD_ALIGNED``); both agree to
-        rounding. A batch is written into one ``(N, 6, n)`` array.
+        One configuration is Pinocchio's (``LOCAL_WORLD_ALIGNED``); a batch of the tip of a D-H
+        robot is computed by the compiled D-H product (joint axes and origins of the D-H frames),
+        other batches by Pinocchio; both agree to rounding. A batch is written into one
+        ``(N, 6, n)`` array.
 
         Returns:
             ``(6, n)`` (or ``(N, 6, n)`` for a batch): rows 0–2 map joint speeds [rad/s] to the
@@ -591,15 +591,13 @@ class Robot:
             InsufficientMemoryError: the batch's result does not fit in the available memory.
         """
         fid = self._tip_id if frame is None else self._frame_id(frame)
-        chain: Any = getattr(self, "_tip_chain", False) if frame is None else None
-        if chain is False or frame is not None:
-            chain = self._chain(fid)
-        if chain is not None:
-            return chain.jacobian(q)
         q = joint_vector(q, self.n)
         data = self.data
-        if q.ndim == 1:
+        if q.ndim == 1:  # one configuration: Pinocchio's (no kernel to load for a single call)
             return self._jacobian(data, q, fid)
+        chain = self._chain(fid)
+        if chain is not None:
+            return chain.jacobian(q)
         out = self._batch_output(q, (6, self.n), "Jacobians (6×n)")
         model, world_aligned = self._model, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
         for i in range(len(q)):
