@@ -33,7 +33,7 @@ try:
     import signal
     import threading
     from collections.abc import Iterator, Sequence
-    from contextlib import contextmanager
+    from contextlib import contextmanager, suppress
     from pathlib import Path
     from typing import TYPE_CHECKING, Any, NoReturn
 
@@ -851,5 +851,21 @@ def _failure(exc: Exception) -> int:
     return EXIT_INTERNAL
 
 
+def console() -> NoReturn:
+    """The ``dhkin`` command: :func:`main`, then exit with its status.
+
+    An interrupted command leaves at once after flushing its output (``os._exit``): by then its
+    files are cleaned up, and the interpreter's shutdown would only wait for (or, with a thread
+    still writing to stderr, abort on) work that is being abandoned anyway.
+    """
+    status = main()
+    if status == EXIT_INTERRUPTED:
+        for stream in (sys.stdout, sys.stderr):
+            with suppress(Exception):
+                stream.flush()
+        os._exit(EXIT_INTERRUPTED)
+    sys.exit(status)
+
+
 if __name__ == "__main__":  # pragma: no cover
-    sys.exit(main())
+    console()
