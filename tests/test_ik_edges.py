@@ -175,7 +175,8 @@ def test_every_2pi_variant_of_a_wide_range(m710: dhkin.Robot, turns: float) -> N
 
 
 def test_too_many_variants_are_refused(m710: dhkin.Robot) -> None:
-    table = with_limits(m710.dh, [-1e4] * 6, [1e4] * 6)
+    # ±60 rad (the tables allow up to 10 turns): 19 variants per joint, 19⁶ rows per branch
+    table = with_limits(m710.dh, [-60.0] * 6, [60.0] * 6)
     ik = AnalyticIK(table)
     T = table.fk(np.radians([20, 80, 30, 40, 60, -30]))
     with pytest.raises(dhkin.UnsupportedRobotError, match="more than 1048576 in-limit 2π variants"):

@@ -84,24 +84,31 @@ def _note(reasons: str) -> None:
         )
 
 
-def njit(**options: Any) -> Callable[[F], F]:
-    """``numba.njit(**options)`` with ``cache=True`` where a cache folder is writable.
+def njit(signature: Any = None, **options: Any) -> Callable[[F], F]:
+    """``numba.njit(signature, **options)`` with ``cache=True`` where a cache folder is writable.
 
     Args:
+        signature: ``None`` compiles lazily, one specialisation per argument types met; a numba
+            signature (or a list of them) compiles those at decoration (loaded from the disk cache
+            when it holds them) and no other: a call with other argument types (a Fortran-ordered
+            or non-contiguous array, another dtype) raises ``TypeError`` instead of compiling a
+            second specialisation, so callers convert their arrays first.
         options: numba options (``nogil``, ``parallel``, ...); ``cache`` is decided here.
     """
+    jit: Any = numba.njit  # one call for both forms (numba's stubs type them apart)
+    args = () if signature is None else (signature,)
 
     def decorate(fn: F) -> F:
         source = fn.__code__.co_filename
         ok, reasons = _probe(os.path.dirname(os.path.abspath(source)))
         if ok:
             try:
-                return numba.njit(cache=True, **options)(fn)
+                return jit(*args, cache=True, **options)(fn)
             except RuntimeError as exc:  # numba found no folder after all (e.g. a race)
                 if "cannot cache" not in str(exc):
                     raise
                 reasons = str(exc)
         _note(reasons)
-        return numba.njit(cache=False, **options)(fn)
+        return jit(*args, cache=False, **options)(fn)
 
     return decorate

@@ -1,9 +1,11 @@
 """Compiled kernels of the closed-form IK (numba, cached on disk).
 
 One implementation serves the single-pose and the batch paths: :func:`solve_pose` computes the
-eight canonical branches of one pose; :func:`solve_batch` loops it over poses; :func:`solve_all`
-turns branches into every in-limit joint vector (the 2π variants). The derivation is in
-``dhkin.ik.analytic``; the constants travel in one float array laid out by the ``P_*`` indices.
+eight canonical branches of one pose; :func:`_solve_batch` loops it over poses; :func:`_solve_all`
+turns branches into every in-limit joint vector (the 2π variants). :func:`solve_all` and
+:func:`solve_batch` return those two compiled for their one signature, on first use. The
+derivation is in ``dhkin.ik.analytic``; the constants travel in one float array laid out by the
+``P_*`` indices.
 
 The kernels solve the *equivalent standard table* built by ``dhkin.ik.analytic``: angles
 ``θ'ⱼ = signⱼ·(qⱼ + offsetⱼ)``, a constant base transform in front (modified tables), and, when
@@ -12,10 +14,12 @@ the table's twists are only close to the ideal ones, a few Newton steps on the t
 
 from __future__ import annotations
 
+import functools
 import math
+from typing import Any
 
 import numpy as np
-from numba import prange
+from numba import prange, types
 
 from dhkin._jit import njit
 
@@ -43,7 +47,7 @@ OK, NOT_FINITE, NOT_RIGID, TOO_MANY = 0, 1, 2, 3
 TWO_PI = 2.0 * math.pi
 
 
-@njit(nogil=True)
+@njit(nogil=True, error_model="numpy")
 def wrap(x: float) -> float:
     """``x`` wrapped into (−π, π]."""
     y = x - TWO_PI * math.floor((x + math.pi) / TWO_PI)
@@ -54,7 +58,7 @@ def wrap(x: float) -> float:
     return y
 
 
-@njit(nogil=True)
+@njit(nogil=True, error_model="numpy")
 def check_transform(T: np.ndarray, tol: float) -> int:
     """OK, NOT_FINITE or NOT_RIGID (rotation not orthonormal with det +1, or bad last row)."""
     for i in range(4):
@@ -78,7 +82,7 @@ def check_transform(T: np.ndarray, tol: float) -> int:
     return OK
 
 
-@njit(nogil=True)
+@njit(nogil=True, error_model="numpy")
 def to_base(T, P, out):
     """``out = B⁻¹·T`` with the inverse base transform stored in ``P`` (modified tables)."""
     for i in range(3):
@@ -92,14 +96,14 @@ def to_base(T, P, out):
     out[3, 0], out[3, 1], out[3, 2], out[3, 3] = 0.0, 0.0, 0.0, 1.0
 
 
-@njit(nogil=True)
+@njit(nogil=True, error_model="numpy")
 def _has_variant(q, lower, upper, tol):
     """Some ``q + 2πk`` lies within ``[lower − tol, upper + tol]``."""
     k = math.ceil((lower - tol - q) / TWO_PI)
     return q + k * TWO_PI <= upper + tol
 
 
-@njit(nogil=True)
+@njit(nogil=True, error_model="numpy")
 def nearest_variant(q, lower, upper, tol):
     """The ``q + 2πk`` within ``[lower − tol, upper + tol]`` with the smallest ``|k|``, clipped
     into ``[lower, upper]``; NaN when there is none."""
@@ -114,10 +118,10 @@ def nearest_variant(q, lower, upper, tol):
     return min(max(v, lower), upper)
 
 
-@njit(nogil=True)
-def _orientation(th1, th23, s1, s3, r00, r10, r20, r02, r12, r22):
-    """``M = R03ᵀ·R'`` entries (m00, m10, m20, m02, m12, m22) for θ1 and θ2 + θ3."""
-    c1, sn1 = math.cos(th1), math.sin(th1)
+@njit(nogil=True, error_model="numpy")
+def _orientation(c1, sn1, th23, s1, s3, r00, r10, r20, r02, r12, r22):
+    """``M = R03ᵀ·R'`` entries (m00, m10, m20, m02, m12, m22) for θ1 (its cosine ``c1`` and sine
+    ``sn1``) and θ2 + θ3."""
     c23, s23 = math.cos(th23), math.sin(th23)
     # R03 = Rz(θ1)Rx(α1) · Rz(θ2+θ3)Rx(α3), with α1 = s1·π/2, α3 = s3·π/2
     R00 = c1 * c23
@@ -138,7 +142,7 @@ def _orientation(th1, th23, s1, s3, r00, r10, r20, r02, r12, r22):
     return m00, m10, m20, m02, m12, m22
 
 
-@njit(nogil=True)
+@njit(nogil=True, error_model="numpy")
 def _wrist(m00, m10, m20, m02, m12, m22, sig, th4_free, s4, s5, wrist_tol):
     """``(θ4, θ5, θ6, singular)`` of the wrist branch ``sig`` = ±1 (sign of sin θ5)."""
     c5 = -s4 * s5 * m22
@@ -158,7 +162,34 @@ def _wrist(m00, m10, m20, m02, m12, m22, sig, th4_free, s4, s5, wrist_tol):
     return th4, th5, th6, singular
 
 
-@njit(nogil=True)
+@njit(nogil=True, error_model="numpy")
+def _wrist_pair(m00, m10, m20, m02, m12, m22, th4_free, s4, s5, wrist_tol):
+    """Both wrist branches at once: ``(θ4, θ5, θ6)`` of ``sin θ5 ≥ 0``, then of ``sin θ5 ≤ 0``,
+    then ``singular`` (the two coincide there). Equal to :func:`_wrist` for ``sig = ±1`` up to
+    rounding and 2π: the flip is ``(θ4 + π, −θ5, θ6 + π)`` (every term of the θ6 equation changes
+    sign), and off the singularity the cosines and sines of θ4 and θ5 are the normalised atan2
+    arguments, so no trigonometric call is needed for them."""
+    c5 = -s4 * s5 * m22
+    sq = math.sqrt(m02 * m02 + m12 * m12)
+    if sq < wrist_tol or sq == 0.0:
+        th4, th5, th6, singular = _wrist(
+            m00, m10, m20, m02, m12, m22, 1.0, th4_free, s4, s5, wrist_tol
+        )
+        u4, u5, u6, _ = _wrist(m00, m10, m20, m02, m12, m22, -1.0, th4_free, s4, s5, wrist_tol)
+        return th4, th5, th6, u4, u5, u6, singular
+    x4, y4 = s5 * m02, s5 * m12
+    th4 = math.atan2(y4, x4)
+    th5 = math.atan2(sq, c5)
+    h5 = math.sqrt(sq * sq + c5 * c5)
+    cc4, ss4 = x4 / sq, y4 / sq
+    cc5, ss5 = c5 / h5, sq / h5
+    p00 = cc4 * cc5 * m00 + ss4 * cc5 * m10 + s4 * ss5 * m20
+    p10 = s4 * s5 * (ss4 * m00 - cc4 * m10)
+    th6 = math.atan2(p10, p00)
+    return th4, th5, th6, th4 + math.pi, -th5, th6 + math.pi, False
+
+
+@njit(nogil=True, error_model="numpy")
 def _store(P, th1, th2, th3, th4, th5, th6, out):
     """Joint values ``q = sign·θ' − offset``, wrapped into (−π, π], into ``out`` (6,)."""
     out[0] = wrap(P[P_SIGN0] * th1 - P[P_OFFSET0])
@@ -169,7 +200,7 @@ def _store(P, th1, th2, th3, th4, th5, th6, out):
     out[5] = wrap(P[P_SIGN0 + 5] * th6 - P[P_OFFSET0 + 5])
 
 
-@njit(nogil=True)
+@njit(nogil=True, error_model="numpy")
 def _in_limits(q, P):
     """Every joint of ``q`` (6,) has a 2π variant within its limits."""
     tol = P[P_LIMIT_TOL]
@@ -179,7 +210,7 @@ def _in_limits(q, P):
     return True
 
 
-@njit(nogil=True)
+@njit(nogil=True, error_model="numpy")
 def _true_fk(th, P, R, p, z, o):
     """Flange pose ``(R, p)`` of the true equivalent table at θ' ``th`` (6,); ``z[i]``, ``o[i]``
     are the axis and origin of frame i (i = 0..5), the inputs of the geometric Jacobian."""
@@ -203,7 +234,7 @@ def _true_fk(th, P, R, p, z, o):
             R[i, 2] = x * st * sa - y * ct * sa + w * ca
 
 
-@njit(nogil=True)
+@njit(nogil=True, error_model="numpy")
 def _residual(T, R, p):
     """Largest entry of ``|T[:3, :4] − (R, p)|`` [m and unitless]."""
     res = 0.0
@@ -214,7 +245,7 @@ def _residual(T, R, p):
     return res
 
 
-@njit(nogil=True)
+@njit(nogil=True, error_model="numpy")
 def polish(T, P, th, work):
     """Newton steps on the true table from θ' ``th`` (6,) towards ``T``; returns the residual.
 
@@ -299,7 +330,7 @@ def polish(T, P, th, work):
     return best_res
 
 
-@njit(nogil=True)
+@njit(nogil=True, error_model="numpy")
 def polish_branches(T, P, Q, valid, flags):
     """:func:`polish` every valid row of ``Q`` (8, 6) on the true table; rows whose residual
     stays above ``P[P_POLISH_TOL]`` get the ``APPROXIMATE`` flag."""
@@ -315,7 +346,7 @@ def polish_branches(T, P, Q, valid, flags):
         _store(P, th[0], th[1], th[2], th[3], th[4], th[5], Q[b])
 
 
-@njit(nogil=True)
+@njit(nogil=True, error_model="numpy")
 def solve_pose(T, P, seed1, seed4, Q, valid, flags):
     """The eight canonical branches of pose ``T`` into ``Q`` (8, 6), ``valid`` (8,), ``flags`` (8,).
 
@@ -367,6 +398,7 @@ def solve_pose(T, P, seed1, seed4, Q, valid, flags):
     for i_s in range(2):
         r = r0 if i_s == 0 else -r0
         th1 = P[P_SIGN0] * (seed1 + P[P_OFFSET0]) if free_q1 else atan_w - math.atan2(-s1 * off, r)
+        c1, sn1 = math.cos(th1), math.sin(th1)
         # the arm plane: J2 at the origin, WC at (x1, y1)
         x1 = r - a1
         y1 = s1 * (wz - d1)
@@ -392,24 +424,30 @@ def solve_pose(T, P, seed1, seed4, Q, valid, flags):
             s_flag |= REACH_CLAMPED
         acos_c = math.acos(c)
         atan_xy = math.atan2(y1, x1)
+        sin_acos, cb = math.sin(acos_c), math.cos(acos_c)  # sin(−β) = −sin β exactly
         for i_e in range(2):
             beta = acos_c if i_e == 0 else -acos_c
-            sb, cb = math.sin(beta), math.cos(beta)
+            sb = sin_acos if i_e == 0 else -sin_acos
             th3 = beta - phi
             th2 = atan_xy - math.atan2(L3 * sb, a2 + L3 * cb)
             e_flag = s_flag
             if sing_tol >= D or abs(a2) * L3 * abs(sb) / D < sing_tol:
                 e_flag |= ELBOW_SINGULAR
             m00, m10, m20, m02, m12, m22 = _orientation(
-                th1, th2 + th3, s1, s3, r00, r10, r20, r02, r12, r22
+                c1, sn1, th2 + th3, s1, s3, r00, r10, r20, r02, r12, r22
+            )
+            n4, n5, n6, f4, f5, f6, pair_singular = _wrist_pair(
+                m00, m10, m20, m02, m12, m22, th4_free, s4, s5, wrist_tol
             )
             for i_w in range(2):
                 b = 4 * i_s + 2 * i_e + i_w
                 sig = 1.0 if i_w == 0 else -1.0
                 w_flag = e_flag
-                th4, th5, th6, singular = _wrist(
-                    m00, m10, m20, m02, m12, m22, sig, th4_free, s4, s5, wrist_tol
-                )
+                if i_w == 0:
+                    th4, th5, th6 = n4, n5, n6
+                else:
+                    th4, th5, th6 = f4, f5, f6
+                singular = pair_singular
                 t1 = th1
                 row = Q[b]  # scratch until the final store
                 if free_q1:
@@ -427,7 +465,17 @@ def solve_pose(T, P, seed1, seed4, Q, valid, flags):
                                 continue
                             u1 = P[P_SIGN0] * (q1 + P[P_OFFSET0])
                             n00, n10, n20, n02, n12, n22 = _orientation(
-                                u1, th2 + th3, s1, s3, r00, r10, r20, r02, r12, r22
+                                math.cos(u1),
+                                math.sin(u1),
+                                th2 + th3,
+                                s1,
+                                s3,
+                                r00,
+                                r10,
+                                r20,
+                                r02,
+                                r12,
+                                r22,
                             )
                             u4, u5, u6, u_sing = _wrist(
                                 n00, n10, n20, n02, n12, n22, sig, th4_free, s4, s5, wrist_tol
@@ -443,7 +491,7 @@ def solve_pose(T, P, seed1, seed4, Q, valid, flags):
                 flags[b] = w_flag
 
 
-@njit(nogil=True)
+@njit(nogil=True, error_model="numpy")
 def _variants(q, lower, upper, tol, out):
     """The values ``q + 2πk`` within ``[lower − tol, upper + tol]`` (clipped into the range)."""
     k = math.ceil((lower - tol - q) / TWO_PI)
@@ -458,8 +506,7 @@ def _variants(q, lower, upper, tol, out):
     return n
 
 
-@njit(nogil=True)
-def solve_all(T, P, seed1, seed4):
+def _solve_all(T, P, seed1, seed4):
     """Every distinct in-limit joint vector reaching ``T``.
 
     Returns ``(status, n_branches, rows (k, 6), info (k, 2))``: ``info`` holds each row's branch and
@@ -546,8 +593,7 @@ def solve_all(T, P, seed1, seed4):
     return OK, n_branches, rows[:k], info[:k]
 
 
-@njit(nogil=True, parallel=True)
-def solve_batch(Ts, P, seed1, seed4, Q, valid, flags, in_limits, status):
+def _solve_batch(Ts, P, seed1, seed4, Q, valid, flags, in_limits, status):
     """:func:`solve_pose` over ``Ts`` (N, 4, 4), in parallel; ``in_limits`` (N, 8) tells whether
     some 2π variant of each branch lies within the limits. The q of a branch within the limits is
     that variant (per joint, the in-limit ``q + 2πk`` with the smallest ``|k|``, so the value in
@@ -589,3 +635,37 @@ def solve_batch(Ts, P, seed1, seed4, Q, valid, flags, in_limits, status):
                 for j in range(6):
                     Q[i, b, j] = np.nan
             in_limits[i, b] = ok
+
+
+# The two entry points, each compiled for exactly one signature (loaded from the disk cache when
+# it holds it), on first use: importing this module compiles nothing, a single-pose solve never
+# compiles or loads the parallel batch kernel, and an argument of another layout (a Fortran-ordered
+# or read-only pose) raises TypeError instead of compiling a second specialisation — callers pass
+# C-contiguous, aligned, writable float64 arrays (see ``dhkin.ik.analytic``).
+_F64_2D = types.Array(types.float64, 2, "C")
+_F64_3D = types.Array(types.float64, 3, "C")
+_PARAMS = types.Array(types.float64, 1, "C", readonly=True)  # AnalyticIK.params is read-only
+SOLVE_ALL_SIGNATURE = (_F64_2D, _PARAMS, types.float64, types.float64)
+SOLVE_BATCH_SIGNATURE = (
+    _F64_3D,
+    _PARAMS,
+    types.float64,
+    types.float64,
+    _F64_3D,
+    types.Array(types.boolean, 2, "C"),
+    types.Array(types.uint8, 2, "C"),
+    types.Array(types.boolean, 2, "C"),
+    types.Array(types.int64, 1, "C"),
+)
+
+
+@functools.cache
+def solve_all() -> Any:
+    """The compiled :func:`_solve_all` (one signature: ``SOLVE_ALL_SIGNATURE``)."""
+    return njit(SOLVE_ALL_SIGNATURE, nogil=True, error_model="numpy")(_solve_all)
+
+
+@functools.cache
+def solve_batch() -> Any:
+    """The compiled, parallel :func:`_solve_batch` (one signature: ``SOLVE_BATCH_SIGNATURE``)."""
+    return njit(SOLVE_BATCH_SIGNATURE, nogil=True, parallel=True, error_model="numpy")(_solve_batch)

@@ -207,11 +207,12 @@ _layer_threadsafe: bool | None = None
 
 def _launch_batch(*args: Any) -> None:
     global _layer_threadsafe
+    kernel = K.solve_batch()  # compiled (or loaded from the cache) on the first batch only
     if _layer_threadsafe:
-        K.solve_batch(*args)
+        kernel(*args)
         return
     with _LAUNCH_LOCK:
-        K.solve_batch(*args)
+        kernel(*args)
         if _layer_threadsafe is None:
             with contextlib.suppress(ValueError):  # no parallel region ran yet (empty batch)
                 _layer_threadsafe = numba.threading_layer() != "workqueue"
@@ -222,10 +223,26 @@ _MAX_ROWS = 1 << 20  # rows one pose may expand to in ik_all (2π variants of wi
 _Q1_STEP = math.radians(0.5)  # [rad] grid step of the free q1 at the shoulder singularity
 
 
+def _wrap(x: float) -> float:
+    """``x`` wrapped into (−π, π] (the kernels' ``wrap``, in Python: no compiled call needed)."""
+    y = x - 2.0 * math.pi * math.floor((x + math.pi) / (2.0 * math.pi))
+    if y <= -math.pi:
+        y += 2.0 * math.pi
+    elif y > math.pi:
+        y -= 2.0 * math.pi
+    return y
+
+
+def _kernel_array(T: Any) -> FloatArray:
+    """``T`` as the kernels take it (their one signature): C-contiguous, aligned, writable
+    float64, copied only when it is not already."""
+    return np.require(T, dtype=np.float64, requirements=("C", "A", "W"))
+
+
 def _deviation(alpha: float, ideals: tuple[float, ...]) -> tuple[float, float]:
     """The ideal twist nearest to ``alpha`` and ``|alpha − ideal|`` modulo 2π [rad]."""
-    best = min(ideals, key=lambda v: abs(K.wrap(alpha - v)))
-    return best, abs(K.wrap(alpha - best))
+    best = min(ideals, key=lambda v: abs(_wrap(alpha - v)))
+    return best, abs(_wrap(alpha - best))
 
 
 @dataclass(frozen=True)
@@ -256,11 +273,11 @@ def _equivalent(table: DHTable, twist_tol: float) -> _Equivalent:
         labels = tuple(f"α{i + 1}" for i in range(table.n))
     d = d.copy()
     sign = np.ones(table.n)
-    if table.n == 6 and abs(K.wrap(alpha[1] - math.pi)) <= twist_tol:
+    if table.n == 6 and abs(_wrap(alpha[1] - math.pi)) <= twist_tol:
         # α2 = 180°: J3 turns the other way. Rx(π)·Rz(θ3)·Tz(d3)·Tx(a3)·Rx(α3)
         # = Rz(−θ3)·Tz(−d3)·Tx(a3)·Rx(α3 + π), exactly
-        alpha[1] = K.wrap(alpha[1] - math.pi)
-        alpha[2] = K.wrap(alpha[2] + math.pi)
+        alpha[1] = _wrap(alpha[1] - math.pi)
+        alpha[2] = _wrap(alpha[2] + math.pi)
         d[2] = -d[2]
         sign[2] = -1.0
     return _Equivalent(alpha, a, d, sign, base_inv, labels)
@@ -320,7 +337,7 @@ class AnalyticIK:
         ideal[1] = 0.0
         #: largest |twist − ideal| [rad] of the table (0 for an exact table); above 1e-12 the
         #: closed-form rows are polished on the true table
-        self.twist_deviation = float(np.abs([K.wrap(x) for x in eq.alpha[:5] - ideal]).max())
+        self.twist_deviation = float(np.abs([_wrap(x) for x in eq.alpha[:5] - ideal]).max())
         P = np.zeros(K.N_PARAMS)
         P[K.P_A1], P[K.P_A2], P[K.P_A3] = eq.a[0], eq.a[1], eq.a[2]
         P[K.P_D1], P[K.P_OFF], P[K.P_D4], P[K.P_D6] = eq.d[0], eq.d[1] + eq.d[2], eq.d[3], eq.d[5]
@@ -353,6 +370,7 @@ class AnalyticIK:
         P.setflags(write=False)
         self.params = P
         self._polishing = bool(P[K.P_POLISH])
+        self._solve_all = K.solve_all()  # compiled, or loaded from the disk cache, once
 
     @staticmethod
     def _outside_class(table: DHTable, eq: _Equivalent, twist_tol: float) -> str:
@@ -393,11 +411,12 @@ class AnalyticIK:
 
     # ------------------------------------------------------------------ inputs
     def _pose(self, T: Any) -> FloatArray:
-        """Fast path for a C-contiguous float (4, 4) array; the full check otherwise."""
+        """Fast path for a float64 (4, 4) array (its layout is checked by the kernel's signature,
+        see :meth:`_solve`); the full check otherwise."""
         if type(T) is np.ndarray and T.shape == (4, 4) and T.dtype == np.float64:
             return T
         refuse_non_real(T, "T", "a finite homogeneous transform of shape (4, 4)")
-        return np.ascontiguousarray(check_transform(T, "T"))
+        return _kernel_array(check_transform(T, "T"))
 
     def _seeds(self, q_seed: Any) -> tuple[float, float]:
         if q_seed is None:
@@ -414,7 +433,12 @@ class AnalyticIK:
     def _solve(self, T: Any, q_seed: Any) -> tuple[int, FloatArray, Any]:
         """The kernel's ``(n_branches, rows, info)`` for one pose, or the error for a bad one."""
         seed1, seed4 = self._seeds(q_seed)
-        status, n_branches, rows, info = K.solve_all(self._pose(T), self.params, seed1, seed4)
+        pose = self._pose(T)
+        try:
+            status, n_branches, rows, info = self._solve_all(pose, self.params, seed1, seed4)
+        except TypeError:  # not the kernel's layout (Fortran order, a view, read-only): convert
+            pose = _kernel_array(pose)
+            status, n_branches, rows, info = self._solve_all(pose, self.params, seed1, seed4)
         if status == K.TOO_MANY:
             raise UnsupportedRobotError(
                 self.table.name,
@@ -496,7 +520,8 @@ class AnalyticIK:
             and T.flags.c_contiguous
         ):
             refuse_non_real(T, "T", "a finite homogeneous transform of shape (N, 4, 4)")
-            T = np.ascontiguousarray(check_transform(T, "T", batch=True))
+            T = check_transform(T, "T", batch=True)
+        T = _kernel_array(T)  # the kernel's one layout: a no-op for an aligned, writable array
         seed1, seed4 = self._seeds(q_seed)
         n = T.shape[0]
         Q = np.empty((n, 8, 6))
