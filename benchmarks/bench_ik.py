@@ -14,12 +14,23 @@ limits (seed 0). Reported:
   1e-9 m / rad), and how often the original joint vector is missing (up to 2π).
 
 The ratios are dhkin over the other (throughput: > 1 is faster; latency: < 1 is faster).
+
+First, the rows of the performance table, each beside its anchor measured in the same run and the
+goal: ``ik_all`` of one pose against EAIK ``IK``, ``ik_batch`` against EAIK ``IK_batched``, and
+the first ``ik_all`` in a fresh process with the disk cache warm and with an empty one
+(``NUMBA_CACHE_DIR`` pointing at a new folder), next to the same first call of a trivial cached
+numba function (what any numba kernel costs before it runs). The load average is printed: on a
+shared machine compare the ratios, not the absolute figures.
 """
 
 from __future__ import annotations
 
 import argparse
 import math
+import os
+import subprocess
+import sys
+import tempfile
 
 import numpy as np
 import pinocchio as pin
@@ -43,10 +54,63 @@ def _has(rows, q) -> bool:
     return bool(np.abs(d).max(axis=1).min() < 1e-6)
 
 
+_FIRST_IK = """
+import time, numpy as np, dhkin
+robot = dhkin.load("m710ic50")
+T = robot.fk(np.array([0.3, 0.5, 0.2, 0.4, 0.6, -0.2]))
+t = time.perf_counter()
+robot.ik_all(T)
+print(time.perf_counter() - t)
+"""
+
+_FIRST_TRIVIAL = """
+import time, numba
+t = time.perf_counter()
+@numba.njit("float64(float64)", cache=True)
+def f(x):
+    return x + 1.0
+f(1.0)
+print(time.perf_counter() - t)
+"""
+
+
+def _fresh(code: str, cache_dir: str | None = None, script: str | None = None) -> float:
+    """Seconds printed by ``code`` run in a new interpreter (``NUMBA_CACHE_DIR`` if given; from
+    the file ``script`` if given, which numba needs to cache a function defined there)."""
+    env = dict(os.environ)
+    if cache_dir is not None:
+        env["NUMBA_CACHE_DIR"] = cache_dir
+    if script is not None:
+        with open(script, "w") as f:
+            f.write(code)
+    command = [sys.executable, script] if script else [sys.executable, "-c", code]
+    out = subprocess.run(command, capture_output=True, text=True, env=env, check=True)
+    return float(out.stdout.split()[-1])
+
+
+def first_calls(cold: bool) -> list[tuple[str, float, float | None, str]]:
+    """The first-call rows: (what, seconds, trivial-numba anchor, goal)."""
+    with tempfile.TemporaryDirectory() as folder:
+        trivial, script = os.path.join(folder, "trivial"), os.path.join(folder, "trivial.py")
+        _fresh(_FIRST_TRIVIAL, trivial, script)  # fills its cache
+        floor = min(_fresh(_FIRST_TRIVIAL, trivial, script) for _ in range(3))
+        _fresh(_FIRST_IK)  # the package's own cache, warm from here on
+        warm = min(_fresh(_FIRST_IK) for _ in range(3))
+        rows = [("first ik_all, new process, cache warm", warm, floor, "<= 0.05 s")]
+        if cold:
+            t_cold = _fresh(_FIRST_IK, os.path.join(folder, "cold"))
+            rows.append(("first ik_all, empty cache (compiles)", t_cold, None, "<= 2 s"))
+    return rows
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--n", type=int, default=10_000, help="number of poses")
+    parser.add_argument(
+        "--no-cold", action="store_true", help="skip the empty-cache compile (about 10 s)"
+    )
     args = parser.parse_args()
+    starts = first_calls(cold=not args.no_cold)
 
     from eaik.IK_DH import DhRobot
     from py_opw_kinematics import KinematicModel, Robot
@@ -95,7 +159,27 @@ def main() -> None:
     t_eaik = median_time(lambda: eaik.IK(T0), 20_000)
     t_opw = median_time(lambda: opw.inverse(rigid0), 2_000)
 
-    print(f"poses: {args.n} (M-710iC/50, uniform in the joint limits, seed 0)\n")
+    load = os.getloadavg()
+    print(f"poses: {args.n} (M-710iC/50, uniform in the joint limits, seed 0); ", end="")
+    print(f"{os.cpu_count()} cores, load average {load[0]:.2f} {load[1]:.2f} {load[2]:.2f}\n")
+    print(f"{'the table':40s} {'dhkin':>12s} {'anchor':>12s} {'ratio':>8s}  goal")
+    print(
+        f"{'ik_all one pose / EAIK IK':40s} {t_all * 1e6:10.2f}us {t_eaik * 1e6:10.2f}us "
+        f"{t_all / t_eaik:7.2f}x  <= 1.0x"
+    )
+    print(
+        f"{'ik_batch / EAIK IK_batched (poses/s)':40s} {args.n / t_batch:12.0f} "
+        f"{args.n / t_eaik4:12.0f} {t_eaik4 / t_batch:7.2f}x  >= 5x"
+    )
+    for name, seconds, anchor, goal in starts:
+        if anchor is None:
+            print(f"{name:40s} {seconds:11.3f}s {'-':>12s} {'-':>8s}  {goal}")
+        else:
+            print(
+                f"{name:40s} {seconds:11.3f}s {anchor:11.3f}s {seconds / anchor:7.2f}x  {goal}"
+                " (anchor: a trivial cached numba function)"
+            )
+    print()
     print(f"{'batch throughput':44s} {'poses/s':>12s} {'dhkin speed-up':>16s}")
     for name, rate, ratio in rows:
         extra = "" if ratio is None else f"{1 / ratio:15.2f}x"

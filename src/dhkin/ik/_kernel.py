@@ -119,10 +119,9 @@ def nearest_variant(q, lower, upper, tol):
 
 
 @njit(nogil=True, error_model="numpy")
-def _orientation(c1, sn1, th23, s1, s3, r00, r10, r20, r02, r12, r22):
-    """``M = R03ᵀ·R'`` entries (m00, m10, m20, m02, m12, m22) for θ1 (its cosine ``c1`` and sine
-    ``sn1``) and θ2 + θ3."""
-    c23, s23 = math.cos(th23), math.sin(th23)
+def _orientation(c1, sn1, c23, s23, s1, s3, r00, r10, r20, r02, r12, r22):
+    """``M = R03ᵀ·R'`` entries (m00, m10, m20, m02, m12, m22) from the cosines and sines of θ1
+    (``c1``, ``sn1``) and θ2 + θ3 (``c23``, ``s23``)."""
     # R03 = Rz(θ1)Rx(α1) · Rz(θ2+θ3)Rx(α3), with α1 = s1·π/2, α3 = s3·π/2
     R00 = c1 * c23
     R01 = s1 * sn1 * s3
@@ -394,11 +393,17 @@ def solve_pose(T, P, seed1, seed4, Q, valid, flags):
     if r0 < sing_tol:
         base_flag |= SHOULDER_SINGULAR
     atan_w = math.atan2(wy, wx)
+    cphi, sphi = P[P_A3] / L3, -s3 * P[P_D4] / L3  # φ = atan2(−s3·d4, a3)
 
     for i_s in range(2):
         r = r0 if i_s == 0 else -r0
         th1 = P[P_SIGN0] * (seed1 + P[P_OFFSET0]) if free_q1 else atan_w - math.atan2(-s1 * off, r)
-        c1, sn1 = math.cos(th1), math.sin(th1)
+        # cos θ1, sin θ1 of atan2(wy, wx) − atan2(−s1·off, r) from the atan2 arguments
+        n1 = rho * math.sqrt(r * r + off * off)
+        if free_q1 or not n1 > 0.0:
+            c1, sn1 = math.cos(th1), math.sin(th1)
+        else:
+            c1, sn1 = (wx * r - wy * s1 * off) / n1, (wy * r + wx * s1 * off) / n1
         # the arm plane: J2 at the origin, WC at (x1, y1)
         x1 = r - a1
         y1 = s1 * (wz - d1)
@@ -429,12 +434,21 @@ def solve_pose(T, P, seed1, seed4, Q, valid, flags):
             beta = acos_c if i_e == 0 else -acos_c
             sb = sin_acos if i_e == 0 else -sin_acos
             th3 = beta - phi
-            th2 = atan_xy - math.atan2(L3 * sb, a2 + L3 * cb)
+            vx, vy = a2 + L3 * cb, L3 * sb
+            th2 = atan_xy - math.atan2(vy, vx)
+            # cos, sin of θ2 + θ3 = (atan2(y1, x1) − atan2(vy, vx)) + (β − φ), from the arguments
+            hv = math.sqrt(vx * vx + vy * vy)
+            if D > 0.0 and hv > 0.0:
+                c2, s2 = (x1 * vx + y1 * vy) / (D * hv), (y1 * vx - x1 * vy) / (D * hv)
+                c3, s3b = cb * cphi + sb * sphi, sb * cphi - cb * sphi
+                c23, s23 = c2 * c3 - s2 * s3b, s2 * c3 + c2 * s3b
+            else:
+                c23, s23 = math.cos(th2 + th3), math.sin(th2 + th3)
             e_flag = s_flag
             if sing_tol >= D or abs(a2) * L3 * abs(sb) / D < sing_tol:
                 e_flag |= ELBOW_SINGULAR
             m00, m10, m20, m02, m12, m22 = _orientation(
-                c1, sn1, th2 + th3, s1, s3, r00, r10, r20, r02, r12, r22
+                c1, sn1, c23, s23, s1, s3, r00, r10, r20, r02, r12, r22
             )
             n4, n5, n6, f4, f5, f6, pair_singular = _wrist_pair(
                 m00, m10, m20, m02, m12, m22, th4_free, s4, s5, wrist_tol
@@ -467,7 +481,8 @@ def solve_pose(T, P, seed1, seed4, Q, valid, flags):
                             n00, n10, n20, n02, n12, n22 = _orientation(
                                 math.cos(u1),
                                 math.sin(u1),
-                                th2 + th3,
+                                c23,
+                                s23,
                                 s1,
                                 s3,
                                 r00,
@@ -506,8 +521,10 @@ def _variants(q, lower, upper, tol, out):
     return n
 
 
-def _solve_all(T, P, seed1, seed4):
-    """Every distinct in-limit joint vector reaching ``T``.
+@njit(nogil=True, error_model="numpy")
+def _expand(T, P, seed1, seed4, exact_only):
+    """Every distinct in-limit joint vector reaching ``T`` (only the rows not flagged
+    ``APPROXIMATE`` when ``exact_only``).
 
     Returns ``(status, n_branches, rows (k, 6), info (k, 2))``: ``info`` holds each row's branch and
     flags; ``n_branches`` counts the canonical branches reaching ``T``, limits aside. Rows come in
@@ -524,18 +541,24 @@ def _solve_all(T, P, seed1, seed4):
         to_base(T, P, Tb)
     else:
         Tb = T
-    Q = np.empty((8, 6))
-    valid = np.empty(8, dtype=np.bool_)
+    # scratch in three allocations (each costs about as much as a branch's arithmetic)
+    n_var = int(P[P_NVAR])
+    fbuf = np.empty(48 * (1 + n_var))
+    Q = fbuf[:48].reshape((8, 6))
+    vals = fbuf[48:].reshape((8, 6, n_var))
+    ibuf = np.zeros(54, dtype=np.int64)
+    counts = ibuf[:48].reshape((8, 6))
+    idx = ibuf[48:]
+    bbuf = np.zeros(16, dtype=np.bool_)
+    valid = bbuf[:8]
+    same_as_earlier = bbuf[8:]
     flags = np.empty(8, dtype=np.uint8)
     solve_pose(Tb, P, seed1, seed4, Q, valid, flags)
     if P[P_POLISH] != 0.0:
         polish_branches(Tb, P, Q, valid, flags)
     lim_tol, dup_tol = P[P_LIMIT_TOL], P[P_DUP_TOL]
-    vals = np.empty((8, 6, int(P[P_NVAR])))
-    counts = np.zeros((8, 6), dtype=np.int64)
     n_branches = 0
     total = 0.0
-    same_as_earlier = np.zeros(8, dtype=np.bool_)
     for b in range(8):
         if not valid[b]:
             continue
@@ -554,6 +577,8 @@ def _solve_all(T, P, seed1, seed4):
         if same_as_earlier[b]:
             continue
         size = 1.0
+        if exact_only and flags[b] & APPROXIMATE:
+            continue  # counts[b] stays 0: no rows
         for j in range(6):
             counts[b, j] = _variants(Q[b, j], P[P_LOWER + j], P[P_UPPER + j], lim_tol, vals[b, j])
             size *= counts[b, j]
@@ -561,8 +586,7 @@ def _solve_all(T, P, seed1, seed4):
     if total > P[P_MAX_ROWS]:
         return TOO_MANY, n_branches, np.empty((0, 6)), np.empty((0, 2), dtype=np.int64)
     rows = np.empty((int(total), 6))
-    info = np.empty((int(total), 2), dtype=np.int64)
-    idx = np.zeros(6, dtype=np.int64)
+    info = np.empty((0 if exact_only else int(total), 2), dtype=np.int64)  # not wanted then
     k = 0
     for b in range(8):
         if not valid[b] or same_as_earlier[b]:
@@ -578,8 +602,9 @@ def _solve_all(T, P, seed1, seed4):
         while True:  # every combination of the joints' variants, last joint fastest
             for j in range(6):
                 rows[k, j] = vals[b, j, idx[j]]
-            info[k, 0] = b
-            info[k, 1] = flags[b]
+            if not exact_only:
+                info[k, 0] = b
+                info[k, 1] = flags[b]
             k += 1
             j = 5
             while j >= 0:
@@ -591,6 +616,21 @@ def _solve_all(T, P, seed1, seed4):
             if j < 0:
                 break
     return OK, n_branches, rows[:k], info[:k]
+
+
+def _solve_all(T, P, seed1, seed4):
+    """:func:`_expand` of every row: ``(status, n_branches, rows (k, 6), info (k, 2))``."""
+    return _expand(T, P, seed1, seed4, False)
+
+
+def _all_rows(T, P, seed1, seed4):
+    """The rows of :func:`_expand` not flagged ``APPROXIMATE``, ``(k, 6)``, alone: one array to
+    hand back to Python instead of four objects. A status other than ``OK`` comes back as an
+    empty array of shape ``(status, 0)``."""
+    status, _, rows, _ = _expand(T, P, seed1, seed4, True)
+    if status != OK:
+        return np.empty((status, 0))
+    return rows
 
 
 def _solve_batch(Ts, P, seed1, seed4, Q, valid, flags, in_limits, status):
@@ -663,6 +703,12 @@ SOLVE_BATCH_SIGNATURE = (
 def solve_all() -> Any:
     """The compiled :func:`_solve_all` (one signature: ``SOLVE_ALL_SIGNATURE``)."""
     return njit(SOLVE_ALL_SIGNATURE, nogil=True, error_model="numpy")(_solve_all)
+
+
+@functools.cache
+def all_rows() -> Any:
+    """The compiled :func:`_all_rows` (one signature: ``SOLVE_ALL_SIGNATURE``)."""
+    return njit(SOLVE_ALL_SIGNATURE, nogil=True, error_model="numpy")(_all_rows)
 
 
 @functools.cache

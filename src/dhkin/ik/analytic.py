@@ -370,7 +370,9 @@ class AnalyticIK:
         P.setflags(write=False)
         self.params = P
         self._polishing = bool(P[K.P_POLISH])
-        self._solve_all = K.solve_all()  # compiled, or loaded from the disk cache, once
+        # compiled, or loaded from the disk cache, here; the labelled kernel (solutions, nearest)
+        # and the batch one on their first use
+        self._all_rows = K.all_rows()
 
     @staticmethod
     def _outside_class(table: DHTable, eq: _Equivalent, twist_tol: float) -> str:
@@ -435,19 +437,40 @@ class AnalyticIK:
         seed1, seed4 = self._seeds(q_seed)
         pose = self._pose(T)
         try:
-            status, n_branches, rows, info = self._solve_all(pose, self.params, seed1, seed4)
+            status, n_branches, rows, info = K.solve_all()(pose, self.params, seed1, seed4)
         except TypeError:  # not the kernel's layout (Fortran order, a view, read-only): convert
             pose = _kernel_array(pose)
-            status, n_branches, rows, info = self._solve_all(pose, self.params, seed1, seed4)
+            status, n_branches, rows, info = K.solve_all()(pose, self.params, seed1, seed4)
+        if status != K.OK:
+            self._fail(status, T)
+        return int(n_branches), rows, info
+
+    def _rows(self, T: Any, q_seed: Any) -> FloatArray:
+        """:meth:`all`: the one-array kernel, fast path first (a float64 (4, 4) pose, no seed)."""
+        if q_seed is None and type(T) is np.ndarray and T.shape == (4, 4) and T.dtype == np.float64:
+            seed1 = seed4 = 0.0
+            pose = T
+        else:
+            seed1, seed4 = self._seeds(q_seed)
+            pose = self._pose(T)
+        try:
+            rows: FloatArray = self._all_rows(pose, self.params, seed1, seed4)
+        except TypeError:  # not the kernel's layout (Fortran order, a view, read-only): convert
+            pose = _kernel_array(pose)
+            rows = self._all_rows(pose, self.params, seed1, seed4)
+        if rows.shape[1] == 0:  # a failure status, see K._all_rows
+            self._fail(rows.shape[0], T)
+        return rows
+
+    def _fail(self, status: int, T: Any) -> None:
+        """Raise for a kernel status other than ``OK``."""
         if status == K.TOO_MANY:
             raise UnsupportedRobotError(
                 self.table.name,
                 f"the joint ranges give more than {_MAX_ROWS} in-limit 2π variants of this pose; "
                 "narrow the ranges or use ik_batch (one row per branch)",
             )
-        if status != K.OK:
-            self._raise_bad_pose(T)
-        return int(n_branches), rows, info
+        self._raise_bad_pose(T)
 
     def solutions(self, T: Any, q_seed: Any = None) -> IKSolutions:
         """Every in-limit joint vector reaching ``T`` [m] (see :class:`IKSolutions`).
@@ -463,10 +486,7 @@ class AnalyticIK:
     def all(self, T: Any, q_seed: Any = None) -> FloatArray:
         """``(k, 6)`` joint vectors [rad]: :meth:`solutions` without the labels, and without the
         rows flagged ``APPROXIMATE`` (a bare array cannot say that they are)."""
-        _, rows, info = self._solve(T, q_seed)
-        if self._polishing:
-            rows = rows[(info[:, 1] & APPROXIMATE) == 0]
-        return rows
+        return self._rows(T, q_seed)
 
     def nearest(self, T: Any, q_near: Any, weights: Any = None) -> FloatArray:
         """The in-limit solution nearest to ``q_near`` [rad] in the weighted joint distance
