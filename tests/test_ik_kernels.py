@@ -44,13 +44,15 @@ def test_every_layout_gives_the_same_rows_and_one_specialisation(m710: dhkin.Rob
         np.testing.assert_array_equal(sol.q, reference, err_msg=name)
         batch = m710.ik_batch(np.stack([pose, pose]))
         assert residual(m710, batch.q[batch.valid], T) <= RT_TOL, name
-    for kernel in (K.solve_all(), K.all_rows(), K.solve_batch()):
+        big = m710.ik_batch(np.stack([pose] * K.SERIAL_BELOW))  # the parallel kernel
+        np.testing.assert_array_equal(big.q[0], batch.q[0], err_msg=name)
+    for kernel in (K.solve_all(), K.all_rows(), K.solve_batch(), K.solve_batch_serial()):
         assert len(kernel.signatures) == 1, kernel.signatures
 
 
 def test_a_fortran_ordered_batch_compiles_nothing_more(m710: dhkin.Robot) -> None:
     q = np.array([Q_TEST, Q_TEST + 0.1, Q_TEST - 0.2])
-    T = np.ascontiguousarray(m710.fk(q))
+    T = np.ascontiguousarray(m710.fk(np.repeat(q, 7, axis=0)))  # 21 poses: the parallel kernel
     T_f = np.asfortranarray(T)
     assert not T_f.flags.c_contiguous
     a, b = m710.ik_batch(T), m710.ik_batch(T_f)

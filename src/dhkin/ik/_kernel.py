@@ -633,48 +633,60 @@ def _all_rows(T, P, seed1, seed4):
     return rows
 
 
+@njit(nogil=True, error_model="numpy")
+def _batch_row(i, Ts, P, seed1, seed4, Q, valid, flags, in_limits, status):
+    """Row ``i`` of :func:`_solve_batch`."""
+    status[i] = check_transform(Ts[i], P[P_ORTHO_TOL])
+    if status[i] != OK:
+        for b in range(8):
+            valid[i, b] = False
+            in_limits[i, b] = False
+            flags[i, b] = 0
+            for j in range(6):
+                Q[i, b, j] = np.nan
+        return
+    if P[P_HAS_BASE] != 0.0:
+        Tb = np.empty((4, 4))
+        to_base(Ts[i], P, Tb)
+        solve_pose(Tb, P, seed1, seed4, Q[i], valid[i], flags[i])
+        if P[P_POLISH] != 0.0:
+            polish_branches(Tb, P, Q[i], valid[i], flags[i])
+    else:
+        solve_pose(Ts[i], P, seed1, seed4, Q[i], valid[i], flags[i])
+        if P[P_POLISH] != 0.0:
+            polish_branches(Ts[i], P, Q[i], valid[i], flags[i])
+    lim_tol = P[P_LIMIT_TOL]
+    for b in range(8):
+        ok = valid[i, b]
+        if ok:
+            for j in range(6):
+                v = nearest_variant(Q[i, b, j], P[P_LOWER + j], P[P_UPPER + j], lim_tol)
+                if math.isnan(v):
+                    ok = False
+                    for m in range(j):  # back into (−π, π]
+                        Q[i, b, m] = wrap(Q[i, b, m])
+                    break
+                Q[i, b, j] = v
+        else:
+            for j in range(6):
+                Q[i, b, j] = np.nan
+        in_limits[i, b] = ok
+
+
 def _solve_batch(Ts, P, seed1, seed4, Q, valid, flags, in_limits, status):
     """:func:`solve_pose` over ``Ts`` (N, 4, 4), in parallel; ``in_limits`` (N, 8) tells whether
     some 2π variant of each branch lies within the limits. The q of a branch within the limits is
     that variant (per joint, the in-limit ``q + 2πk`` with the smallest ``|k|``, so the value in
     (−π, π] whenever that one is within the limits); other branches stay in (−π, π]."""
-    n = Ts.shape[0]
-    for i in prange(n):
-        status[i] = check_transform(Ts[i], P[P_ORTHO_TOL])
-        if status[i] != OK:
-            for b in range(8):
-                valid[i, b] = False
-                in_limits[i, b] = False
-                flags[i, b] = 0
-                for j in range(6):
-                    Q[i, b, j] = np.nan
-            continue
-        if P[P_HAS_BASE] != 0.0:
-            Tb = np.empty((4, 4))
-            to_base(Ts[i], P, Tb)
-            solve_pose(Tb, P, seed1, seed4, Q[i], valid[i], flags[i])
-            if P[P_POLISH] != 0.0:
-                polish_branches(Tb, P, Q[i], valid[i], flags[i])
-        else:
-            solve_pose(Ts[i], P, seed1, seed4, Q[i], valid[i], flags[i])
-            if P[P_POLISH] != 0.0:
-                polish_branches(Ts[i], P, Q[i], valid[i], flags[i])
-        lim_tol = P[P_LIMIT_TOL]
-        for b in range(8):
-            ok = valid[i, b]
-            if ok:
-                for j in range(6):
-                    v = nearest_variant(Q[i, b, j], P[P_LOWER + j], P[P_UPPER + j], lim_tol)
-                    if math.isnan(v):
-                        ok = False
-                        for m in range(j):  # back into (−π, π]
-                            Q[i, b, m] = wrap(Q[i, b, m])
-                        break
-                    Q[i, b, j] = v
-            else:
-                for j in range(6):
-                    Q[i, b, j] = np.nan
-            in_limits[i, b] = ok
+    for i in prange(Ts.shape[0]):
+        _batch_row(i, Ts, P, seed1, seed4, Q, valid, flags, in_limits, status)
+
+
+def _solve_batch_serial(Ts, P, seed1, seed4, Q, valid, flags, in_limits, status):
+    """:func:`_solve_batch` in the calling thread: for a few poses, waking the worker threads
+    costs more than solving them."""
+    for i in range(Ts.shape[0]):
+        _batch_row(i, Ts, P, seed1, seed4, Q, valid, flags, in_limits, status)
 
 
 # The two entry points, each compiled for exactly one signature (loaded from the disk cache when
@@ -709,6 +721,15 @@ def solve_all() -> Any:
 def all_rows() -> Any:
     """The compiled :func:`_all_rows` (one signature: ``SOLVE_ALL_SIGNATURE``)."""
     return njit(SOLVE_ALL_SIGNATURE, nogil=True, error_model="numpy")(_all_rows)
+
+
+SERIAL_BELOW = 16  # batches of fewer poses run serially (see _solve_batch_serial)
+
+
+@functools.cache
+def solve_batch_serial() -> Any:
+    """The compiled :func:`_solve_batch_serial` (one signature: ``SOLVE_BATCH_SIGNATURE``)."""
+    return njit(SOLVE_BATCH_SIGNATURE, nogil=True, error_model="numpy")(_solve_batch_serial)
 
 
 @functools.cache

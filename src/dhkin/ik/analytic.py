@@ -207,6 +207,9 @@ _layer_threadsafe: bool | None = None
 
 def _launch_batch(*args: Any) -> None:
     global _layer_threadsafe
+    if args[0].shape[0] < K.SERIAL_BELOW:  # no threads to wake, nothing to serialise
+        K.solve_batch_serial()(*args)
+        return
     kernel = K.solve_batch()  # compiled (or loaded from the cache) on the first batch only
     if _layer_threadsafe:
         kernel(*args)
