@@ -31,6 +31,7 @@ import os
 import subprocess
 import sys
 import tempfile
+import time
 
 import numpy as np
 import pinocchio as pin
@@ -103,6 +104,20 @@ def first_calls(cold: bool) -> list[tuple[str, float, float | None, str]]:
     return rows
 
 
+def interleaved_min(fns: list, repeat: int, rounds: int = 40) -> list[float]:
+    """Per function, the least mean seconds per call over ``rounds`` rounds of ``repeat`` calls,
+    the functions taking turns within each round: on a shared machine a burst of load then
+    slows every side alike instead of one."""
+    best = [math.inf] * len(fns)
+    for _ in range(rounds):
+        for i, fn in enumerate(fns):
+            t = time.perf_counter()
+            for _ in range(repeat):
+                fn()
+            best[i] = min(best[i], (time.perf_counter() - t) / repeat)
+    return best
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--n", type=int, default=10_000, help="number of poses")
@@ -143,8 +158,9 @@ def main() -> None:
     opw.inverse(RigidTransform.from_matrix(T0))
 
     rows = []
-    t_batch = median_time(lambda: robot.ik_batch(T), 1)
-    t_eaik4 = median_time(lambda: eaik.IK_batched(T_list), 1)
+    t_batch, t_eaik4 = interleaved_min(
+        [lambda: robot.ik_batch(T), lambda: eaik.IK_batched(T_list)], 1, rounds=7
+    )
     t_eaik1 = median_time(lambda: eaik.IK_batched(T_list, num_worker_threads=1), 1)
     t_opwb = median_time(lambda: opw.batch_inverse(T_rigid), 1)
     rows.append(("batch: dhkin ik_batch (8 branches)", args.n / t_batch, None))
@@ -154,9 +170,8 @@ def main() -> None:
 
     rigid0 = RigidTransform.from_matrix(T0)
     one = T[:1].copy()
-    t_all = median_time(lambda: robot.ik_all(T0), 20_000)
+    t_all, t_eaik = interleaved_min([lambda: robot.ik_all(T0), lambda: eaik.IK(T0)], 1_000)
     t_one = median_time(lambda: robot.ik_batch(one), 20_000)
-    t_eaik = median_time(lambda: eaik.IK(T0), 20_000)
     t_opw = median_time(lambda: opw.inverse(rigid0), 2_000)
 
     load = os.getloadavg()
