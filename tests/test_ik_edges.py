@@ -92,7 +92,7 @@ def test_shoulder_family_gives_in_limit_rows_when_the_seed_q1_is_outside() -> No
     assert_in_limits(table, sol.q)
     assert np.all(sol.flags & SHOULDER_SINGULAR)
     assert all("shoulder_singular" in names for names in sol.flag_names)
-    q_ik = robot.ik(T, q_near=np.zeros(6))
+    q_ik = robot.ik(T, q_seed=np.zeros(6))
     assert residual(table, q_ik[None], T) <= RT_TOL
     assert 1.0 <= q_ik[0] <= 3.0
     # with the original as seed, its own q1 is kept and the original comes back
@@ -175,8 +175,7 @@ def test_every_2pi_variant_of_a_wide_range(m710: dhkin.Robot, turns: float) -> N
 
 
 def test_too_many_variants_are_refused(m710: dhkin.Robot) -> None:
-    # ±60 rad (the tables allow up to 10 turns): 19 variants per joint, 19⁶ rows per branch
-    table = with_limits(m710.dh, [-60.0] * 6, [60.0] * 6)
+    table = with_limits(m710.dh, [-60.0] * 6, [60.0] * 6)  # 19 turns each: 8·19⁶ rows
     ik = AnalyticIK(table)
     T = table.fk(np.radians([20, 80, 30, 40, 60, -30]))
     with pytest.raises(dhkin.UnsupportedRobotError, match="more than 1048576 in-limit 2π variants"):
@@ -383,12 +382,12 @@ def test_complex_seeds_and_weights_raise(m710: dhkin.Robot) -> None:
     T = m710.fk(m710.configuration("home"))
     with pytest.raises(dhkin.InvalidInputError, match="q_seed: .*dtype is complex"):
         m710.ik_all(T, q_seed=np.zeros(6) + 1j)
-    with pytest.raises(dhkin.InvalidInputError, match="q_near: .*dtype is complex"):
+    with pytest.raises(dhkin.InvalidInputError, match="q_seed: .*dtype is complex"):
         m710.ik(T, np.zeros(6) + 1j)
     with pytest.raises(dhkin.InvalidInputError, match="weights: .*dtype is bool"):
         m710.ik(T, np.zeros(6), weights=[True] * 6)
-    with pytest.raises(dhkin.InvalidInputError, match="q0: .*dtype is complex"):
-        m710.ik_numeric(T, q0=np.zeros(6) + 1j)
+    with pytest.raises(dhkin.InvalidInputError, match="q_seed: .*dtype is complex"):
+        m710.ik_numeric(T, q_seed=np.zeros(6) + 1j)
 
 
 @pytest.mark.parametrize(

@@ -96,7 +96,8 @@ def chain_pose(P: FloatArray, modified: bool, theta: Any) -> FloatArray:
     """The whole product ``T_0n`` ``(4, 4)`` at the joint angles ``theta`` ``(n,)`` [rad] (offsets
     included), in plain Python: for a few configurations where loading numba would cost more
     (the check of a model against its table when a robot is built)."""
-    R, p = IDENTITY, ORIGIN
+    R: tuple[float, ...] = IDENTITY
+    p: Vec3 = ORIGIN
     for i, th in enumerate(np.asarray(theta, dtype=np.float64)):
         R, p, _, _ = link(P, i, modified, math.cos(th), math.sin(th), R, p)
     T = np.eye(4)
