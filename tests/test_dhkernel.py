@@ -218,6 +218,7 @@ def test_a_batch_that_cannot_fit_is_refused_before_allocating(
     robot = dhkin.load(name)
     Q = np.zeros((1000, robot.n))
     monkeypatch.setattr(_memory, "available_bytes", lambda: 100_000)  # limit 80 000 bytes
+    monkeypatch.setattr(_memory, "SMALL", 0)  # check even requests this small
     with pytest.raises(InsufficientMemoryError, match=r"q: .*1000 poses .*needs about"):
         robot.fk(Q)
     with pytest.raises(InsufficientMemoryError, match=r"q: .*1000 Jacobians .*needs about"):

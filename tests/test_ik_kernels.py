@@ -104,3 +104,16 @@ def test_both_wrist_branches_reach_the_pose(m710: dhkin.Robot, q5: float) -> Non
     # noflip (even b) has sin θ5 > 0, flip (odd b) sin θ5 < 0, θ5 = q5 + offset5
     sin5 = np.sin(batch.q[0, :, 4] + m710.dh.theta_offset[4])
     assert np.all(sin5[0::2] > 0) and np.all(sin5[1::2] < 0)
+
+
+def test_a_batch_that_cannot_fit_is_refused_before_solving(
+    m710: dhkin.Robot, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    from dhkin import _memory
+
+    T = np.broadcast_to(m710.fk(m710.configuration("check")), (1000, 4, 4)).copy()
+    monkeypatch.setattr(_memory, "available_bytes", lambda: 100_000)  # limit 80 000 bytes
+    monkeypatch.setattr(_memory, "SMALL", 0)
+    with pytest.raises(dhkin.InsufficientMemoryError, match=r"T: .*IK branches of 1000 poses"):
+        m710.ik_batch(T)
+    assert m710.ik_batch(T[:10]).q.shape == (10, 8, 6)  # 4.2 kB fits

@@ -18,6 +18,7 @@ __all__ = ["available_bytes", "limit_bytes", "require"]
 
 FLOAT = 8  # bytes per float64
 SHARE = 0.8  # the share of the available memory one request may plan to use
+SMALL = 64 * 2**20  # [bytes] requests up to this size are not checked
 
 
 def _read_int(path: str, prefix: str = "", scale: int = 1) -> int | None:
@@ -62,6 +63,8 @@ def require(nbytes: float, argument: str, value: Any, what: str) -> None:
         argument, value: the argument that sets the size, and its value (for the message).
         what: the computation in words, e.g. ``"1000000000 flange positions"``.
     """
+    if nbytes <= SMALL:  # not worth reading /proc (tens of µs) for what always fits
+        return
     limit = limit_bytes()
     if not nbytes <= limit:  # also refuses NaN
         raise InsufficientMemoryError(argument, value, what, float(nbytes), limit)

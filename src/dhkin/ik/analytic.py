@@ -78,6 +78,7 @@ from typing import Any
 import numba
 import numpy as np
 
+from dhkin import _memory
 from dhkin._deprecation import MISSING, renamed_keyword
 from dhkin._validate import FloatArray, joint_vector
 from dhkin._validate import transform as check_transform
@@ -593,6 +594,9 @@ class AnalyticIK:
         T = _kernel_array(T)  # the kernel's one layout: a no-op for an aligned, writable array
         seed1, seed4 = self._seeds(q_seed)
         n = T.shape[0]
+        # per pose: q (8×6 floats), valid, in_limits and flags (8 bytes each), a status (int64)
+        _memory.require(float(n) * (8 * 6 * 8 + 3 * 8 + 8), "T", f"an array of shape {T.shape}",
+                        f"the IK branches of {n} poses")  # fmt: skip
         Q = np.empty((n, 8, 6))
         valid = np.empty((n, 8), dtype=np.bool_)
         in_limits = np.empty((n, 8), dtype=np.bool_)
