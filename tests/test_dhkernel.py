@@ -21,18 +21,9 @@ from dhkin import _dhkernel, _memory
 from dhkin.dh import DHTable, table_from_arrays
 from dhkin.errors import InsufficientMemoryError, InvalidInputError
 from dhkin.registry import from_table
+from test_dh import _rx, _rz  # the elementary rotations of the independent product
 
 WORLD_ALIGNED = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
-
-
-def _rz(t: float) -> np.ndarray:
-    c, s = math.cos(t), math.sin(t)
-    return np.array([[c, -s, 0, 0], [s, c, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1.0]])
-
-
-def _rx(t: float) -> np.ndarray:
-    c, s = math.cos(t), math.sin(t)
-    return np.array([[1, 0, 0, 0], [0, c, -s, 0], [0, s, c, 0], [0, 0, 0, 1.0]])
 
 
 def _translation(x: float, y: float, z: float) -> np.ndarray:
