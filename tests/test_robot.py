@@ -363,3 +363,17 @@ def test_a_urdf_with_a_prismatic_joint_is_not_classified_as_6r() -> None:
     T = np.eye(4)
     T[2, 3] = 0.6  # six 0.1 m offsets along z
     assert_pose_close(robot.fk(np.zeros(6)), T)
+
+
+@pytest.mark.parametrize(
+    "q",
+    [[np.nan] * 6, [np.inf, -np.inf, 0, 0, 0, 0], [0, 0, -np.inf, 0, 0, 0], [1e308] * 5 + [np.nan]],
+)
+def test_the_fast_joint_vector_check_refuses_what_the_full_one_does(
+    m710: dhkin.Robot, q: list[float]
+) -> None:
+    """One float64 joint vector takes a short path (an exact sum); it must refuse the same."""
+    with pytest.raises(dhkin.InvalidInputError, match="contains NaN or inf"):
+        m710.fk(np.array(q))
+    huge = np.full(6, 1e308)  # finite, though its sum overflows: computed, not refused
+    assert np.all(np.isfinite(m710.fk(huge)[:3, :3]))

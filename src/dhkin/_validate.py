@@ -21,6 +21,7 @@ from dhkin.errors import InvalidInputError
 from dhkin.tolerances import ROTATION_ATOL
 
 FloatArray = NDArray[np.float64]
+_FLOAT64 = np.dtype(np.float64)
 
 _REAL_KINDS = frozenset("iuf")  # signed and unsigned integers, floats
 _KIND_DETAIL = {
@@ -69,6 +70,14 @@ def require_finite(array: FloatArray, value: Any, argument: str, expected: str) 
 
 def joint_vector(q: Any, n: int, argument: str = "q", batch: bool = True) -> FloatArray:
     """``q`` as ``(n,)`` or, if ``batch``, ``(N, n)`` finite floats [rad or m]."""
+    if type(q) is np.ndarray and q.dtype is _FLOAT64 and q.shape == (n,):
+        # the common call (one float64 joint vector), checked in a fraction of a microsecond:
+        # a finite exact sum means every entry is finite (NaN and inf propagate through it)
+        try:
+            if math.isfinite(math.fsum(q.tolist())):
+                return q
+        except (OverflowError, ValueError):  # a sum that overflows, or inf − inf: full check
+            pass
 
     def fail(detail: str) -> InvalidInputError:  # the message is built only when needed
         shape_text = f"({n},)" + (f" or (N, {n})" if batch else "")
