@@ -102,7 +102,8 @@ def main() -> None:
     rng = np.random.default_rng(0)
     Q = rng.uniform(robot.lower, robot.upper, (args.batch, robot.n))
     sub = Q[:SUBSET]
-    robot.fk(Q[:2]), robot.jacobian(Q[:2]), workspace.sample(robot, 10)  # load the kernels
+    # load the kernels
+    robot.fk(Q[:2]), robot.jacobian(Q[:2]), workspace.sample_positions(robot, 10)
 
     def pin_fk() -> object:
         pin.forwardKinematics(model, data, q)
@@ -133,7 +134,8 @@ def main() -> None:
          "Pinocchio computeFrameJacobian", "—", "us")  # fmt: skip
     _row(f"jacobian, {args.batch} q", _once(lambda: robot.jacobian(Q)),
          _once(pin_jac_loop) * scale, "Python loop over Pinocchio", "—", "s")  # fmt: skip
-    _row(f"workspace positions, {args.batch}", _once(lambda: workspace.sample(robot, args.batch)),
+    positions = _once(lambda: workspace.sample_positions(robot, args.batch))
+    _row(f"workspace positions, {args.batch}", positions,
          _once(pin_position_loop) * scale, "Python loop over Pinocchio", "—", "s")  # fmt: skip
 
     for call, count in (("fk", args.batch), ("jacobian", args.jacobian_peak)):
