@@ -530,6 +530,10 @@ class Robot:
             InsufficientMemoryError: the batch's result does not fit in the available memory.
         """
         fid = self._tip_id if frame is None else self._frame_id(frame)
+        if type(q) is np.ndarray and q.ndim == 2:  # an array batch: the kernel checks it itself
+            chain = self._chain(fid)
+            if chain is not None:
+                return chain.fk(q)
         q = joint_vector(q, self.n)
         if q.ndim == 1:  # one pose: Pinocchio's frame (no kernel to load for a single call)
             return self._placement(self.data, q, fid)
@@ -591,6 +595,10 @@ class Robot:
             InsufficientMemoryError: the batch's result does not fit in the available memory.
         """
         fid = self._tip_id if frame is None else self._frame_id(frame)
+        if type(q) is np.ndarray and q.ndim == 2:  # an array batch: the kernel checks it itself
+            chain = self._chain(fid)
+            if chain is not None:
+                return chain.jacobian(q)
         q = joint_vector(q, self.n)
         data = self.data
         if q.ndim == 1:  # one configuration: Pinocchio's (no kernel to load for a single call)
