@@ -5,8 +5,9 @@ Run:  pip install -e ".[bench]" && python benchmarks/bench_ik.py [--n 10000]
 All solvers get the same poses: the flange poses of N joint vectors drawn uniformly in the joint
 limits (seed 0). Reported:
 
-* batch throughput: dhkin ``ik_batch`` (8 canonical branches per pose, compiled, 2 threads on
-  this machine) against EAIK ``IK_batched`` (its default 4 worker threads and 1 thread);
+* batch throughput: dhkin ``ik_batch`` (8 canonical branches per pose, compiled C, one thread
+  per core: 2 on this machine) against EAIK ``IK_batched`` (its default 4 worker threads and
+  1 thread);
   py-opw-kinematics ``batch_inverse`` returns one solution per pose, so it is listed apart;
 * single-pose latency: dhkin ``ik_all`` (every in-limit solution, 2π variants included) and
   ``ik_batch`` of one pose, EAIK ``IK``, py-opw-kinematics ``inverse``;
@@ -21,10 +22,10 @@ each returns (``--ur5-only`` runs this part alone).
 
 First, the rows of the performance table, each beside its anchor measured in the same run and the
 goal: ``ik_all`` of one pose against EAIK ``IK``, ``ik_batch`` against EAIK ``IK_batched``, and
-the first ``ik_all`` in a fresh process with the disk cache warm and with an empty one
-(``NUMBA_CACHE_DIR`` pointing at a new folder), next to the same first call of a trivial cached
-numba function (what any numba kernel costs before it runs). The load average is printed: on a
-shared machine compare the ratios, not the absolute figures.
+the first ``ik_all`` in a fresh process, and again with an empty numba cache
+(``NUMBA_CACHE_DIR`` pointing at a new folder: the IK kernels are C, compiled at install, so
+nothing may change), next to EAIK's first ``IK`` in a fresh process (its import included).
+The load average is printed: on a shared machine compare the ratios, not the absolute figures.
 """
 
 from __future__ import annotations
@@ -68,43 +69,40 @@ robot.ik_all(T)
 print(time.perf_counter() - t)
 """
 
-_FIRST_TRIVIAL = """
-import time, numba
+_FIRST_EAIK = """
+import time, numpy as np, dhkin
+robot = dhkin.load("m710ic50_paper")
+T = robot.fk(np.array([0.3, 0.5, 0.2, 0.4, 0.6, -0.2]))
+table = robot.dh
 t = time.perf_counter()
-@numba.njit("float64(float64)", cache=True)
-def f(x):
-    return x + 1.0
-f(1.0)
+from eaik.IK_DH import DhRobot
+DhRobot(table.alpha, table.a, table.d).IK(T)
 print(time.perf_counter() - t)
 """
 
 
-def _fresh(code: str, cache_dir: str | None = None, script: str | None = None) -> float:
-    """Seconds printed by ``code`` run in a new interpreter (``NUMBA_CACHE_DIR`` if given; from
-    the file ``script`` if given, which numba needs to cache a function defined there)."""
+def _fresh(code: str, cache_dir: str | None = None) -> float:
+    """Seconds printed by ``code`` run in a new interpreter (``NUMBA_CACHE_DIR`` if given)."""
     env = dict(os.environ)
     if cache_dir is not None:
         env["NUMBA_CACHE_DIR"] = cache_dir
-    if script is not None:
-        with open(script, "w") as f:
-            f.write(code)
-    command = [sys.executable, script] if script else [sys.executable, "-c", code]
-    out = subprocess.run(command, capture_output=True, text=True, env=env, check=True)
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env,
+                         check=True)  # fmt: skip
     return float(out.stdout.split()[-1])
 
 
 def first_calls(cold: bool) -> list[tuple[str, float, float | None, str]]:
-    """The first-call rows: (what, seconds, trivial-numba anchor, goal)."""
+    """The first-call rows: (what, seconds, anchor: EAIK's first IK in a new process, imported
+    there, goal). The IK kernels are compiled at install, so an empty numba cache (as after a
+    fresh install) must change nothing."""
     with tempfile.TemporaryDirectory() as folder:
-        trivial, script = os.path.join(folder, "trivial"), os.path.join(folder, "trivial.py")
-        _fresh(_FIRST_TRIVIAL, trivial, script)  # fills its cache
-        floor = min(_fresh(_FIRST_TRIVIAL, trivial, script) for _ in range(3))
-        _fresh(_FIRST_IK)  # the package's own cache, warm from here on
+        _fresh(_FIRST_IK)  # the bytecode, written from here on
         warm = min(_fresh(_FIRST_IK) for _ in range(3))
-        rows = [("first ik_all, new process, cache warm", warm, floor, "<= 0.05 s")]
+        anchor = min(_fresh(_FIRST_EAIK) for _ in range(3))
+        rows = [("first ik_all, new process", warm, anchor, "<= 0.05 s")]
         if cold:
-            t_cold = _fresh(_FIRST_IK, os.path.join(folder, "cold"))
-            rows.append(("first ik_all, empty cache (compiles)", t_cold, None, "<= 2 s"))
+            t_cold = min(_fresh(_FIRST_IK, os.path.join(folder, f"cold{i}")) for i in range(3))
+            rows.append(("first ik_all, empty numba cache", t_cold, anchor, "<= 2 s"))
     return rows
 
 
@@ -236,9 +234,7 @@ def ur5_section(n: int) -> None:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--n", type=int, default=10_000, help="number of poses")
-    parser.add_argument(
-        "--no-cold", action="store_true", help="skip the empty-cache compile (about 10 s)"
-    )
+    parser.add_argument("--no-cold", action="store_true", help="skip the empty-numba-cache row")
     parser.add_argument("--ur5-only", action="store_true", help="only the UR5 part")
     args = parser.parse_args()
     if args.ur5_only:
@@ -310,8 +306,8 @@ def main() -> None:
             print(f"{name:40s} {seconds:11.3f}s {'-':>12s} {'-':>8s}  {goal}")
         else:
             print(
-                f"{name:40s} {seconds:11.3f}s {anchor:11.3f}s {seconds / anchor:7.2f}x  {goal}"
-                " (anchor: a trivial cached numba function)"
+                f"{name:40s} {seconds:11.4f}s {anchor:11.4f}s {seconds / anchor:7.2f}x  {goal}"
+                " (anchor: EAIK's first IK in a new process, its import included)"
             )
     print()
     print(f"{'batch throughput':44s} {'poses/s':>12s} {'dhkin speed-up':>16s}")

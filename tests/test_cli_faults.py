@@ -76,17 +76,19 @@ def test_no_writable_cache_compiles_in_memory_and_says_so_once(tmp_path: Path) -
     ik = _python(["-m", "dhkin.cli", "ik", *paper, "--config", "check"], env, tmp_path)
     assert ik.returncode == 0, ik.stderr
     assert "32 solution(s) within the joint limits" in ik.stdout
-    assert "Traceback" not in ik.stderr and ik.stderr.count("\n") == 1
+    assert ik.stderr == ""  # the IK kernels are compiled at install: numba is not imported
     assert not list((tmp_path / "site").rglob("*.nbi"))  # nothing cached anywhere in the copy
 
 
 def test_a_writable_numba_cache_dir_is_used_without_a_note(tmp_path: Path) -> None:
     env = _unwritable_install(tmp_path)
     env["NUMBA_CACHE_DIR"] = str(tmp_path / "cache")
-    code = "from dhkin.ik._kernel import wrap; print(wrap(7.0))"
-    result = _python(["-c", code], env, tmp_path)
+    code = ("import dhkin; r = dhkin.load('m710ic50_paper'); "
+            "print(r.fk([[0.0] * 6] * 2)[1, 2, 3], r.fk([0.0] * 6)[2, 3])")  # fmt: skip
+    result = _python(["-c", code], env, tmp_path)  # a batch: the compiled D-H product
     assert result.returncode == 0, result.stderr
-    assert float(result.stdout) == pytest.approx(7.0 - 2 * 3.141592653589793)
+    batch, one = map(float, result.stdout.split())  # the kernel and Pinocchio agree
+    assert batch == pytest.approx(one, abs=1e-12)
     assert result.stderr == ""
     assert list((tmp_path / "cache").rglob("*.nbi"))  # numba cached its functions there
 

@@ -8,10 +8,7 @@ Every row is checked against the raw D-H product (``DHTable.fk``), which the sol
 from __future__ import annotations
 
 import math
-import os
-import subprocess
 import sys
-import textwrap
 import threading
 from dataclasses import replace
 
@@ -447,31 +444,23 @@ def test_ik_from_many_threads_matches_serial(m710: dhkin.Robot) -> None:
     assert wrong == []
 
 
-@pytest.mark.slow
-def test_ik_batch_from_threads_under_the_workqueue_layer() -> None:
-    """numba's workqueue layer aborts the process on concurrent parallel launches; ik_batch
-    serialises them there. 8 threads × 30 batches in a fresh process."""
-    code = textwrap.dedent(
-        """
-        import threading, numba, numpy as np, dhkin
-        robot = dhkin.load("m710ic50_paper")
-        rng = np.random.default_rng(0)
-        T = robot.fk(rng.uniform(robot.lower, robot.upper, size=(2000, 6)))
-        expect = robot.ik_batch(T).q
-        bad = []
-        def work():
-            for _ in range(30):
-                if not np.array_equal(robot.ik_batch(T).q, expect, equal_nan=True):
-                    bad.append(1)
-        threads = [threading.Thread(target=work) for _ in range(8)]
-        [t.start() for t in threads]
-        [t.join() for t in threads]
-        print(numba.threading_layer(), len(bad))
-        """
-    )
-    env = dict(os.environ, NUMBA_THREADING_LAYER="workqueue", NUMBA_NUM_THREADS="2")
-    out = subprocess.run(
-        [sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=600
-    )
-    assert out.returncode == 0, out.stderr[-2000:]
-    assert out.stdout.split() == ["workqueue", "0"]
+def test_ik_batch_from_threads_while_its_own_threads_run() -> None:
+    """Batches of several chunks (the kernel starts its own threads, the GIL released) from 8
+    Python threads at once, 20 batches each: every answer equals the one of a lone call."""
+    robot = dhkin.load("m710ic50_paper")
+    rng = np.random.default_rng(0)
+    T = robot.fk(rng.uniform(robot.lower, robot.upper, size=(2000, 6)))
+    expect = robot.ik_batch(T).q
+    bad = []
+
+    def work() -> None:
+        for _ in range(20):
+            if not np.array_equal(robot.ik_batch(T).q, expect, equal_nan=True):
+                bad.append(1)
+
+    threads = [threading.Thread(target=work) for _ in range(8)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    assert bad == []

@@ -1,4 +1,5 @@
-"""The compiled IK kernels: one specialisation each, built when first needed, any pose layout."""
+"""The compiled IK kernels (C, built at install): any pose layout, batches across threads equal
+to the serial and to the single-pose results, nothing compiled or imported at run time."""
 
 from __future__ import annotations
 
@@ -10,7 +11,7 @@ import numpy as np
 import pytest
 
 import dhkin
-from dhkin.ik import _kernel as K
+from dhkin.ik import _native as K
 from dhkin.ik.analytic import AnalyticIK
 
 RT_TOL = 1e-9  # [m] and unitless: FK∘IK, largest entry of |T(q) − T|
@@ -24,15 +25,17 @@ def residual(robot: dhkin.Robot, rows: np.ndarray, T: np.ndarray) -> float:
 
 
 def layouts(T: np.ndarray) -> dict[str, np.ndarray]:
-    """The same pose as a C-ordered, a Fortran-ordered, a strided and a read-only array."""
+    """The same pose as a C-ordered, a Fortran-ordered, a strided, a read-only and a
+    big-endian array."""
     wide = np.zeros((4, 8))
     wide[:, ::2] = T
     frozen = T.copy()
     frozen.setflags(write=False)
-    return {"C": T.copy(), "F": np.asfortranarray(T), "strided": wide[:, ::2], "read-only": frozen}
+    return {"C": T.copy(), "F": np.asfortranarray(T), "strided": wide[:, ::2],
+            "read-only": frozen, "big-endian": T.astype(">f8")}  # fmt: skip
 
 
-def test_every_layout_gives_the_same_rows_and_one_specialisation(m710: dhkin.Robot) -> None:
+def test_every_layout_gives_the_same_rows(m710: dhkin.Robot) -> None:
     T = np.ascontiguousarray(m710.fk(Q_TEST))
     poses = layouts(T)
     assert not poses["F"].flags.c_contiguous and not poses["strided"].flags.c_contiguous
@@ -44,38 +47,99 @@ def test_every_layout_gives_the_same_rows_and_one_specialisation(m710: dhkin.Rob
         np.testing.assert_array_equal(sol.q, reference, err_msg=name)
         batch = m710.ik_batch(np.stack([pose, pose]))
         assert residual(m710, batch.q[batch.valid], T) <= RT_TOL, name
-        big = m710.ik_batch(np.stack([pose] * K.SERIAL_BELOW))  # the parallel kernel
-        np.testing.assert_array_equal(big.q[0], batch.q[0], err_msg=name)
-    for kernel in (K.solve_all(), K.all_rows(), K.solve_batch(), K.solve_batch_serial()):
-        assert len(kernel.signatures) == 1, kernel.signatures
+        big = m710.ik_batch(np.stack([pose] * (3 * K.CHUNK)))  # several threads
+        np.testing.assert_array_equal(big.q[-1], batch.q[0], err_msg=name)
 
 
-def test_a_fortran_ordered_batch_compiles_nothing_more(m710: dhkin.Robot) -> None:
+def test_a_fortran_ordered_batch_gives_the_same_branches(m710: dhkin.Robot) -> None:
     q = np.array([Q_TEST, Q_TEST + 0.1, Q_TEST - 0.2])
-    T = np.ascontiguousarray(m710.fk(np.repeat(q, 7, axis=0)))  # 21 poses: the parallel kernel
+    T = np.ascontiguousarray(m710.fk(np.repeat(q, 7, axis=0)))
     T_f = np.asfortranarray(T)
     assert not T_f.flags.c_contiguous
     a, b = m710.ik_batch(T), m710.ik_batch(T_f)
     np.testing.assert_array_equal(a.q, b.q)
     np.testing.assert_array_equal(a.in_limits, b.in_limits)
     assert residual(m710, a.q[a.valid], T[np.nonzero(a.valid)[0]]) <= RT_TOL
-    assert len(K.solve_batch().signatures) == 1
 
 
-def test_a_single_pose_never_builds_the_batch_kernel() -> None:
-    """A single-pose solve loads neither the parallel kernel nor compiles anything at import."""
+@pytest.mark.parametrize("name", ["m710ic50_paper", "m710ic50", "ur5"])
+def test_threads_give_the_serial_answer_and_the_single_pose_rows(name: str) -> None:
+    """The batch split over threads (chunks of K.CHUNK poses, taken in any order) equals one
+    thread exactly, and each in-limit branch is a row of ik_all of its pose."""
+    robot = dhkin.load(name)
+    rng = np.random.default_rng(3)
+    n = 5 * K.CHUNK + 17  # a last, partial chunk
+    T = np.ascontiguousarray(robot.fk(rng.uniform(robot.lower, robot.upper, size=(n, 6))))
+    T[5, 0, 0] = np.nan  # one bad pose: its row is rejected, the others solved
+    solver = robot.ik_solver
+    outputs = []
+    for threads in (1, 2, 7):
+        Q = np.empty((n, 8, 6))
+        valid = np.empty((n, 8), dtype=bool)
+        flags = np.empty((n, 8), dtype=np.uint8)
+        inl = np.empty((n, 8), dtype=bool)
+        status = np.empty(n, dtype=np.int64)
+        K.solve_batch(solver._family, T, solver.params, 0.0, 0.0, Q, valid, flags, inl, status,
+                      threads)  # fmt: skip
+        outputs.append((Q, valid, flags, inl, status))
+    for other in outputs[1:]:
+        for a, b in zip(outputs[0], other):
+            np.testing.assert_array_equal(a, b)
+    Q, valid, _, inl, status = outputs[0]
+    assert status[5] == K.NOT_FINITE and not valid[5].any() and np.isnan(Q[5]).all()
+    assert np.count_nonzero(status != K.OK) == 1
+    for i in rng.choice(np.flatnonzero(status == K.OK), 40, replace=False):
+        rows = robot.ik_all(T[i])
+        for b in np.flatnonzero(inl[i]):
+            assert np.abs(rows - Q[i, b]).max(axis=1).min() <= 1e-12, (i, b)
+
+
+def test_the_kernels_refuse_other_layouts_with_a_type_error(m710: dhkin.Robot) -> None:
+    """The compiled entry points never read memory they were not given: a wrong dtype, shape,
+    layout or parameter vector raises TypeError (the Python side converts and retries)."""
+    solver = m710.ik_solver
+    T = np.ascontiguousarray(m710.fk(Q_TEST))
+    P = solver.params
+    for bad_T in (np.asfortranarray(T), T.astype(np.float32), T[:3], T.ravel(), [[0.0] * 4] * 4):
+        with pytest.raises(TypeError):
+            K.all_rows(K.SPHERICAL, bad_T, P, 0.0, 0.0)
+    with pytest.raises(TypeError):
+        K.all_rows(K.SPHERICAL, T, P[:-1].copy(), 0.0, 0.0)
+    with pytest.raises(TypeError):
+        K.all_rows(K.PARALLEL, T, P, 0.0, 0.0)  # the other family's layout
+    with pytest.raises(ValueError, match="family"):
+        K.all_rows(7, T, P, 0.0, 0.0)
+    Q = np.empty((2, 8, 6))
+    ok = np.empty((2, 8), dtype=bool)
+    f = np.empty((2, 8), dtype=np.uint8)
+    st = np.empty(2, dtype=np.int64)
+    Ts = np.stack([T, T])
+    with pytest.raises(TypeError):  # outputs shorter than the batch
+        K.solve_batch(K.SPHERICAL, Ts, P, 0.0, 0.0, Q[:1], ok[:1], f[:1], ok[:1], st[:1], 0)
+    frozen = st.copy()
+    frozen.setflags(write=False)
+    for bad in (frozen, st[::-1], st.astype(np.int32)):  # read-only, reversed, another dtype
+        with pytest.raises(TypeError):
+            K.solve_batch(K.SPHERICAL, Ts, P, 0.0, 0.0, Q, ok, f, ok, bad, 0)
+    K.solve_batch(K.SPHERICAL, Ts, P, 0.0, 0.0, Q, ok, f, ok, st, 0)  # the right layout
+    assert (st == K.OK).all() and ok.any()
+
+
+def test_a_single_pose_imports_no_jit_compiler() -> None:
+    """The first solve in a new process loads the compiled module only: numba (and what it
+    imports) stays out, and nothing is compiled."""
     code = (
-        "import numpy as np, dhkin\n"
-        "from dhkin.ik import _kernel as K\n"
-        "assert K.solve_all.cache_info().currsize == 0  # importing compiles nothing\n"
+        "import sys, numpy as np, dhkin\n"
         "r = dhkin.load('m710ic50')\n"
         "rows = r.ik_all(r.fk(np.array([0.3, 0.5, 0.2, 0.4, 0.6, -0.2])))\n"
-        "print(len(rows), K.solve_batch.cache_info().currsize)\n"
+        "b = r.ik_batch(np.stack([r.fk(np.zeros(6))] * 600))\n"
+        "print(len(rows), int(b.valid.sum()), 'numba' in sys.modules, 'scipy' in sys.modules)\n"
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
     assert out.returncode == 0, out.stderr
-    n_rows, batch_built = map(int, out.stdout.split())
-    assert n_rows > 0 and batch_built == 0
+    n_rows, n_valid, numba_loaded, scipy_loaded = out.stdout.split()
+    assert int(n_rows) > 0 and int(n_valid) > 0
+    assert numba_loaded == "False" and scipy_loaded == "False"
 
 
 def test_zero_wrist_tol_at_the_wrist_singularity_gives_finite_rows(m710: dhkin.Robot) -> None:

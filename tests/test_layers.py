@@ -74,8 +74,9 @@ def test_ik_loads_its_layer_on_first_use() -> None:
     modules = _loaded(
         "import dhkin\nr = dhkin.load('m710ic50')\nr.ik_all(r.fk(r.configuration('check')))"
     )
-    assert {"dhkin.ik", "dhkin.ik.analytic", "numba"} <= set(modules)
+    assert {"dhkin.ik", "dhkin.ik.analytic", "dhkin.ik._native"} <= set(modules)
     assert _under(modules, ("dhkin.traj", "dhkin.viewer", "dhkin.plots", "matplotlib")) == []
+    assert _under(modules, ("numba", "scipy")) == []  # the IK kernels are compiled at install
 
 
 def test_import_dhkin_is_light() -> None:

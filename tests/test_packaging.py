@@ -8,6 +8,7 @@ import re
 import shutil
 import subprocess
 import sys
+import tarfile
 import zipfile
 from pathlib import Path
 
@@ -26,9 +27,10 @@ def test_wheel_ships_robot_data_and_loads(tmp_path: Path) -> None:
     # build from a copy so that setuptools' build/ folder never lands in the work tree
     source = tmp_path / "source"
     source.mkdir()
-    for name in ("pyproject.toml", "README.md", "LICENSE"):
+    for name in ("pyproject.toml", "setup.py", "README.md", "LICENSE"):
         shutil.copy(ROOT / name, source / name)
-    skip = shutil.ignore_patterns("*.egg-info", "__pycache__")
+    # no compiled module of the work tree: the wheel's are built from the C sources
+    skip = shutil.ignore_patterns("*.egg-info", "__pycache__", "*.so")
     shutil.copytree(ROOT / "src", source / "src", ignore=skip)
     # a robot whose meshes sit in nested subfolders, as a mesh-based description's do
     extra = source / "src" / "dhkin" / "robots" / "meshy"
@@ -65,7 +67,11 @@ def test_wheel_ships_robot_data_and_loads(tmp_path: Path) -> None:
         "dhkin/robots/meshy/meshes/collision.dae",
         "dhkin/py.typed",
         "dhkin/cli.py",
+        "dhkin/ik/_native.pyi",
     } <= names
+    # the IK kernels, compiled for this interpreter; their C source stays in the sdist
+    assert [n for n in names if n.startswith("dhkin/ik/_native.") and n.endswith(".so")]
+    assert not any(n.endswith(".c") for n in names)
     assert not any(n.startswith(("tests/", "robots/")) or n.endswith(".pyc") for n in names)
     # every file of the source tree's robot folders is in the wheel
     shipped = {p.relative_to(source / "src").as_posix() for p in
@@ -118,6 +124,47 @@ def test_wheel_ships_robot_data_and_loads(tmp_path: Path) -> None:
     assert abs(float(z) - 2.3721) < 5e-4
     # the version an installed wheel reports is the one written in pyproject.toml
     assert version == tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]["version"]
+
+
+@pytest.mark.slow
+def test_sdist_carries_the_c_sources_and_installs_compiled(tmp_path: Path) -> None:
+    """What pip does on a machine with no wheel: build the kernels from the sdist's C sources
+    (gcc and the Python headers), then solve from the installed copy alone."""
+    source = tmp_path / "source"
+    source.mkdir()
+    for name in ("pyproject.toml", "setup.py", "README.md", "LICENSE"):
+        shutil.copy(ROOT / name, source / name)
+    skip = shutil.ignore_patterns("*.egg-info", "__pycache__", "*.so")
+    shutil.copytree(ROOT / "src", source / "src", ignore=skip)
+    dist = tmp_path / "dist"
+    build = subprocess.run(
+        [sys.executable, "-m", "build", "--sdist", "--no-isolation", "--outdir", str(dist),
+         str(source)],
+        capture_output=True, text=True, timeout=300,
+    )  # fmt: skip
+    assert build.returncode == 0, build.stdout[-2000:] + build.stderr[-2000:]
+    (sdist,) = dist.glob("dhkin-*.tar.gz")
+    with tarfile.open(sdist) as tar:
+        names = {n.split("/", 1)[1] for n in tar.getnames() if "/" in n}
+    c_sources = {p.relative_to(source).as_posix() for p in (source / "src").rglob("*.c")}
+    assert c_sources and c_sources <= names, c_sources - names
+    assert {"setup.py", "pyproject.toml", "src/dhkin/ik/_native.pyi"} <= names
+    target = tmp_path / "site"
+    install = subprocess.run(
+        [sys.executable, "-m", "pip", "install", "--no-deps", "--no-build-isolation",
+         "--target", str(target), str(sdist)],
+        capture_output=True, text=True, timeout=600,
+    )  # fmt: skip
+    assert install.returncode == 0, install.stderr[-2000:]
+    code = (
+        "import sys; sys.path.insert(0, sys.argv[1]); import dhkin, dhkin.ik._native as K; "
+        "r = dhkin.load('m710ic50_paper'); print(len(r.ik_all(r.fk(r.configuration('check'))))); "
+        "assert K.__file__.startswith(sys.argv[1]), K.__file__"
+    )
+    result = subprocess.run([sys.executable, "-I", "-c", code, str(target)],
+                            capture_output=True, text=True, cwd=tmp_path, timeout=120)  # fmt: skip
+    assert result.returncode == 0, result.stderr[-2000:]
+    assert result.stdout.split() == ["32"]
 
 
 @pytest.mark.slow

@@ -929,8 +929,8 @@ class Robot:
         flagged ``in_limits`` has its in-limit joint values (the value in (−π, π] when that is
         within the range, else the nearest 2π variant that is); the other branches have their
         angles in (−π, π].
-        Safe to call from many threads (launches are serialised under numba's ``workqueue``
-        threading layer, which is not threadsafe).
+        Compiled C, over one thread per core for batches of more than 256 poses, with the GIL
+        released meanwhile: safe to call from many threads at once.
         """
         return self.ik_solver.batch(self._flange_target(T, batch=True), q_seed)
 

@@ -6,7 +6,7 @@ its documented default; the caller may pass another. Values are for double preci
 few orders of magnitude above the rounding of the computation they judge and far below any
 physical quantity of an industrial arm (micrometres, microradians).
 
-The closed-form IK kernel (:mod:`dhkin.ik._kernel`) receives its tolerances from here through
+The closed-form IK kernels (C, ``dhkin.ik._native``) receive their tolerances from here through
 :class:`~dhkin.ik.analytic.AnalyticIK`'s parameter vector.
 """
 

@@ -1,7 +1,1228 @@
-/* Compiled kernels of the closed-form IK (placeholder module, filled in below). */
+/* Compiled kernels of dhkin's closed-form IK, for both solver families.
+ *
+ * spherical: 6R arms with J2 ∥ J3 and a spherical wrist (dhkin.ik.analytic derives them);
+ * parallel:  6R arms with J2 ∥ J3 ∥ J4 and J5, J6 meeting (dhkin.ik.parallel derives them).
+ *
+ * Each family's solve_pose computes the eight canonical branches of one pose
+ * (b = 4·shoulder + 2·elbow + wrist); the code shared by both turns branches into every
+ * in-limit joint vector (the 2π variants: all_rows, solve_all) or, over a batch of poses, into
+ * one in-limit vector per branch with masks (solve_batch, threads across cores, the GIL
+ * released). The constants of a solver travel in one float64 array laid out by the P_* indices
+ * below; this module exports them (and the flag and status codes) as attributes, so that the
+ * Python side fills the array by the same names.
+ *
+ * Entry points take C-contiguous, aligned float64 arrays (and bool / uint8 / int64 outputs of the
+ * batch) and raise TypeError for anything else: the callers convert. Nothing here raises for a
+ * bad pose: a status code says what is wrong, the caller raises dhkin's typed error.
+ */
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
+#define NPY_NO_DEPRECATED_API NPY_2_0_API_VERSION
+#include <numpy/arrayobject.h>
 
-static struct PyModuleDef native_module = {PyModuleDef_HEAD_INIT, "_native", NULL, -1, NULL};
+#include <math.h>
+#include <pthread.h>
+#include <sched.h>
+#include <stdatomic.h>
+#include <stdbool.h>
+#include <stdint.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
 
-PyMODINIT_FUNC PyInit__native(void) { return PyModule_Create(&native_module); }
+#ifndef M_PI
+#define M_PI 3.14159265358979323846
+#endif
+#define TWO_PI (2.0 * M_PI)
+
+/* ------------------------------------------------------------------ codes */
+enum { WRIST_SINGULAR = 1, ELBOW_SINGULAR = 2, SHOULDER_SINGULAR = 4, REACH_CLAMPED = 8,
+       APPROXIMATE = 16 };
+enum { OK = 0, NOT_FINITE = 1, NOT_RIGID = 2, TOO_MANY = 3 };
+enum { SPHERICAL = 0, PARALLEL = 1 };
+
+/* ------------------------------------------------------------------ spherical-wrist layout */
+enum {
+    S_A1 = 0, S_A2 = 1, S_A3 = 2, S_D1 = 3, S_OFF = 4, S_D4 = 5, S_D6 = 6,
+    S_S1 = 7, S_S3 = 8, S_S4 = 9, S_S5 = 10, S_SA6 = 11, S_CA6 = 12, S_L3 = 13, S_PHI = 14,
+    S_OFFSET0 = 15,                 /* 15..20: θ offsets of the original table */
+    S_REACH_TOL = 21, S_WRIST_TOL = 22, S_SING_TOL = 23, S_ORTHO_TOL = 24,
+    S_LOWER = 25, S_UPPER = 31,     /* 25..30 lower, 31..36 upper limits [rad] */
+    S_LIMIT_TOL = 37, S_DUP_TOL = 38,
+    S_SIGN0 = 39,                   /* 39..44: signⱼ of θ'ⱼ = signⱼ·(qⱼ + offsetⱼ) */
+    S_HAS_BASE = 45,                /* 1: T is first mapped by the inverse base transform */
+    S_BASE0 = 46,                   /* 46..57: inverse base, rotation row-major then translation */
+    S_POLISH = 58, S_POLISH_TOL = 59, /* 1: Newton steps on the true table; residual bound [m] */
+    S_TALPHA0 = 60, S_TA0 = 66, S_TD0 = 72, /* true α', a', d' of the equivalent standard table */
+    S_NVAR = 78, S_FREE_TOL = 79, S_MAX_ROWS = 80, S_Q1_STEP = 81,
+    S_N_PARAMS = 82
+};
+
+/* ------------------------------------------------------------------ parallel-axes layout */
+enum {
+    A_H1 = 0, A_P1 = 3,             /* J1 axis direction and a point on it */
+    A_H = 6, A_K = 9,               /* common direction h of J2, J3, J4; k = h1 × h */
+    A_EX = 12, A_EY = 15,           /* orthonormal basis of the plane normal to h */
+    A_H5 = 18, A_H6 = 21, A_W = 24, /* J5, J6 directions; w where the J5 and J6 axes meet */
+    A_DW = 27, A_HDW = 30,          /* d = w − p4 (p4 on the J4 axis) and h × d */
+    A_MINV = 33,                    /* 33..44: inverse tip pose at q = 0 (rotation, translation) */
+    A_P2 = 45,                      /* a point on the J2 axis */
+    A_C1H = 48, A_GAMMA = 49, A_HD = 50,
+    A_A5 = 51, A_B5 = 52, A_C5 = 53, A_RHO5 = 54, A_PHI5 = 55,
+    A_L2 = 56, A_L3 = 57, A_PHIU = 58, A_PHIV = 59,
+    A_SIG0 = 60,                    /* 60..62: σⱼ with hⱼ = σⱼ·h for J2, J3, J4 */
+    A_REACH_TOL = 63, A_WRIST_TOL = 64, A_SING_TOL = 65, A_ORTHO_TOL = 66,
+    A_LOWER = 67, A_UPPER = 73,
+    A_LIMIT_TOL = 79, A_DUP_TOL = 80, A_NVAR = 81, A_FREE_TOL = 82, A_MAX_ROWS = 83,
+    A_UNIT5 = 84,                   /* 1: ρ5 = 1 and C5 = 0, the sine of q5 − φ5 is exact */
+    A_N_PARAMS = 85
+};
+
+typedef double branches_t[8][6];
+
+/* What the shared code needs of a family: where its constants array keeps the limits and the
+ * tolerances, and its solver (the pose already checked). */
+typedef struct {
+    int n_params, lower, upper, limit_tol, dup_tol, max_rows, nvar, ortho_tol;
+    void (*solve)(const double *T, const double *P, double seed_a, double seed_b, branches_t Q,
+                  bool *valid, uint8_t *flags);
+} family_t;
+
+/* ------------------------------------------------------------------ shared helpers */
+static inline double wrap(double x) {
+    /* x wrapped into (−π, π] */
+    double y = x - TWO_PI * floor((x + M_PI) / TWO_PI);
+    if (y <= -M_PI)
+        y += TWO_PI;
+    else if (y > M_PI)
+        y -= TWO_PI;
+    return y;
+}
+
+static int check_transform(const double *T, double tol) {
+    /* OK, NOT_FINITE or NOT_RIGID (rotation not orthonormal with det +1, or bad last row) */
+    for (int i = 0; i < 16; i++)
+        if (!isfinite(T[i]))
+            return NOT_FINITE;
+    if (fabs(T[12]) > tol || fabs(T[13]) > tol || fabs(T[14]) > tol || fabs(T[15] - 1.0) > tol)
+        return NOT_RIGID;
+    for (int i = 0; i < 3; i++)
+        for (int j = 0; j < 3; j++) {
+            double dot = T[i] * T[j] + T[4 + i] * T[4 + j] + T[8 + i] * T[8 + j];
+            if (fabs(dot - (i == j ? 1.0 : 0.0)) > tol)
+                return NOT_RIGID;
+        }
+    double det = T[0] * (T[5] * T[10] - T[6] * T[9]) - T[1] * (T[4] * T[10] - T[6] * T[8]) +
+                 T[2] * (T[4] * T[9] - T[5] * T[8]);
+    if (fabs(det - 1.0) > tol)
+        return NOT_RIGID;
+    return OK;
+}
+
+static inline bool has_variant(double q, double lower, double upper, double tol) {
+    /* some q + 2πk lies within [lower − tol, upper + tol] */
+    double k = ceil((lower - tol - q) / TWO_PI);
+    return q + k * TWO_PI <= upper + tol;
+}
+
+static inline double nearest_variant(double q, double lower, double upper, double tol) {
+    /* the q + 2πk within [lower − tol, upper + tol] with the smallest |k|, clipped into
+     * [lower, upper]; NaN when there is none */
+    double v;
+    if (q < lower - tol)
+        v = q + ceil((lower - tol - q) / TWO_PI) * TWO_PI;
+    else if (q > upper + tol)
+        v = q + floor((upper + tol - q) / TWO_PI) * TWO_PI;
+    else
+        v = q;
+    if (v < lower - tol || v > upper + tol)
+        return NAN;
+    return fmin(fmax(v, lower), upper);
+}
+
+static inline int variants(double q, double lower, double upper, double tol, double *out,
+                           int cap) {
+    /* the values q + 2πk within [lower − tol, upper + tol] (clipped into the range) */
+    double k = ceil((lower - tol - q) / TWO_PI);
+    int n = 0;
+    while (n < cap) {
+        double v = q + k * TWO_PI;
+        if (v > upper + tol)
+            break;
+        out[n++] = fmin(fmax(v, lower), upper);
+        k += 1.0;
+    }
+    return n;
+}
+
+static inline bool shoulder_root(double rho, double c, double free_tol, double reach_tol,
+                                 double sing_tol, bool *free, double *r0, int *flags) {
+    /* r0 = sqrt(ρ² − c²) [m] of ρ·cos(q1 − φ) = c (both families' J1 equation). free: ρ and c
+     * within free_tol of 0, every q1 solves it (r0 = 0); c up to reach_tol beyond ρ is clamped
+     * (REACH_CLAMPED), further is out of reach (false); r0 < sing_tol flags SHOULDER_SINGULAR. */
+    *free = rho <= free_tol && fabs(c) <= free_tol;
+    *flags = 0;
+    double disc = rho * rho - c * c;
+    if (*free) {
+        disc = 0.0;
+    } else if (disc < 0.0) {
+        if (fabs(c) - rho > reach_tol)
+            return false;
+        disc = 0.0;
+        *flags |= REACH_CLAMPED;
+    }
+    *r0 = sqrt(disc);
+    if (*r0 < sing_tol)
+        *flags |= SHOULDER_SINGULAR;
+    return true;
+}
+
+static void clear_branches(branches_t Q, bool *valid, uint8_t *flags) {
+    for (int b = 0; b < 8; b++) {
+        valid[b] = false;
+        flags[b] = 0;
+        for (int j = 0; j < 6; j++)
+            Q[b][j] = 0.0;
+    }
+}
+
+/* ------------------------------------------------------------------ spherical wrist */
+/* M = R03ᵀ·R' entries (m00, m10, m20, m02, m12, m22) from cos/sin of θ1 and θ2 + θ3;
+ * R03 = Rz(θ1)Rx(α1)·Rz(θ2+θ3)Rx(α3), α1 = s1·π/2, α3 = s3·π/2. */
+static inline void sw_orientation(double c1, double sn1, double c23, double s23, double s1,
+                                  double s3, const double r[6], double m[6]) {
+    double r00 = r[0], r10 = r[1], r20 = r[2], r02 = r[3], r12 = r[4], r22 = r[5];
+    double R00 = c1 * c23, R01 = s1 * sn1 * s3, R02 = c1 * s3 * s23;
+    double R10 = sn1 * c23, R11 = -s1 * c1 * s3, R12 = sn1 * s3 * s23;
+    double R20 = s1 * s23, R21 = 0.0, R22 = -s1 * s3 * c23;
+    m[0] = R00 * r00 + R10 * r10 + R20 * r20;
+    m[1] = R01 * r00 + R11 * r10 + R21 * r20;
+    m[2] = R02 * r00 + R12 * r10 + R22 * r20;
+    m[3] = R00 * r02 + R10 * r12 + R20 * r22;
+    m[4] = R01 * r02 + R11 * r12 + R21 * r22;
+    m[5] = R02 * r02 + R12 * r12 + R22 * r22;
+}
+
+/* (θ4, θ5, θ6) of the wrist branch sig = ±1 (sign of sin θ5); returns whether singular */
+static bool sw_wrist(const double m[6], double sig, double th4_free, double s4, double s5,
+                     double wrist_tol, double out[3]) {
+    double m00 = m[0], m10 = m[1], m20 = m[2], m02 = m[3], m12 = m[4], m22 = m[5];
+    double c5 = -s4 * s5 * m22;
+    double sq = sqrt(m02 * m02 + m12 * m12);
+    bool singular = sq < wrist_tol;
+    double th4, th5;
+    if (singular) {
+        th4 = th4_free;
+        th5 = atan2(0.0, c5);
+    } else {
+        th4 = atan2(sig * s5 * m12, sig * s5 * m02);
+        th5 = atan2(sig * sq, c5);
+    }
+    double cc4 = cos(th4), ss4 = sin(th4), cc5 = cos(th5), ss5 = sin(th5);
+    double p00 = cc4 * cc5 * m00 + ss4 * cc5 * m10 + s4 * ss5 * m20;
+    double p10 = s4 * s5 * (ss4 * m00 - cc4 * m10);
+    out[0] = th4;
+    out[1] = th5;
+    out[2] = atan2(p10, p00);
+    return singular;
+}
+
+/* Both wrist branches at once: (θ4, θ5, θ6) of sin θ5 ≥ 0 into n, of sin θ5 ≤ 0 into f;
+ * returns singular (the two coincide there). Off the singularity the flip is
+ * (θ4 + π, −θ5, θ6 + π) and the cosines and sines of θ4 and θ5 are the normalised atan2
+ * arguments, so no trigonometric call is needed for them. */
+static bool sw_wrist_pair(const double m[6], double th4_free, double s4, double s5,
+                          double wrist_tol, double n[3], double f[3]) {
+    double m00 = m[0], m10 = m[1], m20 = m[2], m02 = m[3], m12 = m[4], m22 = m[5];
+    double c5 = -s4 * s5 * m22;
+    double sq = sqrt(m02 * m02 + m12 * m12);
+    if (sq < wrist_tol || sq == 0.0) {
+        bool singular = sw_wrist(m, 1.0, th4_free, s4, s5, wrist_tol, n);
+        sw_wrist(m, -1.0, th4_free, s4, s5, wrist_tol, f);
+        return singular;
+    }
+    double x4 = s5 * m02, y4 = s5 * m12;
+    double th4 = atan2(y4, x4), th5 = atan2(sq, c5);
+    double h5 = sqrt(sq * sq + c5 * c5);
+    double cc4 = x4 / sq, ss4 = y4 / sq, cc5 = c5 / h5, ss5 = sq / h5;
+    double p00 = cc4 * cc5 * m00 + ss4 * cc5 * m10 + s4 * ss5 * m20;
+    double p10 = s4 * s5 * (ss4 * m00 - cc4 * m10);
+    double th6 = atan2(p10, p00);
+    n[0] = th4, n[1] = th5, n[2] = th6;
+    f[0] = th4 + M_PI, f[1] = -th5, f[2] = th6 + M_PI;
+    return false;
+}
+
+/* joint values q = sign·θ' − offset, wrapped into (−π, π] */
+static inline void sw_store(const double *P, const double th[6], double *out) {
+    for (int j = 0; j < 6; j++)
+        out[j] = wrap(P[S_SIGN0 + j] * th[j] - P[S_OFFSET0 + j]);
+}
+
+static inline bool sw_in_limits(const double *q, const double *P) {
+    for (int j = 0; j < 6; j++)
+        if (!has_variant(q[j], P[S_LOWER + j], P[S_UPPER + j], P[S_LIMIT_TOL]))
+            return false;
+    return true;
+}
+
+/* The eight canonical branches of T (already in the frame of the equivalent standard table).
+ * seed1 / seed4 [rad] give q1 (wrist centre on the J1 axis, no lateral offset) and q4 (θ5 = 0)
+ * where they are free; with q1 free, a branch outside the limits at the seed's q1 takes the
+ * in-limit q1 nearest to the seed's on a grid over the J1 range (step P[S_Q1_STEP]). */
+static void sw_solve_pose(const double *T, const double *P, double seed1, double seed4,
+                          branches_t Q, bool *valid, uint8_t *flags) {
+    double a1 = P[S_A1], a2 = P[S_A2], d1 = P[S_D1], off = P[S_OFF], d6 = P[S_D6];
+    double s1 = P[S_S1], s3 = P[S_S3], s4 = P[S_S4], s5 = P[S_S5];
+    double sa6 = P[S_SA6], ca6 = P[S_CA6], L3 = P[S_L3], phi = P[S_PHI];
+    double reach_tol = P[S_REACH_TOL], wrist_tol = P[S_WRIST_TOL], sing_tol = P[S_SING_TOL];
+    double th4_free = P[S_SIGN0 + 3] * (seed4 + P[S_OFFSET0 + 3]);
+    clear_branches(Q, valid, flags);
+
+    /* R' = R·Rx(−α6): its third column is the J6 axis; the wrist centre is d6 behind the flange */
+    double r[6] = {T[0], T[4], T[8], sa6 * T[1] + ca6 * T[2], sa6 * T[5] + ca6 * T[6],
+                   sa6 * T[9] + ca6 * T[10]};
+    double wx = T[3] - d6 * r[3], wy = T[7] - d6 * r[4], wz = T[11] - d6 * r[5];
+
+    /* shoulder: WC_xy = Rz(θ1)·(r, −s1·off) */
+    double rho = sqrt(wx * wx + wy * wy), r0;
+    bool free_q1;
+    int base_flag;
+    if (!shoulder_root(rho, off, P[S_FREE_TOL], reach_tol, sing_tol, &free_q1, &r0, &base_flag))
+        return;
+    double atan_w = atan2(wy, wx);
+    double cphi = P[S_A3] / L3, sphi = -s3 * P[S_D4] / L3; /* φ = atan2(−s3·d4, a3) */
+
+    for (int i_s = 0; i_s < 2; i_s++) {
+        double rr = i_s == 0 ? r0 : -r0;
+        double th1 = free_q1 ? P[S_SIGN0] * (seed1 + P[S_OFFSET0])
+                             : atan_w - atan2(-s1 * off, rr);
+        /* cos θ1, sin θ1 of atan2(wy, wx) − atan2(−s1·off, r) from the atan2 arguments */
+        double n1 = rho * sqrt(rr * rr + off * off), c1, sn1;
+        if (free_q1 || !(n1 > 0.0)) {
+            c1 = cos(th1);
+            sn1 = sin(th1);
+        } else {
+            c1 = (wx * rr - wy * s1 * off) / n1;
+            sn1 = (wy * rr + wx * s1 * off) / n1;
+        }
+        /* the arm plane: J2 at the origin, WC at (x1, y1) */
+        double x1 = rr - a1, y1 = s1 * (wz - d1);
+        double D = sqrt(x1 * x1 + y1 * y1);
+        double c = (D * D - a2 * a2 - L3 * L3) / (2.0 * a2 * L3);
+        int s_flag = base_flag;
+        /* beyond the stretched arm or inside the folded one: cos β = ±1 with the sign of a2
+         * (stretched) or against it (folded) */
+        double sa2 = a2 > 0.0 ? 1.0 : -1.0;
+        double stretched = fabs(a2) + L3, folded = fabs(fabs(a2) - L3);
+        if (stretched < D) {
+            if (D - stretched > reach_tol)
+                continue;
+            c = sa2;
+            s_flag |= REACH_CLAMPED;
+        } else if (folded > D) {
+            if (folded - D > reach_tol)
+                continue;
+            c = -sa2;
+            s_flag |= REACH_CLAMPED;
+        } else if (c > 1.0 || c < -1.0) { /* rounding at the boundary */
+            c = c > 1.0 ? 1.0 : -1.0;
+            s_flag |= REACH_CLAMPED;
+        }
+        double acos_c = acos(c), atan_xy = atan2(y1, x1);
+        double sin_acos = sin(acos_c), cb = cos(acos_c); /* sin(−β) = −sin β exactly */
+        for (int i_e = 0; i_e < 2; i_e++) {
+            double beta = i_e == 0 ? acos_c : -acos_c;
+            double sb = i_e == 0 ? sin_acos : -sin_acos;
+            double th3 = beta - phi;
+            double vx = a2 + L3 * cb, vy = L3 * sb;
+            double th2 = atan_xy - atan2(vy, vx);
+            /* cos, sin of θ2 + θ3 from the atan2 arguments */
+            double hv = sqrt(vx * vx + vy * vy), c23, s23;
+            if (D > 0.0 && hv > 0.0) {
+                double c2 = (x1 * vx + y1 * vy) / (D * hv), s2 = (y1 * vx - x1 * vy) / (D * hv);
+                double c3 = cb * cphi + sb * sphi, s3b = sb * cphi - cb * sphi;
+                c23 = c2 * c3 - s2 * s3b;
+                s23 = s2 * c3 + c2 * s3b;
+            } else {
+                c23 = cos(th2 + th3);
+                s23 = sin(th2 + th3);
+            }
+            int e_flag = s_flag;
+            if (sing_tol >= D || fabs(a2) * L3 * fabs(sb) / D < sing_tol)
+                e_flag |= ELBOW_SINGULAR;
+            double m[6], nw[3], fw[3];
+            sw_orientation(c1, sn1, c23, s23, s1, s3, r, m);
+            bool pair_singular = sw_wrist_pair(m, th4_free, s4, s5, wrist_tol, nw, fw);
+            for (int i_w = 0; i_w < 2; i_w++) {
+                int b = 4 * i_s + 2 * i_e + i_w;
+                double sig = i_w == 0 ? 1.0 : -1.0;
+                int w_flag = e_flag;
+                const double *w = i_w == 0 ? nw : fw;
+                double th[6] = {th1, th2, th3, w[0], w[1], w[2]};
+                bool singular = pair_singular;
+                if (free_q1) {
+                    double row[6];
+                    sw_store(P, th, row);
+                    if (!sw_in_limits(row, P)) {
+                        /* the seed's q1 fails: the in-limit grid value nearest to it, over
+                         * one turn of the range (the 2π variants give the rest) */
+                        double lo = P[S_LOWER], hi = fmin(P[S_UPPER], lo + TWO_PI);
+                        double n_grid = ceil((hi - lo) / P[S_Q1_STEP]) + 1.0;
+                        double span = fmax(n_grid - 1.0, 1.0), best_d = INFINITY;
+                        for (double g = 0.0; g < n_grid; g += 1.0) {
+                            double q1 = lo + (hi - lo) * g / span;
+                            if (fabs(q1 - seed1) >= best_d)
+                                continue;
+                            double u1 = P[S_SIGN0] * (q1 + P[S_OFFSET0]), mu[6], uw[3];
+                            sw_orientation(cos(u1), sin(u1), c23, s23, s1, s3, r, mu);
+                            bool u_sing = sw_wrist(mu, sig, th4_free, s4, s5, wrist_tol, uw);
+                            double tu[6] = {u1, th2, th3, uw[0], uw[1], uw[2]};
+                            sw_store(P, tu, row);
+                            if (sw_in_limits(row, P)) {
+                                best_d = fabs(q1 - seed1);
+                                memcpy(th, tu, sizeof th);
+                                singular = u_sing;
+                            }
+                        }
+                    }
+                }
+                if (singular)
+                    w_flag |= WRIST_SINGULAR;
+                sw_store(P, th, Q[b]);
+                valid[b] = true;
+                flags[b] = (uint8_t)w_flag;
+            }
+        }
+    }
+}
+
+/* Flange pose (R, p) of the true equivalent table at θ' th; z[k], o[k] are the axis and origin
+ * of frame k (k = 0..5), the inputs of the geometric Jacobian. */
+static void sw_true_fk(const double th[6], const double *P, double R[3][3], double p[3],
+                       double z[6][3], double o[6][3]) {
+    for (int i = 0; i < 3; i++) {
+        for (int j = 0; j < 3; j++)
+            R[i][j] = i == j ? 1.0 : 0.0;
+        p[i] = 0.0;
+    }
+    for (int k = 0; k < 6; k++) {
+        for (int i = 0; i < 3; i++) {
+            z[k][i] = R[i][2];
+            o[k][i] = p[i];
+        }
+        double ct = cos(th[k]), st = sin(th[k]);
+        double ca = cos(P[S_TALPHA0 + k]), sa = sin(P[S_TALPHA0 + k]);
+        double a = P[S_TA0 + k], d = P[S_TD0 + k];
+        for (int i = 0; i < 3; i++) {
+            double x = R[i][0], y = R[i][1], w = R[i][2];
+            p[i] += x * a * ct + y * a * st + w * d;
+            R[i][0] = x * ct + y * st;
+            R[i][1] = -x * st * ca + y * ct * ca + w * sa;
+            R[i][2] = x * st * sa - y * ct * sa + w * ca;
+        }
+    }
+}
+
+static double sw_residual(const double *T, double R[3][3], const double p[3]) {
+    /* largest entry of |T[:3, :4] − (R, p)| [m and unitless] */
+    double res = 0.0;
+    for (int i = 0; i < 3; i++) {
+        res = fmax(res, fabs(T[4 * i + 3] - p[i]));
+        for (int j = 0; j < 3; j++)
+            res = fmax(res, fabs(T[4 * i + j] - R[i][j]));
+    }
+    return res;
+}
+
+/* Newton steps on the true table from θ' th towards T; returns the residual. Position error
+ * p_T − p, orientation error ½·Σₖ rₖ × r_Tₖ, geometric Jacobian of the true table, each step by
+ * Gaussian elimination with partial pivoting on the normal equations (damping 1e-14). Stops when
+ * the residual no longer halves three times running; keeps the best iterate. */
+static double sw_polish(const double *T, const double *P, double th[6]) {
+    double R[3][3], p[3], z[6][3], o[6][3], A[6][6], J[6][6], e[6], rhs[6], best[6];
+    sw_true_fk(th, P, R, p, z, o);
+    double res = sw_residual(T, R, p), best_res = res;
+    memcpy(best, th, sizeof best);
+    int stalls = 0;
+#define TT(i, j) T[4 * (i) + (j)]
+    for (int it = 0; it < 30; it++) {
+        if (res < 1e-15)
+            break;
+        for (int i = 0; i < 3; i++)
+            e[i] = TT(i, 3) - p[i];
+        e[3] = 0.5 * (R[1][0] * TT(2, 0) - R[2][0] * TT(1, 0) + R[1][1] * TT(2, 1) -
+                      R[2][1] * TT(1, 1) + R[1][2] * TT(2, 2) - R[2][2] * TT(1, 2));
+        e[4] = 0.5 * (R[2][0] * TT(0, 0) - R[0][0] * TT(2, 0) + R[2][1] * TT(0, 1) -
+                      R[0][1] * TT(2, 1) + R[2][2] * TT(0, 2) - R[0][2] * TT(2, 2));
+        e[5] = 0.5 * (R[0][0] * TT(1, 0) - R[1][0] * TT(0, 0) + R[0][1] * TT(1, 1) -
+                      R[1][1] * TT(0, 1) + R[0][2] * TT(1, 2) - R[1][2] * TT(0, 2));
+        for (int k = 0; k < 6; k++) { /* J = [z × (p − o); z] */
+            double dx = p[0] - o[k][0], dy = p[1] - o[k][1], dz = p[2] - o[k][2];
+            J[0][k] = z[k][1] * dz - z[k][2] * dy;
+            J[1][k] = z[k][2] * dx - z[k][0] * dz;
+            J[2][k] = z[k][0] * dy - z[k][1] * dx;
+            J[3][k] = z[k][0], J[4][k] = z[k][1], J[5][k] = z[k][2];
+        }
+        for (int rw = 0; rw < 6; rw++) { /* (JᵀJ + μI)·Δ = Jᵀe */
+            for (int c = 0; c < 6; c++) {
+                double acc = rw == c ? 1e-14 : 0.0;
+                for (int m = 0; m < 6; m++)
+                    acc += J[m][rw] * J[m][c];
+                A[rw][c] = acc;
+            }
+            double acc = 0.0;
+            for (int m = 0; m < 6; m++)
+                acc += J[m][rw] * e[m];
+            rhs[rw] = acc;
+        }
+        for (int c = 0; c < 6; c++) { /* elimination with partial pivoting */
+            int piv = c;
+            for (int rw = c + 1; rw < 6; rw++)
+                if (fabs(A[rw][c]) > fabs(A[piv][c]))
+                    piv = rw;
+            if (piv != c) {
+                for (int m = 0; m < 6; m++) {
+                    double t = A[c][m];
+                    A[c][m] = A[piv][m];
+                    A[piv][m] = t;
+                }
+                double t = rhs[c];
+                rhs[c] = rhs[piv];
+                rhs[piv] = t;
+            }
+            for (int rw = c + 1; rw < 6; rw++) {
+                double f = A[rw][c] / A[c][c];
+                for (int m = c; m < 6; m++)
+                    A[rw][m] -= f * A[c][m];
+                rhs[rw] -= f * rhs[c];
+            }
+        }
+        for (int c = 5; c >= 0; c--) {
+            double acc = rhs[c];
+            for (int m = c + 1; m < 6; m++)
+                acc -= A[c][m] * rhs[m];
+            rhs[c] = acc / A[c][c];
+        }
+        for (int j = 0; j < 6; j++)
+            th[j] += rhs[j];
+        sw_true_fk(th, P, R, p, z, o);
+        double now = sw_residual(T, R, p);
+        if (now < best_res) {
+            best_res = now;
+            memcpy(best, th, sizeof best);
+        }
+        stalls = !(now < 0.5 * res) ? stalls + 1 : 0;
+        if (stalls == 3)
+            break;
+        res = now;
+    }
+#undef TT
+    memcpy(th, best, sizeof best);
+    return best_res;
+}
+
+/* the spherical family's solver: base transform (modified tables), closed form, polish */
+static void sw_solve(const double *T, const double *P, double seed1, double seed4, branches_t Q,
+                     bool *valid, uint8_t *flags) {
+    double Tb[16];
+    if (P[S_HAS_BASE] != 0.0) { /* Tb = B⁻¹·T */
+        for (int i = 0; i < 3; i++)
+            for (int j = 0; j < 4; j++) {
+                double acc = 0.0;
+                for (int k = 0; k < 3; k++)
+                    acc += P[S_BASE0 + 3 * i + k] * T[4 * k + j];
+                if (j == 3)
+                    acc += P[S_BASE0 + 9 + i];
+                Tb[4 * i + j] = acc;
+            }
+        Tb[12] = Tb[13] = Tb[14] = 0.0;
+        Tb[15] = 1.0;
+        T = Tb;
+    }
+    sw_solve_pose(T, P, seed1, seed4, Q, valid, flags);
+    if (P[S_POLISH] == 0.0)
+        return;
+    for (int b = 0; b < 8; b++) {
+        if (!valid[b])
+            continue;
+        double th[6];
+        for (int j = 0; j < 6; j++)
+            th[j] = P[S_SIGN0 + j] * (Q[b][j] + P[S_OFFSET0 + j]);
+        if (sw_polish(T, P, th) > P[S_POLISH_TOL])
+            flags[b] |= APPROXIMATE;
+        sw_store(P, th, Q[b]);
+    }
+}
+
+/* ------------------------------------------------------------------ three parallel axes */
+static inline double pa_dot(const double *P, int i, double x0, double x1, double x2) {
+    return P[i] * x0 + P[i + 1] * x1 + P[i + 2] * x2;
+}
+
+static inline double pa_wrap(double x) { return (-M_PI < x && x <= M_PI) ? x : wrap(x); }
+
+static inline void pa_rot(const double *P, int i, double c, double s, double R[3][3]) {
+    /* R = rot(P[i:i+3], q) (Rodrigues) from c = cos q, s = sin q */
+    double x = P[i], y = P[i + 1], z = P[i + 2], v = 1.0 - c;
+    R[0][0] = c + x * x * v, R[0][1] = x * y * v - z * s, R[0][2] = x * z * v + y * s;
+    R[1][0] = y * x * v + z * s, R[1][1] = c + y * y * v, R[1][2] = y * z * v - x * s;
+    R[2][0] = z * x * v - y * s, R[2][1] = z * y * v + x * s, R[2][2] = c + z * z * v;
+}
+
+/* The eight canonical branches of the tip pose T. Shoulder 0 is q1 = φ1 + acos(·), wrist 0 is
+ * q5 = φ5 + acos(·), elbow 0 is β = +acos(·) of the planar J2–J3–J4 linkage. seed1 / seed6
+ * [rad] give q1 (wrist point on the J1 axis, no lateral offset) and q6 (J6 parallel to J2)
+ * where they are free. */
+static void pa_solve(const double *T, const double *P, double seed1, double seed6, branches_t Q,
+                     bool *valid, uint8_t *flags) {
+    clear_branches(Q, valid, flags);
+    double reach_tol = P[A_REACH_TOL], wrist_tol = P[A_WRIST_TOL], sing_tol = P[A_SING_TOL];
+    /* G = T·M⁻¹ = exp(ξ1 q1)···exp(ξ6 q6): the motion of the chain from q = 0 */
+    double G[3][4];
+    for (int i = 0; i < 3; i++) {
+        const double *t = T + 4 * i;
+        for (int j = 0; j < 3; j++)
+            G[i][j] = t[0] * P[A_MINV + j] + t[1] * P[A_MINV + 3 + j] + t[2] * P[A_MINV + 6 + j];
+        G[i][3] = t[0] * P[A_MINV + 9] + t[1] * P[A_MINV + 10] + t[2] * P[A_MINV + 11] + t[3];
+    }
+    /* the wrist point moves only with J1..J4: v = G·w − p1; zt = R_G·h6, the J6 axis now */
+    double v[3], zt[3];
+    for (int i = 0; i < 3; i++) {
+        v[i] = G[i][0] * P[A_W] + G[i][1] * P[A_W + 1] + G[i][2] * P[A_W + 2] + G[i][3] -
+               P[A_P1 + i];
+        zt[i] = G[i][0] * P[A_H6] + G[i][1] * P[A_H6 + 1] + G[i][2] * P[A_H6 + 2];
+    }
+    /* shoulder: h·R1ᵀ·v = h·(w − p1), i.e. A cos q1 + B sin q1 = Γ */
+    double h1v = pa_dot(P, A_H1, v[0], v[1], v[2]), c1h = P[A_C1H];
+    double A = pa_dot(P, A_H, v[0], v[1], v[2]) - c1h * h1v;
+    double B = pa_dot(P, A_K, v[0], v[1], v[2]);
+    double Gam = P[A_GAMMA] - c1h * h1v;
+    double rho = sqrt(A * A + B * B), r0;
+    bool free_q1;
+    int base_flag;
+    if (!shoulder_root(rho, Gam, P[A_FREE_TOL], reach_tol, sing_tol, &free_q1, &r0, &base_flag))
+        return;
+    double phi1 = atan2(B, A), half1 = atan2(r0, Gam);
+    /* cosines and sines of φ1 and of the half-angle from the atan2 arguments */
+    double n_phi = rho, n_half = sqrt(r0 * r0 + Gam * Gam);
+    double cphi1 = n_phi > 0.0 ? A / n_phi : 1.0, sphi1 = n_phi > 0.0 ? B / n_phi : 0.0;
+    double chalf1 = n_half > 0.0 ? Gam / n_half : 1.0, shalf1 = n_half > 0.0 ? r0 / n_half : 0.0;
+    double cphi5 = P[A_A5] / P[A_RHO5], sphi5 = P[A_B5] / P[A_RHO5];
+    double sig2 = P[A_SIG0], sig3 = P[A_SIG0 + 1], sig4 = P[A_SIG0 + 2];
+    double L2 = P[A_L2], L3 = P[A_L3], phiu = P[A_PHIU], hd = P[A_HD];
+    for (int i_s = 0; i_s < 2; i_s++) {
+        double q1, c1, s1;
+        if (free_q1) {
+            q1 = seed1;
+            c1 = cos(q1);
+            s1 = sin(q1);
+        } else {
+            double sg = i_s == 0 ? 1.0 : -1.0;
+            q1 = phi1 + sg * half1;
+            c1 = cphi1 * chalf1 - sphi1 * sg * shalf1;
+            s1 = sphi1 * chalf1 + cphi1 * sg * shalf1;
+        }
+        double R1[3][3], R5[3][3], H[3][3];
+        pa_rot(P, A_H1, c1, s1, R1);
+        for (int i = 0; i < 3; i++)
+            for (int j = 0; j < 3; j++)
+                H[i][j] = R1[0][i] * G[0][j] + R1[1][i] * G[1][j] + R1[2][i] * G[2][j];
+        /* R1·h and u = Gᵀ·R1·h (= R6ᵀ·R5ᵀ·h) */
+        double r1h0 = R1[0][0] * P[A_H] + R1[0][1] * P[A_H + 1] + R1[0][2] * P[A_H + 2];
+        double r1h1 = R1[1][0] * P[A_H] + R1[1][1] * P[A_H + 1] + R1[1][2] * P[A_H + 2];
+        double r1h2 = R1[2][0] * P[A_H] + R1[2][1] * P[A_H + 1] + R1[2][2] * P[A_H + 2];
+        double kappa = r1h0 * zt[0] + r1h1 * zt[1] + r1h2 * zt[2];
+        double u0 = G[0][0] * r1h0 + G[1][0] * r1h1 + G[2][0] * r1h2;
+        double u1 = G[0][1] * r1h0 + G[1][1] * r1h1 + G[2][1] * r1h2;
+        double u2 = G[0][2] * r1h0 + G[1][2] * r1h1 + G[2][2] * r1h2;
+        /* w' = R1ᵀ·v + p1: where J2..J4 must carry w */
+        double wp0 = R1[0][0] * v[0] + R1[1][0] * v[1] + R1[2][0] * v[2] + P[A_P1];
+        double wp1 = R1[0][1] * v[0] + R1[1][1] * v[1] + R1[2][1] * v[2] + P[A_P1 + 1];
+        double wp2 = R1[0][2] * v[0] + R1[1][2] * v[1] + R1[2][2] * v[2] + P[A_P1 + 2];
+        /* wrist: h·R5(q5)·h6 = κ, i.e. ρ5 cos(q5 − φ5) = κ − C5 */
+        double x5 = (kappa - P[A_C5]) / P[A_RHO5], s5h;
+        if (P[A_UNIT5] != 0.0) {
+            /* h ⟂ h5 and h6 ⟂ h5: κ is the cosine between the unit vectors R1·h and R_G·h6,
+             * whose sine is the norm of their cross product, exact near θ5 = 0 */
+            double cr0 = r1h1 * zt[2] - r1h2 * zt[1];
+            double cr1 = r1h2 * zt[0] - r1h0 * zt[2];
+            double cr2 = r1h0 * zt[1] - r1h1 * zt[0];
+            s5h = sqrt(cr0 * cr0 + cr1 * cr1 + cr2 * cr2);
+        } else {
+            if (fabs(x5) > 1.0) {
+                if (fabs(x5) - 1.0 > reach_tol)
+                    continue;
+                x5 = x5 > 0.0 ? 1.0 : -1.0;
+            }
+            s5h = sqrt(fmax(0.0, 1.0 - x5 * x5));
+        }
+        double half5 = atan2(s5h, x5), chalf5 = x5, shalf5 = s5h;
+        for (int i_w = 0; i_w < 2; i_w++) {
+            double sg = i_w == 0 ? 1.0 : -1.0;
+            double q5 = P[A_PHI5] + sg * half5;
+            pa_rot(P, A_H5, cphi5 * chalf5 - sphi5 * sg * shalf5,
+                   sphi5 * chalf5 + cphi5 * sg * shalf5, R5);
+            /* x = R5ᵀ·h = R6·u: J6 turns u onto x about h6 */
+            double x0 = R5[0][0] * P[A_H] + R5[1][0] * P[A_H + 1] + R5[2][0] * P[A_H + 2];
+            double x1 = R5[0][1] * P[A_H] + R5[1][1] * P[A_H + 1] + R5[2][1] * P[A_H + 2];
+            double x2 = R5[0][2] * P[A_H] + R5[1][2] * P[A_H + 1] + R5[2][2] * P[A_H + 2];
+            double hx = pa_dot(P, A_H6, x0, x1, x2), hu = pa_dot(P, A_H6, u0, u1, u2);
+            double xp0 = x0 - hx * P[A_H6], xp1 = x1 - hx * P[A_H6 + 1],
+                   xp2 = x2 - hx * P[A_H6 + 2];
+            double up0 = u0 - hu * P[A_H6], up1 = u1 - hu * P[A_H6 + 1],
+                   up2 = u2 - hu * P[A_H6 + 2];
+            double sq = sqrt(xp0 * xp0 + xp1 * xp1 + xp2 * xp2);
+            int w_flag = base_flag;
+            if (sq < wrist_tol || s5h < wrist_tol)
+                w_flag |= WRIST_SINGULAR;
+            double c6 = 0.0, s6 = 0.0;
+            if (sq >= wrist_tol) {
+                double cx0 = up1 * xp2 - up2 * xp1;
+                double cx1 = up2 * xp0 - up0 * xp2;
+                double cx2 = up0 * xp1 - up1 * xp0;
+                s6 = pa_dot(P, A_H6, cx0, cx1, cx2);
+                c6 = xp0 * up0 + xp1 * up1 + xp2 * up2;
+            }
+            double n6 = sqrt(c6 * c6 + s6 * s6), q6;
+            if (n6 > 0.0) {
+                q6 = atan2(s6, c6);
+                c6 /= n6;
+                s6 /= n6;
+            } else {
+                q6 = seed6;
+                c6 = cos(q6);
+                s6 = sin(q6);
+            }
+            /* R234 = R1ᵀ·G·R6ᵀ·R5ᵀ, a rotation about h by θ234: y = R234·e_x = H·f with
+             * e = R5ᵀ·e_x, f = R6ᵀ·e (Rodrigues, by −q6 about h6) */
+            double e0 = R5[0][0] * P[A_EX] + R5[1][0] * P[A_EX + 1] + R5[2][0] * P[A_EX + 2];
+            double e1 = R5[0][1] * P[A_EX] + R5[1][1] * P[A_EX + 1] + R5[2][1] * P[A_EX + 2];
+            double e2 = R5[0][2] * P[A_EX] + R5[1][2] * P[A_EX + 1] + R5[2][2] * P[A_EX + 2];
+            double a0 = P[A_H6], a1 = P[A_H6 + 1], a2 = P[A_H6 + 2];
+            double he = (1.0 - c6) * (a0 * e0 + a1 * e1 + a2 * e2);
+            double f0 = c6 * e0 - s6 * (a1 * e2 - a2 * e1) + he * a0;
+            double f1 = c6 * e1 - s6 * (a2 * e0 - a0 * e2) + he * a1;
+            double f2 = c6 * e2 - s6 * (a0 * e1 - a1 * e0) + he * a2;
+            double y0 = H[0][0] * f0 + H[0][1] * f1 + H[0][2] * f2;
+            double y1 = H[1][0] * f0 + H[1][1] * f1 + H[1][2] * f2;
+            double y2 = H[2][0] * f0 + H[2][1] * f1 + H[2][2] * f2;
+            double ys = pa_dot(P, A_EY, y0, y1, y2), yc = pa_dot(P, A_EX, y0, y1, y2);
+            double th234 = atan2(ys, yc), c = yc, s = ys;
+            /* where J2, J3 must carry the J4 axis point p4: t = w' − R234·(w − p4) */
+            double t0 = wp0 - (c * P[A_DW] + s * P[A_HDW] + (1.0 - c) * hd * P[A_H]) - P[A_P2];
+            double t1 = wp1 - (c * P[A_DW + 1] + s * P[A_HDW + 1] + (1.0 - c) * hd * P[A_H + 1]) -
+                        P[A_P2 + 1];
+            double t2 = wp2 - (c * P[A_DW + 2] + s * P[A_HDW + 2] + (1.0 - c) * hd * P[A_H + 2]) -
+                        P[A_P2 + 2];
+            double tx = pa_dot(P, A_EX, t0, t1, t2), ty = pa_dot(P, A_EY, t0, t1, t2);
+            double D = sqrt(tx * tx + ty * ty);
+            double cb = (D * D - L2 * L2 - L3 * L3) / (2.0 * L2 * L3);
+            int e_base = w_flag;
+            double stretched = L2 + L3, folded = fabs(L2 - L3);
+            if (stretched < D) {
+                if (D - stretched > reach_tol)
+                    continue;
+                cb = 1.0;
+                e_base |= REACH_CLAMPED;
+            } else if (folded > D) {
+                if (folded - D > reach_tol)
+                    continue;
+                cb = -1.0;
+                e_base |= REACH_CLAMPED;
+            } else if (cb > 1.0 || cb < -1.0) { /* rounding at the boundary */
+                cb = cb > 1.0 ? 1.0 : -1.0;
+                e_base |= REACH_CLAMPED;
+            }
+            double sab = sqrt((1.0 - cb) * (1.0 + cb)); /* sin(acos(cb)) */
+            double acb = atan2(sab, cb), atan_t = atan2(ty, tx);
+            for (int i_e = 0; i_e < 2; i_e++) {
+                double beta = i_e == 0 ? acb : -acb, sb = i_e == 0 ? sab : -sab;
+                double th3 = beta + phiu - P[A_PHIV];
+                double th2 = atan_t - phiu - atan2(L3 * sb, L2 + L3 * cb);
+                double th4 = th234 - th2 - th3;
+                int e_flag = e_base;
+                if (sing_tol >= D || L2 * L3 * fabs(sb) / D < sing_tol)
+                    e_flag |= ELBOW_SINGULAR;
+                int b = 4 * i_s + 2 * i_e + i_w;
+                Q[b][0] = pa_wrap(q1);
+                Q[b][1] = pa_wrap(sig2 * th2);
+                Q[b][2] = pa_wrap(sig3 * th3);
+                Q[b][3] = pa_wrap(sig4 * th4);
+                Q[b][4] = pa_wrap(q5);
+                Q[b][5] = pa_wrap(q6);
+                valid[b] = true;
+                flags[b] = (uint8_t)e_flag;
+            }
+        }
+        if (free_q1)
+            break; /* both shoulder roots are the same one */
+    }
+}
+
+static const family_t FAMILIES[2] = {
+    {S_N_PARAMS, S_LOWER, S_UPPER, S_LIMIT_TOL, S_DUP_TOL, S_MAX_ROWS, S_NVAR, S_ORTHO_TOL,
+     sw_solve},
+    {A_N_PARAMS, A_LOWER, A_UPPER, A_LIMIT_TOL, A_DUP_TOL, A_MAX_ROWS, A_NVAR, A_ORTHO_TOL,
+     pa_solve},
+};
+
+/* ------------------------------------------------------------------ every solution */
+/* The rows of the canonical branches: every in-limit 2π variant of each branch not equal
+ * (modulo 2π per joint, within the duplicate tolerance) to an earlier one, in branch order,
+ * then ascending variants (last joint fastest). Without exact_only, info (k, 2) holds each
+ * row's branch and flags. Sets *status to TOO_MANY (and returns NULL rows) beyond the row cap. */
+static int expand(const family_t *fam, const double *P, branches_t Q, const bool *valid,
+                  const uint8_t *flags, bool exact_only, PyObject **rows_out,
+                  PyObject **info_out, int *n_branches_out) {
+    double lim_tol = P[fam->limit_tol], dup_tol = P[fam->dup_tol];
+    int n_var = (int)P[fam->nvar];
+    if (n_var < 1)
+        n_var = 1;
+    double stack_vals[8 * 6 * 8];
+    double *vals = stack_vals;
+    if (n_var > 8) {
+        vals = malloc(sizeof(double) * 48 * (size_t)n_var);
+        if (vals == NULL) {
+            PyErr_NoMemory();
+            return -1;
+        }
+    }
+    int counts[8][6] = {{0}};
+    bool same_as_earlier[8] = {false};
+    int n_branches = 0;
+    double total = 0.0;
+    for (int b = 0; b < 8; b++) {
+        if (!valid[b])
+            continue;
+        n_branches++;
+        for (int e = 0; e < b; e++) {
+            if (valid[e] && !same_as_earlier[e]) {
+                bool same = true;
+                for (int j = 0; j < 6; j++)
+                    if (fabs(wrap(Q[b][j] - Q[e][j])) > dup_tol) {
+                        same = false;
+                        break;
+                    }
+                if (same) {
+                    same_as_earlier[b] = true;
+                    break;
+                }
+            }
+        }
+        if (same_as_earlier[b] || (exact_only && (flags[b] & APPROXIMATE)))
+            continue;
+        double size = 1.0;
+        for (int j = 0; j < 6; j++) {
+            counts[b][j] = variants(Q[b][j], P[fam->lower + j], P[fam->upper + j], lim_tol,
+                                    vals + (b * 6 + j) * n_var, n_var);
+            size *= counts[b][j];
+        }
+        total += size;
+    }
+    *n_branches_out = n_branches;
+    if (total > P[fam->max_rows]) {
+        if (vals != stack_vals)
+            free(vals);
+        return TOO_MANY;
+    }
+    npy_intp k_total = (npy_intp)total;
+    npy_intp dims[2] = {k_total, 6}, idims[2] = {exact_only ? 0 : k_total, 2};
+    PyObject *rows = PyArray_SimpleNew(2, dims, NPY_FLOAT64);
+    PyObject *info = exact_only ? NULL : PyArray_SimpleNew(2, idims, NPY_INT64);
+    if (rows == NULL || (!exact_only && info == NULL)) {
+        Py_XDECREF(rows);
+        Py_XDECREF(info);
+        if (vals != stack_vals)
+            free(vals);
+        return -1;
+    }
+    double *out = (double *)PyArray_DATA((PyArrayObject *)rows);
+    int64_t *inf = exact_only ? NULL : (int64_t *)PyArray_DATA((PyArrayObject *)info);
+    npy_intp k = 0;
+    for (int b = 0; b < 8 && k < k_total; b++) {
+        if (!valid[b] || same_as_earlier[b])
+            continue;
+        bool empty = false;
+        for (int j = 0; j < 6; j++)
+            if (counts[b][j] == 0)
+                empty = true;
+        if (empty)
+            continue;
+        int idx[6] = {0};
+        for (;;) { /* every combination of the joints' variants, last joint fastest */
+            for (int j = 0; j < 6; j++)
+                out[6 * k + j] = vals[(b * 6 + j) * n_var + idx[j]];
+            if (inf != NULL) {
+                inf[2 * k] = b;
+                inf[2 * k + 1] = flags[b];
+            }
+            k++;
+            int j = 5;
+            for (; j >= 0; j--) {
+                if (++idx[j] < counts[b][j])
+                    break;
+                idx[j] = 0;
+            }
+            if (j < 0)
+                break;
+        }
+    }
+    if (vals != stack_vals)
+        free(vals);
+    *rows_out = rows;
+    *info_out = info;
+    return OK;
+}
+
+/* ------------------------------------------------------------------ argument checks */
+static const family_t *family_arg(PyObject *obj) {
+    long f = PyLong_AsLong(obj);
+    if (f == -1 && PyErr_Occurred())
+        return NULL;
+    if (f != SPHERICAL && f != PARALLEL) {
+        PyErr_Format(PyExc_ValueError, "unknown solver family %ld", f);
+        return NULL;
+    }
+    return &FAMILIES[f];
+}
+
+/* obj as a C-contiguous, aligned array of dtype `type` with `ndim` dims (and the given trailing
+ * shape); writable if asked. NULL with TypeError otherwise. */
+static PyArrayObject *array_arg(PyObject *obj, const char *name, int type, int ndim,
+                                const npy_intp *tail, bool writable) {
+    if (!PyArray_Check(obj)) {
+        PyErr_Format(PyExc_TypeError, "%s: a numpy array expected", name);
+        return NULL;
+    }
+    PyArrayObject *a = (PyArrayObject *)obj;
+    int need = NPY_ARRAY_C_CONTIGUOUS | NPY_ARRAY_ALIGNED | (writable ? NPY_ARRAY_WRITEABLE : 0);
+    if (PyArray_TYPE(a) != type || PyArray_NDIM(a) != ndim ||
+        (PyArray_FLAGS(a) & need) != need || PyArray_ISBYTESWAPPED(a)) {
+        PyErr_Format(PyExc_TypeError, "%s: a C-contiguous array of the kernel's dtype expected",
+                     name);
+        return NULL;
+    }
+    for (int i = 1; i < ndim; i++)
+        if (PyArray_DIM(a, i) != tail[i - 1]) {
+            PyErr_Format(PyExc_TypeError, "%s: wrong shape", name);
+            return NULL;
+        }
+    return a;
+}
+
+static const double *params_arg(PyObject *obj, const family_t *fam) {
+    PyArrayObject *a = array_arg(obj, "P", NPY_FLOAT64, 1, NULL, false);
+    if (a == NULL)
+        return NULL;
+    if (PyArray_DIM(a, 0) != fam->n_params) {
+        PyErr_Format(PyExc_TypeError, "P: %d constants expected", fam->n_params);
+        return NULL;
+    }
+    return (const double *)PyArray_DATA(a);
+}
+
+static const double *pose_arg(PyObject *obj) {
+    static const npy_intp tail[1] = {4};
+    PyArrayObject *a = array_arg(obj, "T", NPY_FLOAT64, 2, tail, false);
+    if (a == NULL)
+        return NULL;
+    if (PyArray_DIM(a, 0) != 4) {
+        PyErr_SetString(PyExc_TypeError, "T: shape (4, 4) expected");
+        return NULL;
+    }
+    return (const double *)PyArray_DATA(a);
+}
+
+static bool double_arg(PyObject *obj, double *out) {
+    *out = PyFloat_AsDouble(obj);
+    return !(*out == -1.0 && PyErr_Occurred());
+}
+
+/* the common part of all_rows and solve_all: (family, T, P, seed_a, seed_b) */
+static int solve_one(PyObject *const *args, Py_ssize_t nargs, const char *fname, bool exact_only,
+                     PyObject **rows, PyObject **info, int *n_branches) {
+    if (nargs != 5) {
+        PyErr_Format(PyExc_TypeError, "%s takes 5 arguments", fname);
+        return -1;
+    }
+    const family_t *fam = family_arg(args[0]);
+    if (fam == NULL)
+        return -1;
+    const double *T = pose_arg(args[1]);
+    if (T == NULL)
+        return -1;
+    const double *P = params_arg(args[2], fam);
+    double seed_a, seed_b;
+    if (P == NULL || !double_arg(args[3], &seed_a) || !double_arg(args[4], &seed_b))
+        return -1;
+    *n_branches = 0;
+    int status = check_transform(T, P[fam->ortho_tol]);
+    if (status != OK)
+        return status;
+    double Q[8][6];
+    bool valid[8];
+    uint8_t flags[8];
+    fam->solve(T, P, seed_a, seed_b, Q, valid, flags);
+    return expand(fam, P, Q, valid, flags, exact_only, rows, info, n_branches);
+}
+
+static PyObject *py_all_rows(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
+    PyObject *rows = NULL, *info = NULL;
+    int n_branches;
+    int status = solve_one(args, nargs, "all_rows", true, &rows, &info, &n_branches);
+    if (status < 0)
+        return NULL;
+    if (status != OK)
+        return PyLong_FromLong(status);
+    return rows;
+}
+
+static PyObject *py_solve_all(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
+    PyObject *rows = NULL, *info = NULL;
+    int n_branches;
+    int status = solve_one(args, nargs, "solve_all", false, &rows, &info, &n_branches);
+    if (status < 0)
+        return NULL;
+    if (status != OK) {
+        npy_intp d0[2] = {0, 6}, d1[2] = {0, 2};
+        rows = PyArray_SimpleNew(2, d0, NPY_FLOAT64);
+        info = PyArray_SimpleNew(2, d1, NPY_INT64);
+        if (rows == NULL || info == NULL) {
+            Py_XDECREF(rows);
+            Py_XDECREF(info);
+            return NULL;
+        }
+    }
+    return Py_BuildValue("(iiNN)", status, n_branches, rows, info);
+}
+
+/* ------------------------------------------------------------------ batches */
+typedef struct {
+    const family_t *fam;
+    const double *Ts, *P;
+    double seed_a, seed_b;
+    double *Q;
+    npy_bool *valid, *in_limits;
+    uint8_t *flags;
+    int64_t *status;
+    npy_intp n;
+    atomic_llong next; /* the next chunk of poses to take */
+} batch_t;
+
+#define CHUNK 256 /* poses a thread takes at a time */
+
+static void batch_row(batch_t *job, npy_intp i) {
+    const family_t *fam = job->fam;
+    const double *P = job->P;
+    double(*Q)[6] = (double(*)[6])(job->Q + 48 * i);
+    npy_bool *valid = job->valid + 8 * i, *in_limits = job->in_limits + 8 * i;
+    uint8_t *flags = job->flags + 8 * i;
+    const double *T = job->Ts + 16 * i;
+    int status = check_transform(T, P[fam->ortho_tol]);
+    job->status[i] = status;
+    if (status != OK) { /* not a rigid transform: no branch, every joint NaN */
+        for (int b = 0; b < 8; b++) {
+            valid[b] = in_limits[b] = 0;
+            flags[b] = 0;
+            for (int j = 0; j < 6; j++)
+                Q[b][j] = NAN;
+        }
+        return;
+    }
+    bool ok[8];
+    fam->solve(T, P, job->seed_a, job->seed_b, Q, ok, flags);
+    /* each valid branch: the in-limit 2π variant of each joint nearest to (−π, π] (in_limits),
+     * or the branch left in (−π, π] when some joint has none; an invalid branch is NaN */
+    double lim_tol = P[fam->limit_tol];
+    for (int b = 0; b < 8; b++) {
+        valid[b] = ok[b];
+        bool inside = ok[b];
+        if (inside) {
+            for (int j = 0; j < 6; j++) {
+                double v = nearest_variant(Q[b][j], P[fam->lower + j], P[fam->upper + j],
+                                           lim_tol);
+                if (isnan(v)) {
+                    inside = false;
+                    for (int m = 0; m < j; m++)
+                        Q[b][m] = wrap(Q[b][m]);
+                    break;
+                }
+                Q[b][j] = v;
+            }
+        } else {
+            for (int j = 0; j < 6; j++)
+                Q[b][j] = NAN;
+        }
+        in_limits[b] = inside;
+    }
+}
+
+static void *batch_worker(void *arg) {
+    batch_t *job = arg;
+    for (;;) {
+        npy_intp start = (npy_intp)atomic_fetch_add(&job->next, CHUNK);
+        if (start >= job->n)
+            break;
+        npy_intp stop = start + CHUNK < job->n ? start + CHUNK : job->n;
+        for (npy_intp i = start; i < stop; i++)
+            batch_row(job, i);
+    }
+    return NULL;
+}
+
+static int available_cores(void) {
+    cpu_set_t set;
+    if (sched_getaffinity(0, sizeof set, &set) == 0) {
+        int n = CPU_COUNT(&set);
+        if (n > 0)
+            return n;
+    }
+    long n = sysconf(_SC_NPROCESSORS_ONLN);
+    return n > 0 ? (int)n : 1;
+}
+
+#define MAX_THREADS 256
+
+/* solve_batch(family, Ts (N,4,4), P, seed_a, seed_b, Q (N,8,6), valid (N,8) bool,
+ *             flags (N,8) uint8, in_limits (N,8) bool, status (N,) int64, threads)
+ * threads: 0 = one per available core (fewer for small batches), else that many. */
+static PyObject *py_solve_batch(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
+    if (nargs != 11) {
+        PyErr_SetString(PyExc_TypeError, "solve_batch takes 11 arguments");
+        return NULL;
+    }
+    const family_t *fam = family_arg(args[0]);
+    if (fam == NULL)
+        return NULL;
+    static const npy_intp t44[2] = {4, 4}, t86[2] = {8, 6}, t8[1] = {8};
+    PyArrayObject *Ts = array_arg(args[1], "Ts", NPY_FLOAT64, 3, t44, false);
+    const double *P = Ts == NULL ? NULL : params_arg(args[2], fam);
+    double seed_a, seed_b;
+    if (P == NULL || !double_arg(args[3], &seed_a) || !double_arg(args[4], &seed_b))
+        return NULL;
+    PyArrayObject *Q = array_arg(args[5], "Q", NPY_FLOAT64, 3, t86, true);
+    PyArrayObject *valid = Q ? array_arg(args[6], "valid", NPY_BOOL, 2, t8, true) : NULL;
+    PyArrayObject *flags = valid ? array_arg(args[7], "flags", NPY_UINT8, 2, t8, true) : NULL;
+    PyArrayObject *inl = flags ? array_arg(args[8], "in_limits", NPY_BOOL, 2, t8, true) : NULL;
+    PyArrayObject *st = inl ? array_arg(args[9], "status", NPY_INT64, 1, NULL, true) : NULL;
+    if (st == NULL)
+        return NULL;
+    long threads = PyLong_AsLong(args[10]);
+    if (threads == -1 && PyErr_Occurred())
+        return NULL;
+    npy_intp n = PyArray_DIM(Ts, 0);
+    if (PyArray_DIM(Q, 0) != n || PyArray_DIM(valid, 0) != n || PyArray_DIM(flags, 0) != n ||
+        PyArray_DIM(inl, 0) != n || PyArray_DIM(st, 0) != n) {
+        PyErr_SetString(PyExc_TypeError, "solve_batch: outputs of another length than Ts");
+        return NULL;
+    }
+    batch_t job = {fam, PyArray_DATA(Ts), P, seed_a, seed_b, PyArray_DATA(Q),
+                   PyArray_DATA(valid), PyArray_DATA(inl), PyArray_DATA(flags),
+                   PyArray_DATA(st), n, 0};
+    atomic_init(&job.next, 0);
+    long chunks = (long)((n + CHUNK - 1) / CHUNK);
+    if (threads <= 0)
+        threads = available_cores();
+    if (threads > chunks)
+        threads = chunks;
+    if (threads > MAX_THREADS)
+        threads = MAX_THREADS;
+    Py_BEGIN_ALLOW_THREADS
+    if (threads <= 1) {
+        batch_worker(&job);
+    } else {
+        pthread_t tid[MAX_THREADS];
+        long started = 0;
+        for (long t = 1; t < threads; t++) {
+            if (pthread_create(&tid[started], NULL, batch_worker, &job) != 0)
+                break; /* fewer threads: the others take more chunks */
+            started++;
+        }
+        batch_worker(&job);
+        for (long t = 0; t < started; t++)
+            pthread_join(tid[t], NULL);
+    }
+    Py_END_ALLOW_THREADS
+    Py_RETURN_NONE;
+}
+
+/* ------------------------------------------------------------------ the module */
+static PyObject *py_wrap(PyObject *self, PyObject *arg) {
+    double x = PyFloat_AsDouble(arg);
+    if (x == -1.0 && PyErr_Occurred())
+        return NULL;
+    return PyFloat_FromDouble(wrap(x));
+}
+
+static PyObject *py_cores(PyObject *self, PyObject *unused) {
+    return PyLong_FromLong(available_cores());
+}
+
+static PyMethodDef methods[] = {
+    {"all_rows", (PyCFunction)(void (*)(void))py_all_rows, METH_FASTCALL,
+     "all_rows(family, T, P, seed_a, seed_b) -> (k, 6) rows not flagged APPROXIMATE, or the\n"
+     "status (int) when T is not a finite rigid transform or the rows exceed the cap."},
+    {"solve_all", (PyCFunction)(void (*)(void))py_solve_all, METH_FASTCALL,
+     "solve_all(family, T, P, seed_a, seed_b) -> (status, n_branches, rows (k, 6),\n"
+     "info (k, 2): branch and flags of each row)."},
+    {"solve_batch", (PyCFunction)(void (*)(void))py_solve_batch, METH_FASTCALL,
+     "solve_batch(family, Ts, P, seed_a, seed_b, Q, valid, flags, in_limits, status,\n"
+     "threads) -> None: fills the outputs; threads 0 = one per available core."},
+    {"wrap", py_wrap, METH_O, "wrap(x) -> x wrapped into (-pi, pi]."},
+    {"available_cores", py_cores, METH_NOARGS, "The cores this process may run on."},
+    {NULL, NULL, 0, NULL},
+};
+
+static struct PyModuleDef native_module = {
+    PyModuleDef_HEAD_INIT, "_native",
+    "Compiled kernels of dhkin's closed-form IK (both families); see the C source.", -1,
+    methods, NULL, NULL, NULL, NULL};
+
+typedef struct {
+    const char *name;
+    long value;
+} constant_t;
+
+static const constant_t CONSTANTS[] = {
+    {"WRIST_SINGULAR", WRIST_SINGULAR}, {"ELBOW_SINGULAR", ELBOW_SINGULAR},
+    {"SHOULDER_SINGULAR", SHOULDER_SINGULAR}, {"REACH_CLAMPED", REACH_CLAMPED},
+    {"APPROXIMATE", APPROXIMATE}, {"OK", OK}, {"NOT_FINITE", NOT_FINITE},
+    {"NOT_RIGID", NOT_RIGID}, {"TOO_MANY", TOO_MANY}, {"SPHERICAL", SPHERICAL},
+    {"PARALLEL", PARALLEL}, {"CHUNK", CHUNK},
+    /* spherical-wrist layout */
+    {"P_A1", S_A1}, {"P_A2", S_A2}, {"P_A3", S_A3}, {"P_D1", S_D1}, {"P_OFF", S_OFF},
+    {"P_D4", S_D4}, {"P_D6", S_D6}, {"P_S1", S_S1}, {"P_S3", S_S3}, {"P_S4", S_S4},
+    {"P_S5", S_S5}, {"P_SA6", S_SA6}, {"P_CA6", S_CA6}, {"P_L3", S_L3}, {"P_PHI", S_PHI},
+    {"P_OFFSET0", S_OFFSET0}, {"P_REACH_TOL", S_REACH_TOL}, {"P_WRIST_TOL", S_WRIST_TOL},
+    {"P_SING_TOL", S_SING_TOL}, {"P_ORTHO_TOL", S_ORTHO_TOL}, {"P_LOWER", S_LOWER},
+    {"P_UPPER", S_UPPER}, {"P_LIMIT_TOL", S_LIMIT_TOL}, {"P_DUP_TOL", S_DUP_TOL},
+    {"P_SIGN0", S_SIGN0}, {"P_HAS_BASE", S_HAS_BASE}, {"P_BASE0", S_BASE0},
+    {"P_POLISH", S_POLISH}, {"P_POLISH_TOL", S_POLISH_TOL}, {"P_TALPHA0", S_TALPHA0},
+    {"P_TA0", S_TA0}, {"P_TD0", S_TD0}, {"P_NVAR", S_NVAR}, {"P_FREE_TOL", S_FREE_TOL},
+    {"P_MAX_ROWS", S_MAX_ROWS}, {"P_Q1_STEP", S_Q1_STEP}, {"N_PARAMS", S_N_PARAMS},
+    /* three-parallel-axes layout */
+    {"A_H1", A_H1}, {"A_P1", A_P1}, {"A_H", A_H}, {"A_K", A_K}, {"A_EX", A_EX}, {"A_EY", A_EY},
+    {"A_H5", A_H5}, {"A_H6", A_H6}, {"A_W", A_W}, {"A_DW", A_DW}, {"A_HDW", A_HDW},
+    {"A_MINV", A_MINV}, {"A_P2", A_P2}, {"A_C1H", A_C1H}, {"A_GAMMA", A_GAMMA},
+    {"A_HD", A_HD}, {"A_A5", A_A5}, {"A_B5", A_B5}, {"A_C5", A_C5}, {"A_RHO5", A_RHO5},
+    {"A_PHI5", A_PHI5}, {"A_L2", A_L2}, {"A_L3", A_L3}, {"A_PHIU", A_PHIU},
+    {"A_PHIV", A_PHIV}, {"A_SIG0", A_SIG0}, {"A_REACH_TOL", A_REACH_TOL},
+    {"A_WRIST_TOL", A_WRIST_TOL}, {"A_SING_TOL", A_SING_TOL}, {"A_ORTHO_TOL", A_ORTHO_TOL},
+    {"A_LOWER", A_LOWER}, {"A_UPPER", A_UPPER}, {"A_LIMIT_TOL", A_LIMIT_TOL},
+    {"A_DUP_TOL", A_DUP_TOL}, {"A_NVAR", A_NVAR}, {"A_FREE_TOL", A_FREE_TOL},
+    {"A_MAX_ROWS", A_MAX_ROWS}, {"A_UNIT5", A_UNIT5}, {"A_N_PARAMS", A_N_PARAMS},
+};
+
+PyMODINIT_FUNC PyInit__native(void) {
+    import_array();
+    PyObject *m = PyModule_Create(&native_module);
+    if (m == NULL)
+        return NULL;
+    for (size_t i = 0; i < sizeof CONSTANTS / sizeof CONSTANTS[0]; i++)
+        if (PyModule_AddIntConstant(m, CONSTANTS[i].name, CONSTANTS[i].value) < 0) {
+            Py_DECREF(m);
+            return NULL;
+        }
+    return m;
+}

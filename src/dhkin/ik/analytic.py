@@ -67,15 +67,12 @@ sqrt(δ/a2)), while the pose they reach stays exact.
 
 from __future__ import annotations
 
-import contextlib
 import math
 import numbers
-import threading
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, NoReturn
 
-import numba
 import numpy as np
 
 from dhkin import _dhproduct, _memory
@@ -84,7 +81,7 @@ from dhkin._validate import FloatArray, joint_vector
 from dhkin._validate import transform as check_transform
 from dhkin.dh import DHTable
 from dhkin.errors import DhkinError, InvalidInputError, UnreachableError, UnsupportedRobotError
-from dhkin.ik import _kernel as K
+from dhkin.ik import _native as K
 from dhkin.tolerances import (
     COLLINEAR_TOL,
     DEGENERATE_TOL,
@@ -235,29 +232,6 @@ def refuse_non_real(value: Any, argument: str, expected: str) -> None:
         )
 
 
-# The workqueue threading layer of numba aborts the process when two threads launch parallel
-# kernels at once; launches are serialised under it (and until the layer is known).
-_LAUNCH_LOCK = threading.Lock()
-_layer_threadsafe: bool | None = None
-
-
-def _launch_batch(*args: Any, kernels: Any = K) -> None:
-    """Run the batch kernel of the module ``kernels`` (``solve_batch``, ``solve_batch_serial``)."""
-    global _layer_threadsafe
-    if args[0].shape[0] < K.SERIAL_BELOW:  # no threads to wake, nothing to serialise
-        kernels.solve_batch_serial()(*args)
-        return
-    kernel = kernels.solve_batch()  # compiled (or loaded from the cache) on the first batch only
-    if _layer_threadsafe:
-        kernel(*args)
-        return
-    with _LAUNCH_LOCK:
-        kernel(*args)
-        if _layer_threadsafe is None:
-            with contextlib.suppress(ValueError):  # no parallel region ran yet (empty batch)
-                _layer_threadsafe = numba.threading_layer() != "workqueue"
-
-
 _POLISH_ABOVE = (
     IK_POLISH_ABOVE  # [rad] twist deviations up to this are solved as exact (effect ≲ 1e-12 m)
 )
@@ -276,9 +250,9 @@ def _wrap(x: float) -> float:
 
 
 def _kernel_array(T: Any) -> FloatArray:
-    """``T`` as the kernels take it (their one signature): C-contiguous, aligned, writable
-    float64, copied only when it is not already."""
-    return np.require(T, dtype=np.float64, requirements=("C", "A", "W"))
+    """``T`` as the kernels take it: C-contiguous, aligned float64 in native byte order, copied
+    only when it is not already."""
+    return np.require(T, dtype=np.dtype("=f8"), requirements=("C", "A"))
 
 
 def _deviation(alpha: float, ideals: tuple[float, ...]) -> tuple[float, float]:
@@ -472,13 +446,10 @@ class AnalyticIK:
         P.setflags(write=False)
         self.params = P
         self._polishing = bool(P[K.P_POLISH])
-        # compiled, or loaded from the disk cache, here; the labelled kernel (solutions, nearest)
-        # and the batch one on their first use
-        self._all_rows = K.all_rows()
 
-    # what a solver of another family (dhkin.ik.parallel) replaces: its kernels module, the seed
-    # joints it takes its free values from, the name in its messages
-    _kernels: Any = K
+    # what a solver of another family (dhkin.ik.parallel) replaces: its family in the compiled
+    # kernels, the seed joints it takes its free values from, the name in its messages
+    _family: int = K.SPHERICAL
     _seed_joints = (0, 3)
 
     @property
@@ -545,7 +516,7 @@ class AnalyticIK:
         i, j = self._seed_joints
         return float(seed[i]), float(seed[j])
 
-    def _raise_bad_pose(self, T: Any, argument: str = "T") -> None:
+    def _raise_bad_pose(self, T: Any, argument: str = "T") -> NoReturn:
         check_transform(T, argument, batch=np.ndim(T) == 3)  # raises with the full message
         raise InvalidInputError(argument, T, "a finite homogeneous transform")  # pragma: no cover
 
@@ -555,13 +526,13 @@ class AnalyticIK:
         seed1, seed4 = self._seeds(q_seed)
         pose = self._pose(T)
         try:
-            status, n_branches, rows, info = self._kernels.solve_all()(
-                pose, self.params, seed1, seed4
+            status, n_branches, rows, info = K.solve_all(
+                self._family, pose, self.params, seed1, seed4
             )
-        except TypeError:  # not the kernel's layout (Fortran order, a view, read-only): convert
+        except TypeError:  # not the kernel's layout (Fortran order, a view): convert
             pose = _kernel_array(pose)
-            status, n_branches, rows, info = self._kernels.solve_all()(
-                pose, self.params, seed1, seed4
+            status, n_branches, rows, info = K.solve_all(
+                self._family, pose, self.params, seed1, seed4
             )
         if status != K.OK:
             self._fail(status, T)
@@ -576,15 +547,15 @@ class AnalyticIK:
             seed1, seed4 = self._seeds(q_seed)
             pose = self._pose(T)
         try:
-            rows: FloatArray = self._all_rows(pose, self.params, seed1, seed4)
-        except TypeError:  # not the kernel's layout (Fortran order, a view, read-only): convert
+            rows = K.all_rows(self._family, pose, self.params, seed1, seed4)
+        except TypeError:  # not the kernel's layout (Fortran order, a view): convert
             pose = _kernel_array(pose)
-            rows = self._all_rows(pose, self.params, seed1, seed4)
-        if rows.shape[1] == 0:  # a failure status, see K._all_rows
-            self._fail(rows.shape[0], T)
+            rows = K.all_rows(self._family, pose, self.params, seed1, seed4)
+        if isinstance(rows, int):  # a failure status
+            self._fail(rows, T)
         return rows
 
-    def _fail(self, status: int, T: Any) -> None:
+    def _fail(self, status: int, T: Any) -> NoReturn:
         """Raise for a kernel status other than ``OK``."""
         if status == K.TOO_MANY:
             raise UnsupportedRobotError(
@@ -735,7 +706,7 @@ class AnalyticIK:
         ):
             refuse_non_real(T, "T", "a finite homogeneous transform of shape (N, 4, 4)")
             T = check_transform(T, "T", batch=True)
-        T = _kernel_array(T)  # the kernel's one layout: a no-op for an aligned, writable array
+        T = _kernel_array(T)  # the kernel's one layout: a no-op for a C-contiguous array
         seed1, seed4 = self._seeds(q_seed)
         n = T.shape[0]
         # per pose: q (8×6 floats), valid, in_limits and flags (8 bytes each), a status (int64)
@@ -746,8 +717,9 @@ class AnalyticIK:
         in_limits = np.empty((n, 8), dtype=np.bool_)
         flags = np.empty((n, 8), dtype=np.uint8)
         status = np.empty(n, dtype=np.int64)
-        _launch_batch(
-            T, self.params, seed1, seed4, Q, valid, flags, in_limits, status, kernels=self._kernels
+        # threads across the cores (one per 256 poses at most), the GIL released meanwhile
+        K.solve_batch(
+            self._family, T, self.params, seed1, seed4, Q, valid, flags, in_limits, status, 0
         )
         if np.any(status != K.OK):
             self._raise_bad_pose(T)

@@ -59,7 +59,7 @@ import pinocchio as pin
 from dhkin._validate import FloatArray
 from dhkin.dh import DHTable
 from dhkin.errors import InvalidInputError, UnsupportedRobotError
-from dhkin.ik import _kernel_parallel as KP
+from dhkin.ik import _native as K
 from dhkin.ik.analytic import (
     _MAX_ROWS,
     AnalyticIK,
@@ -130,7 +130,7 @@ class ParallelIK(AnalyticIK):
             with ``lower <= upper``.
     """
 
-    _kernels: Any = KP
+    _family: int = K.PARALLEL
     _seed_joints = (0, 5)
 
     def __init__(
@@ -188,37 +188,36 @@ class ParallelIK(AnalyticIK):
         c5 = float((h @ h5) * (h5 @ h6))
         planar = [np.array([x @ ex, x @ ey]) for x in (p[1], p[2], p[3])]
         link2, link3 = planar[1] - planar[0], planar[2] - planar[1]
-        P = np.zeros(KP.N_PARAMS)
-        P[KP.P_H1 : KP.P_H1 + 3], P[KP.P_P1 : KP.P_P1 + 3] = h1, p1
-        P[KP.P_H : KP.P_H + 3], P[KP.P_K : KP.P_K + 3] = h, np.cross(h1, h)
-        P[KP.P_EX : KP.P_EX + 3], P[KP.P_EY : KP.P_EY + 3] = ex, ey
-        P[KP.P_H5 : KP.P_H5 + 3], P[KP.P_H6 : KP.P_H6 + 3] = h5, h6
-        P[KP.P_W : KP.P_W + 3] = w
-        P[KP.P_DW : KP.P_DW + 3], P[KP.P_HDW : KP.P_HDW + 3] = d, np.cross(h, d)
+        P = np.zeros(K.A_N_PARAMS)
+        P[K.A_H1 : K.A_H1 + 3], P[K.A_P1 : K.A_P1 + 3] = h1, p1
+        P[K.A_H : K.A_H + 3], P[K.A_K : K.A_K + 3] = h, np.cross(h1, h)
+        P[K.A_EX : K.A_EX + 3], P[K.A_EY : K.A_EY + 3] = ex, ey
+        P[K.A_H5 : K.A_H5 + 3], P[K.A_H6 : K.A_H6 + 3] = h5, h6
+        P[K.A_W : K.A_W + 3] = w
+        P[K.A_DW : K.A_DW + 3], P[K.A_HDW : K.A_HDW + 3] = d, np.cross(h, d)
         M_inv = np.linalg.inv(g.T_base_tip0)
-        P[KP.P_MINV : KP.P_MINV + 9] = M_inv[:3, :3].ravel()
-        P[KP.P_MINV + 9 : KP.P_MINV + 12] = M_inv[:3, 3]
-        P[KP.P_P2 : KP.P_P2 + 3] = p[1]
-        P[KP.P_C1H], P[KP.P_GAMMA], P[KP.P_HD] = h1 @ h, h @ (w - p1), h @ d
-        P[KP.P_A5], P[KP.P_B5], P[KP.P_C5] = a5, b5, c5
-        P[KP.P_RHO5], P[KP.P_PHI5] = math.hypot(a5, b5), math.atan2(b5, a5)
-        P[KP.P_UNIT5] = float(abs(c5) <= _UNIT_EPS and abs(P[KP.P_RHO5] - 1.0) <= _UNIT_EPS)
-        P[KP.P_L2], P[KP.P_L3] = np.linalg.norm(link2), np.linalg.norm(link3)
-        P[KP.P_PHIU] = math.atan2(link2[1], link2[0])
-        P[KP.P_PHIV] = math.atan2(link3[1], link3[0])
-        P[KP.P_SIG0 : KP.P_SIG0 + 3] = np.sign(u[1:4] @ h)
-        P[KP.P_REACH_TOL], P[KP.P_WRIST_TOL], P[KP.P_SING_TOL] = reach_tol, wrist_tol, sing_tol
-        P[KP.P_ORTHO_TOL] = ROTATION_ATOL
-        P[KP.P_LOWER : KP.P_LOWER + 6], P[KP.P_UPPER : KP.P_UPPER + 6] = lo, hi
-        P[KP.P_LIMIT_TOL], P[KP.P_DUP_TOL] = limit_tol, DUPLICATE_TOL
+        P[K.A_MINV : K.A_MINV + 9] = M_inv[:3, :3].ravel()
+        P[K.A_MINV + 9 : K.A_MINV + 12] = M_inv[:3, 3]
+        P[K.A_P2 : K.A_P2 + 3] = p[1]
+        P[K.A_C1H], P[K.A_GAMMA], P[K.A_HD] = h1 @ h, h @ (w - p1), h @ d
+        P[K.A_A5], P[K.A_B5], P[K.A_C5] = a5, b5, c5
+        P[K.A_RHO5], P[K.A_PHI5] = math.hypot(a5, b5), math.atan2(b5, a5)
+        P[K.A_UNIT5] = float(abs(c5) <= _UNIT_EPS and abs(P[K.A_RHO5] - 1.0) <= _UNIT_EPS)
+        P[K.A_L2], P[K.A_L3] = np.linalg.norm(link2), np.linalg.norm(link3)
+        P[K.A_PHIU] = math.atan2(link2[1], link2[0])
+        P[K.A_PHIV] = math.atan2(link3[1], link3[0])
+        P[K.A_SIG0 : K.A_SIG0 + 3] = np.sign(u[1:4] @ h)
+        P[K.A_REACH_TOL], P[K.A_WRIST_TOL], P[K.A_SING_TOL] = reach_tol, wrist_tol, sing_tol
+        P[K.A_ORTHO_TOL] = ROTATION_ATOL
+        P[K.A_LOWER : K.A_LOWER + 6], P[K.A_UPPER : K.A_UPPER + 6] = lo, hi
+        P[K.A_LIMIT_TOL], P[K.A_DUP_TOL] = limit_tol, DUPLICATE_TOL
         span = (hi - lo + 2 * limit_tol) / (2 * math.pi)
-        P[KP.P_NVAR] = max(1, int(np.floor(span.max())) + 2)
-        P[KP.P_FREE_TOL] = IK_FREE_TOL
-        P[KP.P_MAX_ROWS] = _MAX_ROWS
+        P[K.A_NVAR] = max(1, int(np.floor(span.max())) + 2)
+        P[K.A_FREE_TOL] = IK_FREE_TOL
+        P[K.A_MAX_ROWS] = _MAX_ROWS
         P.setflags(write=False)
         self.params = P
         self._polishing = False
-        self._all_rows = KP.all_rows()
 
     @property
     def _robot_name(self) -> str:
