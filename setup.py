@@ -29,5 +29,6 @@ def _extension(name: str, source: str) -> Extension:
 setup(
     ext_modules=[
         _extension("dhkin.ik._native", "src/dhkin/ik/_native.c"),
+        _extension("dhkin._dhnative", "src/dhkin/_dhnative.c"),
     ]
 )

@@ -50,6 +50,11 @@ from dhkin.tolerances import (
 )
 from dhkin.urdf import FLANGE_FRAME
 
+try:  # the compiled single-pose D-H product, built at install; a bare source tree has Pinocchio
+    from dhkin import _dhnative
+except ImportError:  # pragma: no cover - depends on the build
+    _dhnative = None
+
 if TYPE_CHECKING:  # the IK layer sits above the model: loaded on first use of an ik_* method
     from dhkin.ik.analytic import AnalyticIK, IKBatch, IKSolutions
     from dhkin.ik.numeric import NumericIKResult
@@ -369,6 +374,21 @@ class Robot:
         self._tool_identity = _frames.is_identity(self._T_flange_tcp)
         self._base_inverse = _frames.inverse(self._T_world_base)
         self._tool_inverse = _frames.inverse(self._T_flange_tcp)
+        self._native = self._native_chain()
+
+    def _native_chain(self) -> Any:
+        """The compiled D-H product of the TCP (``dhkin._dhnative.Chain``: the table's links, the
+        mount and the tool) for one joint vector, or None: no table, a tip other than the
+        table's ``flange``, or the extension not built."""
+        dh = self._dh
+        if _dhnative is None or dh is None or self._tip_frame != FLANGE_FRAME:
+            return None
+        return _dhnative.Chain(
+            _dhproduct.parameters(dh.alpha, dh.a, dh.d, dh.theta_offset),
+            dh.convention == "modified",
+            None if self._base_identity else self._T_world_base,
+            None if self._tool_identity else self._T_flange_tcp,
+        )
 
     @property
     def T_world_base(self) -> FloatArray:
@@ -638,16 +658,29 @@ class Robot:
                 the TCP.
 
         Returns:
-            ``(4, 4)`` or ``(N, 4, 4)``, lengths in [m]. One pose comes from Pinocchio's frame
-            placement; a batch of the tip frame of a D-H robot from the compiled D-H product (the
-            model was checked against the table at construction, so the two agree to rounding),
-            other batches from Pinocchio, each written into one ``(N, 4, 4)`` array.
+            ``(4, 4)`` or ``(N, 4, 4)``, lengths in [m], a new array. The TCP of a D-H robot comes
+            from the compiled D-H product, mount and tool included (the model was checked against
+            the table at construction, so it agrees with Pinocchio's frames to rounding; one pose
+            and a batch row are the same numbers without mount and tool); named frames, robots
+            without a table, and one pose when the extension is not built, from Pinocchio's
+            frame placement. A batch is written into one ``(N, 4, 4)`` array.
 
         Raises:
             InvalidInputError: ``q`` is not a finite joint vector (or batch) of this robot.
             UnknownFrameError: ``frame`` is not a frame of the model.
             InsufficientMemoryError: the batch's result does not fit in the available memory.
         """
+        native = self._native
+        if frame is None and native is not None:
+            T = native.fk(q)  # one float64 joint vector, checked and computed in C
+            if T is not None:
+                return T
+            if not (type(q) is np.ndarray and q.ndim == 2):  # a batch array goes to its kernel
+                q = joint_vector(q, self.n)  # raises for bad input, with its usual message
+                if q.ndim == 1:  # a list, ints, float32, ...: converted once
+                    T = native.fk(np.ascontiguousarray(q))
+                    if T is not None:
+                        return T
         return self._framed(self._fk_base(q, frame), frame is None)
 
     def _fk_base(self, q: Any, frame: str | None) -> FloatArray:
@@ -708,7 +741,21 @@ class Robot:
         rows the angular velocity, both expressed in the axes of the world frame
         (:attr:`T_world_base`). With a tool, the flange's Jacobian is moved to the TCP
         (``v_tcp = v_flange + ω × r``, r from the flange to the TCP).
+
+        One configuration of the TCP of a D-H robot is computed by the compiled D-H product (the
+        joint axes and points in world axes, and the TCP); other calls as :meth:`fk` says.
         """
+        native = self._native
+        if frame is None and native is not None:
+            J = native.jacobian(q)
+            if J is not None:
+                return J
+            if not (type(q) is np.ndarray and q.ndim == 2):
+                q = joint_vector(q, self.n)  # raises for bad input, with its usual message
+                if q.ndim == 1:
+                    J = native.jacobian(np.ascontiguousarray(q))
+                    if J is not None:
+                        return J
         J = self._jacobian_base(q, frame)
         tcp = frame is None and not self._tool_identity
         if not tcp and self._base_identity:
