@@ -132,6 +132,13 @@ def main() -> None:
     _row("jacobian, one q (6×6)", median_time(lambda: robot.jacobian(q), 20_000),
          median_time(lambda: pin.computeFrameJacobian(model, data, q, fid, WORLD_ALIGNED), 20_000),
          "Pinocchio computeFrameJacobian", "—", "us")  # fmt: skip
+    # a mounted robot with a tool: T_world_tcp and the TCP's Jacobian (Pinocchio: the flange's)
+    framed = robot.with_base(robot.fk(0.3 * q)).with_tool(robot.fk(-0.2 * q))
+    _row("fk, one q, base + tool", median_time(lambda: framed.fk(q), 20_000),
+         median_time(pin_fk, 20_000), "Pinocchio fk + frame placement", "≤ 2 µs", "us")  # fmt: skip
+    _row("jacobian, one q, base + tool", median_time(lambda: framed.jacobian(q), 20_000),
+         median_time(lambda: pin.computeFrameJacobian(model, data, q, fid, WORLD_ALIGNED), 20_000),
+         "Pinocchio computeFrameJacobian", "—", "us")  # fmt: skip
     _row(f"jacobian, {args.batch} q", _once(lambda: robot.jacobian(Q)),
          _once(pin_jac_loop) * scale, "Python loop over Pinocchio", "—", "s")  # fmt: skip
     positions = _once(lambda: workspace.sample_positions(robot, args.batch))
