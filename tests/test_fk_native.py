@@ -11,8 +11,14 @@ Pinocchio path (the robot with its compiled chain removed) and as ``joint_vector
 from __future__ import annotations
 
 import copy
+import json
 import math
+import os
 import re
+import shutil
+import subprocess
+import sys
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -20,7 +26,7 @@ import pinocchio as pin
 import pytest
 
 import dhkin
-from conftest import PAPER_ROBOT, assert_pose_close, random_q
+from conftest import PAPER_ROBOT, ROOT, assert_pose_close, random_q
 from dhkin import _dhnative, _dhproduct
 from dhkin._validate import joint_vector
 from dhkin.dh import DHTable
@@ -245,6 +251,38 @@ def test_without_the_extension_robots_use_pinocchio(monkeypatch: pytest.MonkeyPa
         T_raw, J_raw = raw_tcp(robot, q)
         assert_pose_close(robot.fk(q), T_raw)
         assert_pose_close(robot.jacobian(q), J_raw)
+
+
+@pytest.mark.slow
+def test_a_source_tree_without_the_built_module_falls_back(tmp_path: Path) -> None:
+    """src/ copied without dhkin/_dhnative*.so, alone on PYTHONPATH: the import fails quietly and
+    a mounted robot with a tool answers as Pinocchio's frames do (compared with the raw product
+    in this process), and a bad q still gets its typed error."""
+    skip = shutil.ignore_patterns("*.egg-info", "__pycache__", "_dhnative*.so")
+    shutil.copytree(ROOT / "src", tmp_path / "src", ignore=skip)
+    src = str(tmp_path / "src")
+    q = [0.3, -0.4, 0.2, 1.1, -0.7, 2.0]
+    code = (
+        "import json, sys, numpy as np, dhkin, dhkin.robot as R\n"
+        "assert R._dhnative is None and dhkin.__file__.startswith(sys.argv[1])\n"
+        f"r = dhkin.load({MANUFACTURER_ROBOT!r}).with_base({BASE.tolist()})"
+        f".with_tool({TOOL.tolist()})\n"
+        "assert r._native is None\n"
+        "try:\n    r.fk([0.0] * 5)\nexcept dhkin.InvalidInputError as e:\n    bad = str(e)\n"
+        f"q = np.array({q})\n"
+        "print(json.dumps([r.fk(q).tolist(), r.jacobian(q).tolist(), bad]))\n"
+    )
+    env = {**os.environ, "PYTHONPATH": src, "PYTHONDONTWRITEBYTECODE": "1"}
+    result = subprocess.run(
+        [sys.executable, "-c", code, src],
+        capture_output=True, text=True, cwd=tmp_path, env=env, timeout=120,
+    )  # fmt: skip
+    assert result.returncode == 0, result.stderr[-2000:]
+    T, J, bad = json.loads(result.stdout.strip().splitlines()[-1])
+    T_raw, J_raw = raw_tcp(_framed(MANUFACTURER_ROBOT), np.array(q))
+    assert_pose_close(np.array(T), T_raw)
+    assert_pose_close(np.array(J), J_raw)
+    assert bad.startswith("q: ") and "shape is (5,)" in bad
 
 
 # ---------------------------------------------------------------------- bad input
