@@ -1,8 +1,9 @@
 """The D-H link product, compiled: batch FK, tip positions and Jacobians of a D-H chain.
 
-:meth:`dhkin.dh.DHTable.fk`, :meth:`dhkin.Robot.fk` and :meth:`dhkin.Robot.jacobian` (the tip of a
-D-H robot) and workspace sampling all run the kernels here, which compile the one link product of
-:func:`dhkin._dhproduct.link` (the URDF writer runs the same function uncompiled).
+:meth:`dhkin.dh.DHTable.fk`, batches of :meth:`dhkin.Robot.fk` and :meth:`dhkin.Robot.jacobian`
+(the tip of a D-H robot) and workspace sampling all run the kernels here, which compile the one
+link product of :func:`dhkin._dhproduct.link` (the URDF writer runs the same function uncompiled;
+one joint vector of a robot's TCP runs it in C, dhkin/_dhnative.c, with the same cos and sin).
 
 The kernels take C-contiguous float64 arrays only and have explicit signatures (one compiled
 specialisation each, cached on disk by :func:`dhkin._jit.njit`); :class:`DHChain` turns any
