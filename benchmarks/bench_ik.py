@@ -42,7 +42,7 @@ import numpy as np
 import pinocchio as pin
 
 import dhkin
-from timing import median_time
+from timing import FIRST_EAIK, FIRST_IK, median_time
 
 
 def _reaches(robot, data, fid, q, T) -> bool:
@@ -60,27 +60,6 @@ def _has(rows, q) -> bool:
     return bool(np.abs(d).max(axis=1).min() < 1e-6)
 
 
-_FIRST_IK = """
-import time, numpy as np, dhkin
-robot = dhkin.load("m710ic50_paper")
-T = robot.fk(np.array([0.3, 0.5, 0.2, 0.4, 0.6, -0.2]))
-t = time.perf_counter()
-robot.ik_all(T)
-print(time.perf_counter() - t)
-"""
-
-_FIRST_EAIK = """
-import time, numpy as np, dhkin
-robot = dhkin.load("m710ic50_paper")
-T = robot.fk(np.array([0.3, 0.5, 0.2, 0.4, 0.6, -0.2]))
-table = robot.dh
-t = time.perf_counter()
-from eaik.IK_DH import DhRobot
-DhRobot(table.alpha, table.a, table.d).IK(T)
-print(time.perf_counter() - t)
-"""
-
-
 def _fresh(code: str, cache_dir: str | None = None) -> float:
     """Seconds printed by ``code`` run in a new interpreter (``NUMBA_CACHE_DIR`` if given)."""
     env = dict(os.environ)
@@ -96,12 +75,12 @@ def first_calls(cold: bool) -> list[tuple[str, float, float | None, str]]:
     there, goal). The IK kernels are compiled at install, so an empty numba cache (as after a
     fresh install) must change nothing."""
     with tempfile.TemporaryDirectory() as folder:
-        _fresh(_FIRST_IK)  # the bytecode, written from here on
-        warm = min(_fresh(_FIRST_IK) for _ in range(3))
-        anchor = min(_fresh(_FIRST_EAIK) for _ in range(3))
+        _fresh(FIRST_IK)  # the bytecode, written from here on
+        warm = min(_fresh(FIRST_IK) for _ in range(3))
+        anchor = min(_fresh(FIRST_EAIK) for _ in range(3))
         rows = [("first ik_all, new process", warm, anchor, "<= 0.05 s")]
         if cold:
-            t_cold = min(_fresh(_FIRST_IK, os.path.join(folder, f"cold{i}")) for i in range(3))
+            t_cold = min(_fresh(FIRST_IK, os.path.join(folder, f"cold{i}")) for i in range(3))
             rows.append(("first ik_all, empty numba cache", t_cold, anchor, "<= 2 s"))
     return rows
 

@@ -9,10 +9,11 @@ Rows (anchor = what the row is compared with in the same run; goal as a ratio or
   timed inside the process; anchor ``import pinocchio`` in a process of its own; goal ≤ 1.3×;
 * ``dhkin fk 30 120 30 30 30 30``: wall time of the command; anchor a process that only imports
   Pinocchio (which FK cannot do without); goal ≤ 0.3 s;
-* first ``ik_all`` in a new process, numba cache warm (filled by a run before): the call alone,
-  the IK layer's import and cache load included; goal ≤ 0.05 s;
-* first ``ik_all`` with a cold cache (``NUMBA_CACHE_DIR`` a fresh folder each run, as after a
-  fresh install): the call alone; goal ≤ 2 s.
+* first ``ik_all`` in a new process: the call alone, the IK layer's import included; anchor
+  EAIK's first ``IK`` of the same pose in a new process, its import included; goal ≤ 0.05 s;
+* the same with every cache empty (``NUMBA_CACHE_DIR`` a fresh folder each run, as after a
+  fresh install: the IK kernels are C, compiled by the install, so nothing may change);
+  goal ≤ 2 s.
 
 Where the time of ``import dhkin`` + the first ``fk`` goes: ``python -X importtime -c "import
 dhkin; r = dhkin.load('m710ic50'); r.fk(r.configuration('check'))" 2> imports.txt``.
@@ -30,19 +31,11 @@ import tempfile
 import time
 from pathlib import Path
 
+from timing import FIRST_EAIK, FIRST_IK
+
 PY = sys.executable
 _bin = Path(PY).parent / "dhkin"
 DHKIN = [str(_bin)] if _bin.is_file() else [PY, "-m", "dhkin.cli"]
-
-_FIRST_IK = (
-    "import time, dhkin\n"
-    "r = dhkin.load('m710ic50')\n"
-    "T = r.fk(r.configuration('check'))\n"
-    "t = time.perf_counter(); q = r.ik_all(T); dt = time.perf_counter() - t\n"
-    "assert len(q) > 0\n"
-    "print(dt)"
-)
-
 
 # Bytecode as an installed package has it (pip compiles it on install): a process started with
 # PYTHONDONTWRITEBYTECODE would compile every dhkin module again on every start.
@@ -124,21 +117,26 @@ def main() -> None:
                  f"{_median(fk, 1):.0f} MB", "python -c 'import pinocchio'",
                  f"{_median(fk, 0) / _median(pin_process, 0):.2f} ×", "≤ 0.3 s"))  # fmt: skip
 
-    _run([PY, "-c", _FIRST_IK])  # fills the default cache
-    warm = _runs(n, [PY, "-c", _FIRST_IK])
-    rows.append(("first ik_all, new process, cache warm", f"{_median(warm, 2):.4f} s",
-                 "EAIK: none", "-", "≤ 0.05 s"))  # fmt: skip
+    first = _runs(n, [PY, "-c", FIRST_IK])
+    eaik = _median(_runs(n, [PY, "-c", FIRST_EAIK]), 2)
+    rows.append(("first ik_all, new process", f"{_median(first, 2):.4f} s",
+                 "EAIK's first IK, new process", f"{_median(first, 2) / eaik:.2f} ×",
+                 "≤ 0.05 s"))  # fmt: skip
 
+    # as after a fresh install: nothing of a previous run cached anywhere (the kernels are C,
+    # compiled by the install; a numba cache, if any kernel used one, would start empty)
     cold = []
     for _ in range(max(args.cold_runs, 5)):
-        folder = tempfile.mkdtemp(prefix="dhkin-numba-")
+        folder = tempfile.mkdtemp(prefix="dhkin-cache-")
         try:
-            cold += _runs(1, [PY, "-c", _FIRST_IK], {**ENV, "NUMBA_CACHE_DIR": folder})
+            cold += _runs(1, [PY, "-c", FIRST_IK], {**ENV, "NUMBA_CACHE_DIR": folder})
         finally:
             shutil.rmtree(folder, ignore_errors=True)
-    rows.append(("first ik_all, cold cache (fresh NUMBA_CACHE_DIR)",
-                 f"{_median(cold, 2):.3f} s (process {_median(cold, 0):.2f} s)", "EAIK: none",
-                 "-", "≤ 2 s"))  # fmt: skip
+    rows.append(("first ik_all, empty caches (fresh install)",
+                 f"{_median(cold, 2):.4f} s (process {_median(cold, 0):.2f} s)",
+                 "EAIK's first IK, new process", f"{_median(cold, 2) / eaik:.2f} ×",
+                 "≤ 2 s"))  # fmt: skip
+    rows.append(("EAIK's first IK, new process", f"{eaik:.4f} s", "-", "-", "anchor"))
 
     print(f"python {sys.version.split()[0]}, {os.cpu_count()} cores; median of {n} processes "
           f"({max(args.cold_runs, 5)} for the cold cache)")  # fmt: skip

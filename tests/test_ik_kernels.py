@@ -181,3 +181,18 @@ def test_a_batch_that_cannot_fit_is_refused_before_solving(
     with pytest.raises(dhkin.InsufficientMemoryError, match=r"T: .*IK branches of 1000 poses"):
         m710.ik_batch(T)
     assert m710.ik_batch(T[:10]).q.shape == (10, 8, 6)  # 4.2 kB fits
+
+
+@pytest.mark.parametrize("name", ["m710ic50_paper", "ur5"])
+def test_huge_finite_entries_are_refused_not_solved(name: str) -> None:
+    """Entries near the float64 range make the orthonormality products inf or NaN (inf − inf):
+    every check must fail on NaN, in the compiled kernel and in the typed error."""
+    robot = dhkin.load(name)
+    T = np.eye(4)
+    T[:2, :2] = [[1e200, 1e200], [1e200, -1e200]]
+    assert K.all_rows(robot.ik_solver._family, T, robot.ik_solver.params, 0.0, 0.0) == K.NOT_RIGID
+    with pytest.raises(dhkin.InvalidInputError, match="rotation is not orthonormal"):
+        robot.ik_all(T)
+    batch = np.stack([robot.fk(np.zeros(6)), T])
+    with pytest.raises(dhkin.InvalidInputError, match="transform 1"):
+        robot.ik_batch(batch)

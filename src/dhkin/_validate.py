@@ -140,10 +140,13 @@ def transform(
     require_finite(array, T, argument, expected)
     stack = array.reshape(-1, 4, 4)
     R = stack[:, :3, :3]
-    ortho = np.abs(np.einsum("nji,njk->nik", R, R) - np.eye(3)).max(axis=(1, 2))
-    det = np.linalg.det(R)
+    with np.errstate(over="ignore", invalid="ignore"):  # huge entries: inf, refused below
+        ortho = np.abs(np.einsum("nji,njk->nik", R, R) - np.eye(3)).max(axis=(1, 2))
+        det = np.linalg.det(R)
     bottom = np.abs(stack[:, 3, :] - np.array([0.0, 0.0, 0.0, 1.0])).max(axis=1)
-    bad = np.flatnonzero((ortho > atol) | (np.abs(det - 1.0) > atol) | (bottom > atol))
+    # written so that a NaN (inf − inf of huge entries) fails the test
+    good = (ortho <= atol) & (np.abs(det - 1.0) <= atol) & (bottom <= atol)
+    bad = np.flatnonzero(~good)
     if bad.size:
         k = int(bad[0])
         where = f"transform {k}: " if batch else ""

@@ -90,7 +90,10 @@ typedef struct {
 
 /* ------------------------------------------------------------------ shared helpers */
 static inline double wrap(double x) {
-    /* x wrapped into (−π, π] */
+    /* x wrapped into (−π, π]; a value already there is returned as it is (what the formula
+     * gives too: it subtracts 2π·0), without the floor call */
+    if (x > -M_PI && x <= M_PI)
+        return x;
     double y = x - TWO_PI * floor((x + M_PI) / TWO_PI);
     if (y <= -M_PI)
         y += TWO_PI;
@@ -104,17 +107,19 @@ static int check_transform(const double *T, double tol) {
     for (int i = 0; i < 16; i++)
         if (!isfinite(T[i]))
             return NOT_FINITE;
-    if (fabs(T[12]) > tol || fabs(T[13]) > tol || fabs(T[14]) > tol || fabs(T[15] - 1.0) > tol)
+    /* every comparison written so that a NaN (inf − inf of huge entries) fails it */
+    if (!(fabs(T[12]) <= tol && fabs(T[13]) <= tol && fabs(T[14]) <= tol &&
+          fabs(T[15] - 1.0) <= tol))
         return NOT_RIGID;
     for (int i = 0; i < 3; i++)
         for (int j = 0; j < 3; j++) {
             double dot = T[i] * T[j] + T[4 + i] * T[4 + j] + T[8 + i] * T[8 + j];
-            if (fabs(dot - (i == j ? 1.0 : 0.0)) > tol)
+            if (!(fabs(dot - (i == j ? 1.0 : 0.0)) <= tol))
                 return NOT_RIGID;
         }
     double det = T[0] * (T[5] * T[10] - T[6] * T[9]) - T[1] * (T[4] * T[10] - T[6] * T[8]) +
                  T[2] * (T[4] * T[9] - T[5] * T[8]);
-    if (fabs(det - 1.0) > tol)
+    if (!(fabs(det - 1.0) <= tol))
         return NOT_RIGID;
     return OK;
 }
@@ -560,8 +565,6 @@ static inline double pa_dot(const double *P, int i, double x0, double x1, double
     return P[i] * x0 + P[i + 1] * x1 + P[i + 2] * x2;
 }
 
-static inline double pa_wrap(double x) { return (-M_PI < x && x <= M_PI) ? x : wrap(x); }
-
 static inline void pa_rot(const double *P, int i, double c, double s, double R[3][3]) {
     /* R = rot(P[i:i+3], q) (Rodrigues) from c = cos q, s = sin q */
     double x = P[i], y = P[i + 1], z = P[i + 2], v = 1.0 - c;
@@ -745,12 +748,12 @@ static void pa_solve(const double *T, const double *P, double seed1, double seed
                 if (sing_tol >= D || L2 * L3 * fabs(sb) / D < sing_tol)
                     e_flag |= ELBOW_SINGULAR;
                 int b = 4 * i_s + 2 * i_e + i_w;
-                Q[b][0] = pa_wrap(q1);
-                Q[b][1] = pa_wrap(sig2 * th2);
-                Q[b][2] = pa_wrap(sig3 * th3);
-                Q[b][3] = pa_wrap(sig4 * th4);
-                Q[b][4] = pa_wrap(q5);
-                Q[b][5] = pa_wrap(q6);
+                Q[b][0] = wrap(q1);
+                Q[b][1] = wrap(sig2 * th2);
+                Q[b][2] = wrap(sig3 * th3);
+                Q[b][3] = wrap(sig4 * th4);
+                Q[b][4] = wrap(q5);
+                Q[b][5] = wrap(q6);
                 valid[b] = true;
                 flags[b] = (uint8_t)e_flag;
             }
