@@ -1089,7 +1089,8 @@ static int available_cores(void) {
 
 /* solve_batch(family, Ts (N,4,4), P, seed_a, seed_b, Q (N,8,6), valid (N,8) bool,
  *             flags (N,8) uint8, in_limits (N,8) bool, status (N,) int64, threads)
- * threads: 0 = one per available core (fewer for small batches), else that many. */
+ * threads: 0 = one per available core (fewer for small batches), else that many. Returns the
+ * index of the first pose whose status is not OK, or -1. */
 static PyObject *py_solve_batch(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
     if (nargs != 11) {
         PyErr_SetString(PyExc_TypeError, "solve_batch takes 11 arguments");
@@ -1147,7 +1148,11 @@ static PyObject *py_solve_batch(PyObject *self, PyObject *const *args, Py_ssize_
             pthread_join(tid[t], NULL);
     }
     Py_END_ALLOW_THREADS
-    Py_RETURN_NONE;
+    const int64_t *status = PyArray_DATA(st);
+    for (npy_intp i = 0; i < n; i++)
+        if (status[i] != OK)
+            return PyLong_FromSsize_t(i);
+    return PyLong_FromLong(-1);
 }
 
 /* ------------------------------------------------------------------ the module */
@@ -1171,7 +1176,8 @@ static PyMethodDef methods[] = {
      "info (k, 2): branch and flags of each row)."},
     {"solve_batch", (PyCFunction)(void (*)(void))py_solve_batch, METH_FASTCALL,
      "solve_batch(family, Ts, P, seed_a, seed_b, Q, valid, flags, in_limits, status,\n"
-     "threads) -> None: fills the outputs; threads 0 = one per available core."},
+     "threads) -> the index of the first pose that is not a rigid transform, or -1; fills\n"
+     "the outputs. threads 0 = one per available core."},
     {"wrap", py_wrap, METH_O, "wrap(x) -> x wrapped into (-pi, pi]."},
     {"available_cores", py_cores, METH_NOARGS, "The cores this process may run on."},
     {NULL, NULL, 0, NULL},

@@ -705,22 +705,26 @@ class AnalyticIK:
             and T.flags.c_contiguous
         ):
             refuse_non_real(T, "T", "a finite homogeneous transform of shape (N, 4, 4)")
-            T = check_transform(T, "T", batch=True)
-        T = _kernel_array(T)  # the kernel's one layout: a no-op for a C-contiguous array
+            T = _kernel_array(check_transform(T, "T", batch=True))
         seed1, seed4 = self._seeds(q_seed)
         n = T.shape[0]
         # per pose: q (8×6 floats), valid, in_limits and flags (8 bytes each), a status (int64)
-        _memory.require(float(n) * (8 * 6 * 8 + 3 * 8 + 8), "T", f"an array of shape {T.shape}",
-                        f"the IK branches of {n} poses")  # fmt: skip
+        nbytes = float(n) * (8 * 6 * 8 + 3 * 8 + 8)
+        if nbytes > _memory.SMALL:  # the message's words only when the check may need them
+            _memory.require(nbytes, "T", f"an array of shape {T.shape}",
+                            f"the IK branches of {n} poses")  # fmt: skip
         Q = np.empty((n, 8, 6))
         valid = np.empty((n, 8), dtype=np.bool_)
         in_limits = np.empty((n, 8), dtype=np.bool_)
         flags = np.empty((n, 8), dtype=np.uint8)
         status = np.empty(n, dtype=np.int64)
-        # threads across the cores (one per 256 poses at most), the GIL released meanwhile
-        K.solve_batch(
-            self._family, T, self.params, seed1, seed4, Q, valid, flags, in_limits, status, 0
-        )
-        if np.any(status != K.OK):
+        # threads across the cores (one per 256 poses at most), the GIL released meanwhile;
+        # it returns the index of the first pose that is not a rigid transform, or -1
+        if (
+            K.solve_batch(
+                self._family, T, self.params, seed1, seed4, Q, valid, flags, in_limits, status, 0
+            )
+            >= 0
+        ):
             self._raise_bad_pose(T)
         return IKBatch(Q, valid, in_limits, flags)
