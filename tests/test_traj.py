@@ -26,7 +26,7 @@ from dhkin.traj import (
     scale_to_limits,
     time_optimal_353,
 )
-from dhkin.traj._kernel353 import shortest_total
+from dhkin.traj._native353 import shortest_total
 from dhkin.traj.compare import compare_methods
 from dhkin.traj.metrics import extremes, metrics
 from dhkin.traj.timing import min_duration_353

@@ -20,8 +20,8 @@ both ends (4). :func:`hybrid_353_system` writes them as one 14×14 linear system
 decouples: the first cubic starts at rest with zero acceleration, so it is
 ``q0 + (q1 − q0)(τ/T1)³`` (its two positions fix it), the last one likewise ends as
 ``q3 + (q3 − q2)((τ − T3)/T3)³``, and the quintic joins their end states. :func:`hybrid_353`
-uses that closed form (compiled: a 6-joint plan takes microseconds); the test suite checks it
-against the linear system.
+uses that closed form (compiled C, src/dhkin/traj/_native353.c: a 6-joint plan takes
+microseconds); the test suite checks it against the linear system.
 """
 
 from __future__ import annotations
@@ -34,7 +34,7 @@ from dhkin._validate import FloatArray, require_finite
 from dhkin.errors import InvalidInputError
 from dhkin.limits import real_array
 from dhkin.tolerances import REPRODUCE_RTOL
-from dhkin.traj._kernel353 import coefficients_353
+from dhkin.traj._native353 import coefficients_353
 from dhkin.traj.trajectory import Trajectory
 
 __all__ = [

@@ -8,12 +8,11 @@ stays the same path, with velocity ÷ λ, acceleration ÷ λ², jerk ÷ λ³. So
 time. The problem has structure: scaling all three durations by λ is the uniform time scaling of
 the same path (the 3-5-3 is fixed by positions and durations, and each condition scales
 consistently), so for duration *ratios* r (r1 + r2 + r3 = 1) the shortest feasible total is
-exactly ``λ*(r)`` above, computed with exact peaks by a compiled kernel. The search is then
-over the 2-simplex of ratios, where ``λ*`` is a maximum of finitely many smooth functions: a grid
-over the simplex, Nelder–Mead (compiled) from its three best cells, and an exact rescale at the
-end. The test
-suite compares the result with a brute-force grid and with differential evolution over the raw
-durations.
+exactly ``λ*(r)`` above, computed with exact peaks by a compiled kernel (C, built at install:
+src/dhkin/traj/_native353.c). The search is then over the 2-simplex of ratios, where ``λ*`` is a
+maximum of finitely many smooth functions: a grid over the simplex, Nelder–Mead (compiled) from
+its three best cells, and an exact rescale at the end. The test suite compares the result with a
+brute-force grid and with differential evolution over the raw durations.
 """
 
 from __future__ import annotations
@@ -27,7 +26,7 @@ from dhkin._validate import FloatArray
 from dhkin.errors import InvalidInputError
 from dhkin.limits import real_array
 from dhkin.tolerances import TIME_OPTIMAL_TOL
-from dhkin.traj import _kernel353 as K
+from dhkin.traj import _native353 as K
 from dhkin.traj.limits import JointLimits, JointRangeError, Peak, check
 from dhkin.traj.polynomial import hybrid_353, waypoints_array
 from dhkin.traj.trajectory import Trajectory
