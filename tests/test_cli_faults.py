@@ -47,6 +47,7 @@ def _python(args: list[str], env: dict[str, str], cwd: Path) -> subprocess.Compl
 def test_no_writable_cache_compiles_in_memory_and_says_so_once(tmp_path: Path) -> None:
     env = _unwritable_install(tmp_path)
     probe = _python(["-c", "import dhkin, dhkin.ik, dhkin.traj, dhkin.workspace; "
+                           "dhkin.load('m710ic50_paper').fk([[0.0] * 6] * 2); "  # numba's kernel
                            "print(dhkin.__file__)"], env, tmp_path)  # fmt: skip
     assert probe.returncode == 0, probe.stderr
     assert probe.stdout.strip() == str(tmp_path / "site" / "dhkin" / "__init__.py")
