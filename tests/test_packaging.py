@@ -69,8 +69,12 @@ def test_wheel_ships_robot_data_and_loads(tmp_path: Path) -> None:
         "dhkin/cli.py",
         "dhkin/ik/_native.pyi",
     } <= names
-    # the IK kernels, compiled for this interpreter; their C source stays in the sdist
-    assert [n for n in names if n.startswith("dhkin/ik/_native.") and n.endswith(".so")]
+    # every C module compiled for this interpreter, with its type stub; the C sources stay in
+    # the sdist
+    for c_file in (source / "src").rglob("*.c"):
+        stem = c_file.relative_to(source / "src").with_suffix("").as_posix()
+        assert [n for n in names if n.startswith(stem + ".") and n.endswith(".so")], stem
+        assert stem + ".pyi" in names, stem
     assert not any(n.endswith(".c") for n in names)
     assert not any(n.startswith(("tests/", "robots/")) or n.endswith(".pyc") for n in names)
     # every file of the source tree's robot folders is in the wheel
