@@ -12,16 +12,22 @@ from setuptools import Extension, setup
 
 # -O3 for the branch arithmetic; -fno-math-errno lets sqrt inline (errno is never read);
 # no -ffast-math: the kernels rely on NaN and infinity behaving as IEEE 754 says.
-_FLAGS = ["-O3", "-fno-math-errno", "-std=c11", "-Wall", "-Wextra", "-Wno-unused-parameter"]
+# -ffp-contract=off: no fused multiply-adds (the default of -std=c11, said explicitly), so that a
+# batch and a single call round alike whatever instruction set a loop is cloned for.
+_FLAGS = ["-O3", "-fno-math-errno", "-std=c11", "-ffp-contract=off", "-Wall", "-Wextra",
+          "-Wno-unused-parameter"]  # fmt: skip
+# the D-H product: -fno-trapping-math lets gcc turn the selects of the branch-free sine and cosine
+# into SIMD blends (it changes no value: it only allows evaluating both sides of a select)
+_DH_FLAGS = ["-fno-trapping-math"]
 
 
-def _extension(name: str, source: str) -> Extension:
+def _extension(name: str, source: str, flags: tuple[str, ...] = ()) -> Extension:
     return Extension(
         name,
         [source],
         include_dirs=[np.get_include()],
         define_macros=[("NPY_NO_DEPRECATED_API", "NPY_2_0_API_VERSION")],
-        extra_compile_args=_FLAGS,
+        extra_compile_args=[*_FLAGS, *flags],
         libraries=["m"],
     )
 
@@ -29,6 +35,6 @@ def _extension(name: str, source: str) -> Extension:
 setup(
     ext_modules=[
         _extension("dhkin.ik._native", "src/dhkin/ik/_native.c"),
-        _extension("dhkin._dhnative", "src/dhkin/_dhnative.c"),
+        _extension("dhkin._dhnative", "src/dhkin/_dhnative.c", tuple(_DH_FLAGS)),
     ]
 )

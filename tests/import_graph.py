@@ -22,9 +22,10 @@ LAYERS: tuple[tuple[str, tuple[str, ...]], ...] = (
     ("base", ("dhkin", "dhkin.errors", "dhkin._validate", "dhkin._atomic", "dhkin._memory",
               "dhkin.transforms", "dhkin.paper")),
     ("model", ("dhkin.dh", "dhkin.urdf", "dhkin.limits", "dhkin._meshes", "dhkin.robot",
-               "dhkin.registry", "dhkin.robots", "dhkin._frames", "dhkin._dhnative")),
-    # numba and the compiled kernels (the batch D-H product, loaded by dh.py on first batch)
-    ("jit", ("dhkin._jit", "dhkin._dhkernel")),
+               "dhkin.registry", "dhkin.robots", "dhkin._frames", "dhkin._dhnative",
+               "dhkin._dhkernel")),
+    # numba and the kernels it compiles
+    ("jit", ("dhkin._jit",)),
     ("ik", ("dhkin.ik", "dhkin.fanuc")),
     ("traj", ("dhkin.traj", "dhkin.workspace", "dhkin.collision", "dhkin._collision_geometry")),
     ("view", ("dhkin.viewer", "dhkin.plots", "dhkin._meshcat_server")),

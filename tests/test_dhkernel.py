@@ -17,7 +17,7 @@ import pytest
 
 import dhkin
 from conftest import assert_pose_close
-from dhkin import _dhkernel, _memory
+from dhkin import _dhnative, _memory
 from dhkin.dh import DHTable, table_from_arrays
 from dhkin.errors import InsufficientMemoryError, InvalidInputError
 from dhkin.registry import from_table
@@ -118,9 +118,10 @@ def test_the_m710_tip_equals_its_pinocchio_model(m710: dhkin.Robot) -> None:
     )
 
 
-def test_any_layout_gives_the_same_answer_with_one_compiled_kernel(m710: dhkin.Robot) -> None:
-    """Fortran-ordered, strided, read-only and integer batches: the same numbers, and each kernel
-    keeps the one specialisation of its signature (no recompilation per layout)."""
+def test_any_layout_gives_the_same_answer_through_the_one_kernel_layout(m710: dhkin.Robot) -> None:
+    """Fortran-ordered, strided, read-only and integer batches: the same numbers; the compiled
+    kernels read one layout only (C-contiguous float64) and refuse the others themselves, so these
+    reached them converted."""
     Q = random_joints(m710.dh, 300, 3)
     expected_T, expected_J = m710.fk(Q), m710.jacobian(Q)
     readonly = Q.copy()
@@ -132,9 +133,12 @@ def test_any_layout_gives_the_same_answer_with_one_compiled_kernel(m710: dhkin.R
         np.testing.assert_array_equal(m710.jacobian(layout), expected_J)
         np.testing.assert_array_equal(m710.dh.fk(layout[5]), expected_T[5])  # the one-q kernel
     np.testing.assert_array_equal(m710.fk(np.zeros((2, 6), dtype=int)), m710.fk(np.zeros((2, 6))))
-    m710.dh._chain.positions(Q)
-    for name in ("_fk_kernel", "_fk_one_kernel", "_jacobian_kernel", "_positions_kernel"):
-        assert len(_dhkernel.kernel(name).signatures) == 1, name
+    chain = m710.dh._chain
+    for name, tail in (("fk", (4, 4)), ("jacobian", (6, 6)), ("positions", (3,))):
+        with pytest.raises(TypeError, match="Q must be a C-contiguous"):
+            getattr(_dhnative, name)(
+                chain.P, False, np.asfortranarray(Q), np.empty((300, *tail)), 1
+            )
 
 
 @pytest.mark.parametrize("call", ["fk", "jacobian"])
@@ -257,6 +261,7 @@ def test_the_compiled_cosine_and_sine_are_libms_to_rounding() -> None:
         rng.uniform(-7, 7, 20_000), rng.uniform(-4e6, 4e6, 5_000),
         near_quarters, near_quarters + 1e-9, near_quarters - 3e-13, [0.0, -0.0, math.pi / 4],
     ])  # fmt: skip
-    cos_sin = np.array([_dhkernel._cos_sin(v) for v in x])
+    cos_sin = np.empty((len(x), 2))
+    _dhnative.cos_sin(x, cos_sin)
     assert np.abs(cos_sin[:, 0] - np.cos(x)).max() <= 4.5e-16
     assert np.abs(cos_sin[:, 1] - np.sin(x)).max() <= 4.5e-16

@@ -70,6 +70,25 @@ def test_robot_fk_loads_no_upper_layer() -> None:
     assert _under(modules, UPPER_THIRD_PARTY) == []
 
 
+def test_batches_of_the_dh_product_load_no_numba() -> None:
+    # the batch kernels are compiled at install: batch FK, Jacobians, tip positions, link
+    # transforms and a workspace sample in a new process import no numba (nor dhkin._jit)
+    modules = _loaded(
+        "import numpy as np, dhkin\n"
+        "from dhkin import workspace\n"
+        "r = dhkin.load('m710ic50')\n"
+        "Q = np.random.default_rng(0).uniform(r.lower, r.upper, (5000, 6))\n"
+        "assert r.fk(Q).shape == (5000, 4, 4) and r.jacobian(Q).shape == (5000, 6, 6)\n"
+        "assert r.dh.fk(Q).shape == (5000, 4, 4)\n"
+        "assert r.dh.link_transforms(Q).shape == (5000, 6, 4, 4)\n"
+        "assert r.dh._chain.positions(Q).shape == (5000, 3)\n"
+        "assert workspace.sample_positions(r, 5000).shape == (5000, 3)\n"
+        "assert dhkin.dh.link_transform(0.1, 0.2, 0.3, 0.4).shape == (4, 4)"
+    )
+    assert {"dhkin._dhkernel", "dhkin._dhnative", "dhkin.workspace"} <= set(modules)
+    assert _under(modules, ("numba", "llvmlite", "dhkin._jit")) == []
+
+
 def test_ik_loads_its_layer_on_first_use() -> None:
     modules = _loaded(
         "import dhkin\nr = dhkin.load('m710ic50')\nr.ik_all(r.fk(r.configuration('check')))"

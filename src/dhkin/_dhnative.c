@@ -1,24 +1,38 @@
-/* The D-H link product of one joint vector, compiled: the single-pose FK and Jacobian of a robot
- * built from a D-H table (dhkin.Robot.fk / Robot.jacobian of one q at the TCP).
+/* The D-H link product, compiled: one joint vector of a robot's TCP (Chain) and batches of a D-H
+ * table's chain (fk, positions, jacobian, links), for dhkin.Robot, dhkin.DHTable and the workspace
+ * sampler (through dhkin._dhkernel.DHChain).
  *
- * A Chain holds a table's link parameters (the layout of dhkin._dhproduct.parameters: per link
- * cos α, sin α, a [m], d [m], offset [rad]), its convention, and the robot's mount T_world_base
- * and tool T_flange_tcp when they are not the identity. Chain.fk(q) returns T_world_tcp, a new
+ * Link parameters P travel as dhkin._dhproduct.parameters lays them out: (n, 5), per link cos α,
+ * sin α, a [m], d [m], offset [rad]. The link product is dhkin._dhproduct.link's, operation for
+ * operation, with one cosine and sine (a branch-free series, libm's beyond 4e6 rad) for every
+ * path, and no fused multiply-add anywhere (-ffp-contract=off, and no instruction set cloned for
+ * has FMA enabled), so that a batch row, a single call and any SIMD width give the same bits.
+ *
+ * Chain(P, modified, T_world_base=None, T_flange_tcp=None) holds a table's chain and the robot's
+ * mount and tool when they are not the identity. Chain.fk(q) returns T_world_tcp, a new
  * C-contiguous (4, 4) float64 array; Chain.jacobian(q) the (6, n) geometric Jacobian of the TCP in
  * world axes (linear rows first). Both take only a 1-D float64 ndarray of n finite values (any
  * stride) and return None for anything else -- another type, dtype, shape, NaN or inf, or an
  * angle q + offset that overflows -- so that the caller runs its full argument check (and its
- * messages) on exactly those inputs. No error is raised for a joint vector.
+ * messages) on exactly those inputs. No error is raised for a joint vector. The mount is the
+ * frame the product starts from (T_world_base · T_01 ⋯), the tool is multiplied on the right.
  *
- * The link product is dhkin._dhproduct.link's, operation for operation, and cos/sin are the batch
- * kernels' (dhkin._dhkernel._sincos, libm beyond 4e6 rad), so that one pose without mount and tool
- * is bit for bit the pose the batch kernels give. The mount is the frame the product starts from
- * (T_world_base · T_01 ⋯), the tool is multiplied on the right at the end.
+ * The batch functions take C-contiguous, aligned, native float64 arrays (the output writable) and
+ * raise TypeError for anything else: dhkin._dhkernel converts. They return the first joint vector
+ * whose angles are not all finite (or -1), so that the caller raises its typed error; they run
+ * over threads with the GIL released (see "batches" below).
  */
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
 #include <math.h>
 #include <numpy/arrayobject.h>
+#include <pthread.h>
+#include <sched.h>
+#include <stdatomic.h>
+#include <stdint.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
 
 /* No fused multiply-adds, so that the rounding is the batch kernels': gcc in ISO C mode (-std=c11)
  * does not contract; clang does unless told. */
@@ -29,13 +43,17 @@
 /* columns of the parameter rows (dhkin._dhproduct: CA, SA, A, D, OFFSET) */
 enum { CA, SA, A, D, OFFSET, NCOL };
 
-/* cos and sin: the reduction by multiples of π/2 in three parts and the Taylor series to degree
- * 17 / 18 of dhkin._dhkernel._sincos, with the same constants (Python's repr of each double). */
-#define PIO2_1 1.570796325802803
-#define PIO2_2 9.920935791635221e-10
-#define PIO2_3 5.170182981794105e-19
+/* cos and sin without libm, so that a loop over many angles compiles to SIMD code (libm's calls
+ * are one angle at a time). The angle is reduced by multiples k of π/2 (Cody & Waite: π/2 in three
+ * parts, the first two of 30 significant bits, so k · part is exact for |k| < 2**23), then the
+ * Taylor series to degree 17 / 18 on [−π/4, π/4] (truncation below 1e-19); the result is within
+ * 2.3e-16 of libm's. Beyond REDUCE_LIMIT [rad] libm's cos and sin are used. The constants are
+ * Python's repr of each double (the series' coefficients are (−1)^j / (2j+1)! and (−1)^j / (2j)!). */
+#define PIO2_1 1.570796325802803      /* 0x1.921fb54p+0 */
+#define PIO2_2 9.920935791635221e-10  /* 0x1.10b46118p-30 */
+#define PIO2_3 5.170182981794105e-19  /* the rest of π/2 */
 #define TWO_OVER_PI 0.6366197723675814
-#define REDUCE_LIMIT 4.0e6
+#define REDUCE_LIMIT 4.0e6 /* [rad]: |k| < 2**22 */
 #define S3 -0.16666666666666666
 #define S5 0.008333333333333333
 #define S7 -0.0001984126984126984
@@ -52,25 +70,63 @@ enum { CA, SA, A, D, OFFSET, NCOL };
 #define C14 -1.1470745597729725e-11
 #define C16 4.779477332387385e-14
 #define C18 -1.5619206968586225e-16
+#define ROUNDER 6755399441055744.0 /* 1.5 · 2**52: y + ROUNDER − ROUNDER rounds y to an integer */
 
-static inline void cos_sin(double x, double *c, double *s) {
-    if (!(fabs(x) <= REDUCE_LIMIT)) {
-        *c = cos(x);
-        *s = sin(x);
-        return;
-    }
-    double k = floor(x * TWO_OVER_PI + 0.5);
+/* floor(y) for |y| < 2**51 without libm's floor: round to an integer by adding and removing
+ * 1.5 · 2**52, then step down where that rounded up. */
+static inline double floor_small(double y) {
+    double k = (y + ROUNDER) - ROUNDER;
+    return k - (k > y ? 1.0 : 0.0);
+}
+
+/* (cos x, sin x) for |x| <= REDUCE_LIMIT, branch-free, in doubles only (so that a loop of it
+ * vectorises): k = floor(x · 2/π + 0.5), its quadrant k mod 4 = k − 4 · floor(k / 4) (exact). */
+static inline void sincos_poly(double x, double *c, double *s) {
+    double k = floor_small(x * TWO_OVER_PI + 0.5);
+    double quadrant = k - 4.0 * floor_small(k * 0.25);
     double r = ((x - k * PIO2_1) - k * PIO2_2) - k * PIO2_3;
     double z = r * r;
     double sr = r + r * z *
         (S3 + z * (S5 + z * (S7 + z * (S9 + z * (S11 + z * (S13 + z * (S15 + z * S17)))))));
     double cr = 1.0 - 0.5 * z + z * z *
         (C4 + z * (C6 + z * (C8 + z * (C10 + z * (C12 + z * (C14 + z * (C16 + z * C18)))))));
-    long long quadrant = (long long)k & 3;
-    double sv = (quadrant & 1) ? cr : sr;
-    double cv = (quadrant & 1) ? sr : cr;
-    *c = ((quadrant + 1) & 2) ? -cv : cv;
-    *s = (quadrant & 2) ? -sv : sv;
+    int odd = (quadrant == 1.0) | (quadrant == 3.0);
+    double sv = odd ? cr : sr;
+    double cv = odd ? sr : cr;
+    *c = cv * (((quadrant == 1.0) | (quadrant == 2.0)) ? -1.0 : 1.0); /* exact: a sign */
+    *s = sv * (quadrant >= 2.0 ? -1.0 : 1.0);
+}
+
+/* (cos x, sin x) of one angle: the same numbers as cos_sin_many gives. */
+static inline void cos_sin(double x, double *c, double *s) {
+    if (!(fabs(x) <= REDUCE_LIMIT)) {
+        *c = cos(x);
+        *s = sin(x);
+        return;
+    }
+    sincos_poly(x, c, s);
+}
+
+/* C[j], S[j] ← cos, sin of X[j] for j < count: the series over all of them in one SIMD loop
+ * (an angle beyond the limit enters it as 0), then libm for those beyond. One clone of the loop
+ * per instruction set (AVX2 has 4 lanes, SSE2 2); neither has fused multiply-adds, and
+ * -ffp-contract=off keeps the compiler from forming any, so both give the scalar path's bits. */
+__attribute__((target_clones("avx512f", "avx2", "default"))) static void
+cos_sin_series(const double *restrict X, double *restrict C, double *restrict S, npy_intp count) {
+    for (npy_intp j = 0; j < count; j++) {
+        double x = X[j];
+        x = fabs(x) <= REDUCE_LIMIT ? x : 0.0;
+        sincos_poly(x, &C[j], &S[j]);
+    }
+}
+
+static void cos_sin_many(const double *X, double *C, double *S, npy_intp count, int beyond) {
+    cos_sin_series(X, C, S, count);
+    for (npy_intp j = 0; beyond && j < count; j++)
+        if (!(fabs(X[j]) <= REDUCE_LIMIT)) {
+            C[j] = cos(X[j]);
+            S[j] = sin(X[j]);
+        }
 }
 
 /* A frame: rotation row-major R[9], origin p[3] [m]. */
@@ -136,19 +192,25 @@ typedef struct {
     npy_intp stride;
 } Joints;
 
+/* q's value i (read bytewise: an unaligned array is read as it is) */
+static inline double joint(const Joints *q, Py_ssize_t i) {
+    double x;
+    memcpy(&x, q->data + i * q->stride, sizeof x);
+    return x;
+}
+
 /* 1 if obj is a 1-D float64 ndarray of n values whose angles q + offset are all finite (then
  * *q points at them), else 0 (nothing raised). */
 static int accept(const Chain *self, PyObject *obj, Joints *q) {
     if (!PyArray_CheckExact(obj)) return 0;
     PyArrayObject *array = (PyArrayObject *)obj;
     if (PyArray_NDIM(array) != 1 || PyArray_DIM(array, 0) != self->n ||
-        PyArray_TYPE(array) != NPY_DOUBLE || !PyArray_ISNOTSWAPPED(array) ||
-        !PyArray_ISALIGNED(array))
+        PyArray_TYPE(array) != NPY_DOUBLE || !PyArray_ISNOTSWAPPED(array))
         return 0;
     q->data = PyArray_BYTES(array);
     q->stride = PyArray_STRIDE(array, 0);
     for (Py_ssize_t i = 0; i < self->n; i++) {
-        double x = *(const double *)(q->data + i * q->stride) + self->P[NCOL * i + OFFSET];
+        double x = joint(q, i) + self->P[NCOL * i + OFFSET];
         if (!isfinite(x)) return 0;
     }
     return 1;
@@ -159,7 +221,7 @@ static inline void next_link(const Chain *self, const Joints *q, Py_ssize_t i, F
                              double *o) {
     const double *row = &self->P[NCOL * i];
     double c, s;
-    cos_sin(*(const double *)(q->data + i * q->stride) + row[OFFSET], &c, &s);
+    cos_sin(joint(q, i) + row[OFFSET], &c, &s);
     dh_link(row, self->modified, c, s, F, z, o);
 }
 
@@ -340,9 +402,419 @@ static PyTypeObject ChainType = {
     .tp_getset = Chain_getset,
 };
 
+/* ------------------------------------------------------------------ batches
+ * fk, positions and jacobian run over a batch Q (N, n) into a preallocated output, block by block
+ * (ROWS joint vectors: their angles, cosines and sines stay in cache), each thread claiming
+ * CHUNK joint vectors at a time, the GIL released. A block's angles q + offset are checked first:
+ * the first joint vector holding NaN or inf is returned (the caller raises), and no thread starts
+ * a chunk after it. links gives each link's own transform at given angles (a few at a time). */
+#define ROWS 256  /* joint vectors per block (a multiple of LANES) */
+#define LANES 8   /* joint vectors whose link products run side by side */
+#define CHUNK 4096
+#define MAX_THREADS 64
+
+enum { KIND_FK, KIND_POSITIONS, KIND_JACOBIAN };
+
+typedef struct {
+    int kind, modified;
+    Py_ssize_t n;
+    const double *P, *Q;
+    double *out;
+    npy_intp count;
+    atomic_llong next; /* the first joint vector of the next chunk */
+    atomic_llong bad;  /* the first non-finite joint vector found so far, or count */
+} Job;
+
+/* X, C, S of the m joint vectors from `start`: angle i of joint vector k at i·ROWS + k (a link's
+ * angles side by side, for the lanes of block_rows), then their cosines and sines. Returns the
+ * first joint vector with a non-finite angle (and stops there), or -1. Slots k >= m up to the
+ * next multiple of LANES hold angle 0 (lanes computed and not written). */
+static npy_intp block_angles(const Job *job, npy_intp start, npy_intp m, double *X, double *C,
+                             double *S) {
+    Py_ssize_t n = job->n;
+    const double *q = job->Q + start * n;
+    int beyond = 0; /* an angle beyond REDUCE_LIMIT (libm's) */
+    for (npy_intp k = 0; k < m; k++) {
+        int finite = 1;
+        for (Py_ssize_t i = 0; i < n; i++) {
+            double x = q[k * n + i] + job->P[NCOL * i + OFFSET];
+            finite &= isfinite(x) != 0;
+            beyond |= !(fabs(x) <= REDUCE_LIMIT);
+            X[i * ROWS + k] = x;
+        }
+        if (!finite) return start + k;
+    }
+    npy_intp used = (m + LANES - 1) / LANES * LANES;
+    for (Py_ssize_t i = 0; i < n; i++)
+        for (npy_intp k = m; k < used; k++) X[i * ROWS + k] = 0.0;
+    cos_sin_many(X, C, S, n * ROWS, beyond);
+    return -1;
+}
+
+static const Frame IDENTITY_FRAME = {{1, 0, 0, 0, 1, 0, 0, 0, 1}, {0, 0, 0}};
+
+static inline void write_pose(const Frame *F, double *T) {
+    for (int r = 0; r < 3; r++) {
+        T[4 * r + 0] = F->R[3 * r + 0];
+        T[4 * r + 1] = F->R[3 * r + 1];
+        T[4 * r + 2] = F->R[3 * r + 2];
+        T[4 * r + 3] = F->p[r];
+    }
+    T[12] = T[13] = T[14] = 0.0;
+    T[15] = 1.0;
+}
+
+/* LANES frames side by side, one SIMD vector per element (gcc's vector extension: the compiler
+ * splits a vector into what the instruction set has, 8 lanes of AVX-512, 2 × 4 of AVX2, 4 × 2 of
+ * SSE2). Each operation is elementwise IEEE arithmetic, dh_link's in the same order, so every
+ * lane gives the bits of the scalar product. */
+typedef double lanes_t __attribute__((vector_size(LANES * sizeof(double))));
+
+typedef struct {
+    lanes_t R[9];
+    lanes_t p[3];
+} Frames;
+
+/* columns (i, j) of every lane's R turned by (c, s) (a lane's own angle, or one broadcast) */
+static inline __attribute__((always_inline)) void turn_lanes(Frames *F, int i, int j, lanes_t c,
+                                                            lanes_t s) {
+    for (int row = 0; row < 3; row++) {
+        lanes_t ri = F->R[3 * row + i], rj = F->R[3 * row + j];
+        F->R[3 * row + i] = ri * c + rj * s;
+        F->R[3 * row + j] = rj * c - ri * s;
+    }
+}
+
+/* dh_link in every lane; axis (z then o: 6 vectors) may be NULL */
+static inline __attribute__((always_inline)) void link_lanes(const double *row, int modified,
+                                                            const double *c, const double *s,
+                                                            Frames *F, lanes_t *axis) {
+    lanes_t zero = {0}, ct, st;
+    memcpy(&ct, c, sizeof ct); /* LANES angles' cosines and sines, any alignment */
+    memcpy(&st, s, sizeof st);
+    lanes_t ca = zero + row[CA], sa = zero + row[SA], a = zero + row[A], d = zero + row[D];
+    if (modified) {
+        turn_lanes(F, 1, 2, ca, sa);
+        for (int r = 0; r < 3; r++) F->p[r] = F->p[r] + a * F->R[3 * r];
+        if (axis)
+            for (int r = 0; r < 3; r++) axis[r] = F->R[3 * r + 2], axis[3 + r] = F->p[r];
+        turn_lanes(F, 0, 1, ct, st);
+        for (int r = 0; r < 3; r++) F->p[r] = F->p[r] + d * F->R[3 * r + 2];
+    } else {
+        if (axis)
+            for (int r = 0; r < 3; r++) axis[r] = F->R[3 * r + 2], axis[3 + r] = F->p[r];
+        turn_lanes(F, 0, 1, ct, st);
+        for (int r = 0; r < 3; r++) F->p[r] = F->p[r] + d * F->R[3 * r + 2] + a * F->R[3 * r];
+        turn_lanes(F, 1, 2, ca, sa);
+    }
+}
+
+/* One block of m joint vectors from `start`, LANES at a time, their cosines and sines in C, S
+ * (block_angles' layout). axes: 6 · n vectors of scratch for the Jacobian. Cloned per
+ * instruction set as cos_sin_series is (no fused multiply-adds in any). */
+__attribute__((target_clones("avx512f", "avx2", "default"))) static void
+block_rows(const Job *job, npy_intp start, npy_intp m, const double *C, const double *S,
+           lanes_t *axes) {
+    Py_ssize_t n = job->n;
+    const double *P = job->P;
+    int modified = job->modified, kind = job->kind;
+    lanes_t zero = {0}, one = zero + 1.0;
+    for (npy_intp k0 = 0; k0 < m; k0 += LANES) {
+        int lanes = m - k0 < LANES ? (int)(m - k0) : LANES;
+        Frames F = {{one, zero, zero, zero, one, zero, zero, zero, one}, {zero, zero, zero}};
+        for (Py_ssize_t i = 0; i < n; i++)
+            link_lanes(&P[NCOL * i], modified, &C[i * ROWS + k0], &S[i * ROWS + k0], &F,
+                       kind == KIND_JACOBIAN ? &axes[6 * i] : NULL);
+        for (int l = 0; l < lanes; l++) {
+            npy_intp row = start + k0 + l;
+            if (kind == KIND_FK) {
+                double *T = job->out + row * 16;
+                for (int r = 0; r < 3; r++) {
+                    T[4 * r + 0] = F.R[3 * r + 0][l];
+                    T[4 * r + 1] = F.R[3 * r + 1][l];
+                    T[4 * r + 2] = F.R[3 * r + 2][l];
+                    T[4 * r + 3] = F.p[r][l];
+                }
+                T[12] = T[13] = T[14] = 0.0;
+                T[15] = 1.0;
+            } else if (kind == KIND_POSITIONS) {
+                double *p = job->out + row * 3;
+                p[0] = F.p[0][l], p[1] = F.p[1][l], p[2] = F.p[2][l];
+            }
+        }
+        if (kind != KIND_JACOBIAN) continue;
+        /* the Jacobian: column i = (z_i × (p − o_i), z_i), each lane into its own (6, n) */
+        for (Py_ssize_t i = 0; i < n; i++) {
+            const lanes_t *ax = &axes[6 * i];
+            lanes_t rx = F.p[0] - ax[3], ry = F.p[1] - ax[4], rz = F.p[2] - ax[5];
+            lanes_t col[6] = {ax[1] * rz - ax[2] * ry, ax[2] * rx - ax[0] * rz,
+                              ax[0] * ry - ax[1] * rx, ax[0], ax[1], ax[2]};
+            for (int l = 0; l < lanes; l++) {
+                double *J = job->out + (start + k0 + l) * 6 * n + i;
+                for (int r = 0; r < 6; r++) J[r * n] = col[r][l];
+            }
+        }
+    }
+}
+
+static void record_bad(Job *job, npy_intp row) {
+    long long seen = atomic_load(&job->bad);
+    while (row < seen && !atomic_compare_exchange_weak(&job->bad, &seen, (long long)row)) {
+    }
+}
+
+typedef struct {
+    Job *job;
+    double *buffer; /* X, C, S of one block */
+    lanes_t *axes;  /* the Jacobian's axes: 6n vectors */
+} Worker;
+
+static void *work(void *arg) {
+    Worker *w = arg;
+    Job *job = w->job;
+    size_t size = (size_t)ROWS * (size_t)job->n;
+    double *X = w->buffer, *C = X + size, *S = C + size;
+    lanes_t *axes = w->axes;
+    for (;;) {
+        npy_intp first = (npy_intp)atomic_fetch_add(&job->next, CHUNK);
+        if (first >= job->count || first >= atomic_load(&job->bad)) break;
+        npy_intp stop = first + CHUNK < job->count ? first + CHUNK : job->count;
+        for (npy_intp start = first; start < stop; start += ROWS) {
+            npy_intp m = stop - start < ROWS ? stop - start : ROWS;
+            npy_intp bad = block_angles(job, start, m, X, C, S);
+            if (bad >= 0) {
+                record_bad(job, bad);
+                break;
+            }
+            block_rows(job, start, m, C, S, axes);
+        }
+    }
+    return NULL;
+}
+
+static int available_cores(void) {
+    cpu_set_t set;
+    if (sched_getaffinity(0, sizeof set, &set) == 0) {
+        int n = CPU_COUNT(&set);
+        if (n > 0) return n;
+    }
+    long n = sysconf(_SC_NPROCESSORS_ONLN);
+    return n > 0 ? (int)n : 1;
+}
+
+/* Run the job on `threads` threads (0: one per available core; never more than its chunks).
+ * Returns the first non-finite joint vector or -1; -2 with MemoryError set. */
+static npy_intp run(Job *job, long threads) {
+    long chunks = (long)((job->count + CHUNK - 1) / CHUNK);
+    if (threads <= 0) threads = available_cores();
+    if (threads > chunks) threads = chunks;
+    if (threads > MAX_THREADS) threads = MAX_THREADS;
+    if (threads < 1) threads = 1;
+    atomic_init(&job->next, 0);
+    atomic_init(&job->bad, (long long)job->count);
+    size_t doubles = 3 * (size_t)ROWS * (size_t)job->n;
+    size_t axes = 6 * (size_t)job->n * sizeof(lanes_t);
+    Worker workers[MAX_THREADS];
+    long ready = 0;
+    for (; ready < threads; ready++) { /* a buffer each; fewer threads if memory is short */
+        workers[ready].job = job;
+        workers[ready].buffer = malloc(doubles * sizeof(double));
+        workers[ready].axes = aligned_alloc(sizeof(lanes_t), axes);
+        if (workers[ready].buffer == NULL || workers[ready].axes == NULL) {
+            free(workers[ready].buffer);
+            free(workers[ready].axes);
+            break;
+        }
+    }
+    if (ready == 0) {
+        PyErr_NoMemory();
+        return -2;
+    }
+    Py_BEGIN_ALLOW_THREADS
+    pthread_t tid[MAX_THREADS];
+    long started = 0;
+    for (long t = 1; t < ready; t++) {
+        if (pthread_create(&tid[started], NULL, work, &workers[t]) != 0)
+            break; /* fewer threads: the others take more chunks */
+        started++;
+    }
+    work(&workers[0]);
+    for (long t = 0; t < started; t++) pthread_join(tid[t], NULL);
+    Py_END_ALLOW_THREADS
+    for (long t = 0; t < ready; t++) {
+        free(workers[t].buffer);
+        free(workers[t].axes);
+    }
+    long long bad = atomic_load(&job->bad);
+    return bad < job->count ? (npy_intp)bad : -1;
+}
+
+/* obj as a C-contiguous, aligned, native float64 array of `ndim` dims; writable if asked. NULL
+ * with TypeError otherwise. */
+static PyArrayObject *array_arg(PyObject *obj, const char *fname, const char *name, int ndim,
+                                int writable) {
+    if (!PyArray_Check(obj)) {
+        PyErr_Format(PyExc_TypeError, "%s: %s must be a numpy array", fname, name);
+        return NULL;
+    }
+    PyArrayObject *a = (PyArrayObject *)obj;
+    int need = NPY_ARRAY_C_CONTIGUOUS | NPY_ARRAY_ALIGNED | (writable ? NPY_ARRAY_WRITEABLE : 0);
+    if (PyArray_TYPE(a) != NPY_DOUBLE || PyArray_NDIM(a) != ndim ||
+        (PyArray_FLAGS(a) & need) != need || PyArray_ISBYTESWAPPED(a)) {
+        PyErr_Format(PyExc_TypeError, "%s: %s must be a C-contiguous%s float64 array of %d dims",
+                     fname, name, writable ? ", writable" : "", ndim);
+        return NULL;
+    }
+    return a;
+}
+
+/* The parameter rows P (n, 5), n >= 1, and the convention; 0 with TypeError. */
+static int chain_args(PyObject *const *args, const char *fname, const double **P, Py_ssize_t *n,
+                      int *modified) {
+    PyArrayObject *a = array_arg(args[0], fname, "P", 2, 0);
+    if (a == NULL) return 0;
+    if (PyArray_DIM(a, 0) < 1 || PyArray_DIM(a, 1) != NCOL) {
+        PyErr_Format(PyExc_TypeError, "%s: P must be an (n, 5) array with n >= 1", fname);
+        return 0;
+    }
+    *P = (const double *)PyArray_DATA(a);
+    *n = PyArray_DIM(a, 0);
+    *modified = PyObject_IsTrue(args[1]);
+    return *modified >= 0;
+}
+
+/* fk / positions / jacobian (P, modified, Q, out, threads) -> first non-finite row, or -1 */
+static PyObject *batch(int kind, const char *fname, PyObject *const *args, Py_ssize_t nargs) {
+    if (nargs != 5) {
+        PyErr_Format(PyExc_TypeError, "%s() takes 5 arguments (%zd given)", fname, nargs);
+        return NULL;
+    }
+    Job job;
+    job.kind = kind;
+    if (!chain_args(args, fname, &job.P, &job.n, &job.modified)) return NULL;
+    PyArrayObject *Q = array_arg(args[2], fname, "Q", 2, 0);
+    if (Q == NULL) return NULL;
+    if (PyArray_DIM(Q, 1) != job.n) {
+        PyErr_Format(PyExc_TypeError, "%s: Q must be (N, %zd)", fname, job.n);
+        return NULL;
+    }
+    job.count = PyArray_DIM(Q, 0);
+    npy_intp tail[2] = {4, 4};
+    int ndim = 3;
+    if (kind == KIND_POSITIONS) tail[0] = 3, ndim = 2;
+    if (kind == KIND_JACOBIAN) tail[0] = 6, tail[1] = job.n;
+    PyArrayObject *out = array_arg(args[3], fname, "out", ndim, 1);
+    if (out == NULL) return NULL;
+    if (PyArray_DIM(out, 0) != job.count || PyArray_DIM(out, 1) != tail[0] ||
+        (ndim == 3 && PyArray_DIM(out, 2) != tail[1])) {
+        PyErr_Format(PyExc_TypeError, "%s: out must have the shape (N, %s) of Q's N", fname,
+                     kind == KIND_FK ? "4, 4" : kind == KIND_POSITIONS ? "3" : "6, n");
+        return NULL;
+    }
+    long threads = PyLong_AsLong(args[4]);
+    if (threads == -1 && PyErr_Occurred()) return NULL;
+    job.Q = (const double *)PyArray_DATA(Q);
+    job.out = (double *)PyArray_DATA(out);
+    if (job.count == 0) return PyLong_FromLong(-1);
+    npy_intp bad = run(&job, threads);
+    if (bad == -2) return NULL;
+    return PyLong_FromSsize_t((Py_ssize_t)bad);
+}
+
+static PyObject *py_fk(PyObject *m, PyObject *const *args, Py_ssize_t nargs) {
+    return batch(KIND_FK, "fk", args, nargs);
+}
+
+static PyObject *py_positions(PyObject *m, PyObject *const *args, Py_ssize_t nargs) {
+    return batch(KIND_POSITIONS, "positions", args, nargs);
+}
+
+static PyObject *py_jacobian(PyObject *m, PyObject *const *args, Py_ssize_t nargs) {
+    return batch(KIND_JACOBIAN, "jacobian", args, nargs);
+}
+
+/* links(P, modified, theta (N, n), out (N, n, 4, 4)) -> None: out[k, i] = link i's own transform
+ * at the angle theta[k, i] (offset included), whatever the angle (NaN gives NaN). */
+static PyObject *py_links(PyObject *m, PyObject *const *args, Py_ssize_t nargs) {
+    if (nargs != 4) {
+        PyErr_Format(PyExc_TypeError, "links() takes 4 arguments (%zd given)", nargs);
+        return NULL;
+    }
+    const double *P;
+    Py_ssize_t n;
+    int modified;
+    if (!chain_args(args, "links", &P, &n, &modified)) return NULL;
+    PyArrayObject *theta = array_arg(args[2], "links", "theta", 2, 0);
+    PyArrayObject *out = theta ? array_arg(args[3], "links", "out", 4, 1) : NULL;
+    if (out == NULL) return NULL;
+    npy_intp count = PyArray_DIM(theta, 0);
+    if (PyArray_DIM(theta, 1) != n || PyArray_DIM(out, 0) != count || PyArray_DIM(out, 1) != n ||
+        PyArray_DIM(out, 2) != 4 || PyArray_DIM(out, 3) != 4) {
+        PyErr_SetString(PyExc_TypeError, "links: theta must be (N, n) and out (N, n, 4, 4)");
+        return NULL;
+    }
+    const double *t = (const double *)PyArray_DATA(theta);
+    double *T = (double *)PyArray_DATA(out);
+    for (npy_intp k = 0; k < count * n; k++) {
+        double c, s;
+        cos_sin(t[k], &c, &s);
+        Frame F = IDENTITY_FRAME;
+        dh_link(&P[NCOL * (k % n)], modified, c, s, &F, NULL, NULL);
+        write_pose(&F, T + 16 * k);
+    }
+    Py_RETURN_NONE;
+}
+
+/* cos_sin(x (N,), out (N, 2)) -> None: out[k] = (cos, sin) of x[k] as the batches compute them. */
+static PyObject *py_cos_sin(PyObject *m, PyObject *const *args, Py_ssize_t nargs) {
+    if (nargs != 2) {
+        PyErr_Format(PyExc_TypeError, "cos_sin() takes 2 arguments (%zd given)", nargs);
+        return NULL;
+    }
+    PyArrayObject *x = array_arg(args[0], "cos_sin", "x", 1, 0);
+    PyArrayObject *out = x ? array_arg(args[1], "cos_sin", "out", 2, 1) : NULL;
+    if (out == NULL) return NULL;
+    npy_intp count = PyArray_DIM(x, 0);
+    if (PyArray_DIM(out, 0) != count || PyArray_DIM(out, 1) != 2) {
+        PyErr_SetString(PyExc_TypeError, "cos_sin: out must be (N, 2) for x (N,)");
+        return NULL;
+    }
+    double *C = malloc(2 * (size_t)(count ? count : 1) * sizeof(double));
+    if (C == NULL) return PyErr_NoMemory();
+    double *S = C + count, *o = (double *)PyArray_DATA(out);
+    cos_sin_many((const double *)PyArray_DATA(x), C, S, count, 1);
+    for (npy_intp k = 0; k < count; k++) o[2 * k] = C[k], o[2 * k + 1] = S[k];
+    free(C);
+    Py_RETURN_NONE;
+}
+
+static PyObject *py_cores(PyObject *m, PyObject *unused) {
+    return PyLong_FromLong(available_cores());
+}
+
+static PyMethodDef module_methods[] = {
+    {"fk", (PyCFunction)(void (*)(void))py_fk, METH_FASTCALL,
+     "fk(P, modified, Q, out, threads) -> int: out[k] (N, 4, 4) = T_0n [m] of Q[k] (N, n) [rad];\n"
+     "the first joint vector with a non-finite angle (out is then incomplete), or -1.\n"
+     "threads: 0 = one per available core."},
+    {"positions", (PyCFunction)(void (*)(void))py_positions, METH_FASTCALL,
+     "positions(P, modified, Q, out, threads) -> int: out[k] (N, 3) = the tip's origin [m]; as fk."},
+    {"jacobian", (PyCFunction)(void (*)(void))py_jacobian, METH_FASTCALL,
+     "jacobian(P, modified, Q, out, threads) -> int: out[k] (N, 6, n) = the tip's geometric\n"
+     "Jacobian in the base's axes, linear rows [m/s] first, per unit joint speed; as fk."},
+    {"links", (PyCFunction)(void (*)(void))py_links, METH_FASTCALL,
+     "links(P, modified, theta, out) -> None: out[k, i] (N, n, 4, 4) = T_{i-1,i} at theta[k, i]\n"
+     "[rad], the offset included."},
+    {"cos_sin", (PyCFunction)(void (*)(void))py_cos_sin, METH_FASTCALL,
+     "cos_sin(x, out) -> None: out[k] = (cos x[k], sin x[k]) as the kernels compute them."},
+    {"available_cores", py_cores, METH_NOARGS, "The cores this process may run on."},
+    {NULL, NULL, 0, NULL},
+};
+
 static struct PyModuleDef dhnative_module = {
     PyModuleDef_HEAD_INIT, "_dhnative",
-    "The D-H product of one joint vector, compiled (see Chain).", -1, NULL, NULL, NULL, NULL, NULL,
+    "The D-H link product, compiled: one joint vector (Chain) and batches (fk, positions,\n"
+    "jacobian, links); see the C source.", -1, module_methods, NULL, NULL, NULL, NULL,
 };
 
 PyMODINIT_FUNC PyInit__dhnative(void) {
@@ -350,6 +822,11 @@ PyMODINIT_FUNC PyInit__dhnative(void) {
     if (PyType_Ready(&ChainType) < 0) return NULL;
     PyObject *module = PyModule_Create(&dhnative_module);
     if (module == NULL) return NULL;
+    if (PyModule_AddIntConstant(module, "ROWS", ROWS) < 0 ||
+        PyModule_AddIntConstant(module, "CHUNK", CHUNK) < 0) {
+        Py_DECREF(module);
+        return NULL;
+    }
     Py_INCREF(&ChainType);
     if (PyModule_AddObject(module, "Chain", (PyObject *)&ChainType) < 0) {
         Py_DECREF(&ChainType);

@@ -8,12 +8,10 @@ operations (a rotation about z mixes the x and y columns, one about x the y and 
 translation adds a column), the way Pinocchio composes joint placements, so a product agrees with
 Pinocchio's frames to rounding.
 
-:mod:`dhkin._dhkernel` compiles :func:`link` into the batch kernels (FK, positions, Jacobians);
-the URDF writer calls it as it is for the constant origin of each joint (a handful of links, not
-worth loading numba for). The same arithmetic, in the same order, runs in both (numba keeps IEEE
-semantics: no fast-math), so they agree bit for bit.
-
-Nothing here imports numba: the table, the URDF and a robot's construction stay light.
+The compiled kernels of dhkin/_dhnative.c (batch FK, positions, Jacobians, link transforms, and
+one pose of a robot's TCP) write :func:`link` out in C, operation for operation (IEEE arithmetic,
+no fused multiply-adds); the URDF writer calls it as it is for the constant origin of each joint,
+and :mod:`dhkin._dhkernel` over whole numpy columns where the module is not built.
 """
 
 from __future__ import annotations
@@ -94,8 +92,8 @@ def link_matrix(P: FloatArray, i: int, modified: bool, theta: float) -> FloatArr
 
 def chain_pose(P: FloatArray, modified: bool, theta: Any) -> FloatArray:
     """The whole product ``T_0n`` ``(4, 4)`` at the joint angles ``theta`` ``(n,)`` [rad] (offsets
-    included), in plain Python: for a few configurations where loading numba would cost more
-    (the check of a model against its table when a robot is built)."""
+    included), in plain Python: for a few configurations (the check of a model against its table
+    when a robot is built)."""
     R: tuple[float, ...] = IDENTITY
     p: Vec3 = ORIGIN
     for i, th in enumerate(np.asarray(theta, dtype=np.float64)):

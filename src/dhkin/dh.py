@@ -301,7 +301,7 @@ class DHTable:
 
     @functools.cached_property
     def _chain(self) -> DHChain:
-        """The table as the compiled D-H product sees it (built, and numba loaded, on first use)."""
+        """The table as the compiled D-H product sees it (built on first use)."""
         from dhkin._dhkernel import DHChain
 
         return DHChain(self.alpha, self.a, self.d, self.theta_offset, self.convention == "modified")

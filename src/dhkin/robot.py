@@ -53,7 +53,7 @@ from dhkin.urdf import FLANGE_FRAME
 try:  # the compiled single-pose D-H product, built at install; a bare source tree has Pinocchio
     from dhkin import _dhnative
 except ImportError:  # pragma: no cover - depends on the build
-    _dhnative = None
+    _dhnative = None  # type: ignore[assignment]
 
 if TYPE_CHECKING:  # the IK layer sits above the model: loaded on first use of an ik_* method
     from dhkin.ik.analytic import AnalyticIK, IKBatch, IKSolutions
