@@ -257,20 +257,27 @@ def test_without_the_extension_robots_use_pinocchio(monkeypatch: pytest.MonkeyPa
 def test_a_source_tree_without_the_built_module_falls_back(tmp_path: Path) -> None:
     """src/ copied without dhkin/_dhnative*.so, alone on PYTHONPATH: the import fails quietly and
     a mounted robot with a tool answers as Pinocchio's frames do (compared with the raw product
-    in this process), and a bad q still gets its typed error."""
+    in this process), batches too (the numpy product of dhkin._dhkernel), and a bad q still gets
+    its typed error."""
     skip = shutil.ignore_patterns("*.egg-info", "__pycache__", "_dhnative*.so")
     shutil.copytree(ROOT / "src", tmp_path / "src", ignore=skip)
     src = str(tmp_path / "src")
     q = [0.3, -0.4, 0.2, 1.1, -0.7, 2.0]
     code = (
         "import json, sys, numpy as np, dhkin, dhkin.robot as R\n"
-        "assert R._dhnative is None and dhkin.__file__.startswith(sys.argv[1])\n"
+        "import dhkin._dhkernel as K\n"
+        "assert R._dhnative is None and K._native is None\n"
+        "assert dhkin.__file__.startswith(sys.argv[1])\n"
         f"r = dhkin.load({MANUFACTURER_ROBOT!r}).with_base({BASE.tolist()})"
         f".with_tool({TOOL.tolist()})\n"
         "assert r._native is None\n"
         "try:\n    r.fk([0.0] * 5)\nexcept dhkin.InvalidInputError as e:\n    bad = str(e)\n"
         f"q = np.array({q})\n"
-        "print(json.dumps([r.fk(q).tolist(), r.jacobian(q).tolist(), bad]))\n"
+        "Q = np.array([q, -0.5 * q, 2.0 * q])\n"
+        "Q_bad = Q.copy(); Q_bad[2, 1] = np.nan\n"
+        "try:\n    r.fk(Q_bad)\nexcept dhkin.InvalidInputError as e:\n    bad_row = str(e)\n"
+        "print(json.dumps([r.fk(q).tolist(), r.jacobian(q).tolist(), bad,\n"
+        "                  r.fk(Q).tolist(), r.jacobian(Q).tolist(), bad_row]))\n"
     )
     env = {**os.environ, "PYTHONPATH": src, "PYTHONDONTWRITEBYTECODE": "1"}
     result = subprocess.run(
@@ -278,11 +285,16 @@ def test_a_source_tree_without_the_built_module_falls_back(tmp_path: Path) -> No
         capture_output=True, text=True, cwd=tmp_path, env=env, timeout=120,
     )  # fmt: skip
     assert result.returncode == 0, result.stderr[-2000:]
-    T, J, bad = json.loads(result.stdout.strip().splitlines()[-1])
+    T, J, bad, Ts, Js, bad_row = json.loads(result.stdout.strip().splitlines()[-1])
     T_raw, J_raw = raw_tcp(_framed(MANUFACTURER_ROBOT), np.array(q))
     assert_pose_close(np.array(T), T_raw)
     assert_pose_close(np.array(J), J_raw)
     assert bad.startswith("q: ") and "shape is (5,)" in bad
+    for k, scale in enumerate((1.0, -0.5, 2.0)):
+        T_raw, J_raw = raw_tcp(_framed(MANUFACTURER_ROBOT), scale * np.array(q))
+        assert_pose_close(np.array(Ts[k]), T_raw)
+        assert_pose_close(np.array(Js[k]), J_raw)
+    assert bad_row.startswith("q: ") and "contains NaN or inf" in bad_row
 
 
 # ---------------------------------------------------------------------- bad input
