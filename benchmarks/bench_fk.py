@@ -1,30 +1,34 @@
 """Forward kinematics and Jacobians of the FANUC M-710iC/50: dhkin beside Pinocchio, one process.
 
-Run:  python benchmarks/bench_fk.py [--batch 1000000] [--jacobian-peak 10000000]
+Run:  python benchmarks/bench_fk.py [--batch 1000000] [--jacobian-peak 10000000] [--threads 0]
 
 Every row times dhkin and its anchor in the same run and prints the ratio (dhkin / anchor) and
 the goal. Single calls are medians of many calls; Pinocchio loops over a batch are timed on a
-20 000-vector subset and scaled. Peak memory rows run in a fresh subprocess each, and report the
-peak resident set (``VmHWM``, its high-water mark reset just before the call through
-``/proc/self/clear_refs``) less the resident set before the call, divided by the result's size
-(Linux).
+20 000-vector subset and scaled. dhkin's batches run over ``--threads`` threads (0, the library's
+default: one per available core) and again on one thread. The first batch calls of a new process
+(no numba to import, nothing to compile) run in a subprocess, against the same call repeated
+there. Peak memory rows run in a fresh subprocess each, and report the peak resident set
+(``VmHWM``, its high-water mark reset just before the call through ``/proc/self/clear_refs``) less
+the resident set before the call, divided by the result's size (Linux).
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
 import resource
 import subprocess
 import sys
 import time
 from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 import pinocchio as pin
 
 import dhkin
-from dhkin import workspace
+from dhkin import _dhkernel, workspace
 
 try:
     from timing import median_time
@@ -69,6 +73,34 @@ def _peak_child(call: str, count: int) -> None:
     print(json.dumps({"growth": after - before, "output": result.nbytes, "peak": after}))
 
 
+FIRST_COUNT = 10_000  # joint vectors of the first batch calls in a new process
+
+
+def _first_child() -> None:
+    """In a new process: the first and the second batch fk, jacobian and workspace sample [s]."""
+    robot = dhkin.load("m710ic50")
+    Q = np.random.default_rng(0).uniform(robot.lower, robot.upper, (FIRST_COUNT, robot.n))
+    calls = {
+        "fk": lambda: robot.fk(Q),
+        "jacobian": lambda: robot.jacobian(Q),
+        "workspace": lambda: workspace.sample_positions(robot, FIRST_COUNT),
+    }
+    times = {}
+    for name, call in calls.items():
+        t = time.perf_counter()
+        call()
+        first = time.perf_counter() - t
+        times[name] = (first, _once(call))
+    print(json.dumps({**times, "numba": "numba" in sys.modules}))
+
+
+def _first() -> dict[str, Any]:
+    out = subprocess.run(
+        [sys.executable, __file__, "--first-child"], check=True, capture_output=True, text=True
+    ).stdout
+    return json.loads(out.strip().splitlines()[-1])
+
+
 def _peak(call: str, count: int) -> dict[str, float]:
     out = subprocess.run(
         [sys.executable, __file__, "--peak-child", call, str(count)],
@@ -78,7 +110,7 @@ def _peak(call: str, count: int) -> dict[str, float]:
 
 
 def _row(what: str, ours: float, anchor: float, anchor_name: str, goal: str, unit: str) -> None:
-    scale, label = (1e6, "µs") if unit == "us" else (1.0, "s")
+    scale, label = {"us": (1e6, "µs"), "ms": (1e3, "ms")}.get(unit, (1.0, "s"))
     print(
         f"{what:30s} {ours * scale:10.3f} {label:2s} | {anchor_name:34s} "
         f"{anchor * scale:10.3f} {label:2s} | ratio {ours / anchor:6.2f} | goal {goal}"
@@ -89,11 +121,19 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--batch", type=int, default=1_000_000)
     parser.add_argument("--jacobian-peak", type=int, default=10_000_000)
+    parser.add_argument(
+        "--threads", type=int, default=0, help="threads of a batch (0: a core each)"
+    )
     parser.add_argument("--peak-child", nargs=2, metavar=("CALL", "COUNT"), help=argparse.SUPPRESS)
+    parser.add_argument("--first-child", action="store_true", help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.peak_child:
         _peak_child(args.peak_child[0], int(args.peak_child[1]))
         return
+    if args.first_child:
+        _first_child()
+        return
+    _dhkernel.THREADS = args.threads
 
     robot = dhkin.load("m710ic50")
     model, data = robot.model, robot.model.createData()
@@ -124,7 +164,11 @@ def main() -> None:
             pin.updateFramePlacement(model, data, fid).translation  # noqa: B018
 
     scale = args.batch / SUBSET
-    print(f"FANUC M-710iC/50, batches of {args.batch} joint vectors, one process, one thread")
+    cores = "one per core" if args.threads <= 0 else str(args.threads)
+    print(
+        f"FANUC M-710iC/50, batches of {args.batch} joint vectors, one process; batches over "
+        f"{cores} thread(s) ({len(os.sched_getaffinity(0))} cores), then one"
+    )
     _row("fk, one q (4×4)", median_time(lambda: robot.fk(q), 20_000), median_time(pin_fk, 20_000),
          "Pinocchio fk + frame placement", "≤ 2 µs", "us")  # fmt: skip
     _row(f"fk, {args.batch} q", _once(lambda: robot.fk(Q)), _once(pin_fk_loop) * scale,
@@ -142,8 +186,25 @@ def main() -> None:
     _row(f"jacobian, {args.batch} q", _once(lambda: robot.jacobian(Q)),
          _once(pin_jac_loop) * scale, "Python loop over Pinocchio", "—", "s")  # fmt: skip
     positions = _once(lambda: workspace.sample_positions(robot, args.batch))
+    t_pin_positions = _once(pin_position_loop) * scale
     _row(f"workspace positions, {args.batch}", positions,
-         _once(pin_position_loop) * scale, "Python loop over Pinocchio", "—", "s")  # fmt: skip
+         t_pin_positions, "Python loop over Pinocchio", "—", "s")  # fmt: skip
+    _dhkernel.THREADS = 1
+    _row(f"fk, {args.batch} q, 1 thread", _once(lambda: robot.fk(Q)),
+         _once(pin_fk_loop) * scale, "Python loop over Pinocchio", "≤ 0.1 s", "s")  # fmt: skip
+    _row(f"jacobian, {args.batch} q, 1 thread", _once(lambda: robot.jacobian(Q)),
+         _once(pin_jac_loop) * scale, "Python loop over Pinocchio", "—", "s")  # fmt: skip
+    _row(f"workspace, {args.batch}, 1 thread",
+         _once(lambda: workspace.sample_positions(robot, args.batch)), t_pin_positions,
+         "Python loop over Pinocchio", "—", "s")  # fmt: skip
+    _dhkernel.THREADS = args.threads
+
+    first = _first()
+    for name in ("fk", "jacobian", "workspace"):
+        t_first, t_again = first[name]
+        _row(f"first {name}, new process", t_first, t_again,
+             f"the same call again ({FIRST_COUNT} q)", "milliseconds", "ms")  # fmt: skip
+    print(f"numba imported by those first calls: {first['numba']}")
 
     for call, count in (("fk", args.batch), ("jacobian", args.jacobian_peak)):
         if count <= 0:
