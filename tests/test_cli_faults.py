@@ -83,14 +83,17 @@ def test_no_writable_cache_compiles_in_memory_and_says_so_once(tmp_path: Path) -
 def test_a_writable_numba_cache_dir_is_used_without_a_note(tmp_path: Path) -> None:
     env = _unwritable_install(tmp_path)
     env["NUMBA_CACHE_DIR"] = str(tmp_path / "cache")
-    code = ("import dhkin; r = dhkin.load('m710ic50_paper'); "
-            "print(r.fk([[0.0] * 6] * 2)[1, 2, 3], r.fk([0.0] * 6)[2, 3])")  # fmt: skip
-    result = _python(["-c", code], env, tmp_path)  # a batch: the compiled D-H product
+    code = ("import sys, dhkin; r = dhkin.load('m710ic50_paper'); "
+            "print(r.fk([[0.0] * 6] * 2)[1, 2, 3], r.fk([0.0] * 6)[2, 3], 'numba' in sys.modules); "
+            "from dhkin.traj import hybrid_353; "
+            "hybrid_353([[0.0] * 6, [0.1] * 6, [0.2] * 6, [0.3] * 6], [1.0] * 3)")  # fmt: skip
+    result = _python(["-c", code], env, tmp_path)  # a batch (compiled at install), then numba's
     assert result.returncode == 0, result.stderr
-    batch, one = map(float, result.stdout.split())  # the kernel and Pinocchio agree
-    assert batch == pytest.approx(one, abs=1e-12)
+    batch, one, numba_loaded = result.stdout.split()  # the batch kernel and Pinocchio agree
+    assert float(batch) == pytest.approx(float(one), abs=1e-12)
+    assert numba_loaded == "False"  # the batch D-H product is compiled at install
     assert result.stderr == ""
-    assert list((tmp_path / "cache").rglob("*.nbi"))  # numba cached its functions there
+    assert list((tmp_path / "cache").rglob("*.nbi"))  # numba cached the 3-5-3 kernel there
 
 
 def _interrupted_demo(out: Path, delay: float) -> tuple[int, str]:

@@ -476,12 +476,12 @@ typedef struct {
 } Frames;
 
 /* columns (i, j) of every lane's R turned by (c, s) (a lane's own angle, or one broadcast) */
-static inline __attribute__((always_inline)) void turn_lanes(Frames *F, int i, int j, lanes_t c,
-                                                            lanes_t s) {
+static inline __attribute__((always_inline)) void turn_lanes(Frames *F, int i, int j,
+                                                            const lanes_t *c, const lanes_t *s) {
     for (int row = 0; row < 3; row++) {
         lanes_t ri = F->R[3 * row + i], rj = F->R[3 * row + j];
-        F->R[3 * row + i] = ri * c + rj * s;
-        F->R[3 * row + j] = rj * c - ri * s;
+        F->R[3 * row + i] = ri * *c + rj * *s;
+        F->R[3 * row + j] = rj * *c - ri * *s;
     }
 }
 
@@ -494,18 +494,18 @@ static inline __attribute__((always_inline)) void link_lanes(const double *row, 
     memcpy(&st, s, sizeof st);
     lanes_t ca = zero + row[CA], sa = zero + row[SA], a = zero + row[A], d = zero + row[D];
     if (modified) {
-        turn_lanes(F, 1, 2, ca, sa);
+        turn_lanes(F, 1, 2, &ca, &sa);
         for (int r = 0; r < 3; r++) F->p[r] = F->p[r] + a * F->R[3 * r];
         if (axis)
             for (int r = 0; r < 3; r++) axis[r] = F->R[3 * r + 2], axis[3 + r] = F->p[r];
-        turn_lanes(F, 0, 1, ct, st);
+        turn_lanes(F, 0, 1, &ct, &st);
         for (int r = 0; r < 3; r++) F->p[r] = F->p[r] + d * F->R[3 * r + 2];
     } else {
         if (axis)
             for (int r = 0; r < 3; r++) axis[r] = F->R[3 * r + 2], axis[3 + r] = F->p[r];
-        turn_lanes(F, 0, 1, ct, st);
+        turn_lanes(F, 0, 1, &ct, &st);
         for (int r = 0; r < 3; r++) F->p[r] = F->p[r] + d * F->R[3 * r + 2] + a * F->R[3 * r];
-        turn_lanes(F, 1, 2, ca, sa);
+        turn_lanes(F, 1, 2, &ca, &sa);
     }
 }
 
