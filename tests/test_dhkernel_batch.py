@@ -14,6 +14,7 @@ not agreements on a wrong number.
 from __future__ import annotations
 
 import math
+import pickle
 import re
 
 import numpy as np
@@ -60,7 +61,8 @@ def test_a_batch_row_is_the_single_pose_path_bit_for_bit(seed: int, convention: 
     for k, q in enumerate(Q):
         assert np.array_equal(robot.fk(q), T[k]), k  # Chain.fk: scalar, one q
         assert np.array_equal(robot.jacobian(q), J[k]), k  # Chain.jacobian
-        assert np.array_equal(table.fk(q), T[k]), k  # one row of the batch kernel
+        assert np.array_equal(table.fk(q), T[k]), k  # the table's chain: Chain.fk too
+        assert np.array_equal(table._chain.positions(q), p[k]), k  # a batch of one row
         if k % 7 == 0 and np.abs(q).max() < 100:  # and the numbers are the D-H product's
             # (Pinocchio turns by q and the offset apart: for q ~ 1e9 rad, q + offset is rounded)
             assert_pose_close(T[k], elementary_product(table, q))
@@ -96,6 +98,15 @@ def _unaligned(Q: np.ndarray) -> np.ndarray:
     view = np.frombuffer(raw.data, dtype=np.float64, count=Q.size, offset=1).reshape(Q.shape)
     view[...] = Q
     return view
+
+
+def test_a_table_pickles_with_its_chain() -> None:
+    """A table sent to a worker process (dask) carries its chain as parameters: the same bits."""
+    table = random_table(8, "modified")
+    Q = _batch_joints(table, 50, 8)
+    T = table.fk(Q)  # the chain is built (and cached on the table)
+    copy = pickle.loads(pickle.dumps(table))
+    assert np.array_equal(copy.fk(Q), T) and np.array_equal(copy.fk(Q[3]), T[3])
 
 
 def test_every_accepted_layout_gives_the_same_bits() -> None:

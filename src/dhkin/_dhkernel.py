@@ -21,6 +21,7 @@ Part of the model core: imports numpy, the compiled module and the argument chec
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from typing import Any
 
@@ -38,7 +39,6 @@ except ImportError:  # pragma: no cover - depends on the build
 
 __all__ = ["BLOCK", "THREADS", "DHChain", "link_transforms"]
 
-_F64 = np.dtype(np.float64)
 BLOCK = 1 << 16  # joint vectors per block: bounds the copy of a non-contiguous batch
 THREADS = 0  # threads of a batch: 0 = one per available core (a thread takes 4096 q at a time)
 
@@ -139,13 +139,28 @@ class DHChain:
     ``q`` of shape ``(n,)`` or ``(N, n)``, real and finite. Results are new arrays.
     """
 
-    __slots__ = ("P", "modified", "n", "shape")
+    __slots__ = ("P", "_single", "modified", "n", "shape")
 
     def __init__(self, alpha: Any, a: Any, d: Any, offset: Any, modified: bool) -> None:
-        self.P = _dhproduct.parameters(alpha, a, d, offset)
+        self._setup(_dhproduct.parameters(alpha, a, d, offset), modified)
+
+    def _setup(self, P: FloatArray, modified: bool) -> None:
+        self.P = P
         self.modified = bool(modified)
         self.n = int(self.P.shape[0])
         self.shape = (self.n,)
+        # one joint vector: the scalar C product (a batch row's bits), None without the module
+        self._single = None if _native is None else _native.Chain(P, self.modified)
+
+    @classmethod
+    def _from_parameters(cls, P: FloatArray, modified: bool) -> DHChain:
+        chain = cls.__new__(cls)
+        chain._setup(P, modified)
+        return chain
+
+    def __reduce__(self) -> tuple[Any, ...]:
+        """Pickled as its parameters (a table sent to a worker process rebuilds its chain)."""
+        return (DHChain._from_parameters, (self.P, self.modified))
 
     # -------------------------------------------------------------- argument handling
     def _joints(self, q: Any, argument: str) -> FloatArray:
@@ -177,12 +192,15 @@ class DHChain:
         allocating when it cannot fit); a layout the kernels cannot read is copied block by
         block."""
         count = Q.shape[0]
-        direct = Q.flags.c_contiguous and Q.flags.aligned
+        flags = Q.flags
+        direct = flags.c_contiguous and flags.aligned
         if count > 1:
-            nbytes = float(count) * float(np.prod(tail)) * _memory.FLOAT
+            nbytes = float(count) * math.prod(tail) * _memory.FLOAT
             if not direct:
                 nbytes += min(count, BLOCK) * self.n * _memory.FLOAT
-            _memory.require(nbytes, argument, f"an array of shape {Q.shape}", f"{count} {what}")
+            if nbytes > _memory.SMALL:  # (the message's words only where they may be needed)
+                what = f"{count} {what}"
+                _memory.require(nbytes, argument, f"an array of shape {Q.shape}", what)
         out = np.empty((count, *tail))
         run = _KERNELS[kind]
         step = max(count, 1) if direct else BLOCK
@@ -203,8 +221,11 @@ class DHChain:
     # -------------------------------------------------------------- public operations
     def fk(self, q: Any, argument: str = "q") -> FloatArray:
         """``T_base_tip`` ``(4, 4)`` or ``(N, 4, 4)`` of ``q`` [rad], lengths in [m]."""
-        if type(q) is np.ndarray and q.shape == self.shape and q.dtype == _F64:
-            return self._one("fk", q, q, (4, 4), argument)  # the common single call
+        single = self._single
+        if single is not None:
+            T = single.fk(q)  # one float64 joint vector of finite angles, in C; else None
+            if T is not None:
+                return T
         Q = self._joints(q, argument)
         if Q.ndim == 2:
             return self._batch("fk", q, Q, (4, 4), argument, "poses (4×4)")
@@ -227,6 +248,11 @@ class DHChain:
         """Geometric Jacobian of the tip, ``(6, n)`` or ``(N, 6, n)``: rows 0–2 linear velocity
         [m/s] of the tip's origin, rows 3–5 angular velocity [rad/s], in the base's axes, per unit
         joint speed [rad/s]."""
+        single = self._single
+        if single is not None:
+            J = single.jacobian(q)  # as fk
+            if J is not None:
+                return J
         Q = self._joints(q, argument)
         tail = (6, self.n)
         if Q.ndim == 2:

@@ -447,7 +447,8 @@ static npy_intp block_angles(const Job *job, npy_intp start, npy_intp m, double 
     npy_intp used = (m + LANES - 1) / LANES * LANES;
     for (Py_ssize_t i = 0; i < n; i++)
         for (npy_intp k = m; k < used; k++) X[i * ROWS + k] = 0.0;
-    cos_sin_many(X, C, S, n * ROWS, beyond);
+    for (Py_ssize_t i = 0; i < n; i++) /* the slots in use only */
+        cos_sin_many(X + i * ROWS, C + i * ROWS, S + i * ROWS, used, beyond);
     return -1;
 }
 
