@@ -607,7 +607,7 @@ static int available_cores(void) {
  * Returns the first non-finite joint vector or -1; -2 with MemoryError set. */
 static npy_intp run(Job *job, long threads) {
     long chunks = (long)((job->count + CHUNK - 1) / CHUNK);
-    if (threads <= 0) threads = available_cores();
+    if (threads <= 0) threads = chunks > 1 ? available_cores() : 1; /* (a system call) */
     if (threads > chunks) threads = chunks;
     if (threads > MAX_THREADS) threads = MAX_THREADS;
     if (threads < 1) threads = 1;
