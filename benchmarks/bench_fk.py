@@ -6,8 +6,8 @@ Every row times dhkin and its anchor in the same run and prints the ratio (dhkin
 the goal. Single calls are medians of many calls; Pinocchio loops over a batch are timed on a
 20 000-vector subset and scaled. dhkin's batches run over ``--threads`` threads (0, the library's
 default: one per available core) and again on one thread. The first batch calls of a new process
-(no numba to import, nothing to compile) run in a subprocess, against the same call repeated
-there. Peak memory rows run in a fresh subprocess each, and report the peak resident set
+(C kernels compiled at install: nothing to build) run in a subprocess, against the same call
+repeated there. Peak memory rows run in a fresh subprocess each, and report the peak resident set
 (``VmHWM``, its high-water mark reset just before the call through ``/proc/self/clear_refs``) less
 the resident set before the call, divided by the result's size (Linux).
 """
@@ -91,7 +91,7 @@ def _first_child() -> None:
         call()
         first = time.perf_counter() - t
         times[name] = (first, _once(call))
-    print(json.dumps({**times, "numba": "numba" in sys.modules}))
+    print(json.dumps(times))
 
 
 def _first() -> dict[str, Any]:
@@ -204,7 +204,6 @@ def main() -> None:
         t_first, t_again = first[name]
         _row(f"first {name}, new process", t_first, t_again,
              f"the same call again ({FIRST_COUNT} q)", "milliseconds", "ms")  # fmt: skip
-    print(f"numba imported by those first calls: {first['numba']}")
 
     for call, count in (("fk", args.batch), ("jacobian", args.jacobian_peak)):
         if count <= 0:

@@ -22,9 +22,9 @@ each returns (``--ur5-only`` runs this part alone).
 
 First, the rows of the performance table, each beside its anchor measured in the same run and the
 goal: ``ik_all`` of one pose against EAIK ``IK``, ``ik_batch`` against EAIK ``IK_batched``, and
-the first ``ik_all`` in a fresh process, and again with an empty numba cache
-(``NUMBA_CACHE_DIR`` pointing at a new folder: the IK kernels are C, compiled at install, so
-nothing may change), next to EAIK's first ``IK`` in a fresh process (its import included).
+the first ``ik_all`` in a fresh process, and again with no cache at all (not even bytecode: the
+kernels are C, compiled at install, so nothing else is built), next to EAIK's first ``IK`` in a
+fresh process (its import included).
 The load average is printed: on a shared machine compare the ratios, not the absolute figures.
 """
 
@@ -60,28 +60,27 @@ def _has(rows, q) -> bool:
     return bool(np.abs(d).max(axis=1).min() < 1e-6)
 
 
-def _fresh(code: str, cache_dir: str | None = None) -> float:
-    """Seconds printed by ``code`` run in a new interpreter (``NUMBA_CACHE_DIR`` if given)."""
-    env = dict(os.environ)
-    if cache_dir is not None:
-        env["NUMBA_CACHE_DIR"] = cache_dir
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env,
+def _fresh(code: str, pycache: str | None = None) -> float:
+    """Seconds printed by ``code`` run in a new interpreter (bytecode cached under ``pycache``,
+    a fresh folder: none of it there yet, if given)."""
+    flags = [] if pycache is None else ["-X", f"pycache_prefix={pycache}"]
+    out = subprocess.run([sys.executable, *flags, "-c", code], capture_output=True, text=True,
                          check=True)  # fmt: skip
     return float(out.stdout.split()[-1])
 
 
 def first_calls(cold: bool) -> list[tuple[str, float, float | None, str]]:
     """The first-call rows: (what, seconds, anchor: EAIK's first IK in a new process, imported
-    there, goal). The IK kernels are compiled at install, so an empty numba cache (as after a
-    fresh install) must change nothing."""
+    there, goal). The kernels are C, compiled at install: without any cache (not even bytecode,
+    worse than a fresh install) there is nothing else to build."""
     with tempfile.TemporaryDirectory() as folder:
         _fresh(FIRST_IK)  # the bytecode, written from here on
         warm = min(_fresh(FIRST_IK) for _ in range(3))
         anchor = min(_fresh(FIRST_EAIK) for _ in range(3))
         rows = [("first ik_all, new process", warm, anchor, "<= 0.05 s")]
         if cold:
-            t_cold = min(_fresh(FIRST_IK, os.path.join(folder, f"cold{i}")) for i in range(3))
-            rows.append(("first ik_all, empty numba cache", t_cold, anchor, "<= 2 s"))
+            t_cold = min(_fresh(FIRST_IK, os.path.join(folder, f"c{i}")) for i in range(3))
+            rows.append(("first ik_all, no cache at all", t_cold, anchor, "<= 2 s"))
     return rows
 
 
@@ -213,7 +212,7 @@ def ur5_section(n: int) -> None:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--n", type=int, default=10_000, help="number of poses")
-    parser.add_argument("--no-cold", action="store_true", help="skip the empty-numba-cache row")
+    parser.add_argument("--no-cold", action="store_true", help="skip the no-cache row")
     parser.add_argument("--ur5-only", action="store_true", help="only the UR5 part")
     args = parser.parse_args()
     if args.ur5_only:

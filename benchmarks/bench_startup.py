@@ -11,9 +11,9 @@ Rows (anchor = what the row is compared with in the same run; goal as a ratio or
   Pinocchio (which FK cannot do without); goal ≤ 0.3 s;
 * first ``ik_all`` in a new process: the call alone, the IK layer's import included; anchor
   EAIK's first ``IK`` of the same pose in a new process, its import included; goal ≤ 0.05 s;
-* the same with every cache empty (``NUMBA_CACHE_DIR`` a fresh folder each run, as after a
-  fresh install: the IK kernels are C, compiled by the install, so nothing may change);
-  goal ≤ 2 s.
+* the same with no cache of any kind, not even bytecode (a fresh ``-X pycache_prefix`` each
+  run; worse than after a fresh install, where pip has written the bytecode: the kernels are C,
+  compiled by the install, so nothing else is built); goal ≤ 2 s.
 
 Where the time of ``import dhkin`` + the first ``fk`` goes: ``python -X importtime -c "import
 dhkin; r = dhkin.load('m710ic50'); r.fk(r.configuration('check'))" 2> imports.txt``.
@@ -123,23 +123,25 @@ def main() -> None:
                  "EAIK's first IK, new process", f"{_median(first, 2) / eaik:.2f} ×",
                  "≤ 0.05 s"))  # fmt: skip
 
-    # as after a fresh install: nothing of a previous run cached anywhere (the kernels are C,
-    # compiled by the install; a numba cache, if any kernel used one, would start empty)
+    # worse than after a fresh install (pip writes the bytecode): nothing of a previous run
+    # cached anywhere, not even bytecode (a fresh pycache_prefix each run); the kernels are C,
+    # compiled by the install, so there is nothing else to build
     cold = []
     for _ in range(max(args.cold_runs, 5)):
-        folder = tempfile.mkdtemp(prefix="dhkin-cache-")
+        folder = tempfile.mkdtemp(prefix="dhkin-pycache-")
         try:
-            cold += _runs(1, [PY, "-c", FIRST_IK], {**ENV, "NUMBA_CACHE_DIR": folder})
+            cold += _runs(1, [PY, "-X", f"pycache_prefix={folder}", "-c", FIRST_IK])
         finally:
             shutil.rmtree(folder, ignore_errors=True)
-    rows.append(("first ik_all, empty caches (fresh install)",
+    rows.append(("first ik_all, no cache of any kind",
                  f"{_median(cold, 2):.4f} s (process {_median(cold, 0):.2f} s)",
                  "EAIK's first IK, new process", f"{_median(cold, 2) / eaik:.2f} ×",
                  "≤ 2 s"))  # fmt: skip
     rows.append(("EAIK's first IK, new process", f"{eaik:.4f} s", "-", "-", "anchor"))
 
-    print(f"python {sys.version.split()[0]}, {os.cpu_count()} cores; median of {n} processes "
-          f"({max(args.cold_runs, 5)} for the cold cache)")  # fmt: skip
+    load = os.getloadavg()
+    print(f"python {sys.version.split()[0]}, {os.cpu_count()} cores, load average {load[0]:.2f}; "
+          f"median of {n} processes ({max(args.cold_runs, 5)} without caches)")  # fmt: skip
     head = ("what", "now", "anchor", "ratio", "goal")
     widths = [max(len(r[i]) for r in [head, *rows]) for i in range(5)]
     for r in [head, tuple("-" * w for w in widths), *rows]:

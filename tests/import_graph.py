@@ -24,8 +24,6 @@ LAYERS: tuple[tuple[str, tuple[str, ...]], ...] = (
     ("model", ("dhkin.dh", "dhkin.urdf", "dhkin.limits", "dhkin._meshes", "dhkin.robot",
                "dhkin.registry", "dhkin.robots", "dhkin._frames", "dhkin._dhnative",
                "dhkin._dhkernel")),
-    # numba and the kernels it compiles
-    ("jit", ("dhkin._jit",)),
     ("ik", ("dhkin.ik", "dhkin.fanuc")),
     ("traj", ("dhkin.traj", "dhkin.workspace", "dhkin.collision", "dhkin._collision_geometry")),
     ("view", ("dhkin.viewer", "dhkin.plots", "dhkin._meshcat_server")),

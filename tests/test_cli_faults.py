@@ -1,10 +1,10 @@
-"""The dhkin command under faults only a real process shows: no writable numba cache, Ctrl-C.
+"""The dhkin command under faults only a real process shows: a read-only install, Ctrl-C.
 
-No writable cache, even for root (the tests run as root, where ``chmod`` stops nothing): a copy
-of the package whose ``__pycache__`` entries are regular files (numba cannot make its folder
-there), ``NUMBA_CACHE_DIR`` and ``HOME`` below a regular file (``mkdir`` fails with ENOTDIR
-whoever asks), ``XDG_CACHE_HOME`` unset. That is what a read-only install run by a service user
-without a home looks like to numba.
+A read-only install run by a service user without a home: a copy of the package whose
+``__pycache__`` entries are regular files (no bytecode can be written next to the sources, even
+for root, for whom ``chmod`` stops nothing), ``HOME`` a regular file (``mkdir`` below it fails
+with ENOTDIR whoever asks), ``XDG_CACHE_HOME`` unset. Everything compiled was compiled by the
+install, so every command runs with nothing to write and nothing to say about it.
 """
 
 from __future__ import annotations
@@ -29,13 +29,13 @@ def _unwritable_install(tmp_path: Path) -> dict[str, str]:
     site = tmp_path / "site"
     skip = shutil.ignore_patterns("__pycache__", "*.pyc")
     shutil.copytree(ROOT / "src" / "dhkin", site / "dhkin", ignore=skip)
-    for package in ("dhkin", "dhkin/ik", "dhkin/traj"):
-        (site / package / "__pycache__").write_text("")  # a file where numba wants a folder
+    for init in (site / "dhkin").rglob("__init__.py"):
+        (init.parent / "__pycache__").write_text("")  # a file where Python wants a folder
     blocker = tmp_path / "blocker"
     blocker.write_text("")
-    env = {k: v for k, v in os.environ.items() if k not in ("XDG_CACHE_HOME", "DHKIN_DEBUG")}
-    env.update(PYTHONPATH=str(site), HOME=str(blocker), NUMBA_CACHE_DIR=str(blocker / "numba"),
-               PYTHONDONTWRITEBYTECODE="1")  # fmt: skip
+    drop = ("XDG_CACHE_HOME", "DHKIN_DEBUG", "PYTHONDONTWRITEBYTECODE", "MPLCONFIGDIR")
+    env = {k: v for k, v in os.environ.items() if k not in drop}
+    env.update(PYTHONPATH=str(site), HOME=str(blocker))
     return env
 
 
@@ -44,19 +44,21 @@ def _python(args: list[str], env: dict[str, str], cwd: Path) -> subprocess.Compl
                           cwd=cwd, timeout=300)  # fmt: skip
 
 
-def test_no_writable_cache_compiles_in_memory_and_says_so_once(tmp_path: Path) -> None:
+def _files(root: Path) -> dict[str, float]:
+    return {str(p): p.stat().st_mtime for p in root.rglob("*")}
+
+
+def test_a_read_only_install_runs_every_command_silently(tmp_path: Path) -> None:
     env = _unwritable_install(tmp_path)
-    probe = _python(["-c", "import dhkin, dhkin.ik, dhkin.traj, dhkin.workspace; "
-                           "dhkin.load('m710ic50_paper').fk([[0.0] * 6] * 2); "  # numba's kernel
+    before = _files(tmp_path)
+    probe = _python(["-c", "import numpy as np, dhkin, dhkin.ik, dhkin.traj, dhkin.workspace; "
+                           "r = dhkin.load('m710ic50_paper'); "
+                           "Q = np.zeros((300, 6)); r.fk(Q); r.jacobian(Q); r.ik_batch(r.fk(Q)); "
+                           "dhkin.workspace.sample_positions(r, 1000); "
                            "print(dhkin.__file__)"], env, tmp_path)  # fmt: skip
     assert probe.returncode == 0, probe.stderr
     assert probe.stdout.strip() == str(tmp_path / "site" / "dhkin" / "__init__.py")
-    assert "Traceback" not in probe.stderr and probe.stderr.count("\n") == 1
-    note = probe.stderr.strip()
-    assert note.startswith("dhkin: note: numba cannot cache compiled code")
-    assert f"{tmp_path / 'blocker' / 'numba'}: Not a directory" in note
-    assert "__pycache__: exists and is not a folder" in note
-    assert "compiling in memory" in note
+    assert probe.stderr == ""
 
     robots = _python(["-m", "dhkin.cli", "robots"], env, tmp_path)
     assert robots.returncode == 0 and robots.stdout.split() == [
@@ -65,36 +67,27 @@ def test_no_writable_cache_compiles_in_memory_and_says_so_once(tmp_path: Path) -
         "ur5",
         "panda",
     ]
-    assert "Traceback" not in robots.stderr
+    assert robots.stderr == ""
 
     paper = ["--robot", "m710ic50_paper"]  # the numbers below are the paper's table's
     fk = _python(["-m", "dhkin.cli", "fk", *paper, "30", "120", "30", "30", "30", "30"], env,
                  tmp_path)  # fmt: skip
     assert fk.returncode == 0, fk.stderr
     assert "position [mm]: x 164.707  y 149.076  z 2371.685" in fk.stdout
-    assert fk.stderr == ""  # fk compiles nothing: numba is not even imported, so no note
+    assert fk.stderr == ""
 
     ik = _python(["-m", "dhkin.cli", "ik", *paper, "--config", "check"], env, tmp_path)
     assert ik.returncode == 0, ik.stderr
     assert "32 solution(s) within the joint limits" in ik.stdout
-    assert ik.stderr == ""  # the IK kernels are compiled at install: numba is not imported
-    assert not list((tmp_path / "site").rglob("*.nbi"))  # nothing cached anywhere in the copy
+    assert ik.stderr == ""
 
-
-def test_a_writable_numba_cache_dir_is_used_without_a_note(tmp_path: Path) -> None:
-    env = _unwritable_install(tmp_path)
-    env["NUMBA_CACHE_DIR"] = str(tmp_path / "cache")
-    code = ("import sys, dhkin; r = dhkin.load('m710ic50_paper'); "
-            "print(r.fk([[0.0] * 6] * 2)[1, 2, 3], r.fk([0.0] * 6)[2, 3], 'numba' in sys.modules); "
-            "from dhkin.traj import hybrid_353; "
-            "hybrid_353([[0.0] * 6, [0.1] * 6, [0.2] * 6, [0.3] * 6], [1.0] * 3)")  # fmt: skip
-    result = _python(["-c", code], env, tmp_path)  # a batch (compiled at install), then numba's
-    assert result.returncode == 0, result.stderr
-    batch, one, numba_loaded = result.stdout.split()  # the batch kernel and Pinocchio agree
-    assert float(batch) == pytest.approx(float(one), abs=1e-12)
-    assert numba_loaded == "False"  # the batch D-H product is compiled at install
-    assert result.stderr == ""
-    assert list((tmp_path / "cache").rglob("*.nbi"))  # numba cached the 3-5-3 kernel there
+    plan = _python(["-m", "dhkin.cli", "plan", *paper, "--out", str(tmp_path / "plan")], env,
+                   tmp_path)  # fmt: skip
+    assert plan.returncode == 0, plan.stderr
+    assert (tmp_path / "plan" / "time_optimal_353_at_limits.csv").is_file()
+    # nothing was written anywhere but the plan's own folder: no cache, no bytecode
+    after = {k: v for k, v in _files(tmp_path).items() if not k.startswith(str(tmp_path / "plan"))}
+    assert after == before
 
 
 def _interrupted_demo(out: Path, delay: float) -> tuple[int, str]:

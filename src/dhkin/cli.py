@@ -1078,8 +1078,8 @@ class _Interrupts:
     """Make every SIGINT end the command, however the code it lands in treats it.
 
     The ``KeyboardInterrupt`` of a SIGINT is raised wherever Python is, and two places drop it:
-    a ctypes callback (numba's LLVM object cache calls back into Python while it loads compiled
-    code: ctypes reports "Exception ignored" and carries on) and imports wrapped in
+    a ctypes callback (a library calling back into Python while it works: ctypes reports
+    "Exception ignored" and carries on) and imports wrapped in
     ``except BaseException`` (trimesh's optional imports, loaded with the viewer). The command
     then ran on to the end. So a SIGINT also arms a one-shot trace function that raises the
     interrupt again at the next Python call made while no ``KeyboardInterrupt`` is being handled

@@ -90,11 +90,14 @@ typedef struct {
 
 /* ------------------------------------------------------------------ shared helpers */
 static inline double wrap(double x) {
-    /* x wrapped into (−π, π]; a value already there is returned as it is (what the formula
-     * gives too: it subtracts 2π·0), without the floor call */
+    /* x wrapped into (−π, π]: as it is when already there, one turn added or taken off when
+     * that lands there (the usual case), else by the general formula */
     if (x > -M_PI && x <= M_PI)
         return x;
-    double y = x - TWO_PI * floor((x + M_PI) / TWO_PI);
+    double y = x > 0.0 ? x - TWO_PI : x + TWO_PI; /* one turn off: the usual case */
+    if (y > -M_PI && y <= M_PI)
+        return y;
+    y = x - TWO_PI * floor((x + M_PI) / TWO_PI);
     if (y <= -M_PI)
         y += TWO_PI;
     else if (y > M_PI)
@@ -142,7 +145,7 @@ static inline double nearest_variant(double q, double lower, double upper, doubl
         v = q;
     if (v < lower - tol || v > upper + tol)
         return NAN;
-    return fmin(fmax(v, lower), upper);
+    return v < lower ? lower : (v > upper ? upper : v); /* clipped (v is not NaN here) */
 }
 
 static inline int variants(double q, double lower, double upper, double tol, double *out,
@@ -154,7 +157,7 @@ static inline int variants(double q, double lower, double upper, double tol, dou
         double v = q + k * TWO_PI;
         if (v > upper + tol)
             break;
-        out[n++] = fmin(fmax(v, lower), upper);
+        out[n++] = v < lower ? lower : (v > upper ? upper : v);
         k += 1.0;
     }
     return n;
@@ -335,13 +338,17 @@ static void sw_solve_pose(const double *T, const double *P, double seed1, double
             s_flag |= REACH_CLAMPED;
         }
         double acos_c = acos(c), atan_xy = atan2(y1, x1);
-        double sin_acos = sin(acos_c), cb = cos(acos_c); /* sin(−β) = −sin β exactly */
+        /* sin and cos of β = acos(c), without the trigonometric calls (c is within [−1, 1]
+         * here); the elbow-down branch negates the sine exactly */
+        double sin_acos = sqrt((1.0 - c) * (1.0 + c)), cb = c;
+        /* atan2 is odd in its first argument (exactly): one call serves both elbows */
+        double atan_v = atan2(L3 * sin_acos, a2 + L3 * cb);
         for (int i_e = 0; i_e < 2; i_e++) {
             double beta = i_e == 0 ? acos_c : -acos_c;
             double sb = i_e == 0 ? sin_acos : -sin_acos;
             double th3 = beta - phi;
             double vx = a2 + L3 * cb, vy = L3 * sb;
-            double th2 = atan_xy - atan2(vy, vx);
+            double th2 = atan_xy - (i_e == 0 ? atan_v : -atan_v);
             /* cos, sin of θ2 + θ3 from the atan2 arguments */
             double hv = sqrt(vx * vx + vy * vy), c23, s23;
             if (D > 0.0 && hv > 0.0) {
@@ -739,10 +746,11 @@ static void pa_solve(const double *T, const double *P, double seed1, double seed
             }
             double sab = sqrt((1.0 - cb) * (1.0 + cb)); /* sin(acos(cb)) */
             double acb = atan2(sab, cb), atan_t = atan2(ty, tx);
+            double atan_u = atan2(L3 * sab, L2 + L3 * cb); /* odd in sab: both elbows */
             for (int i_e = 0; i_e < 2; i_e++) {
                 double beta = i_e == 0 ? acb : -acb, sb = i_e == 0 ? sab : -sab;
                 double th3 = beta + phiu - P[A_PHIV];
-                double th2 = atan_t - phiu - atan2(L3 * sb, L2 + L3 * cb);
+                double th2 = atan_t - phiu - (i_e == 0 ? atan_u : -atan_u);
                 double th4 = th234 - th2 - th3;
                 int e_flag = e_base;
                 if (sing_tol >= D || L2 * L3 * fabs(sb) / D < sing_tol)
