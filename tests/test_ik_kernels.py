@@ -4,6 +4,7 @@ to the serial and to the single-pose results, nothing compiled or imported at ru
 from __future__ import annotations
 
 import math
+import os
 import subprocess
 import sys
 
@@ -196,3 +197,23 @@ def test_huge_finite_entries_are_refused_not_solved(name: str) -> None:
     batch = np.stack([robot.fk(np.zeros(6)), T])
     with pytest.raises(dhkin.InvalidInputError, match="transform 1"):
         robot.ik_batch(batch)
+
+
+def test_dhkin_num_threads_sets_the_batch_threads() -> None:
+    """DHKIN_NUM_THREADS (a positive integer) is the default thread count of every compiled
+    batch; anything else leaves the default at the cores the process may run on."""
+    code = (
+        "import os, dhkin._dhnative as D, dhkin.ik._native as K\n"
+        "print(K.available_cores(), D.available_cores(), len(os.sched_getaffinity(0)))\n"
+    )
+    counts = {}
+    for value in ("3", "1", "abc", "0", "-2", "", "2.5"):
+        env = {**os.environ, "DHKIN_NUM_THREADS": value}
+        out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                             env=env, timeout=120)  # fmt: skip
+        assert out.returncode == 0, out.stderr
+        counts[value] = tuple(map(int, out.stdout.split()))
+    cores = counts["abc"][2]
+    assert counts["3"] == (3, 3, cores) and counts["1"] == (1, 1, cores)
+    for value in ("abc", "0", "-2", "", "2.5"):
+        assert counts[value] == (cores, cores, cores), value

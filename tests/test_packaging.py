@@ -27,7 +27,7 @@ def test_wheel_ships_robot_data_and_loads(tmp_path: Path) -> None:
     # build from a copy so that setuptools' build/ folder never lands in the work tree
     source = tmp_path / "source"
     source.mkdir()
-    for name in ("pyproject.toml", "setup.py", "README.md", "LICENSE"):
+    for name in ("pyproject.toml", "setup.py", "MANIFEST.in", "README.md", "LICENSE"):
         shutil.copy(ROOT / name, source / name)
     # no compiled module of the work tree: the wheel's are built from the C sources
     skip = shutil.ignore_patterns("*.egg-info", "__pycache__", "*.so")
@@ -136,7 +136,7 @@ def test_sdist_carries_the_c_sources_and_installs_compiled(tmp_path: Path) -> No
     (gcc and the Python headers), then solve from the installed copy alone."""
     source = tmp_path / "source"
     source.mkdir()
-    for name in ("pyproject.toml", "setup.py", "README.md", "LICENSE"):
+    for name in ("pyproject.toml", "setup.py", "MANIFEST.in", "README.md", "LICENSE"):
         shutil.copy(ROOT / name, source / name)
     skip = shutil.ignore_patterns("*.egg-info", "__pycache__", "*.so")
     shutil.copytree(ROOT / "src", source / "src", ignore=skip)
@@ -150,7 +150,8 @@ def test_sdist_carries_the_c_sources_and_installs_compiled(tmp_path: Path) -> No
     (sdist,) = dist.glob("dhkin-*.tar.gz")
     with tarfile.open(sdist) as tar:
         names = {n.split("/", 1)[1] for n in tar.getnames() if "/" in n}
-    c_sources = {p.relative_to(source).as_posix() for p in (source / "src").rglob("*.c")}
+    c_sources = {p.relative_to(source).as_posix() for pattern in ("*.c", "*.h")
+                 for p in (source / "src").rglob(pattern)}  # fmt: skip
     assert c_sources and c_sources <= names, c_sources - names
     assert {"setup.py", "pyproject.toml", "src/dhkin/ik/_native.pyi"} <= names
     target = tmp_path / "site"

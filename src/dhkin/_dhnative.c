@@ -26,13 +26,12 @@
 #include <Python.h>
 #include <math.h>
 #include <numpy/arrayobject.h>
-#include <pthread.h>
-#include <sched.h>
 #include <stdatomic.h>
 #include <stdint.h>
 #include <stdlib.h>
 #include <string.h>
-#include <unistd.h>
+
+#include "_threads.h"
 
 /* No fused multiply-adds, so that the rounding is the batch kernels': gcc in ISO C mode (-std=c11)
  * does not contract; clang does unless told. */
@@ -411,7 +410,7 @@ static PyTypeObject ChainType = {
 #define ROWS 256  /* joint vectors per block (a multiple of LANES) */
 #define LANES 8   /* joint vectors whose link products run side by side */
 #define CHUNK 4096
-#define MAX_THREADS 64
+#define MAX_THREADS DHKIN_MAX_THREADS
 
 enum { KIND_FK, KIND_POSITIONS, KIND_JACOBIAN };
 
@@ -593,24 +592,10 @@ static void *work(void *arg) {
     return NULL;
 }
 
-static int available_cores(void) {
-    cpu_set_t set;
-    if (sched_getaffinity(0, sizeof set, &set) == 0) {
-        int n = CPU_COUNT(&set);
-        if (n > 0) return n;
-    }
-    long n = sysconf(_SC_NPROCESSORS_ONLN);
-    return n > 0 ? (int)n : 1;
-}
-
 /* Run the job on `threads` threads (0: one per available core; never more than its chunks).
  * Returns the first non-finite joint vector or -1; -2 with MemoryError set. */
 static npy_intp run(Job *job, long threads) {
-    long chunks = (long)((job->count + CHUNK - 1) / CHUNK);
-    if (threads <= 0) threads = chunks > 1 ? available_cores() : 1; /* (a system call) */
-    if (threads > chunks) threads = chunks;
-    if (threads > MAX_THREADS) threads = MAX_THREADS;
-    if (threads < 1) threads = 1;
+    threads = dhkin_thread_count(threads, (long)((job->count + CHUNK - 1) / CHUNK));
     atomic_init(&job->next, 0);
     atomic_init(&job->bad, (long long)job->count);
     size_t doubles = 3 * (size_t)ROWS * (size_t)job->n;
@@ -632,15 +617,7 @@ static npy_intp run(Job *job, long threads) {
         return -2;
     }
     Py_BEGIN_ALLOW_THREADS
-    pthread_t tid[MAX_THREADS];
-    long started = 0;
-    for (long t = 1; t < ready; t++) {
-        if (pthread_create(&tid[started], NULL, work, &workers[t]) != 0)
-            break; /* fewer threads: the others take more chunks */
-        started++;
-    }
-    work(&workers[0]);
-    for (long t = 0; t < started; t++) pthread_join(tid[t], NULL);
+    dhkin_run_threads(work, workers, sizeof workers[0], ready);
     Py_END_ALLOW_THREADS
     for (long t = 0; t < ready; t++) {
         free(workers[t].buffer);
@@ -790,7 +767,7 @@ static PyObject *py_cos_sin(PyObject *m, PyObject *const *args, Py_ssize_t nargs
 }
 
 static PyObject *py_cores(PyObject *m, PyObject *unused) {
-    return PyLong_FromLong(available_cores());
+    return PyLong_FromLong(dhkin_available_cores());
 }
 
 static PyMethodDef module_methods[] = {
@@ -808,7 +785,9 @@ static PyMethodDef module_methods[] = {
      "[rad], the offset included."},
     {"cos_sin", (PyCFunction)(void (*)(void))py_cos_sin, METH_FASTCALL,
      "cos_sin(x, out) -> None: out[k] = (cos x[k], sin x[k]) as the kernels compute them."},
-    {"available_cores", py_cores, METH_NOARGS, "The cores this process may run on."},
+    {"available_cores", py_cores, METH_NOARGS,
+     "The threads a batch runs on by default: DHKIN_NUM_THREADS, else the cores this process\n"
+     "may run on."},
     {NULL, NULL, 0, NULL},
 };
 

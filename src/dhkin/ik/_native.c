@@ -21,14 +21,13 @@
 #include <numpy/arrayobject.h>
 
 #include <math.h>
-#include <pthread.h>
-#include <sched.h>
 #include <stdatomic.h>
 #include <stdbool.h>
 #include <stdint.h>
 #include <stdlib.h>
 #include <string.h>
-#include <unistd.h>
+
+#include "../_threads.h"
 
 #ifndef M_PI
 #define M_PI 3.14159265358979323846
@@ -1082,22 +1081,11 @@ static void *batch_worker(void *arg) {
     return NULL;
 }
 
-static int available_cores(void) {
-    cpu_set_t set;
-    if (sched_getaffinity(0, sizeof set, &set) == 0) {
-        int n = CPU_COUNT(&set);
-        if (n > 0)
-            return n;
-    }
-    long n = sysconf(_SC_NPROCESSORS_ONLN);
-    return n > 0 ? (int)n : 1;
-}
-
-#define MAX_THREADS 256
 
 /* solve_batch(family, Ts (N,4,4), P, seed_a, seed_b, Q (N,8,6), valid (N,8) bool,
  *             flags (N,8) uint8, in_limits (N,8) bool, status (N,) int64, threads)
- * threads: 0 = one per available core (fewer for small batches), else that many. Returns the
+ * threads: 0 = one per available core or DHKIN_NUM_THREADS (fewer for small batches), else
+ * that many. Returns the
  * index of the first pose whose status is not OK, or -1. */
 static PyObject *py_solve_batch(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
     if (nargs != 11) {
@@ -1133,28 +1121,9 @@ static PyObject *py_solve_batch(PyObject *self, PyObject *const *args, Py_ssize_
                    PyArray_DATA(valid), PyArray_DATA(inl), PyArray_DATA(flags),
                    PyArray_DATA(st), n, 0};
     atomic_init(&job.next, 0);
-    long chunks = (long)((n + CHUNK - 1) / CHUNK);
-    if (threads <= 0)
-        threads = available_cores();
-    if (threads > chunks)
-        threads = chunks;
-    if (threads > MAX_THREADS)
-        threads = MAX_THREADS;
+    threads = dhkin_thread_count(threads, (long)((n + CHUNK - 1) / CHUNK));
     Py_BEGIN_ALLOW_THREADS
-    if (threads <= 1) {
-        batch_worker(&job);
-    } else {
-        pthread_t tid[MAX_THREADS];
-        long started = 0;
-        for (long t = 1; t < threads; t++) {
-            if (pthread_create(&tid[started], NULL, batch_worker, &job) != 0)
-                break; /* fewer threads: the others take more chunks */
-            started++;
-        }
-        batch_worker(&job);
-        for (long t = 0; t < started; t++)
-            pthread_join(tid[t], NULL);
-    }
+    dhkin_run_threads(batch_worker, &job, 0, threads); /* one job, shared by every thread */
     Py_END_ALLOW_THREADS
     const int64_t *status = PyArray_DATA(st);
     for (npy_intp i = 0; i < n; i++)
@@ -1172,7 +1141,7 @@ static PyObject *py_wrap(PyObject *self, PyObject *arg) {
 }
 
 static PyObject *py_cores(PyObject *self, PyObject *unused) {
-    return PyLong_FromLong(available_cores());
+    return PyLong_FromLong(dhkin_available_cores());
 }
 
 static PyMethodDef methods[] = {
@@ -1187,7 +1156,9 @@ static PyMethodDef methods[] = {
      "threads) -> the index of the first pose that is not a rigid transform, or -1; fills\n"
      "the outputs. threads 0 = one per available core."},
     {"wrap", py_wrap, METH_O, "wrap(x) -> x wrapped into (-pi, pi]."},
-    {"available_cores", py_cores, METH_NOARGS, "The cores this process may run on."},
+    {"available_cores", py_cores, METH_NOARGS,
+     "The threads a batch runs on by default: DHKIN_NUM_THREADS, else the cores this process\n"
+     "may run on."},
     {NULL, NULL, 0, NULL},
 };
 
