@@ -22,16 +22,22 @@ else:  # pragma: no cover - Python 3.10
     import tomli as tomllib
 
 
-@pytest.mark.slow
-def test_wheel_ships_robot_data_and_loads(tmp_path: Path) -> None:
-    # build from a copy so that setuptools' build/ folder never lands in the work tree
+def _source_copy(tmp_path: Path) -> Path:
+    """What a build reads, copied (so that setuptools' build/ folder never lands in the work
+    tree), without the work tree's compiled modules: a build compiles its own from the C
+    sources."""
     source = tmp_path / "source"
     source.mkdir()
     for name in ("pyproject.toml", "setup.py", "MANIFEST.in", "README.md", "LICENSE"):
         shutil.copy(ROOT / name, source / name)
-    # no compiled module of the work tree: the wheel's are built from the C sources
     skip = shutil.ignore_patterns("*.egg-info", "__pycache__", "*.so")
     shutil.copytree(ROOT / "src", source / "src", ignore=skip)
+    return source
+
+
+@pytest.mark.slow
+def test_wheel_ships_robot_data_and_loads(tmp_path: Path) -> None:
+    source = _source_copy(tmp_path)
     # a robot whose meshes sit in nested subfolders, as a mesh-based description's do
     extra = source / "src" / "dhkin" / "robots" / "meshy"
     (extra / "meshes" / "visual").mkdir(parents=True)
@@ -134,12 +140,7 @@ def test_wheel_ships_robot_data_and_loads(tmp_path: Path) -> None:
 def test_sdist_carries_the_c_sources_and_installs_compiled(tmp_path: Path) -> None:
     """What pip does on a machine with no wheel: build the kernels from the sdist's C sources
     (gcc and the Python headers), then solve from the installed copy alone."""
-    source = tmp_path / "source"
-    source.mkdir()
-    for name in ("pyproject.toml", "setup.py", "MANIFEST.in", "README.md", "LICENSE"):
-        shutil.copy(ROOT / name, source / name)
-    skip = shutil.ignore_patterns("*.egg-info", "__pycache__", "*.so")
-    shutil.copytree(ROOT / "src", source / "src", ignore=skip)
+    source = _source_copy(tmp_path)
     dist = tmp_path / "dist"
     build = subprocess.run(
         [sys.executable, "-m", "build", "--sdist", "--no-isolation", "--outdir", str(dist),
