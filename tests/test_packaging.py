@@ -204,6 +204,40 @@ def test_source_checkout_loads_its_robots(tmp_path: Path) -> None:
     assert path == str(tmp_path / "src" / "dhkin" / "robots" / "m710ic50_paper" / "dh.toml")
 
 
+@pytest.mark.slow
+def test_an_unbuilt_source_tree_says_what_to_build(tmp_path: Path) -> None:
+    """A copy of src/ without its compiled modules: FK and the robot data work (Pinocchio and
+    numpy), the IK and the 3-5-3 search raise the typed error naming the module and the fix,
+    and the command prints it on one line."""
+    skip = shutil.ignore_patterns("*.egg-info", "__pycache__", "*.so")
+    shutil.copytree(ROOT / "src", tmp_path / "src", ignore=skip)
+    code = (
+        "import dhkin\n"
+        "r = dhkin.load('m710ic50_paper'); q = r.configuration('check'); T = r.fk(q)\n"
+        "print(float(T[2, 3]), float(r.fk([q])[0, 2, 3]))\n"
+        "for call in (lambda: r.ik_all(T), lambda: __import__('dhkin.traj')):\n"
+        "    try:\n"
+        "        call()\n"
+        "    except dhkin.NotBuiltError as exc:\n"
+        "        assert isinstance(exc, ImportError)\n"
+        "        print(exc.module)\n"
+    )
+    env = {**os.environ, "PYTHONPATH": str(tmp_path / "src"), "PYTHONDONTWRITEBYTECODE": "1"}
+    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                            cwd=tmp_path, env=env, timeout=120)  # fmt: skip
+    assert result.returncode == 0, result.stderr[-2000:]
+    z_one, z_batch, *missing = result.stdout.split()
+    assert abs(float(z_one) - 2.3721) < 5e-4  # the paper's Table 2, to its rounding
+    assert abs(float(z_batch) - float(z_one)) < 1e-12  # numpy's product and Pinocchio's
+    assert missing == ["dhkin.ik._native", "dhkin.traj._native353"]
+    cli = subprocess.run([sys.executable, "-m", "dhkin.cli", "ik", "--robot", "m710ic50_paper",
+                          "--config", "check"], capture_output=True, text=True, cwd=tmp_path,
+                         env=env, timeout=120)  # fmt: skip
+    assert cli.returncode == 2
+    assert cli.stderr.startswith("dhkin: error: dhkin's compiled module dhkin.ik._native is not")
+    assert "pip install -e ." in cli.stderr and cli.stderr.count("\n") == 1
+
+
 def test_top_level_robots_folder_is_the_package_data() -> None:
     # the user-visible folder of a checkout is the package's own, not a copy that could drift
     link = ROOT / "robots"

@@ -18,6 +18,7 @@ __all__ = [
     "DhkinError",
     "InsufficientMemoryError",
     "InvalidInputError",
+    "NotBuiltError",
     "NotConvergedError",
     "UnknownFrameError",
     "UnknownRobotError",
@@ -146,6 +147,25 @@ class UnknownFrameError(DhkinError, LookupError):
 
     def __str__(self) -> str:
         return str(self.args[0])
+
+
+class NotBuiltError(DhkinError, ImportError):
+    """A compiled module of dhkin is missing: a source tree used without building it (the
+    install compiles the C kernels; FK and Jacobians fall back to Pinocchio and numpy, the IK
+    and the 3-5-3 search cannot).
+
+    Attributes:
+        module: the missing module, e.g. ``"dhkin.ik._native"``.
+    """
+
+    def __init__(self, module: str) -> None:
+        self.module = module
+        super().__init__(
+            f"dhkin's compiled module {module} is not built: install the checkout "
+            "(pip install -e .) or build it in place (python setup.py build_ext --inplace); "
+            "either needs a C compiler and the Python headers",
+            name=module,
+        )
 
 
 class UnsupportedRobotError(DhkinError):

@@ -80,8 +80,18 @@ from dhkin._deprecation import MISSING, renamed_keyword
 from dhkin._validate import FloatArray, joint_vector
 from dhkin._validate import transform as check_transform
 from dhkin.dh import DHTable
-from dhkin.errors import DhkinError, InvalidInputError, UnreachableError, UnsupportedRobotError
-from dhkin.ik import _native as K
+from dhkin.errors import (
+    DhkinError,
+    InvalidInputError,
+    NotBuiltError,
+    UnreachableError,
+    UnsupportedRobotError,
+)
+
+try:  # built at install
+    from dhkin.ik import _native as K
+except ImportError as exc:  # a source tree used without building it
+    raise NotBuiltError("dhkin.ik._native") from exc
 from dhkin.tolerances import (
     COLLINEAR_TOL,
     DEGENERATE_TOL,

@@ -58,8 +58,12 @@ import pinocchio as pin
 
 from dhkin._validate import FloatArray
 from dhkin.dh import DHTable
-from dhkin.errors import InvalidInputError, UnsupportedRobotError
-from dhkin.ik import _native as K
+from dhkin.errors import InvalidInputError, NotBuiltError, UnsupportedRobotError
+
+try:  # built at install
+    from dhkin.ik import _native as K
+except ImportError as exc:  # a source tree used without building it
+    raise NotBuiltError("dhkin.ik._native") from exc
 from dhkin.ik.analytic import (
     _MAX_ROWS,
     AnalyticIK,

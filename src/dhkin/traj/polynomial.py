@@ -31,10 +31,14 @@ from typing import Any
 import numpy as np
 
 from dhkin._validate import FloatArray, require_finite
-from dhkin.errors import InvalidInputError
+from dhkin.errors import InvalidInputError, NotBuiltError
 from dhkin.limits import real_array
 from dhkin.tolerances import REPRODUCE_RTOL
-from dhkin.traj._native353 import coefficients_353
+
+try:  # built at install
+    from dhkin.traj._native353 import coefficients_353
+except ImportError as exc:  # a source tree used without building it
+    raise NotBuiltError("dhkin.traj._native353") from exc
 from dhkin.traj.trajectory import Trajectory
 
 __all__ = [

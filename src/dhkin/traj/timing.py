@@ -23,10 +23,14 @@ from typing import Any
 import numpy as np
 
 from dhkin._validate import FloatArray
-from dhkin.errors import InvalidInputError
+from dhkin.errors import InvalidInputError, NotBuiltError
 from dhkin.limits import real_array
 from dhkin.tolerances import TIME_OPTIMAL_TOL
-from dhkin.traj import _native353 as K
+
+try:  # built at install
+    from dhkin.traj import _native353 as K
+except ImportError as exc:  # a source tree used without building it
+    raise NotBuiltError("dhkin.traj._native353") from exc
 from dhkin.traj.limits import JointLimits, JointRangeError, Peak, check
 from dhkin.traj.polynomial import hybrid_353, waypoints_array
 from dhkin.traj.trajectory import Trajectory
