@@ -26,7 +26,7 @@ def _extension(name: str, source: str, flags: tuple[str, ...] = ()) -> Extension
         name,
         [source],
         include_dirs=[np.get_include()],
-        depends=["src/dhkin/_threads.h"],  # the thread pool both batch modules include
+        depends=["src/dhkin/_cargs.h", "src/dhkin/_threads.h"],  # the headers the modules share
         define_macros=[("NPY_NO_DEPRECATED_API", "NPY_2_0_API_VERSION")],
         extra_compile_args=[*_FLAGS, *flags],
         libraries=["m"],

@@ -250,35 +250,35 @@ def test_other_layouts_raise_type_error() -> None:
     out = np.empty((3, 6, 6))
     frozen = out.copy()
     frozen.setflags(write=False)
-    with pytest.raises(TypeError, match="^w: "):
+    with pytest.raises(TypeError, match="^w must be a C-contiguous float64"):
         K.coefficients_353(np.asfortranarray(w), T, out)
-    with pytest.raises(TypeError, match="^w: "):
+    with pytest.raises(TypeError, match="^w must be a C-contiguous float64"):
         K.coefficients_353(w.astype(np.float32), T, out)
-    with pytest.raises(TypeError, match="^w: "):
+    with pytest.raises(TypeError, match="^w must be a C-contiguous float64"):
         K.coefficients_353(w.astype(">f8"), T, out)
-    with pytest.raises(TypeError, match="^w: wrong shape"):
+    with pytest.raises(TypeError, match="^w has the wrong shape"):
         K.coefficients_353(w[:3].copy(), T, out)
-    with pytest.raises(TypeError, match="^T: wrong shape"):
+    with pytest.raises(TypeError, match="^T has the wrong shape"):
         K.coefficients_353(w, T[:2].copy(), out)
-    with pytest.raises(TypeError, match="^out: a C-contiguous writable"):
+    with pytest.raises(TypeError, match="^out must be a C-contiguous, writable float64"):
         K.coefficients_353(w, T, frozen)
-    with pytest.raises(TypeError, match="^out: wrong shape"):
+    with pytest.raises(TypeError, match="^out has the wrong shape"):
         K.coefficients_353(w, T, np.empty((3, 6, 5)))
-    with pytest.raises(TypeError, match="^w: a numpy array"):
+    with pytest.raises(TypeError, match="^w must be a numpy array"):
         K.coefficients_353(w.tolist(), T, out)
     with pytest.raises(TypeError, match="takes 3 arguments"):
         K.coefficients_353(w, T)  # type: ignore[call-arg]
-    with pytest.raises(TypeError, match="^jlim: wrong shape"):
+    with pytest.raises(TypeError, match="^jlim has the wrong shape"):
         K.shortest_total(w, T, VMAX, AMAX, JMAX[:5].copy())
-    with pytest.raises(TypeError, match="^R: wrong shape"):
+    with pytest.raises(TypeError, match="^R has the wrong shape"):
         K.shortest_totals(w, np.ones((4, 2)), VMAX, AMAX, JMAX)
-    with pytest.raises(TypeError, match="^R: "):
+    with pytest.raises(TypeError, match="^R must be a C-contiguous float64"):
         K.shortest_totals(w, np.ones((3, 4))[:, :3], VMAX, AMAX, JMAX)  # strided
-    with pytest.raises(TypeError, match="^start: wrong shape"):
+    with pytest.raises(TypeError, match="^start has the wrong shape"):
         K.nelder_mead(w, np.ones(3), 0.1, VMAX, AMAX, JMAX, 1e-9, 10)
-    with pytest.raises(TypeError, match="^w: at least one joint"):
+    with pytest.raises(TypeError, match="^w must have at least one joint"):
         K.shortest_total(np.empty((4, 0)), T, np.empty(0), np.empty(0), np.empty(0))
-    with pytest.raises(TypeError, match="^c: wrong shape"):
+    with pytest.raises(TypeError, match="^c has the wrong shape"):
         K.quintic_peaks(np.ones(5), 1.0)
     with pytest.raises(TypeError):
         K.quintic_peaks(np.ones(6), "1.0")  # type: ignore[arg-type]

@@ -31,6 +31,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "_cargs.h"
 #include "_threads.h"
 
 /* No fused multiply-adds, so that the rounding is the batch kernels': gcc in ISO C mode (-std=c11)
@@ -627,29 +628,10 @@ static npy_intp run(Job *job, long threads) {
     return bad < job->count ? (npy_intp)bad : -1;
 }
 
-/* obj as a C-contiguous, aligned, native float64 array of `ndim` dims; writable if asked. NULL
- * with TypeError otherwise. */
-static PyArrayObject *array_arg(PyObject *obj, const char *fname, const char *name, int ndim,
-                                int writable) {
-    if (!PyArray_Check(obj)) {
-        PyErr_Format(PyExc_TypeError, "%s: %s must be a numpy array", fname, name);
-        return NULL;
-    }
-    PyArrayObject *a = (PyArrayObject *)obj;
-    int need = NPY_ARRAY_C_CONTIGUOUS | NPY_ARRAY_ALIGNED | (writable ? NPY_ARRAY_WRITEABLE : 0);
-    if (PyArray_TYPE(a) != NPY_DOUBLE || PyArray_NDIM(a) != ndim ||
-        (PyArray_FLAGS(a) & need) != need || PyArray_ISBYTESWAPPED(a)) {
-        PyErr_Format(PyExc_TypeError, "%s: %s must be a C-contiguous%s float64 array of %d dims",
-                     fname, name, writable ? ", writable" : "", ndim);
-        return NULL;
-    }
-    return a;
-}
-
 /* The parameter rows P (n, 5), n >= 1, and the convention; 0 with TypeError. */
 static int chain_args(PyObject *const *args, const char *fname, const double **P, Py_ssize_t *n,
                       int *modified) {
-    PyArrayObject *a = array_arg(args[0], fname, "P", 2, 0);
+    PyArrayObject *a = dhkin_array_arg(args[0], fname, "P", NPY_DOUBLE, 2, NULL, false);
     if (a == NULL) return 0;
     if (PyArray_DIM(a, 0) < 1 || PyArray_DIM(a, 1) != NCOL) {
         PyErr_Format(PyExc_TypeError, "%s: P must be an (n, 5) array with n >= 1", fname);
@@ -670,7 +652,7 @@ static PyObject *batch(int kind, const char *fname, PyObject *const *args, Py_ss
     Job job;
     job.kind = kind;
     if (!chain_args(args, fname, &job.P, &job.n, &job.modified)) return NULL;
-    PyArrayObject *Q = array_arg(args[2], fname, "Q", 2, 0);
+    PyArrayObject *Q = dhkin_array_arg(args[2], fname, "Q", NPY_DOUBLE, 2, NULL, false);
     if (Q == NULL) return NULL;
     if (PyArray_DIM(Q, 1) != job.n) {
         PyErr_Format(PyExc_TypeError, "%s: Q must be (N, %zd)", fname, job.n);
@@ -681,7 +663,7 @@ static PyObject *batch(int kind, const char *fname, PyObject *const *args, Py_ss
     int ndim = 3;
     if (kind == KIND_POSITIONS) tail[0] = 3, ndim = 2;
     if (kind == KIND_JACOBIAN) tail[0] = 6, tail[1] = job.n;
-    PyArrayObject *out = array_arg(args[3], fname, "out", ndim, 1);
+    PyArrayObject *out = dhkin_array_arg(args[3], fname, "out", NPY_DOUBLE, ndim, NULL, true);
     if (out == NULL) return NULL;
     if (PyArray_DIM(out, 0) != job.count || PyArray_DIM(out, 1) != tail[0] ||
         (ndim == 3 && PyArray_DIM(out, 2) != tail[1])) {
@@ -722,8 +704,9 @@ static PyObject *py_links(PyObject *m, PyObject *const *args, Py_ssize_t nargs) 
     Py_ssize_t n;
     int modified;
     if (!chain_args(args, "links", &P, &n, &modified)) return NULL;
-    PyArrayObject *theta = array_arg(args[2], "links", "theta", 2, 0);
-    PyArrayObject *out = theta ? array_arg(args[3], "links", "out", 4, 1) : NULL;
+    PyArrayObject *theta = dhkin_array_arg(args[2], "links", "theta", NPY_DOUBLE, 2, NULL, false);
+    PyArrayObject *out =
+        theta ? dhkin_array_arg(args[3], "links", "out", NPY_DOUBLE, 4, NULL, true) : NULL;
     if (out == NULL) return NULL;
     npy_intp count = PyArray_DIM(theta, 0);
     if (PyArray_DIM(theta, 1) != n || PyArray_DIM(out, 0) != count || PyArray_DIM(out, 1) != n ||
@@ -749,8 +732,9 @@ static PyObject *py_cos_sin(PyObject *m, PyObject *const *args, Py_ssize_t nargs
         PyErr_Format(PyExc_TypeError, "cos_sin() takes 2 arguments (%zd given)", nargs);
         return NULL;
     }
-    PyArrayObject *x = array_arg(args[0], "cos_sin", "x", 1, 0);
-    PyArrayObject *out = x ? array_arg(args[1], "cos_sin", "out", 2, 1) : NULL;
+    PyArrayObject *x = dhkin_array_arg(args[0], "cos_sin", "x", NPY_DOUBLE, 1, NULL, false);
+    PyArrayObject *out =
+        x ? dhkin_array_arg(args[1], "cos_sin", "out", NPY_DOUBLE, 2, NULL, true) : NULL;
     if (out == NULL) return NULL;
     npy_intp count = PyArray_DIM(x, 0);
     if (PyArray_DIM(out, 0) != count || PyArray_DIM(out, 1) != 2) {

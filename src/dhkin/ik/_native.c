@@ -27,6 +27,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "../_cargs.h"
 #include "../_threads.h"
 
 #ifndef M_PI
@@ -897,32 +898,8 @@ static const family_t *family_arg(PyObject *obj) {
     return &FAMILIES[f];
 }
 
-/* obj as a C-contiguous, aligned array of dtype `type` with `ndim` dims (and the given trailing
- * shape); writable if asked. NULL with TypeError otherwise. */
-static PyArrayObject *array_arg(PyObject *obj, const char *name, int type, int ndim,
-                                const npy_intp *tail, bool writable) {
-    if (!PyArray_Check(obj)) {
-        PyErr_Format(PyExc_TypeError, "%s: a numpy array expected", name);
-        return NULL;
-    }
-    PyArrayObject *a = (PyArrayObject *)obj;
-    int need = NPY_ARRAY_C_CONTIGUOUS | NPY_ARRAY_ALIGNED | (writable ? NPY_ARRAY_WRITEABLE : 0);
-    if (PyArray_TYPE(a) != type || PyArray_NDIM(a) != ndim ||
-        (PyArray_FLAGS(a) & need) != need || PyArray_ISBYTESWAPPED(a)) {
-        PyErr_Format(PyExc_TypeError, "%s: a C-contiguous array of the kernel's dtype expected",
-                     name);
-        return NULL;
-    }
-    for (int i = 1; i < ndim; i++)
-        if (PyArray_DIM(a, i) != tail[i - 1]) {
-            PyErr_Format(PyExc_TypeError, "%s: wrong shape", name);
-            return NULL;
-        }
-    return a;
-}
-
 static const double *params_arg(PyObject *obj, const family_t *fam) {
-    PyArrayObject *a = array_arg(obj, "P", NPY_FLOAT64, 1, NULL, false);
+    PyArrayObject *a = dhkin_array_arg(obj, NULL, "P", NPY_FLOAT64, 1, NULL, false);
     if (a == NULL)
         return NULL;
     if (PyArray_DIM(a, 0) != fam->n_params) {
@@ -933,20 +910,11 @@ static const double *params_arg(PyObject *obj, const family_t *fam) {
 }
 
 static const double *pose_arg(PyObject *obj) {
-    static const npy_intp tail[1] = {4};
-    PyArrayObject *a = array_arg(obj, "T", NPY_FLOAT64, 2, tail, false);
+    static const npy_intp shape[2] = {4, 4};
+    PyArrayObject *a = dhkin_array_arg(obj, NULL, "T", NPY_FLOAT64, 2, shape, false);
     if (a == NULL)
         return NULL;
-    if (PyArray_DIM(a, 0) != 4) {
-        PyErr_SetString(PyExc_TypeError, "T: shape (4, 4) expected");
-        return NULL;
-    }
     return (const double *)PyArray_DATA(a);
-}
-
-static bool double_arg(PyObject *obj, double *out) {
-    *out = PyFloat_AsDouble(obj);
-    return !(*out == -1.0 && PyErr_Occurred());
 }
 
 /* the common part of all_rows and solve_all: (family, T, P, seed_a, seed_b) */
@@ -964,7 +932,7 @@ static int solve_one(PyObject *const *args, Py_ssize_t nargs, const char *fname,
         return -1;
     const double *P = params_arg(args[2], fam);
     double seed_a, seed_b;
-    if (P == NULL || !double_arg(args[3], &seed_a) || !double_arg(args[4], &seed_b))
+    if (P == NULL || !dhkin_double_arg(args[3], &seed_a) || !dhkin_double_arg(args[4], &seed_b))
         return -1;
     *n_branches = 0;
     int status = check_transform(T, P[fam->ortho_tol]);
@@ -1095,17 +1063,21 @@ static PyObject *py_solve_batch(PyObject *self, PyObject *const *args, Py_ssize_
     const family_t *fam = family_arg(args[0]);
     if (fam == NULL)
         return NULL;
-    static const npy_intp t44[2] = {4, 4}, t86[2] = {8, 6}, t8[1] = {8};
-    PyArrayObject *Ts = array_arg(args[1], "Ts", NPY_FLOAT64, 3, t44, false);
+    static const npy_intp s44[3] = {-1, 4, 4}, s86[3] = {-1, 8, 6}, s8[2] = {-1, 8};
+    PyArrayObject *Ts = dhkin_array_arg(args[1], NULL, "Ts", NPY_FLOAT64, 3, s44, false);
     const double *P = Ts == NULL ? NULL : params_arg(args[2], fam);
     double seed_a, seed_b;
-    if (P == NULL || !double_arg(args[3], &seed_a) || !double_arg(args[4], &seed_b))
+    if (P == NULL || !dhkin_double_arg(args[3], &seed_a) || !dhkin_double_arg(args[4], &seed_b))
         return NULL;
-    PyArrayObject *Q = array_arg(args[5], "Q", NPY_FLOAT64, 3, t86, true);
-    PyArrayObject *valid = Q ? array_arg(args[6], "valid", NPY_BOOL, 2, t8, true) : NULL;
-    PyArrayObject *flags = valid ? array_arg(args[7], "flags", NPY_UINT8, 2, t8, true) : NULL;
-    PyArrayObject *inl = flags ? array_arg(args[8], "in_limits", NPY_BOOL, 2, t8, true) : NULL;
-    PyArrayObject *st = inl ? array_arg(args[9], "status", NPY_INT64, 1, NULL, true) : NULL;
+    PyArrayObject *Q = dhkin_array_arg(args[5], NULL, "Q", NPY_FLOAT64, 3, s86, true);
+    PyArrayObject *valid =
+        Q ? dhkin_array_arg(args[6], NULL, "valid", NPY_BOOL, 2, s8, true) : NULL;
+    PyArrayObject *flags =
+        valid ? dhkin_array_arg(args[7], NULL, "flags", NPY_UINT8, 2, s8, true) : NULL;
+    PyArrayObject *inl =
+        flags ? dhkin_array_arg(args[8], NULL, "in_limits", NPY_BOOL, 2, s8, true) : NULL;
+    PyArrayObject *st =
+        inl ? dhkin_array_arg(args[9], NULL, "status", NPY_INT64, 1, NULL, true) : NULL;
     if (st == NULL)
         return NULL;
     long threads = PyLong_AsLong(args[10]);

@@ -30,6 +30,8 @@
 #include <math.h>
 #include <stdbool.h>
 
+#include "../_cargs.h"
+
 #if defined(__clang__)
 #pragma STDC FP_CONTRACT OFF
 #endif
@@ -341,35 +343,6 @@ static double coefficients_353(const double *w, npy_intp n, const double T[3], d
 }
 
 /* ------------------------------------------------------------------ arguments */
-/* obj as a C-contiguous, aligned, native float64 array of `ndim` dims whose sizes match `shape`
- * (−1: any); writable if asked. NULL with TypeError otherwise. */
-static PyArrayObject *array_arg(PyObject *obj, const char *name, int ndim, const npy_intp *shape,
-                                bool writable) {
-    if (!PyArray_Check(obj)) {
-        PyErr_Format(PyExc_TypeError, "%s: a numpy array expected", name);
-        return NULL;
-    }
-    PyArrayObject *a = (PyArrayObject *)obj;
-    int need = NPY_ARRAY_C_CONTIGUOUS | NPY_ARRAY_ALIGNED | (writable ? NPY_ARRAY_WRITEABLE : 0);
-    if (PyArray_TYPE(a) != NPY_FLOAT64 || PyArray_NDIM(a) != ndim ||
-        (PyArray_FLAGS(a) & need) != need || PyArray_ISBYTESWAPPED(a)) {
-        PyErr_Format(PyExc_TypeError, "%s: a C-contiguous %s%d-d float64 array expected", name,
-                     writable ? "writable " : "", ndim);
-        return NULL;
-    }
-    for (int i = 0; i < ndim; i++)
-        if (shape[i] >= 0 && PyArray_DIM(a, i) != shape[i]) {
-            PyErr_Format(PyExc_TypeError, "%s: wrong shape", name);
-            return NULL;
-        }
-    return a;
-}
-
-static bool double_arg(PyObject *obj, double *out) {
-    *out = PyFloat_AsDouble(obj);
-    return !(*out == -1.0 && PyErr_Occurred());
-}
-
 static bool nargs_is(Py_ssize_t nargs, Py_ssize_t expected, const char *fname) {
     if (nargs != expected) {
         PyErr_Format(PyExc_TypeError, "%s takes %zd arguments", fname, expected);
@@ -381,19 +354,20 @@ static bool nargs_is(Py_ssize_t nargs, Py_ssize_t expected, const char *fname) {
 /* the waypoints (4, n ≥ 1) and the three limits (n,) at args[0] and args[first_limit..+2] */
 static bool problem_arg(PyObject *const *args, int first_limit, problem_t *p) {
     static const npy_intp wshape[2] = {4, -1};
-    PyArrayObject *w = array_arg(args[0], "w", 2, wshape, false);
+    PyArrayObject *w = dhkin_array_arg(args[0], NULL, "w", NPY_FLOAT64, 2, wshape, false);
     if (w == NULL)
         return false;
     npy_intp n = PyArray_DIM(w, 1);
     if (n < 1) {
-        PyErr_SetString(PyExc_TypeError, "w: at least one joint expected");
+        PyErr_SetString(PyExc_TypeError, "w must have at least one joint (column)");
         return false;
     }
     const npy_intp lshape[1] = {n};
     static const char *names[3] = {"vlim", "alim", "jlim"};
     const double *lim[3];
     for (int i = 0; i < 3; i++) {
-        PyArrayObject *a = array_arg(args[first_limit + i], names[i], 1, lshape, false);
+        PyArrayObject *a =
+            dhkin_array_arg(args[first_limit + i], NULL, names[i], NPY_FLOAT64, 1, lshape, false);
         if (a == NULL)
             return false;
         lim[i] = (const double *)PyArray_DATA(a);
@@ -412,7 +386,7 @@ static PyObject *py_shortest_total(PyObject *self, PyObject *const *args, Py_ssi
     problem_t p;
     if (!nargs_is(nargs, 5, "shortest_total") || !problem_arg(args, 2, &p))
         return NULL;
-    PyArrayObject *T = array_arg(args[1], "T", 1, tshape, false);
+    PyArrayObject *T = dhkin_array_arg(args[1], NULL, "T", NPY_FLOAT64, 1, tshape, false);
     if (T == NULL)
         return NULL;
     const double *t = (const double *)PyArray_DATA(T);
@@ -424,7 +398,7 @@ static PyObject *py_shortest_totals(PyObject *self, PyObject *const *args, Py_ss
     problem_t p;
     if (!nargs_is(nargs, 5, "shortest_totals") || !problem_arg(args, 2, &p))
         return NULL;
-    PyArrayObject *R = array_arg(args[1], "R", 2, rshape, false);
+    PyArrayObject *R = dhkin_array_arg(args[1], NULL, "R", NPY_FLOAT64, 2, rshape, false);
     if (R == NULL)
         return NULL;
     npy_intp K = PyArray_DIM(R, 0);
@@ -449,9 +423,9 @@ static PyObject *py_nelder_mead(PyObject *self, PyObject *const *args, Py_ssize_
     problem_t p;
     if (!nargs_is(nargs, 8, "nelder_mead") || !problem_arg(args, 3, &p))
         return NULL;
-    PyArrayObject *S = array_arg(args[1], "start", 1, sshape, false);
+    PyArrayObject *S = dhkin_array_arg(args[1], NULL, "start", NPY_FLOAT64, 1, sshape, false);
     double size, xtol;
-    if (S == NULL || !double_arg(args[2], &size) || !double_arg(args[6], &xtol))
+    if (S == NULL || !dhkin_double_arg(args[2], &size) || !dhkin_double_arg(args[6], &xtol))
         return NULL;
     long max_iter = PyLong_AsLong(args[7]);
     if (max_iter == -1 && PyErr_Occurred())
@@ -468,13 +442,14 @@ static PyObject *py_coefficients_353(PyObject *self, PyObject *const *args, Py_s
     static const npy_intp wshape[2] = {4, -1}, tshape[1] = {3};
     if (!nargs_is(nargs, 3, "coefficients_353"))
         return NULL;
-    PyArrayObject *w = array_arg(args[0], "w", 2, wshape, false);
-    PyArrayObject *T = w ? array_arg(args[1], "T", 1, tshape, false) : NULL;
+    PyArrayObject *w = dhkin_array_arg(args[0], NULL, "w", NPY_FLOAT64, 2, wshape, false);
+    PyArrayObject *T =
+        w ? dhkin_array_arg(args[1], NULL, "T", NPY_FLOAT64, 1, tshape, false) : NULL;
     if (T == NULL)
         return NULL;
     npy_intp n = PyArray_DIM(w, 1);
     const npy_intp oshape[3] = {3, 6, n};
-    PyArrayObject *out = array_arg(args[2], "out", 3, oshape, true);
+    PyArrayObject *out = dhkin_array_arg(args[2], NULL, "out", NPY_FLOAT64, 3, oshape, true);
     if (out == NULL)
         return NULL;
     double miss = coefficients_353((const double *)PyArray_DATA(w), n,
@@ -486,9 +461,9 @@ static PyObject *py_quintic_peaks(PyObject *self, PyObject *const *args, Py_ssiz
     static const npy_intp cshape[1] = {6};
     if (!nargs_is(nargs, 2, "quintic_peaks"))
         return NULL;
-    PyArrayObject *C = array_arg(args[0], "c", 1, cshape, false);
+    PyArrayObject *C = dhkin_array_arg(args[0], NULL, "c", NPY_FLOAT64, 1, cshape, false);
     double h;
-    if (C == NULL || !double_arg(args[1], &h))
+    if (C == NULL || !dhkin_double_arg(args[1], &h))
         return NULL;
     double pk[3];
     quintic_peaks((const double *)PyArray_DATA(C), h, pk);
