@@ -455,7 +455,6 @@ class AnalyticIK:
         P[K.P_Q1_STEP] = _Q1_STEP
         P.setflags(write=False)
         self.params = P
-        self._polishing = bool(P[K.P_POLISH])
 
     # what a solver of another family (dhkin.ik.parallel) replaces: its family in the compiled
     # kernels, the seed joints it takes its free values from, the name in its messages

@@ -221,7 +221,6 @@ class ParallelIK(AnalyticIK):
         P[K.A_MAX_ROWS] = _MAX_ROWS
         P.setflags(write=False)
         self.params = P
-        self._polishing = False
 
     @property
     def _robot_name(self) -> str:
