@@ -254,3 +254,27 @@ def test_hostile_command_lines_in_a_real_process(
     assert result.stderr.count("\n") == 1 and message in result.stderr
     assert "Traceback" not in result.stderr
     assert not [p for p in tmp_path.rglob("*") if p.is_file()]  # nothing written
+
+
+def test_the_exit_runs_exit_handlers_and_reports_output_it_cannot_write(tmp_path: Path) -> None:
+    """A finished command leaves without the interpreter's teardown (``_finished``): the exit
+    handlers still run, output that cannot be written is an I/O error, a reader that left none."""
+    command = [sys.executable, "-m", "dhkin.cli", "fk", *["0"] * 6]
+    with open("/dev/full", "w") as full:
+        result = subprocess.run(command, stdout=full, stderr=subprocess.PIPE, text=True,
+                                cwd=tmp_path, timeout=300)  # fmt: skip
+    assert (result.returncode, result.stderr) == (3, "dhkin: I/O error: No space left on device\n")
+
+    proc = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, cwd=tmp_path)
+    assert proc.stdout is not None and proc.stderr is not None
+    proc.stdout.close()  # the reader leaves before a line is read: `dhkin fk ... | true`
+    assert (proc.wait(timeout=300), proc.stderr.read()) == (0, b"")
+    proc.stderr.close()
+
+    script = ("import atexit, sys; from dhkin.cli import console; "
+              "atexit.register(lambda: print('exit handler ran', file=sys.stderr)); "
+              "sys.argv = ['dhkin', 'robots']; console()")  # fmt: skip
+    result = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
+                            cwd=tmp_path, timeout=300)  # fmt: skip
+    assert result.returncode == 0 and result.stderr == "exit handler ran\n"
+    assert "m710ic50" in result.stdout.split()

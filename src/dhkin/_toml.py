@@ -9,7 +9,6 @@ format states its own default units (:class:`TomlReader.units`).
 
 from __future__ import annotations
 
-import difflib
 import math
 import sys
 from collections.abc import Callable, Iterable, Mapping, Sequence
@@ -97,6 +96,8 @@ class TomlReader:
         for key in table:
             if key in valid:
                 continue
+            import difflib
+
             near = difflib.get_close_matches(str(key), valid, n=1, cutoff=0.6)
             hint = f" (did you mean {near[0]!r}?)" if near else ""
             raise self.error(

@@ -18,7 +18,7 @@ from __future__ import annotations
 import os
 from collections.abc import Callable
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -107,6 +107,9 @@ def _table_robot(table: DHTable, text: str, lazy: bool) -> Robot:
     def built() -> pin.Model:
         return robot.model
 
+    def visual() -> Any:  # loaded on first use, as dhkin._meshes is (no mesh file to resolve)
+        return _geometry_loader(built if lazy else model, text)()
+
     model = build if lazy else build()
     robot = Robot(
         table.name,
@@ -116,7 +119,7 @@ def _table_robot(table: DHTable, text: str, lazy: bool) -> Robot:
         urdf=text,
         configurations=table.configurations,
         velocity_limit=table.velocity,
-        visual_loader=_geometry_loader(built if lazy else model, text),
+        visual_loader=visual,
         title=table.title,
         T_world_base=table.T_world_base,
         T_flange_tcp=table.T_flange_tcp,

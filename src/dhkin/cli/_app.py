@@ -10,13 +10,14 @@ from typing import NoReturn
 
 from dhkin.cli._files import _check_paths
 from dhkin.cli._interrupts import _Interrupts
-from dhkin.cli._parser import build_parser
+from dhkin.cli._parser import build_parser, command_of
 from dhkin.cli._status import EXIT_BAD_INPUT, EXIT_INTERRUPTED, _failure
 
 
 def _run(argv: Sequence[str] | None) -> int:
     try:
-        args = build_parser().parse_args(argv)
+        argv = sys.argv[1:] if argv is None else list(argv)
+        args = build_parser(command_of(argv)).parse_args(argv)
     except SystemExit as exc:  # --help, --version and argument errors
         return exc.code if isinstance(exc.code, int) else EXIT_BAD_INPUT
     _check_paths(args)
@@ -60,4 +61,28 @@ def console() -> NoReturn:
             with suppress(Exception):
                 stream.flush()
         os._exit(EXIT_INTERRUPTED)
-    sys.exit(status)
+    threading = sys.modules.get("threading")
+    if threading is None or all(t.daemon for t in threading.enumerate()[1:]):
+        os._exit(_finished(status))
+    sys.exit(status)  # a thread still running: the interpreter's exit waits for it
+
+
+def _finished(status: int) -> int:
+    """What a normal exit does that matters, and the status: the exit handlers (viewers' servers
+    are stopped there, temporary files removed), then the output flushed, a failure to write it
+    reported as any other I/O error (a reader that left is not one).
+
+    Skipped is only the interpreter's teardown of every module, some 15 ms once numpy is loaded,
+    a tenth of ``dhkin fk``: every file dhkin writes is closed by then.
+    """
+    import atexit
+
+    atexit._run_exitfuncs()
+    try:
+        sys.stdout.flush()
+    except (OSError, ValueError) as exc:  # ValueError: closed
+        if isinstance(exc, OSError):
+            status = _failure(exc) if status == 0 else status
+    with suppress(Exception):
+        sys.stderr.flush()
+    return status

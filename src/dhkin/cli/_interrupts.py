@@ -3,9 +3,8 @@ in treats the ``KeyboardInterrupt``."""
 
 from __future__ import annotations
 
-import signal
+import _signal
 import sys
-import threading
 from collections.abc import Iterator
 from contextlib import contextmanager
 from typing import Any
@@ -78,18 +77,21 @@ class _Interrupts:
     @contextmanager
     def installed(self) -> Iterator[_Interrupts]:
         # a command started with SIGINT ignored (``nohup``, a background job) keeps ignoring it
-        main_thread = threading.current_thread() is threading.main_thread() and \
-            signal.getsignal(signal.SIGINT) is not signal.SIG_IGN  # fmt: skip
+        # (the signal module's C core, ``_signal``, and ``threading`` only if something imported
+        # it, since no thread was started otherwise: the command's start pays for neither)
+        threading = sys.modules.get("threading")
+        main_thread = threading is None or threading.current_thread() is threading.main_thread()
+        main_thread = main_thread and _signal.getsignal(_signal.SIGINT) != _signal.SIG_IGN
         self._hook, sys.unraisablehook = sys.unraisablehook, self._unraisable
         if main_thread:
-            self._handler = signal.signal(signal.SIGINT, self._on_sigint)
+            self._handler = _signal.signal(_signal.SIGINT, self._on_sigint)
         try:
             yield self
         finally:
             self.disarm()
             sys.unraisablehook = self._hook
             if main_thread:
-                signal.signal(signal.SIGINT, self._handler)
+                _signal.signal(_signal.SIGINT, self._handler)
 
 
 def _in_extension_init(frame: Any) -> bool:

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 from typing import TYPE_CHECKING, Any
 
 from dhkin.cli._args import _angles, _fanuc_or_none, _framed_robot, _robot_and_q
@@ -58,6 +57,8 @@ def _cmd_fk(args: argparse.Namespace) -> int:
             out["configuration"] = config
             if args.controller:
                 out["xyzwpr_mm_deg"] = fanuc.pose_to_xyzwpr(T).tolist()
+        import json
+
         print(json.dumps(out, indent=2))
         return 0
     where = "the controller's world frame" if args.controller else (
@@ -194,6 +195,8 @@ def _cmd_ik(args: argparse.Namespace) -> int:
             out["controller_solutions_rad"] = fanuc.to_controller(robot, rows).tolist()
         # strict JSON: a NaN or an infinity is not JSON, and the solvers never return one, so
         # one here is a defect to report (ValueError), not a value to write
+        import json
+
         print(json.dumps(out, indent=2, allow_nan=False))
         return 0 if len(rows) else 1
     x, y, z = T[:3, 3] * 1000.0

@@ -8,16 +8,56 @@ from __future__ import annotations
 
 import argparse
 import importlib
-from collections.abc import Callable
+import os
+import sys
+from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import NoReturn
+from typing import Any, NoReturn
 
 from dhkin.cli._limits import _add_limit_arguments
 from dhkin.cli._plan_budget import PLAN_METHODS
 from dhkin.cli._status import EXIT_CODES, EXIT_ERROR
 
 
+def _columns() -> int:
+    """The terminal's width as :func:`shutil.get_terminal_size` gives it (``$COLUMNS``, else the
+    terminal of standard output, else 80), without importing :mod:`shutil` and the three
+    compression modules it loads: argparse does on every ``add_argument``, for every command."""
+    try:
+        columns = int(os.environ.get("COLUMNS", "0"))
+    except ValueError:
+        columns = 0
+    if columns <= 0:
+        try:
+            columns = os.get_terminal_size(sys.__stdout__.fileno()).columns  # type: ignore[union-attr]
+        except (AttributeError, ValueError, OSError):
+            columns = 0
+    return columns or 80
+
+
+class _Width:
+    """An argparse help formatter of the terminal's width (:func:`_columns`), less 2 as argparse
+    has it."""
+
+    def __init__(self, prog: str, indent_increment: int = 2, max_help_position: int = 24,
+                 width: int | None = None) -> None:  # fmt: skip
+        width = _columns() - 2 if width is None else width
+        super().__init__(prog, indent_increment, max_help_position, width)  # type: ignore[call-arg]
+
+
+class _Formatter(_Width, argparse.HelpFormatter):
+    pass
+
+
+class _RawFormatter(_Width, argparse.RawDescriptionHelpFormatter):
+    pass
+
+
 class _Parser(argparse.ArgumentParser):
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        kwargs.setdefault("formatter_class", _Formatter)
+        super().__init__(*args, **kwargs)
+
     def error(self, message: str) -> NoReturn:  # one line, exit 2, like every other error
         self.exit(EXIT_ERROR, f"dhkin: error: {message}\n")
 
@@ -61,28 +101,7 @@ def _add_scene_arguments(p: argparse.ArgumentParser, what: str) -> None:
                    "instants [mm] (default: %(default)s)")  # fmt: skip
 
 
-def build_parser() -> argparse.ArgumentParser:
-    """The argument parser of the ``dhkin`` command."""
-    import textwrap
-
-    import dhkin
-
-    epilog = "exit status:\n" + "\n".join(
-        textwrap.fill(text, 79, initial_indent=f"  {code:<4d} ", subsequent_indent=" " * 7)
-        for code, text in EXIT_CODES.items()
-    )
-    parser = _Parser(
-        prog="dhkin",
-        description="D-H tables, URDF and kinematics of serial robots.",
-        epilog=epilog,
-        formatter_class=argparse.RawDescriptionHelpFormatter,
-    )
-    parser.add_argument("--version", action="version", version=f"dhkin {dhkin.__version__}")
-    sub = parser.add_subparsers(
-        dest="command", required=True, metavar="COMMAND", parser_class=_Parser
-    )
-
-    p = sub.add_parser("fk", help="forward kinematics: the tip pose for joint angles")
+def _fk_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("q", nargs="*", help="joint angles, degrees unless --rad")
     p.add_argument(
         "--robot", default="m710ic50", help="robot name or .toml/.urdf path (default m710ic50)"
@@ -92,9 +111,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--rad", action="store_true", help="angles are in radians")
     _add_frame_arguments(p, controller=True)
     p.add_argument("--json", action="store_true", help="machine-readable output (SI units)")
-    p.set_defaults(func=_command("_kinematics", "_cmd_fk"))
 
-    p = sub.add_parser("ik", help="inverse kinematics: every joint solution of a TCP pose")
+
+def _ik_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--robot", default="m710ic50", help="robot name or .toml/.urdf path (default: %(default)s)"
     )
@@ -135,9 +154,9 @@ def build_parser() -> argparse.ArgumentParser:
         help="only the solution of this FANUC configuration, e.g. 'N U T, 0, 0, 0'",
     )
     p.add_argument("--json", action="store_true", help="machine-readable output (SI units)")
-    p.set_defaults(func=_command("_kinematics", "_cmd_ik"))
 
-    p = sub.add_parser("demo", help="the whole job on the embedded M-710iC/50")
+
+def _demo_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--out", default="dhkin-demo", help="output folder (default: %(default)s)")
     p.add_argument(
         "--live",
@@ -152,9 +171,9 @@ def build_parser() -> argparse.ArgumentParser:
         help="with --live, close the viewer this long after streaming instead of waiting for "
         "Ctrl-C [s] (default: wait for Ctrl-C)",
     )
-    p.set_defaults(func=_command("_models", "_cmd_demo"))
 
-    p = sub.add_parser("workspace", help="Monte Carlo workspace, reach statistics, reachability")
+
+def _workspace_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--robot", default="m710ic50",
                    help="robot name or .toml path (D-H robots) (default: %(default)s)")  # fmt: skip
     p.add_argument(
@@ -174,9 +193,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--timeout", type=float, default=10.0,
                    help="scheduler connect timeout [s] (default: %(default)s)")  # fmt: skip
     p.add_argument("--out", default="dhkin-workspace", help="output folder (default: %(default)s)")
-    p.set_defaults(func=_command("_workspace", "_cmd_workspace"))
 
-    p = sub.add_parser("plan", help="joint trajectories through waypoints: metrics, plots, CSV")
+
+def _plan_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--robot",
         default="m710ic50_paper",
@@ -235,11 +254,9 @@ def build_parser() -> argparse.ArgumentParser:
         "durations as a FANUC TP program (J P[i] <t>sec CNT100; FANUC robots)",
     )
     _add_limit_arguments(p)
-    p.set_defaults(func=_command("_plan", "_cmd_plan"))
 
-    p = sub.add_parser(
-        "move", help="a tip move along straight lines at a speed (FANUC L ... mm/sec, CNT blend)"
-    )
+
+def _move_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--robot", default="m710ic50", help="robot name or .toml/.urdf path (default: %(default)s)"
     )
@@ -289,11 +306,9 @@ def build_parser() -> argparse.ArgumentParser:
                    "and at every breakpoint) to FILE")  # fmt: skip
     _add_frame_arguments(p, controller=True)
     _add_limit_arguments(p)
-    p.set_defaults(func=_command("_move", "_cmd_move"))
 
-    p = sub.add_parser(
-        "check-ls", help="check a FANUC TP program (.ls) before it runs; play it in the browser"
-    )
+
+def _check_ls_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("program", help="the TP program (.ls, the ASCII form)")
     p.add_argument(
         "--robot", default="m710ic50", help="robot name or .toml path (default: %(default)s)"
@@ -302,9 +317,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--html", metavar="FILE", help="write an offline playback page of the program")
     _add_frame_arguments(p, controller=False)
     _add_limit_arguments(p)
-    p.set_defaults(func=_command("_check_ls", "_cmd_check_ls"))
 
-    p = sub.add_parser("urdf", help="write the URDF of a D-H table file")
+
+def _urdf_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("table", type=Path, help="D-H table (.toml)")
     p.add_argument("-o", "--output", type=Path, help="output file (default: standard output)")
     p.add_argument(
@@ -313,8 +328,65 @@ def build_parser() -> argparse.ArgumentParser:
         default=None,
         help="radius of the visual link cylinders [m] (default: from the robot's size)",
     )
-    p.set_defaults(func=_command("_models", "_cmd_urdf"))
 
-    p = sub.add_parser("robots", help="list the robots known by name")
-    p.set_defaults(func=_command("_models", "_cmd_robots"))
+
+_COMMANDS: dict[str, tuple[str, Callable[[argparse.ArgumentParser], None] | None, str, str]] = {
+    "fk": ("forward kinematics: the tip pose for joint angles", _fk_arguments, "_kinematics",
+           "_cmd_fk"),
+    "ik": ("inverse kinematics: every joint solution of a TCP pose", _ik_arguments,
+           "_kinematics", "_cmd_ik"),
+    "demo": ("the whole job on the embedded M-710iC/50", _demo_arguments, "_models", "_cmd_demo"),
+    "workspace": ("Monte Carlo workspace, reach statistics, reachability", _workspace_arguments,
+                  "_workspace", "_cmd_workspace"),
+    "plan": ("joint trajectories through waypoints: metrics, plots, CSV", _plan_arguments,
+             "_plan", "_cmd_plan"),
+    "move": ("a tip move along straight lines at a speed (FANUC L ... mm/sec, CNT blend)",
+             _move_arguments, "_move", "_cmd_move"),
+    "check-ls": ("check a FANUC TP program (.ls) before it runs; play it in the browser",
+                 _check_ls_arguments, "_check_ls", "_cmd_check_ls"),
+    "urdf": ("write the URDF of a D-H table file", _urdf_arguments, "_models", "_cmd_urdf"),
+    "robots": ("list the robots known by name", None, "_models", "_cmd_robots"),
+}  # fmt: skip
+"""Every command: its one-line help, what adds its arguments, and its module and function."""
+
+
+def command_of(argv: Sequence[str]) -> str | None:
+    """The command ``argv`` runs, if it names one (the first word that is not an option: the
+    command itself has only ``--help`` and ``--version``), else None."""
+    word = next((a for a in argv if not a.startswith("-")), None)
+    return word if word in _COMMANDS else None
+
+
+def build_parser(command: str | None = None) -> argparse.ArgumentParser:
+    """The argument parser of the ``dhkin`` command.
+
+    With ``command`` (one of its commands), only that command's arguments are added (every
+    command is still known by name): what a command's run needs, at a tenth of the cost of the
+    whole parser, which ``dhkin --help`` and the docs read.
+    """
+    import dhkin
+
+    epilog = None
+    if command is None:  # the exit statuses, in the command's own --help only
+        import textwrap
+
+        epilog = "exit status:\n" + "\n".join(
+            textwrap.fill(text, 79, initial_indent=f"  {code:<4d} ", subsequent_indent=" " * 7)
+            for code, text in EXIT_CODES.items()
+        )
+    parser = _Parser(
+        prog="dhkin",
+        description="D-H tables, URDF and kinematics of serial robots.",
+        epilog=epilog,
+        formatter_class=_RawFormatter,
+    )
+    parser.add_argument("--version", action="version", version=f"dhkin {dhkin.__version__}")
+    sub = parser.add_subparsers(
+        dest="command", required=True, metavar="COMMAND", parser_class=_Parser
+    )
+    for name, (help_, add_arguments, module, function) in _COMMANDS.items():
+        p = sub.add_parser(name, help=help_)
+        if add_arguments is not None and command in (None, name):
+            add_arguments(p)
+        p.set_defaults(func=_command(module, function))
     return parser

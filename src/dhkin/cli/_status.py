@@ -40,7 +40,9 @@ def _one_line(text: object) -> str:
 def _os_error(exc: OSError) -> str:
     what = exc.strerror or type(exc).__name__
     names = [n for n in (exc.filename, exc.filename2) if n is not None]
-    return _one_line(f"{what}: {' -> '.join(map(str, names))}" if names else f"{what}: {exc}")
+    if names:
+        return _one_line(f"{what}: {' -> '.join(map(str, names))}")
+    return _one_line(what if exc.strerror else f"{what}: {exc}")
 
 
 def _failure(exc: Exception) -> int:
