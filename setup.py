@@ -36,7 +36,13 @@ def _portable() -> bool:
 
 
 class _BuildExt(build_ext):
-    """The flags of the compiler in use: gcc/clang's above, MSVC's own (and no libm to link)."""
+    """The flags of the compiler in use: gcc/clang's above, MSVC's own (and no libm to link);
+    the kernels compiled side by side, one per core, unless ``--parallel`` says otherwise."""
+
+    def finalize_options(self) -> None:
+        super().finalize_options()
+        if self.parallel is None:
+            self.parallel = os.cpu_count() or 1
 
     def build_extensions(self) -> None:
         msvc = self.compiler.compiler_type == "msvc"
