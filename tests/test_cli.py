@@ -197,9 +197,20 @@ def test_plan_from_a_file_and_bad_files(tmp_path: Path) -> None:
     assert "Traceback" not in result.stderr
 
 
-def test_demo_runs_the_whole_job(tmp_path: Path) -> None:
+def test_demo_runs_the_whole_job_and_streams_it_live(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """The whole job, with ``--live --hold 0``: the summary, the files, the URL, the streaming
+    step, then exit 0. The stream's real-time pacing is the viewer's (tests/test_viewer.py, and
+    the demo in a subprocess in tests/test_cli_wording.py); here its frames go out as fast as
+    they can."""
+    from dhkin.viewer import Viewer
+
+    stream = Viewer.stream
+    monkeypatch.setattr(Viewer, "stream", lambda self, traj, rate=60.0, speed=1.0, realtime=True:
+                        stream(self, traj, rate, speed, realtime=False))  # fmt: skip
     out = tmp_path / "demo"
-    result = run("demo", "--out", str(out))
+    result = run("demo", "--out", str(out), "--live", "--hold", "0")
     assert result.returncode == 0, result.stderr
     text = result.stdout
     assert "reproduces Table 2 within 4.1e-04" in text
@@ -208,25 +219,12 @@ def test_demo_runs_the_whole_job(tmp_path: Path) -> None:
     assert "time_optimal_353 4.151 s" in text
     # the limit check includes the joint range (Table 5 stays inside it)
     assert "out of range [deg]" in text and "hybrid_353: within limits" in text
-    assert "[4/4] writing plots" in result.stderr and "done in" in result.stderr
+    assert "[4/5] writing plots" in result.stderr and "done in" in result.stderr
     files = {p.name for p in out.iterdir()}
     assert {"playback.html", "comparison_J2.png", "time_optimal_353_at_limits.csv", "cubic.json",
             "quintic_J2.png", "hybrid_353.csv", "comparison_at_limits_J2.png"} <= files  # fmt: skip
     html = (out / "playback.html").read_text()
     assert html.lstrip().startswith("<!DOCTYPE html>") and "MeshCat" in html
-
-
-def test_demo_live_prints_a_loopback_url(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
-    """``--live --hold 0``: the URL, the streaming step, then exit 0. The stream's real-time
-    pacing is the viewer's (tests/test_viewer.py, and the demo in a subprocess in
-    tests/test_cli_wording.py); here its frames go out as fast as they can."""
-    from dhkin.viewer import Viewer
-
-    stream = Viewer.stream
-    monkeypatch.setattr(Viewer, "stream", lambda self, traj, rate=60.0, speed=1.0, realtime=True:
-                        stream(self, traj, rate, speed, realtime=False))  # fmt: skip
-    result = run("demo", "--out", str(tmp_path / "d"), "--live", "--hold", "0")
-    assert result.returncode == 0, result.stderr
     assert re.search(r"live viewer: http://127\.0\.0\.1:\d+/static/", result.stdout)
     assert "[5/5] streaming" in result.stderr
 
