@@ -62,7 +62,8 @@ def console() -> NoReturn:
                 stream.flush()
         os._exit(EXIT_INTERRUPTED)
     threading = sys.modules.get("threading")
-    if threading is None or all(t.daemon for t in threading.enumerate()[1:]):
+    if threading is None or all(t.daemon or t is threading.main_thread()
+                                for t in threading.enumerate()):  # fmt: skip
         os._exit(_finished(status))
     sys.exit(status)  # a thread still running: the interpreter's exit waits for it
 
@@ -77,7 +78,7 @@ def _finished(status: int) -> int:
     """
     import atexit
 
-    atexit._run_exitfuncs()
+    atexit._run_exitfuncs()  # the interpreter's own run of them (each runs once: then cleared)
     try:
         sys.stdout.flush()
     except (OSError, ValueError) as exc:  # ValueError: closed
