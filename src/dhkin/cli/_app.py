@@ -73,17 +73,18 @@ def _finished(status: int) -> int:
     are stopped there, temporary files removed), then the output flushed, a failure to write it
     reported as any other I/O error (a reader that left is not one).
 
-    Skipped is only the interpreter's teardown of every module, some 15 ms once numpy is loaded,
-    a tenth of ``dhkin fk``: every file dhkin writes is closed by then.
+    Skipped is only the interpreter's teardown of every module, 13 ms after numpy alone (measured
+    here), a tenth of ``dhkin fk``: every file dhkin writes is closed by then.
     """
     import atexit
 
     atexit._run_exitfuncs()  # the interpreter's own run of them (each runs once: then cleared)
     try:
         sys.stdout.flush()
-    except (OSError, ValueError) as exc:  # ValueError: closed
-        if isinstance(exc, OSError):
-            status = _failure(exc) if status == 0 else status
+    except OSError as exc:
+        status = _failure(exc) if status == 0 else status
+    except ValueError:  # closed by the command
+        pass
     with suppress(Exception):
         sys.stderr.flush()
     return status
