@@ -260,10 +260,14 @@ def test_the_exit_runs_exit_handlers_and_reports_output_it_cannot_write(tmp_path
     """A finished command leaves without the interpreter's teardown (``_finished``): the exit
     handlers still run, output that cannot be written is an I/O error, a reader that left none."""
     command = [sys.executable, "-m", "dhkin.cli", "fk", *["0"] * 6]
-    with open("/dev/full", "w") as full:
-        result = subprocess.run(command, stdout=full, stderr=subprocess.PIPE, text=True,
-                                cwd=tmp_path, timeout=300)  # fmt: skip
-    assert (result.returncode, result.stderr) == (3, "dhkin: I/O error: No space left on device\n")
+    buffered = {k: v for k, v in os.environ.items() if k != "PYTHONUNBUFFERED"}
+    # buffered (the default), the write fails in the exit's flush; unbuffered, in the command
+    for env in (buffered, {**buffered, "PYTHONUNBUFFERED": "1"}):
+        with open("/dev/full", "w") as full:
+            result = subprocess.run(command, stdout=full, stderr=subprocess.PIPE, text=True,
+                                    cwd=tmp_path, env=env, timeout=300)  # fmt: skip
+        expected = (3, "dhkin: I/O error: No space left on device\n")
+        assert (result.returncode, result.stderr) == expected, env.get("PYTHONUNBUFFERED")
 
     proc = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, cwd=tmp_path)
     assert proc.stdout is not None and proc.stderr is not None
