@@ -16,6 +16,7 @@ import signal
 import subprocess
 import sys
 import time
+from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
@@ -23,6 +24,16 @@ import pytest
 from conftest import ROOT
 
 pytestmark = pytest.mark.slow
+
+
+@pytest.fixture(autouse=True)
+def _ctrl_c_as_from_a_terminal() -> Iterator[None]:
+    """SIGINT at its default, as in a terminal, for the Ctrl-C raised in this process: a test
+    runner started in the background by a shell inherits it ignored, and a command started so
+    keeps ignoring it (as it should), which is not what these tests are about."""
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    yield
+    signal.signal(signal.SIGINT, previous)
 
 
 def _unwritable_install(tmp_path: Path) -> dict[str, str]:

@@ -159,12 +159,19 @@ def test_progress_in_a_log_has_no_carriage_returns(monkeypatch: pytest.MonkeyPat
     assert terminal.getvalue().startswith("\rsampling [###############...")
 
 
+def _sigint_default() -> None:
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def test_demo_live_holds_until_ctrl_c(tmp_path: Path) -> None:
     """The printed URL serves the page while the command waits; Ctrl-C ends it (status 130)."""
     proc = subprocess.Popen([sys.executable, "-m", "dhkin.cli", "demo", "--live", "--out",
                              str(tmp_path / "d")], stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True,
-                            env={**os.environ, "PYTHONUNBUFFERED": "1"})  # fmt: skip
+                            env={**os.environ, "PYTHONUNBUFFERED": "1"},
+                            # as from a terminal: a runner started in the background by a shell
+                            # inherits SIGINT ignored, and the command would keep ignoring it
+                            preexec_fn=_sigint_default)  # fmt: skip
     try:
         assert proc.stdout is not None
         url = None
