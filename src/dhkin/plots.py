@@ -125,7 +125,7 @@ def plot_joint(
     _check_joint(traj, joint)
     _check_limits(traj, limits)
     s = _curve(traj, rate)
-    fig = Figure(figsize=(7.0, 8.0), layout="constrained")
+    fig = Figure(figsize=(7.0, 8.0), layout="tight")
     axes = fig.subplots(4, 1, sharex=True)
     for order, ax in enumerate(axes):
         _draw_joint(ax, traj, s, joint, order, limits)
@@ -157,7 +157,7 @@ def plot_joints(
     n = traj.n_joints
     cols = 2 if n > 3 else 1
     rows = -(-n // cols)
-    fig = Figure(figsize=(5.0 * cols, 2.2 * rows + 0.6), layout="constrained")
+    fig = Figure(figsize=(5.0 * cols, 2.2 * rows + 0.6), layout="tight")
     grid = fig.subplots(rows, cols, sharex=True, squeeze=False)
     axes = list(grid.ravel())
     for joint, ax in enumerate(axes[:n]):
@@ -182,7 +182,7 @@ def plot_comparison(
         raise InvalidInputError("trajectories", [], "one or more trajectories")
     for traj in trajectories:
         _check_joint(traj, joint)
-    fig = Figure(figsize=(7.5, 8.5), layout="constrained")
+    fig = Figure(figsize=(7.5, 8.5), layout="tight")
     axes = fig.subplots(4, 1, sharex=True)
     for i, traj in enumerate(trajectories):
         s = _curve(traj, rate)
