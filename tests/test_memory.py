@@ -86,6 +86,10 @@ def test_the_data_estimate_bounds_what_pinocchio_takes(tmp_path: Path) -> None:
             for line in open("/proc/self/status"):
                 if line.startswith(key + ":"):
                     return int(line.split()[1]) * 1024
+        # one Data built first: its code is then resident, and the peak of the next ones is
+        # their own memory, not the library pages their first call maps in (about 1.2 MB when
+        # the library files are in the page cache, as right after an install)
+        pinocchio.buildModelFromXML(open(f"{tmp_path}/c{sizes[0]}.urdf").read()).createData()
         rows = []
         for n in {sizes!r}:
             model = pinocchio.buildModelFromXML(open(f"{tmp_path}/c{{n}}.urdf").read())
