@@ -37,6 +37,7 @@ from functools import cached_property
 
 import numpy as np
 import scipy.linalg
+import scipy.linalg.lapack
 
 from dhkin._validate import FloatArray
 from dhkin.geometry import wrap_angle
@@ -57,6 +58,9 @@ _SINGULAR_RTOL = 1e-13  # M(x) this close to singular at an arbitrary x: det M �
 _NULL_RTOL = 1e-9  # singular values of M(θ2) below this (relative) span its null space
 _MONOMIAL_TOL = 1e-10  # 1 − |cos| between an eigenvector and its monomial vector
 _CLUSTER_MAX = 4  # more coinciding eigenvalues than this: a singular pencil, not a cluster
+_DGGEV = scipy.linalg.lapack.dggev
+# its workspace for the 24 × 24 pencil, asked once (LAPACK's own answer to lwork = −1)
+_LWORK = int(_DGGEV(np.eye(24), np.eye(24), compute_vl=0, compute_vr=1, lwork=-1)[-2][0])
 
 
 def _quantities(p: FloatArray, u: FloatArray) -> FloatArray:
@@ -239,26 +243,49 @@ def _split_cluster(pen: Pencil, theta2: float, k: int) -> list[tuple[float, floa
     return [_monomial_angles(N @ V[:, m]) for m in range(k)]
 
 
+def _eig(L0: FloatArray, L1: FloatArray) -> tuple[np.ndarray, FloatArray, FloatArray]:
+    """The generalised eigenvalues of ``L0 − x·L1`` (``(24, 24)``, Fortran order; both are
+    overwritten) in homogeneous form ``(α, β)`` (``α`` complex, ``β`` real) and LAPACK's right
+    eigenvectors (a complex pair's real and imaginary parts in consecutive columns, not
+    normalised): ``dggev`` called as ``scipy.linalg.eig`` calls it, without its workspace query
+    and its normalisation of every column."""
+    alphar, alphai, beta, _, vr, _, info = _DGGEV(
+        L0, L1, compute_vl=0, compute_vr=1, lwork=_LWORK, overwrite_a=1, overwrite_b=1
+    )
+    if info != 0:  # as scipy.linalg.eig: QZ did not converge, no eigenvalue is trusted
+        raise scipy.linalg.LinAlgError(f"generalized eig algorithm (ggev) failed: info {info}")
+    return alphar + 1j * alphai, beta, vr
+
+
+def _eigenvector(vr: FloatArray, imag: FloatArray, m: int) -> np.ndarray:
+    """The right eigenvector ``m`` of :func:`_eig`'s ``vr`` (complex for a complex pair)."""
+    if imag[m] == 0:
+        return vr[:, m]
+    if imag[m] > 0:
+        return vr[:, m] + 1j * vr[:, m + 1]
+    return vr[:, m - 1] - 1j * vr[:, m]
+
+
 def candidates(pen: Pencil) -> list[tuple[float, float, float]]:
     """``(θ2, θ3, θ4)`` [rad] of every real eigenvalue of the pencil ``pen`` (the shift of its
     variables added back)."""
     n = 12
-    L0 = np.zeros((2 * n, 2 * n))
+    L0 = np.zeros((2 * n, 2 * n), order="F")
     L0[:n, n:] = np.eye(n)
     L0[n:, :n], L0[n:, n:] = -pen.C, -pen.B
-    L1 = np.eye(2 * n)
+    L1 = np.asfortranarray(np.eye(2 * n))
     L1[n:, n:] = pen.A
-    (alpha, beta), vecs = scipy.linalg.eig(L0, L1, homogeneous_eigvals=True)
-    found: list[tuple[float, int]] = []
-    for m in range(2 * n):
-        a, b = complex(alpha[m]), complex(beta[m])
-        scale = abs(a) ** 2 + abs(b) ** 2
-        if scale == 0:
-            continue
-        if abs((a * b.conjugate()).imag) > _IMAG_TOL * scale:  # |Im x| / (1 + |x|²)
-            continue
-        found.append((wrap_angle(_homogeneous_angle(a, b)), m))
-    found.sort()
+    alpha, beta, vecs = _eig(L0, L1)
+    # real to rounding: |Im x| / (1 + |x|²) = |Im α|·|β| / (|α|² + β²) small
+    scale = alpha.real**2 + alpha.imag**2 + beta**2
+    real = (scale > 0) & (np.abs(alpha.imag * beta) <= _IMAG_TOL * scale)
+    # θ = 2·atan2 of the ratio α/β, each first turned by the phase of the larger of the two
+    ref = np.where(np.abs(alpha) > np.abs(beta), alpha, beta)
+    phase = np.conj(ref) / np.where(ref != 0, np.abs(ref), 1.0)
+    angles = wrap_angle(2.0 * np.arctan2((alpha * phase).real, (beta * phase).real))
+    found: list[tuple[float, int]] = sorted(
+        (float(angles[m]), int(m)) for m in np.flatnonzero(real)
+    )
     # roots on both sides of ±π are neighbours: bring the last ones round to the front
     while len(found) > 1 and found[0][0] + _TWO_PI - found[-1][0] <= _CLUSTER_TOL:
         t, m = found.pop()
@@ -273,7 +300,7 @@ def candidates(pen: Pencil) -> list[tuple[float, float, float]]:
         clean = False
         if j - i == 1 or j - i > _CLUSTER_MAX:  # one root, or a degenerate pencil's pile
             for _, m in found[i:j]:
-                z = vecs[:, m]
+                z = _eigenvector(vecs, alpha.imag, m)
                 w = z[:n] if np.linalg.norm(z[:n]) >= np.linalg.norm(z[n:]) else z[n:]
                 t3, t4 = _monomial_angles(w)
                 out.append((found[i][0] if j - i > 1 else theta2, t3, t4))
@@ -299,21 +326,26 @@ def _is_monomial(w: FloatArray, t3: float, t4: float) -> bool:
     return bool(1.0 - abs(np.vdot(v, u)) <= _MONOMIAL_TOL)
 
 
-def back_substitute(
-    pen: Pencil, K: FloatArray, theta2: float, theta3: float, theta4: float
-) -> FloatArray:
-    """The six angles ``θ0..θ5`` [rad] of the loop ``K`` at places 0..5 from θ2, θ3, θ4."""
-    b2 = np.array([1.0, math.cos(theta2), math.sin(theta2)])
-    b3 = np.array([1.0, math.cos(theta3), math.sin(theta3)])
-    b4 = np.array([1.0, math.cos(theta4), math.sin(theta4)])
-    rhs = pen.eqs.P @ b2 @ np.kron(b3, b4)
-    nu = pen.q_pinv @ rhs  # least squares, (θ0 major) without the constant
-    theta0 = math.atan2(nu[5], nu[2])  # (sin θ0, 1) at 2·3 + 0 − 1, (cos θ0, 1) at 3 − 1
-    theta1 = math.atan2(nu[1], nu[0])  # (1, sin θ1) at 2 − 1, (1, cos θ1) at 1 − 1
-    T = np.eye(4)
-    for theta, Kp in zip((theta0, theta1, theta2, theta3, theta4), K[:5]):
-        T[:3, :3] = T[:3, :3] @ _rz(np.float64(theta))
-        T = T @ Kp
-    Z5 = rigid_inverse(K[5] @ T)  # Z(θ5)·K5 = T⁻¹
-    theta5 = math.atan2(Z5[1, 0] - Z5[0, 1], Z5[0, 0] + Z5[1, 1])
-    return np.array([theta0, theta1, theta2, theta3, theta4, theta5])
+def back_substitute(pen: Pencil, K: FloatArray, angles: FloatArray) -> FloatArray:
+    """The six angles ``θ0..θ5`` [rad] ``(m, 6)`` of the loop ``K`` at places 0..5 from the
+    ``(m, 3)`` angles θ2, θ3, θ4 of ``m`` candidates."""
+    t = np.asarray(angles, dtype=np.float64).reshape(-1, 3)
+    c, s = np.cos(t), np.sin(t)
+    ones = np.ones(len(t))
+    b2, b3, b4 = (np.stack([ones, c[:, i], s[:, i]], axis=1) for i in range(3))
+    b34 = (b3[:, :, None] * b4[:, None, :]).reshape(-1, 9)  # kron(b3, b4), row by row
+    rhs = np.einsum("fkc,mc,mk->mf", pen.eqs.P, b2, b34)
+    nu = rhs @ pen.q_pinv.T  # least squares, (θ0 major) without the constant
+    theta = np.empty((len(t), 6))
+    theta[:, 0] = np.arctan2(nu[:, 5], nu[:, 2])  # (sin θ0, 1) at 2·3 + 0 − 1, (cos θ0, 1) at 2
+    theta[:, 1] = np.arctan2(nu[:, 1], nu[:, 0])  # (1, sin θ1) at 2 − 1, (1, cos θ1) at 1 − 1
+    theta[:, 2:5] = t
+    T = np.broadcast_to(np.eye(4), (len(t), 4, 4)).copy()
+    Rz = _rz(theta[:, :5])  # (m, 5, 3, 3)
+    for place in range(5):
+        T[:, :3, :3] = T[:, :3, :3] @ Rz[:, place]
+        T = T @ K[place]
+    # Z(θ5)·K5 = T⁻¹: Z(θ5) is the rotation part of (K5·T)⁻¹, the transpose of K5·T's
+    R = K[5][:3, :3] @ T[:, :3, :3]
+    theta[:, 5] = np.arctan2(R[:, 0, 1] - R[:, 1, 0], R[:, 0, 0] + R[:, 1, 1])
+    return theta

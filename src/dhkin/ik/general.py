@@ -223,10 +223,12 @@ class GeneralIK(AxesIK):
         ``form`` that reach ``T`` after up to ``steps`` Gauss–Newton steps (a candidate whose
         pose error is above ``give_up`` is dropped unpolished)."""
         joints, signs = list(form.joints), np.array(form.signs, dtype=np.float64)
-        for t2, t3, t4 in candidates(pen):
-            theta = back_substitute(pen, Kf, t2, t3, t4)
-            q = np.empty(6)
-            q[joints] = signs * theta
+        found = candidates(pen)
+        if not found:
+            return
+        Q = np.empty((len(found), 6))
+        Q[:, joints] = signs * back_substitute(pen, Kf, np.array(found))
+        for q in Q:
             if rows and np.abs(wrap_angle(np.array(rows) - q)).max(axis=1).min() < _NEAR:
                 continue  # a row already found (another reading's): no need to polish it
             polished = polish(self.chain, q, T, steps, give_up)
