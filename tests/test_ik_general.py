@@ -191,6 +191,30 @@ def _rz(t: float) -> np.ndarray:
 POSES = 6  # reachable poses per arm (FK of random joint vectors)
 
 
+def test_the_chain_s_kinematics_are_pinocchio_s(arm: tuple[DHTable, dhkin.Robot]) -> None:
+    """The loop chain's tip poses and Jacobians, many rows at once (what the polish and the
+    singularity flags use), against Pinocchio's frames and its LOCAL_WORLD_ALIGNED Jacobian
+    of the flange, one row at a time; and the polish of perturbed rows reaches the pose."""
+    from dhkin.ik._loop import polish_many
+
+    _, robot = arm
+    ik = robot.ik_solver
+    assert isinstance(ik, GeneralIK)
+    rng = np.random.default_rng(5)
+    Q = rng.uniform(-PI, PI, size=(16, 6))
+    T, J = ik.chain.jacobians(Q)
+    for q, Tq, Jq in zip(Q, T, J):
+        np.testing.assert_allclose(Tq, robot.fk(q), atol=1e-13)
+        np.testing.assert_allclose(Jq, robot.jacobian(q), atol=1e-12)
+    target = T[0]
+    start = np.array([Q[0] + 1e-4 * rng.standard_normal(6), Q[0] + 1e-3, Q[1]])
+    polished, poses, kept = polish_many(ik.chain, start, target, steps=8, give_up=1e-1)
+    assert kept.tolist() == [True, True, False]  # Q[1]'s pose is far from the target
+    for q, pose in zip(polished[:2], poses[:2]):
+        np.testing.assert_allclose(robot.fk(q), target, atol=1e-12)
+        np.testing.assert_allclose(pose, ik.chain.fk(q), rtol=0, atol=1e-14)
+
+
 def test_every_solution_is_found(arm: tuple[DHTable, dhkin.Robot]) -> None:
     table, robot = arm
     assert isinstance(robot.ik_solver, GeneralIK)

@@ -106,14 +106,24 @@ class Chain:
     def jacobian(self, q: FloatArray) -> tuple[FloatArray, FloatArray]:
         """The tip pose and the ``(6, 6)`` geometric Jacobian at ``q`` [rad] (rows: linear then
         angular velocity, base frame)."""
-        frames, T = self.frames(q)
-        z = frames[:, :3, 2]
-        r = T[:3, 3] - frames[:, :3, 3]
-        J = np.empty((6, 6))
-        J[0] = z[:, 1] * r[:, 2] - z[:, 2] * r[:, 1]  # z × r, written out (no np.cross overhead)
-        J[1] = z[:, 2] * r[:, 0] - z[:, 0] * r[:, 2]
-        J[2] = z[:, 0] * r[:, 1] - z[:, 1] * r[:, 0]
-        J[3:] = z.T
+        T, J = self.jacobians(np.reshape(q, (1, 6)))
+        return T[0], J[0]
+
+    def jacobians(self, Q: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """The tip poses ``(m, 4, 4)`` and the geometric Jacobians ``(m, 6, 6)`` (rows: linear
+        then angular velocity, base frame) at each row of ``Q`` [rad] ``(m, 6)``."""
+        Q = np.asarray(Q, dtype=np.float64).reshape(-1, 6)
+        Rz = _rz(Q)
+        origins, axes = np.empty((len(Q), 6, 3)), np.empty((len(Q), 6, 3))
+        T = np.broadcast_to(self.C[0], (len(Q), 4, 4)).copy()
+        for j in range(6):
+            origins[:, j], axes[:, j] = T[:, :3, 3], T[:, :3, 2]
+            T[:, :3, :3] = T[:, :3, :3] @ Rz[:, j]
+            T = T @ self.C[j + 1]
+        r = T[:, None, :3, 3] - origins
+        J = np.empty((len(Q), 6, 6))
+        J[:, :3] = np.cross(axes, r).transpose(0, 2, 1)
+        J[:, 3:] = axes.transpose(0, 2, 1)
         return T, J
 
     def loop(self, T: FloatArray) -> FloatArray:
@@ -125,17 +135,65 @@ class Chain:
         return K
 
 
-def pose_error(T: FloatArray, target: FloatArray) -> FloatArray:
-    """The 6-vector from ``T`` to ``target``: position difference [m], then the rotation vector
-    (to first order) [rad], both in the base frame."""
-    a, b = T[:3, :3], target[:3, :3]
-    e = np.empty(6)
-    e[:3] = target[:3, 3] - T[:3, 3]
-    # ½ Σ over the columns of aᵢ × bᵢ
-    e[3] = 0.5 * (a[1] @ b[2] - a[2] @ b[1])
-    e[4] = 0.5 * (a[2] @ b[0] - a[0] @ b[2])
-    e[5] = 0.5 * (a[0] @ b[1] - a[1] @ b[0])
+def pose_errors(T: FloatArray, target: FloatArray) -> FloatArray:
+    """The 6-vectors ``(m, 6)`` from each of the poses ``T`` ``(m, 4, 4)`` to ``target``:
+    position difference [m], then the rotation vector (to first order) [rad], both in the base
+    frame (the rotation: ½ Σ over the columns of aᵢ × bᵢ)."""
+    a, b = T[:, :3, :3], target[:3, :3]
+    e = np.empty((len(T), 6))
+    e[:, :3] = target[:3, 3] - T[:, :3, 3]
+    e[:, 3] = 0.5 * (a[:, 1] @ b[2] - a[:, 2] @ b[1])
+    e[:, 4] = 0.5 * (a[:, 2] @ b[0] - a[:, 0] @ b[2])
+    e[:, 5] = 0.5 * (a[:, 0] @ b[1] - a[:, 1] @ b[0])
     return e
+
+
+def polish_many(
+    chain: Chain, Q: FloatArray, target: FloatArray, steps: int = 4, give_up: float = np.inf
+) -> tuple[FloatArray, FloatArray, np.ndarray]:
+    """:func:`polish` of every row of ``Q`` [rad] ``(m, 6)`` at once, each row on its own
+    terms (its own error, its own steps): the rows, their tip poses ``(m, 4, 4)`` after the
+    last step and a mask of the rows kept (False: the first error was above ``give_up``)."""
+    Q = np.array(Q, dtype=np.float64).reshape(-1, 6)
+    kept = np.ones(len(Q), dtype=bool)
+    active = np.ones(len(Q), dtype=bool)
+    T_all = np.empty((len(Q), 4, 4))
+    done = 1e-14 * max(1.0, chain.scale)
+    for k in range(steps + 1):
+        idx = np.flatnonzero(active)
+        if not len(idx):
+            break
+        T, J = chain.jacobians(Q[idx])
+        T_all[idx] = T
+        if k == steps:  # the poses after the last step
+            break
+        e = pose_errors(T, target)
+        err = np.abs(e).max(axis=1)
+        if k == 0:
+            drop = ~(err <= give_up)
+            kept[idx[drop]] = active[idx[drop]] = False
+        still = (err > done) & kept[idx]
+        active[idx[~still]] = False
+        idx, J, e = idx[still], J[still], e[still]
+        if not len(idx):
+            break
+        try:
+            step = np.linalg.solve(J, e[:, :, None])[:, :, 0]
+        except np.linalg.LinAlgError:  # one of them singular: each on its own
+            step = np.array([_gn_step(Ji, ei) for Ji, ei in zip(J, e)])
+        wild = ~(np.abs(step).max(axis=1) < 1.0)  # near singular: the least-squares step
+        for i in np.flatnonzero(wild):
+            step[i] = np.linalg.lstsq(J[i], e[i], rcond=1e-12)[0]
+        Q[idx] += step
+    return Q, T_all, kept
+
+
+def _gn_step(J: FloatArray, e: FloatArray) -> FloatArray:
+    """The Gauss–Newton step ``J⁻¹·e``, by least squares where ``J`` is singular."""
+    try:
+        return np.asarray(np.linalg.solve(J, e), dtype=np.float64)
+    except np.linalg.LinAlgError:
+        return np.asarray(np.linalg.lstsq(J, e, rcond=1e-12)[0], dtype=np.float64)
 
 
 def polish(
@@ -144,23 +202,8 @@ def polish(
     """``q`` [rad] after up to ``steps`` Gauss–Newton steps towards the tip pose ``target``
     (least-squares steps where the Jacobian is near singular), or None when the first error
     is above ``give_up`` (entries of the pose difference: a candidate that is no solution)."""
-    q = np.array(q, dtype=np.float64)
-    for k in range(steps):
-        T, J = chain.jacobian(q)
-        e = pose_error(T, target)
-        err = float(np.abs(e).max())
-        if k == 0 and not err <= give_up:
-            return None
-        if err <= 1e-14 * max(1.0, chain.scale):
-            break
-        try:
-            step = np.linalg.solve(J, e)
-        except np.linalg.LinAlgError:
-            step = np.linalg.lstsq(J, e, rcond=1e-12)[0]
-        if not np.abs(step).max() < 1.0:  # near singular: the least-squares step instead
-            step = np.linalg.lstsq(J, e, rcond=1e-12)[0]
-        q += step
-    return q
+    Q, _, kept = polish_many(chain, np.reshape(q, (1, 6)), target, steps, give_up)
+    return Q[0] if kept[0] else None
 
 
 @dataclass(frozen=True)

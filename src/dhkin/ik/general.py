@@ -51,7 +51,7 @@ from dhkin._validate import transform as check_transform
 from dhkin.errors import UnsupportedKind, UnsupportedRobotError
 from dhkin.geometry import wrap_angle
 from dhkin.ik._axes_family import AxesIK, joint_range
-from dhkin.ik._loop import Chain, Formulation, polish
+from dhkin.ik._loop import Chain, Formulation, polish, polish_many
 from dhkin.ik._resultant import Pencil, back_substitute, candidates, pencil, regular
 from dhkin.ik.base import (
     _MAX_ROWS,
@@ -228,29 +228,37 @@ class GeneralIK(AxesIK):
             return
         Q = np.empty((len(found), 6))
         Q[:, joints] = signs * back_substitute(pen, Kf, np.array(found))
-        for q in Q:
-            if rows and np.abs(wrap_angle(np.array(rows) - q)).max(axis=1).min() < _NEAR:
-                continue  # a row already found (another reading's): no need to polish it
-            polished = polish(self.chain, q, T, steps, give_up)
-            if polished is not None:
-                self._keep(rows, polished, T)
+        if rows:  # a row already found (another reading's): no need to polish it again
+            near = np.abs(wrap_angle(Q[:, None, :] - np.array(rows)[None])).max(axis=2)
+            Q = Q[~(near.min(axis=1) < _NEAR)]
+        Q, poses, kept = polish_many(self.chain, Q, T, steps, give_up)
+        for q, pose in zip(Q[kept], poses[kept]):
+            self._keep(rows, q, T, pose)
 
     def _reaches(self, q: FloatArray, T: FloatArray) -> bool:
         return bool(np.abs(self.chain.fk(q) - T).max() <= POSITION_TOL)
 
-    def _keep(self, rows: list[FloatArray], q: FloatArray, T: FloatArray) -> None:
-        """Add ``q`` (wrapped) to ``rows`` if it reaches ``T`` and is not among them."""
-        if not np.isfinite(q).all() or not self._reaches(q, T):
+    def _keep(self, rows: list[FloatArray], q: FloatArray, T: FloatArray,
+              pose: FloatArray | None = None) -> None:  # fmt: skip
+        """Add ``q`` (wrapped) to ``rows`` if it reaches ``T`` (its tip ``pose`` when known)
+        and is not among them."""
+        if not np.isfinite(q).all():
+            return
+        if not (self._reaches(q, T) if pose is None else np.abs(pose - T).max() <= POSITION_TOL):
             return
         q = wrap_angle(q)
         if any(np.abs(wrap_angle(r - q)).max() <= DUPLICATE_TOL for r in rows):
             return
         rows.append(q)
 
-    def _singular(self, q: FloatArray) -> bool:
-        _, J = self.chain.jacobian(q)
-        J[:3] /= self.chain.scale
-        return bool(np.linalg.svd(J, compute_uv=False)[-1] < self.sing_tol)
+    def _singular(self, rows: FloatArray) -> np.ndarray:
+        """Which of ``rows`` [rad] ``(m, 6)`` are singular: the smallest singular value of the
+        Jacobian (linear rows divided by the arm's length) below ``sing_tol``."""
+        if not len(rows):
+            return np.zeros(0, dtype=bool)
+        _, J = self.chain.jacobians(rows)
+        J[:, :3] /= self.chain.scale
+        return np.asarray(np.linalg.svd(J, compute_uv=False)[:, -1] < self.sing_tol)
 
     def _pose_and_seed(self, T: Any, q_seed: Any) -> tuple[FloatArray, FloatArray | None]:
         pose = np.asarray(check_transform(T, "T"), dtype=np.float64)
@@ -261,9 +269,7 @@ class GeneralIK(AxesIK):
     def _solve_pose(self, T: FloatArray, seed: FloatArray | None) -> tuple[FloatArray, np.ndarray]:
         """The canonical rows of ``T`` and their flags."""
         rows, _ = self._canonical(T, self.readings[:_READINGS])
-        flags = np.array(
-            [UNCLASSIFIED_SINGULAR if self._singular(r) else 0 for r in rows], dtype=np.uint8
-        )
+        flags = np.where(self._singular(rows), UNCLASSIFIED_SINGULAR, 0).astype(np.uint8)
         if seed is not None:
             # at a singular pose the solutions may form a continuum, of which the rows are a
             # few points: the seed polished onto the pose is its own (elsewhere it polishes
@@ -274,7 +280,7 @@ class GeneralIK(AxesIK):
                 self._keep(listed, q, T)
             if len(listed) > len(rows):
                 rows = np.vstack([rows, listed[-1]])
-                flag = UNCLASSIFIED_SINGULAR if self._singular(listed[-1]) else 0
+                flag = UNCLASSIFIED_SINGULAR if self._singular(listed[-1][None])[0] else 0
                 flags = np.append(flags, np.uint8(flag))
         return rows, flags
 
