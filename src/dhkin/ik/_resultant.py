@@ -164,6 +164,11 @@ def _turn_basis(phi: float) -> FloatArray:
     return np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])
 
 
+_SHIFT_2 = _turn_basis(SHIFT[0])
+# θ3 and θ4's sinusoids in their shifted angles, then in half-angle monomials: one 9 × 9 map
+_SHIFT_SPLIT = np.kron(_turn_basis(SHIFT[1]), _turn_basis(SHIFT[2])) @ _SPLIT
+
+
 def pencil(K: FloatArray) -> Pencil:
     """The ``12 × 12`` matrix polynomial of the loop ``K`` (see the module docstring)."""
     eqs = equations(K)
@@ -174,9 +179,8 @@ def pencil(K: FloatArray) -> Pencil:
     if S.shape[0] > 6:  # Q rank-deficient: the six strongest combinations
         Uf, _, _ = np.linalg.svd(S.reshape(S.shape[0], -1), full_matrices=False)
         S = np.einsum("nk,nmc->kmc", Uf[:, :6], S)
-    R2, R3, R4 = (_turn_basis(phi) for phi in SHIFT)
-    S = np.einsum("nmc,mk,cd->nkd", S, np.kron(R3, R4), R2)  # in the shifted angles
-    S = np.einsum("nmc,mk->nkc", S, _SPLIT)  # θ3, θ4 in half-angle monomials (i major)
+    # in the shifted angles, θ3 and θ4 in half-angle monomials (i major)
+    S = np.einsum("nmc,mk,cd->nkd", S, _SHIFT_SPLIT, _SHIFT_2)
     # θ2's (1, cos, sin)·(1 + x²) in powers of x: x⁰: 1 + cos, x¹: 2 sin, x²: 1 − cos
     coeffs = [S[..., 0] + S[..., 1], 2.0 * S[..., 2], S[..., 0] - S[..., 1]]
     mats = []

@@ -284,6 +284,18 @@ class GeneralIK(AxesIK):
                 flags = np.append(flags, np.uint8(flag))
         return rows, flags
 
+    def _all_variants(self, rows: FloatArray) -> list[FloatArray | None]:
+        """:meth:`_variants` of each of ``rows`` ``(m, 6)``: a row with one in-limit variant
+        per joint (the usual case) is placed without a grid."""
+        lo = self.lower - self.limit_tol
+        hi = self.upper + self.limit_tol
+        first = np.ceil((lo - rows) / _TURN)
+        last = np.floor((hi - rows) / _TURN)
+        single = (first == last).all(axis=1)
+        placed = np.clip(rows + _TURN * first, self.lower, self.upper)
+        return [placed[i][None] if single[i] else self._variants(rows[i])
+                for i in range(len(rows))]  # fmt: skip
+
     def _variants(self, row: FloatArray) -> FloatArray | None:
         """The in-limit 2π variants of ``row`` ``(m, 6)`` (ascending), or None (none)."""
         choices = []
@@ -321,8 +333,7 @@ class GeneralIK(AxesIK):
         pose, seed = self._pose_and_seed(T, q_seed)
         rows, flags = self._solve_pose(pose, seed)
         q_out, b_out, f_out = [], [], []
-        for b, (row, flag) in enumerate(zip(rows, flags)):
-            v = self._variants(row)
+        for b, (flag, v) in enumerate(zip(flags, self._all_variants(rows))):
             if v is None:
                 continue
             q_out.append(v)
