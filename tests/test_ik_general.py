@@ -302,6 +302,70 @@ def test_the_ik_command_solves_a_general_arm_from_its_robot_file(tmp_path: Path)
     assert "of 8 branches" not in result.stdout
 
 
+def test_a_pose_left_to_its_first_reading_loses_no_row(
+    arm: tuple[DHTable, dhkin.Robot], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """The rows of a pose that its first reading alone solves are those of both readings
+    merged: on random poses, on poses of joints at multiples of 90° (continua of solutions on
+    the special arms) and on poses 1e-7 rad from those."""
+    from dhkin.ik import general
+
+    _, robot = arm
+    ik = robot.ik_solver
+    assert isinstance(ik, GeneralIK)
+    rng = np.random.default_rng(123)
+    special = rng.integers(-2, 3, size=(12, 6)) * (PI / 2)
+    qs = np.vstack([rng.uniform(-PI, PI, size=(24, 6)), special,
+                    special + 1e-7 * rng.standard_normal(special.shape)])  # fmt: skip
+    poses = [robot.fk(q) for q in qs]
+    calls = []
+    collect = GeneralIK._collect
+
+    def counted(self: GeneralIK, *args: object, **kwargs: object) -> bool:
+        calls.append(1)
+        return collect(self, *args, **kwargs)  # type: ignore[arg-type]
+
+    monkeypatch.setattr(GeneralIK, "_collect", counted)
+    alone = [ik._solve_pose(T, None)[0] for T in poses]
+    calls.clear()
+    for T in poses[:24]:
+        ik._solve_pose(T, None)
+    assert len(calls) <= 26  # most random poses are solved by their first reading alone
+    monkeypatch.setattr(general, "_CONDITIONED", np.inf)  # never complete: both, always
+    both = [ik._solve_pose(T, None)[0] for T in poses]
+    for a, b in zip(alone, both):
+        np.testing.assert_array_equal(a, b)
+
+
+def test_an_eigenvalue_problem_lapack_does_not_converge_on_is_not_a_crash(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """LAPACK's QZ failing on a reading (it did once at a CRX pose of right angles) makes that
+    reading solve the nearby poses instead, as a degenerate one does: every row is found."""
+    from dhkin.ik import _resultant
+
+    table = _crx()
+    robot = from_table(table)
+    ik = robot.ik_solver
+    assert isinstance(ik, GeneralIK)
+    q = np.array([0.3, -0.7, 1.1, 0.4, -0.9, 2.0])
+    T = robot.fk(q)
+    expected = ik._solve_pose(T, None)[0]
+    dggev = _resultant._DGGEV
+    calls = []
+
+    def failing_first(*args: object, **kwargs: object) -> tuple[object, ...]:
+        calls.append(1)
+        out = dggev(*args, **kwargs)
+        return (*out[:-1], 4) if len(calls) == 1 else out  # info 4: QZ did not converge
+
+    monkeypatch.setattr(_resultant, "_DGGEV", failing_first)
+    rows = ik._solve_pose(T, None)[0]
+    assert len(calls) > 1 and len(rows) == len(expected)
+    np.testing.assert_allclose(rows, expected, atol=1e-9)
+    assert _contains(rows, q)
+
+
 def test_the_robot_api_keeps_the_contract() -> None:
     """ik_all, ik_solutions, ik and ik_batch on a general arm: 2π variants in the limits,
     branch names, the nearest row, the batch's slots, the typed failures."""

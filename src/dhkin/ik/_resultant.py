@@ -58,6 +58,7 @@ _SINGULAR_RTOL = 1e-13  # M(x) this close to singular at an arbitrary x: det M �
 _NULL_RTOL = 1e-9  # singular values of M(θ2) below this (relative) span its null space
 _MONOMIAL_TOL = 1e-10  # 1 − |cos| between an eigenvector and its monomial vector
 _CLUSTER_MAX = 4  # more coinciding eigenvalues than this: a singular pencil, not a cluster
+_NEAR_REAL = 1e-3  # |Im x| / (1 + |x|²) of a complex pair that may be two close real roots
 _DGGEV = scipy.linalg.lapack.dggev
 # its workspace for the 24 × 24 pencil, asked once (LAPACK's own answer to lwork = −1)
 _LWORK = int(_DGGEV(np.eye(24), np.eye(24), compute_vl=0, compute_vr=1, lwork=-1)[-2][0])
@@ -270,9 +271,12 @@ def _eigenvector(vr: FloatArray, imag: FloatArray, m: int) -> np.ndarray:
     return vr[:, m - 1] - 1j * vr[:, m]
 
 
-def candidates(pen: Pencil) -> list[tuple[float, float, float]]:
+def candidates(pen: Pencil) -> tuple[list[tuple[float, float, float]], bool]:
     """``(θ2, θ3, θ4)`` [rad] of every real eigenvalue of the pencil ``pen`` (the shift of its
-    variables added back)."""
+    variables added back), and whether they are certain: every real eigenvalue simple (no
+    other within :data:`_CLUSTER_TOL`) with a clean monomial eigenvector, and no complex pair
+    near the real axis (``|Im x| / (1 + |x|²)`` between :data:`_IMAG_TOL` and
+    :data:`_NEAR_REAL`: a pair of close real roots that rounding may have made complex)."""
     n = 12
     L0 = np.zeros((2 * n, 2 * n), order="F")
     L0[:n, n:] = np.eye(n)
@@ -282,7 +286,9 @@ def candidates(pen: Pencil) -> list[tuple[float, float, float]]:
     alpha, beta, vecs = _eig(L0, L1)
     # real to rounding: |Im x| / (1 + |x|²) = |Im α|·|β| / (|α|² + β²) small
     scale = alpha.real**2 + alpha.imag**2 + beta**2
-    real = (scale > 0) & (np.abs(alpha.imag * beta) <= _IMAG_TOL * scale)
+    imag = np.abs(alpha.imag * beta)
+    real = (scale > 0) & (imag <= _IMAG_TOL * scale)
+    certain = not ((scale > 0) & ~real & (imag <= _NEAR_REAL * scale)).any()
     # θ = 2·atan2 of the ratio α/β, each first turned by the phase of the larger of the two
     ref = np.where(np.abs(alpha) > np.abs(beta), alpha, beta)
     phase = np.conj(ref) / np.where(ref != 0, np.abs(ref), 1.0)
@@ -312,12 +318,13 @@ def candidates(pen: Pencil) -> list[tuple[float, float, float]]:
         # several solutions may share θ2 though the eigenvalues do not show it (a multiple
         # eigenvalue of a special arm's pose splits, or is one): then the eigenvector is a
         # mixture of their monomial vectors, and M(θ2)'s null space is split instead
+        certain = certain and clean
         k = 1 if clean or j - i > _CLUSTER_MAX else max(j - i, _nullity(_m_at(pen, theta2))[0])
         if 1 < k <= _CLUSTER_MAX:
             out.extend((theta2, t3, t4) for t3, t4 in _split_cluster(pen, theta2, k))
         i = j
     s2, s3, s4 = pen.shift
-    return [(t2 + s2, t3 + s3, t4 + s4) for t2, t3, t4 in out]
+    return [(t2 + s2, t3 + s3, t4 + s4) for t2, t3, t4 in out], certain
 
 
 def _is_monomial(w: FloatArray, t3: float, t4: float) -> bool:

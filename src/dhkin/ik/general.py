@@ -13,9 +13,14 @@ is built, measured on the arm itself: each of the twelve readings of the loop
 seeded random joint vectors), and the readings are ranked by how many of those poses they solve
 completely (the joint vector the pose was made from among the rows, as many rows as the best
 reading finds) and then by the conditioning of their linear elimination. A pose is solved by
-the two best readings and their rows merged: a special arm (zero lengths, right-angle or
-parallel axes) can make one reading degenerate (a singular matrix polynomial, coinciding
-eigenvalues) where another is not.
+the best reading, and by the second best too, their rows merged, unless the first is complete
+on its own: every real eigenvalue simple, with a clean eigenvector, none of the complex ones
+near the real axis, every candidate a row of its own, an even number of them (complex roots
+come in pairs) and every row's Jacobian well conditioned (:data:`_CONDITIONED`). A special arm
+(zero lengths, right-angle or parallel axes) can make one reading degenerate (a singular matrix
+polynomial, coinciding eigenvalues) where another is not; near a singular configuration the
+readings find different points of a continuum of solutions. On random poses of the test arms
+about 97 % of the poses are left to the first reading.
 
 Every candidate row is polished by a few Gauss–Newton steps on the chain's forward kinematics
 and kept only if it then reaches the pose to ``POSITION_TOL`` (1e-9, [m] and [rad] entries of
@@ -41,6 +46,7 @@ ceased to exist).
 
 from __future__ import annotations
 
+import contextlib
 from dataclasses import dataclass
 from typing import Any, NoReturn
 
@@ -91,6 +97,9 @@ def _nudge(delta: float) -> FloatArray:
 #: the poses solved instead of ``T`` when a reading's pencil is singular at ``T``: ``T @ N``
 _NUDGES = (_nudge(1e-4), _nudge(1e-3))
 _NEAR = 1e-8  # [rad] a candidate this close to a kept row is that row (candidates: ~1e-12)
+# [unitless] rows whose Jacobians' smallest singular values are all above this leave a pose to
+# its first reading (when that is complete); nearer a singular configuration both are solved
+_CONDITIONED = 1e-3
 
 
 @dataclass(frozen=True)
@@ -196,10 +205,11 @@ class GeneralIK(AxesIK):
         """The distinct rows (angles in (−π, π], sorted) that reach ``T``, found by the
         readings ``forms``, and the worst conditioning of their linear elimination.
 
-        A reading whose matrix polynomial is singular at this pose (its determinant vanishes
-        for every x: the six equations are dependent here, at some poses of special arms)
-        solves two poses near ``T`` instead (:data:`_NUDGES`), whose rows are polished onto
-        ``T`` by more Gauss–Newton steps."""
+        The first reading alone when it is complete (see :meth:`_collect`). A reading whose
+        matrix polynomial is singular at this pose (its determinant vanishes for every x: the
+        six equations are dependent here, at some poses of special arms), or whose eigenvalue
+        problem LAPACK does not converge on, solves two poses near ``T`` instead
+        (:data:`_NUDGES`), whose rows are polished onto ``T`` by more Gauss–Newton steps."""
         K = self.chain.loop(T)
         rows: list[FloatArray] = []
         worst = 1.0
@@ -207,25 +217,41 @@ class GeneralIK(AxesIK):
             pen = pencil(form.transforms(K))
             worst = min(worst, pen.q_cond)
             if regular(pen):
-                self._collect(form, pen, form.transforms(K), T, rows, _STEPS, _GIVE_UP)
-                continue
+                try:
+                    complete = self._collect(form, pen, form.transforms(K), T, rows, _STEPS,
+                                             _GIVE_UP)  # fmt: skip
+                except np.linalg.LinAlgError:  # QZ did not converge here: as if degenerate
+                    pass
+                else:
+                    if complete and form is forms[0]:
+                        break  # every root of the first reading is a row: the others add none
+                    continue
             for nudge in _NUDGES:
                 Kn = form.transforms(self.chain.loop(T @ nudge))
-                self._collect(form, pencil(Kn), Kn, T, rows, _NUDGED_STEPS, _NUDGED_GIVE_UP)
+                with contextlib.suppress(np.linalg.LinAlgError):  # then the other nudge's
+                    self._collect(form, pencil(Kn), Kn, T, rows, _NUDGED_STEPS,
+                                  _NUDGED_GIVE_UP)  # fmt: skip
         out = np.array(sorted(rows, key=tuple)) if rows else np.empty((0, 6))
         return out, worst
 
     def _collect(
         self, form: Formulation, pen: Pencil, Kf: FloatArray, T: FloatArray,
         rows: list[FloatArray], steps: int, give_up: float,
-    ) -> None:  # fmt: skip
+    ) -> bool:  # fmt: skip
         """Add to ``rows`` the candidates of the pencil ``pen`` of the loop ``Kf`` read by
         ``form`` that reach ``T`` after up to ``steps`` Gauss–Newton steps (a candidate whose
-        pose error is above ``give_up`` is dropped unpolished)."""
+        pose error is above ``give_up`` is dropped unpolished).
+
+        Returns whether the reading is complete on its own: its linear elimination of full rank,
+        its real eigenvalues certain (:func:`~dhkin.ik._resultant.candidates`), each one a new
+        row of its own, and their number even (a real polynomial's complex roots come in
+        pairs, and the problem has 16 roots). Anything else (a root lost to rounding, two
+        candidates of one row, a degenerate pencil) and the next reading is solved too."""
         joints, signs = list(form.joints), np.array(form.signs, dtype=np.float64)
-        found = candidates(pen)
+        found, certain = candidates(pen)
+        before = len(rows)
         if not found:
-            return
+            return False
         Q = np.empty((len(found), 6))
         Q[:, joints] = signs * back_substitute(pen, Kf, np.array(found))
         if rows:  # a row already found (another reading's): no need to polish it again
@@ -234,6 +260,12 @@ class GeneralIK(AxesIK):
         Q, poses, kept = polish_many(self.chain, Q, T, steps, give_up)
         for q, pose in zip(Q[kept], poses[kept]):
             self._keep(rows, q, T, pose)
+        added = len(rows) - before
+        if not (certain and pen.q_rank == 8 and added == len(found) and added % 2 == 0):
+            return False
+        # near a singular configuration the solutions crowd (or form a continuum, of which
+        # each reading finds other points): there the next reading is solved too
+        return bool(added == 0 or self._smallest_sv(np.array(rows[before:])).min() > _CONDITIONED)
 
     def _reaches(self, q: FloatArray, T: FloatArray) -> bool:
         return bool(np.abs(self.chain.fk(q) - T).max() <= POSITION_TOL)
@@ -251,14 +283,19 @@ class GeneralIK(AxesIK):
             return
         rows.append(q)
 
-    def _singular(self, rows: FloatArray) -> np.ndarray:
-        """Which of ``rows`` [rad] ``(m, 6)`` are singular: the smallest singular value of the
-        Jacobian (linear rows divided by the arm's length) below ``sing_tol``."""
+    def _smallest_sv(self, rows: FloatArray) -> FloatArray:
+        """The smallest singular value of the Jacobian (linear rows divided by the arm's
+        length) at each of ``rows`` [rad] ``(m, 6)``."""
         if not len(rows):
-            return np.zeros(0, dtype=bool)
+            return np.zeros(0)
         _, J = self.chain.jacobians(rows)
         J[:, :3] /= self.chain.scale
-        return np.asarray(np.linalg.svd(J, compute_uv=False)[:, -1] < self.sing_tol)
+        return np.asarray(np.linalg.svd(J, compute_uv=False)[:, -1])
+
+    def _singular(self, rows: FloatArray) -> np.ndarray:
+        """Which of ``rows`` [rad] ``(m, 6)`` are singular: :meth:`_smallest_sv` below
+        ``sing_tol``."""
+        return np.asarray(self._smallest_sv(rows) < self.sing_tol)
 
     def _pose_and_seed(self, T: Any, q_seed: Any) -> tuple[FloatArray, FloatArray | None]:
         pose = np.asarray(check_transform(T, "T"), dtype=np.float64)
