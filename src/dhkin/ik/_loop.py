@@ -121,8 +121,12 @@ class Chain:
             T[:, :3, :3] = T[:, :3, :3] @ Rz[:, j]
             T = T @ self.C[j + 1]
         r = T[:, None, :3, 3] - origins
+        z0, z1, z2 = axes[..., 0], axes[..., 1], axes[..., 2]
+        r0, r1, r2 = r[..., 0], r[..., 1], r[..., 2]
         J = np.empty((len(Q), 6, 6))
-        J[:, :3] = np.cross(axes, r).transpose(0, 2, 1)
+        J[:, 0] = z1 * r2 - z2 * r1  # z × r, written out (np.cross costs more than the rest)
+        J[:, 1] = z2 * r0 - z0 * r2
+        J[:, 2] = z0 * r1 - z1 * r0
         J[:, 3:] = axes.transpose(0, 2, 1)
         return T, J
 

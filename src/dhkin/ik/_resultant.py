@@ -68,7 +68,9 @@ def _quantities(p: FloatArray, u: FloatArray) -> FloatArray:
     """The 14 Raghavan–Roth quantities of points ``p`` and directions ``l`` ``(..., 3)``."""
     pp = np.einsum("...i,...i->...", p, p)[..., None]
     pl = np.einsum("...i,...i->...", p, u)[..., None]
-    return np.concatenate([p, u, pp, pl, np.cross(p, u), pp * u - 2.0 * pl * p], axis=-1)
+    p0, p1, p2, u0, u1, u2 = p[..., 0], p[..., 1], p[..., 2], u[..., 0], u[..., 1], u[..., 2]
+    cross = np.stack([p1 * u2 - p2 * u1, p2 * u0 - p0 * u2, p0 * u1 - p1 * u0], axis=-1)
+    return np.concatenate([p, u, pp, pl, cross, pp * u - 2.0 * pl * p], axis=-1)
 
 
 def _apply(T: FloatArray, p: FloatArray, u: FloatArray) -> tuple[FloatArray, FloatArray]:
