@@ -185,8 +185,9 @@ class GeneralIK(AxesIK):
         for k, T in enumerate(poses):
             K = self.chain.loop(T)
             for f, form in enumerate(forms):
-                pen = pencil(form.transforms(K))
-                exact[f, k] = pen.q_rank == 8 and regular(pen)
+                with contextlib.suppress(np.linalg.LinAlgError):  # did not converge: not exact
+                    pen = pencil(form.transforms(K))
+                    exact[f, k] = pen.q_rank == 8 and regular(pen)
         for k, (q, T) in enumerate(zip(qs, poses)):
             for f, form in enumerate(forms):
                 rows, q_cond = self._canonical(T, (form,))
@@ -214,18 +215,18 @@ class GeneralIK(AxesIK):
         rows: list[FloatArray] = []
         worst = 1.0
         for form in forms:
-            pen = pencil(form.transforms(K))
-            worst = min(worst, pen.q_cond)
-            if regular(pen):
-                try:
-                    complete = self._collect(form, pen, form.transforms(K), T, rows, _STEPS,
-                                             _GIVE_UP)  # fmt: skip
-                except np.linalg.LinAlgError:  # QZ did not converge here: as if degenerate
-                    pass
-                else:
-                    if complete and form is forms[0]:
-                        break  # every root of the first reading is a row: the others add none
-                    continue
+            Kf = form.transforms(K)
+            try:
+                pen = pencil(Kf)
+                worst = min(worst, pen.q_cond)
+                usable = regular(pen)
+                complete = usable and self._collect(form, pen, Kf, T, rows, _STEPS, _GIVE_UP)
+            except np.linalg.LinAlgError:  # an SVD or the QZ did not converge: as if degenerate
+                usable = False
+            if usable:
+                if complete and form is forms[0]:
+                    break  # every root of the first reading is a row: the others add none
+                continue
             for nudge in _NUDGES:
                 Kn = form.transforms(self.chain.loop(T @ nudge))
                 with contextlib.suppress(np.linalg.LinAlgError):  # then the other nudge's
