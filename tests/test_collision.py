@@ -286,6 +286,21 @@ def test_flange_below_the_floor(robot: dhkin.Robot) -> None:
     assert ("flange", "floor") in {(c.first, c.second) for c in report.contacts}
 
 
+def test_a_shallow_contact_says_its_depth(robot: dhkin.Robot) -> None:
+    """Link 6 placed 20 µm into the floor (heights from the raw D-H product): the contact
+    prints its depth to two significant digits, as the first contact of a sweep is printed,
+    not as ``-0.0 mm``."""
+    home = robot.configuration("home")
+    T = robot.fk(home)
+    T[:3, 3] = [1.2, 0.0, _radius(6) - 2e-5]
+    q = robot.ik(T, q_seed=home)
+    o, _ = _dh_origins(robot, q)
+    depth_mm = (o[6][2] - _radius(6)) * 1e3
+    assert depth_mm == pytest.approx(-0.02, abs=1e-6)
+    (contact,) = Scene([Floor()]).check(robot, q).contacts
+    assert str(contact) == f"link_6 / floor ({depth_mm:+.2g} mm)" == "link_6 / floor (-0.02 mm)"
+
+
 def test_forearm_folded_into_the_upper_arm(robot: dhkin.Robot) -> None:
     """With J3 turned so that the forearm (z3) points back down the upper arm (x2), the forearm
     (1.016 m) is longer than the upper arm (0.870 m): the wrist passes the shoulder. Every pair

@@ -29,8 +29,16 @@ class Contact:
     distance: float
 
     def __str__(self) -> str:
-        d = "" if math.isnan(self.distance) else f" ({self.distance * 1e3:+.1f} mm)"
-        return f"{self.first} / {self.second}{d}"
+        return f"{self.first} / {self.second}{_signed_mm(self.distance)}"
+
+
+def _signed_mm(distance: float) -> str:
+    """`` (+12.3 mm)`` for a signed distance [m]; below 0.1 mm two significant digits (a
+    contact of 0.02 mm is not ``-0.0 mm``); empty for NaN."""
+    if math.isnan(distance):
+        return ""
+    mm = distance * 1e3
+    return f" ({mm:+.1f} mm)" if abs(mm) >= 0.1 or mm == 0 else f" ({mm:+.2g} mm)"
 
 
 @dataclass(frozen=True)
