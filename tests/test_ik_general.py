@@ -17,7 +17,7 @@ import pytest
 import dhkin
 from conftest import pin_residual, run_cli
 from dhkin.dh import DHTable, table_from_arrays
-from dhkin.errors import UnreachableReason
+from dhkin.errors import UnreachableError, UnreachableReason
 from dhkin.ik import _resultant
 from dhkin.ik._loop import Chain, Formulation
 from dhkin.ik.general import GeneralIK, GeneralIKSolutions
@@ -341,7 +341,8 @@ def test_an_eigenvalue_problem_lapack_does_not_converge_on_is_not_a_crash(
     monkeypatch: pytest.MonkeyPatch,
 ) -> None:
     """LAPACK's QZ failing on a reading (it did once at a CRX pose of right angles) makes that
-    reading solve the nearby poses instead, as a degenerate one does: every row is found."""
+    reading solve the nearby poses instead, as a degenerate one does: every row is found; and
+    failing on every reading and nearby pose is a typed error, never an empty answer."""
     from dhkin.ik import _resultant
 
     table = _crx()
@@ -364,6 +365,12 @@ def test_an_eigenvalue_problem_lapack_does_not_converge_on_is_not_a_crash(
     assert len(calls) > 1 and len(rows) == len(expected)
     np.testing.assert_allclose(rows, expected, atol=1e-9)
     assert _contains(rows, q)
+    # failing everywhere (every reading, every nearby pose): a typed error, not "no solution"
+    monkeypatch.setattr(_resultant, "_DGGEV", lambda *a, **k: (*dggev(*a, **k)[:-1], 4))
+    with pytest.raises(UnreachableError) as caught:
+        robot.ik_all(T)
+    assert caught.value.reason is UnreachableReason.NOT_CONVERGED
+    assert "LAPACK did not converge" in str(caught.value)
 
 
 def test_the_robot_api_keeps_the_contract() -> None:

@@ -54,7 +54,12 @@ import numpy as np
 
 from dhkin._validate import FloatArray, joint_vector
 from dhkin._validate import transform as check_transform
-from dhkin.errors import UnsupportedKind, UnsupportedRobotError
+from dhkin.errors import (
+    UnreachableError,
+    UnreachableReason,
+    UnsupportedKind,
+    UnsupportedRobotError,
+)
 from dhkin.geometry import wrap_angle
 from dhkin.ik._axes_family import AxesIK, joint_range
 from dhkin.ik._loop import Chain, Formulation, polish, polish_many
@@ -190,7 +195,10 @@ class GeneralIK(AxesIK):
                     exact[f, k] = pen.q_rank == 8 and regular(pen)
         for k, (q, T) in enumerate(zip(qs, poses)):
             for f, form in enumerate(forms):
-                rows, q_cond = self._canonical(T, (form,))
+                try:
+                    rows, q_cond = self._canonical(T, (form,))
+                except UnreachableError:  # LAPACK did not converge on this reading: it finds none
+                    rows, q_cond = np.empty((0, 6)), 0.0
                 found[f, k] = len(rows)
                 near = bool(len(rows)) and np.abs(wrap_angle(rows - q)).max(axis=1).min() < 1e-6
                 hit[f, k] = near
@@ -214,6 +222,7 @@ class GeneralIK(AxesIK):
         K = self.chain.loop(T)
         rows: list[FloatArray] = []
         worst = 1.0
+        solved = False  # whether any reading (or nudged pose) was solved at all
         for form in forms:
             Kf = form.transforms(K)
             try:
@@ -224,6 +233,7 @@ class GeneralIK(AxesIK):
             except np.linalg.LinAlgError:  # an SVD or the QZ did not converge: as if degenerate
                 usable = False
             if usable:
+                solved = True
                 if complete and form is forms[0]:
                     break  # every root of the first reading is a row: the others add none
                 continue
@@ -232,6 +242,14 @@ class GeneralIK(AxesIK):
                 with contextlib.suppress(np.linalg.LinAlgError):  # then the other nudge's
                     self._collect(form, pencil(Kn), Kn, T, rows, _NUDGED_STEPS,
                                   _NUDGED_GIVE_UP)  # fmt: skip
+                    solved = True
+        if not solved:  # no row list can be trusted, not even an empty one
+            raise UnreachableError(
+                UnreachableReason.NOT_CONVERGED,
+                "T: LAPACK did not converge on the eigenvalue problem (or an SVD) of any reading "
+                "of this pose, nor of the poses 1e-4 and 1e-3 from it; whether it is reachable "
+                "is not known (a pose a little away from it is solved)",
+            )
         out = np.array(sorted(rows, key=tuple)) if rows else np.empty((0, 6))
         return out, worst
 
@@ -367,6 +385,8 @@ class GeneralIK(AxesIK):
             InvalidInputError: ``T`` is not a finite rigid 4×4 transform of real numbers, or
                 ``q_seed`` is not a finite real ``(6,)`` vector.
             UnsupportedRobotError: the joint ranges give more than 2²⁰ rows for this pose.
+            UnreachableError: ``reason`` ``"not_converged"``: LAPACK converged on no reading of
+                the pose (nor on the nearby poses): no row list can be trusted.
         """
         pose, seed = self._pose_and_seed(T, q_seed)
         rows, flags = self._solve_pose(pose, seed)
@@ -399,6 +419,7 @@ class GeneralIK(AxesIK):
 
         Raises:
             InsufficientMemoryError: the outputs would not fit in memory.
+            UnreachableError: as in :meth:`solutions`, for any of the poses.
             InvalidInputError: a pose is not a finite rigid transform of real numbers.
         """
         from dhkin.ik.base import _kernel_array
