@@ -263,9 +263,11 @@ class GeneralIK(AxesIK):
 
         Returns whether the reading is complete on its own: its linear elimination of full rank,
         its real eigenvalues certain (:func:`~dhkin.ik._resultant.candidates`), each one a new
-        row of its own, and their number even (a real polynomial's complex roots come in
-        pairs, and the problem has 16 roots). Anything else (a root lost to rounding, two
-        candidates of one row, a degenerate pencil) and the next reading is solved too."""
+        row of its own, their number even (a real polynomial's complex roots come in pairs,
+        and the problem has 16 roots) and every such row's Jacobian well conditioned
+        (:data:`_CONDITIONED`). Anything else (a root lost to rounding, two candidates of one
+        row, a degenerate pencil, a pose near a singular configuration) and the next reading
+        is solved too."""
         joints, signs = list(form.joints), np.array(form.signs, dtype=np.float64)
         found, certain = candidates(pen)
         before = len(rows)
