@@ -157,7 +157,8 @@ def polish_many(
 ) -> tuple[FloatArray, FloatArray, np.ndarray]:
     """:func:`polish` of every row of ``Q`` [rad] ``(m, 6)`` at once, each row on its own
     terms (its own error, its own steps): the rows, their tip poses ``(m, 4, 4)`` after the
-    last step and a mask of the rows kept (False: the first error was above ``give_up``)."""
+    last step (those of the kept rows only) and a mask of the rows kept (False: the first error
+    was above ``give_up``)."""
     Q = np.array(Q, dtype=np.float64).reshape(-1, 6)
     kept = np.ones(len(Q), dtype=bool)
     active = np.ones(len(Q), dtype=bool)

@@ -204,22 +204,24 @@ def regular(pen: Pencil) -> bool:
     return bool(sv[0] > 0 and sv[-1] > _SINGULAR_RTOL * sv[0])
 
 
-def _homogeneous_angle(num: complex, den: complex) -> float:
-    """θ [rad] with tan(θ/2) = num/den, for a real ratio given in homogeneous form (den = 0:
-    θ = π)."""
-    ref = num if abs(num) > abs(den) else den
-    phase = ref.conjugate() / abs(ref) if ref != 0 else 1.0
-    return 2.0 * math.atan2((num * phase).real, (den * phase).real)
+def _homogeneous_angles(num: np.ndarray, den: np.ndarray) -> FloatArray:
+    """θ [rad] with tan(θ/2) = num/den, for real ratios given in homogeneous form (den = 0:
+    θ = π), elementwise: each pair is first turned by the phase of its larger member, so that
+    a complex pair (an eigenvector's entries, an eigenvalue) gives the angle of its ratio."""
+    num, den = np.asarray(num), np.asarray(den)
+    ref = np.where(np.abs(num) > np.abs(den), num, den)
+    phase = np.conj(ref) / np.where(ref != 0, np.abs(ref), 1.0)
+    return np.asarray(2.0 * np.arctan2((num * phase).real, (den * phase).real))
 
 
 def _monomial_angles(w: FloatArray) -> tuple[float, float]:
     """θ3 and θ4 [rad] from a monomial vector ``w`` (12 entries ``x3ⁱ x4ʲ``, i ≤ 3, j ≤ 2)."""
     W = w.reshape(4, 3)
-    i, j = np.unravel_index(np.argmax(np.abs(W[:3]) ** 2 + np.abs(W[1:]) ** 2), (3, 3))
-    t3 = _homogeneous_angle(W[i + 1, j], W[i, j])
-    i, j = np.unravel_index(np.argmax(np.abs(W[:, :2]) ** 2 + np.abs(W[:, 1:]) ** 2), (4, 2))
-    t4 = _homogeneous_angle(W[i, j + 1], W[i, j])
-    return t3, t4
+    i3, j3 = np.unravel_index(np.argmax(np.abs(W[:3]) ** 2 + np.abs(W[1:]) ** 2), (3, 3))
+    i4, j4 = np.unravel_index(np.argmax(np.abs(W[:, :2]) ** 2 + np.abs(W[:, 1:]) ** 2), (4, 2))
+    t3, t4 = _homogeneous_angles(np.array([W[i3 + 1, j3], W[i4, j4 + 1]]),
+                                 np.array([W[i3, j3], W[i4, j4]]))  # fmt: skip
+    return float(t3), float(t4)
 
 
 def _m_at(pen: Pencil, theta2: float) -> FloatArray:
@@ -259,7 +261,9 @@ def _eig(L0: FloatArray, L1: FloatArray) -> tuple[np.ndarray, FloatArray, FloatA
     alphar, alphai, beta, _, vr, _, info = _DGGEV(
         L0, L1, compute_vl=0, compute_vr=1, lwork=_LWORK, overwrite_a=1, overwrite_b=1
     )
-    if info != 0:  # as scipy.linalg.eig: QZ did not converge, no eigenvalue is trusted
+    if info < 0:  # an argument LAPACK refused: a defect here, not a pose it cannot solve
+        raise ValueError(f"dggev: argument {-info} is invalid")
+    if info > 0:  # as scipy.linalg.eig: QZ did not converge, no eigenvalue is trusted
         raise scipy.linalg.LinAlgError(f"generalized eig algorithm (ggev) failed: info {info}")
     return alphar + 1j * alphai, beta, vr
 
@@ -291,10 +295,7 @@ def candidates(pen: Pencil) -> tuple[list[tuple[float, float, float]], bool]:
     imag = np.abs(alpha.imag * beta)
     real = (scale > 0) & (imag <= _IMAG_TOL * scale)
     certain = not ((scale > 0) & ~real & (imag <= _NEAR_REAL * scale)).any()
-    # θ = 2·atan2 of the ratio α/β, each first turned by the phase of the larger of the two
-    ref = np.where(np.abs(alpha) > np.abs(beta), alpha, beta)
-    phase = np.conj(ref) / np.where(ref != 0, np.abs(ref), 1.0)
-    angles = wrap_angle(2.0 * np.arctan2((alpha * phase).real, (beta * phase).real))
+    angles = wrap_angle(_homogeneous_angles(alpha, beta))  # x = tan(θ/2) = α/β
     found: list[tuple[float, int]] = sorted(
         (float(angles[m]), int(m)) for m in np.flatnonzero(real)
     )
