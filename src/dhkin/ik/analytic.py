@@ -262,7 +262,7 @@ class AnalyticIK(ClosedFormIK):
         ideal[1] = 0.0
         #: largest |twist − ideal| [rad] of the table (0 for an exact table); above 1e-12 the
         #: closed-form rows are polished on the true table
-        self.twist_deviation = float(np.abs([wrap_angle(x) for x in eq.alpha[:5] - ideal]).max())
+        self.twist_deviation = float(np.abs(wrap_angle(eq.alpha[:5] - ideal)).max())
         s3 = math.copysign(1, ideal[2])
         self.kernel = K.Solver(
             "spherical",
