@@ -142,7 +142,7 @@ def test_reachability_map_of_the_other_ik_families_agrees_with_ik_all(
         path.write_text('[robot]\nname = "crx10ia"\nconvention = "modified"\n\n[units]\n'
                         f'length = "mm"\nangle = "deg"\n\n{rows}')  # fmt: skip
         robot = dhkin.load(path)
-    voxel = 0.45 if arm == "ur5_table" else 0.6  # [m] the general solver takes ~10 ms a pose
+    voxel = 0.45 if arm == "ur5_table" else 0.6  # [m] the general solver: 3-5 ms a pose
     W.check_reachability(robot, voxel, 2)  # the early check passes: the robot has a closed form
     rmap = W.reachability_map(robot, voxel=voxel, n_orientations=2)
     assert (rmap.fraction > 0).any() and (rmap.fraction == 0).any()
