@@ -79,8 +79,10 @@ def test_the_data_estimate_bounds_what_pinocchio_takes(tmp_path: Path) -> None:
     for n in sizes:
         (tmp_path / f"c{n}.urdf").write_text(chain_urdf(n))
     out = run_capped(f"""
-        import json, pinocchio
+        import ctypes, json, pinocchio
         from dhkin import _memory
+
+        libc = ctypes.CDLL("libc.so.6")
 
         def status(key):
             for line in open("/proc/self/status"):
@@ -93,6 +95,10 @@ def test_the_data_estimate_bounds_what_pinocchio_takes(tmp_path: Path) -> None:
         rows = []
         for n in {sizes!r}:
             model = pinocchio.buildModelFromXML(open(f"{tmp_path}/c{{n}}.urdf").read())
+            # the heap's free chunks (the parser's, the last Data's) hand their resident pages
+            # back: the Data then fills pages the peak counts, not pages already resident
+            # (without this the 16-joint Data fitted in freed memory: a peak of 0)
+            libc.malloc_trim(0)
             with open("/proc/self/clear_refs", "w") as f:
                 f.write("5")  # the peak resident size starts again from the current one
             before = status("VmRSS")
