@@ -16,15 +16,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from conftest import M710_DIR
+from conftest import M710_DIR, run_cli
 from dhkin.cli._progress import _Bar
 
 PAPER_ROBOT = "m710ic50_paper"
 
 
-def run(*args: str, cwd: Path | None = None) -> subprocess.CompletedProcess[str]:
-    return subprocess.run([sys.executable, "-m", "dhkin.cli", *args], capture_output=True,
-                          text=True, cwd=cwd, timeout=120)  # fmt: skip
+run = run_cli  # in this process; only the Ctrl-C test below needs a process of its own
 
 
 @pytest.mark.parametrize(
