@@ -4,12 +4,16 @@ cubic, not against the trajectory code."""
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
+from matplotlib.figure import Figure
+from PIL import Image
 
 import dhkin
 from dhkin.limits import JointLimits
-from dhkin.plots import plot_joint, plot_joints, plot_workspace
+from dhkin.plots import plot_comparison, plot_joint, plot_joints, plot_workspace, save_png
 from dhkin.traj import cubic, cubic_through
 
 Q0 = np.radians([0.0, 90.0, 0.0, 0.0, 90.0, 0.0])
@@ -79,3 +83,36 @@ def test_workspace_colour_is_z_in_every_panel_with_one_colourbar() -> None:
         np.testing.assert_allclose(s.get_array(), z_mm)
         assert (s.norm.vmin, s.norm.vmax) == pytest.approx((z_mm.min(), z_mm.max()))
     assert len(bars) == 1 and bars[0].get_ylabel().startswith("z [mm]")
+
+
+def _text_inside(fig: Figure) -> None:
+    """Matplotlib's own bounding box of everything drawn lies inside the figure."""
+    renderer = fig.canvas.get_renderer()
+    box = fig.get_tightbbox(renderer)  # [inch]
+    width, height = fig.get_size_inches()
+    assert box.x0 >= 0 and box.y0 >= 0 and box.x1 <= width and box.y1 <= height, box.bounds
+
+
+@pytest.mark.parametrize("scale", [1e-3, 1.0, 250.0])  # tick labels from 0.001 to 10^5 deg
+def test_trajectory_figures_fit_their_text_in_fixed_margins(tmp_path: Path, scale: float) -> None:
+    """The figures a plan writes are laid out by fixed margins, drawn once: every text inside
+    the figure by matplotlib's own bounding box, at the size and resolution asked for."""
+    traj = cubic_through(np.array([Q0, QF * scale, Q0]), [T, T])
+    figures = {"joint": plot_joint(traj, 5, limits=LIMITS), "joints": plot_joints(traj, 3),
+               "comparison": plot_comparison([traj, cubic(Q0, QF, T)], 1)}  # fmt: skip
+    for name, fig in figures.items():
+        path = save_png(fig, tmp_path / f"{name}.png", dpi=80)
+        assert fig.get_layout_engine() is None, name  # the margins held: no second draw
+        _text_inside(fig)
+        with Image.open(path) as png:
+            assert png.size == tuple(round(80 * x) for x in fig.get_size_inches())
+
+
+def test_text_beyond_the_margins_is_laid_out_again(tmp_path: Path) -> None:
+    """Tick labels wider than the fixed left margin: the figure is drawn again with the tight
+    layout, so nothing is cut off."""
+    fig = plot_joint(cubic(Q0, QF, T), 1)
+    fig.axes[2].yaxis.set_major_formatter(lambda value, _: f"{value:.0f} (a long tick label)")
+    save_png(fig, tmp_path / "wide.png")
+    assert fig.get_layout_engine() is not None
+    _text_inside(fig)

@@ -12,6 +12,7 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
+import matplotlib.image
 import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
@@ -52,11 +53,71 @@ def _curve(traj: Trajectory, rate: float) -> Any:
     return traj.sample_at_rate(cap if isinstance(rate, (int, float)) and rate > cap else rate)
 
 
+def _margins(fig: Figure, rows: int, cols: int, left: float, right: float, top: float,
+             bottom: float, hgap: float, wgap: float = 0.0) -> None:  # fmt: skip
+    """Place the ``rows`` × ``cols`` panels of ``fig`` by the figure's margins and the gaps
+    between panels [inch].
+
+    Fixed margins lay a figure out without measuring its text first, which costs as much as
+    drawing it; :func:`save_png` checks after drawing that the text fits in them and otherwise
+    draws the figure again with matplotlib's tight layout."""
+    width, height = fig.get_size_inches()
+    panel_h = (height - top - bottom - (rows - 1) * hgap) / rows
+    panel_w = (width - left - right - (cols - 1) * wgap) / cols
+    fig.subplots_adjust(left=left / width, right=1 - right / width, top=1 - top / height,
+                        bottom=bottom / height, hspace=hgap / panel_h,
+                        wspace=wgap / panel_w)  # fmt: skip
+
+
+def _texts_fit(fig: Figure, renderer: Any) -> bool:
+    """Whether every visible text of the drawn ``fig`` (titles, axis and tick labels, legends)
+    lies inside the figure and outside every panel but its own."""
+    frame = fig.bbox
+    panels = [ax for ax in fig.axes if ax.get_visible()]
+    texts: list[tuple[Any, Any]] = [(None, t) for t in fig.texts if t.get_text()]
+    for ax in panels:
+        own = [ax.title, ax.xaxis.label, ax.yaxis.label, ax.xaxis.offsetText,
+               ax.yaxis.offsetText]  # fmt: skip
+        texts += [(ax, t) for t in own if t.get_text()]
+        # the labels of the ticks in view: those centred along their axis' extent (the
+        # locator also labels ticks beyond it, which are not drawn)
+        for labels, along in ((ax.get_xticklabels(), 0), (ax.get_yticklabels(), 1)):
+            lo, hi = ax.bbox.extents[along] - 0.5, ax.bbox.extents[along + 2] + 0.5
+            for t in labels:
+                if t.get_visible() and t.get_text():
+                    box = t.get_window_extent(renderer)
+                    if lo <= (box.extents[along] + box.extents[along + 2]) / 2 <= hi:
+                        texts.append((ax, t))
+        legend = ax.get_legend()
+        if legend is not None:
+            box, inner = legend.get_window_extent(renderer), ax.bbox.padded(1.0)
+            if not (inner.contains(box.x0, box.y0) and inner.contains(box.x1, box.y1)):
+                return False
+    for owner, text in texts:
+        if not text.get_visible():
+            continue
+        box = text.get_window_extent(renderer)
+        if box.x0 < frame.x0 or box.y0 < frame.y0 or box.x1 > frame.x1 or box.y1 > frame.y1:
+            return False
+        if any(ax is not owner and ax.bbox.overlaps(box) for ax in panels):
+            return False
+    return True
+
+
 def save_png(fig: Figure, path: str | Path, dpi: int = 110) -> Path:
-    """Render ``fig`` to PNG at ``dpi`` and write it to ``path`` atomically; returns the path."""
-    FigureCanvasAgg(fig)
+    """Render ``fig`` to PNG at ``dpi`` and write it to ``path`` atomically; returns the path.
+
+    A figure laid out by fixed margins (no layout engine) is drawn once; if any of its text
+    would be cut off or overlap another panel, it is drawn again with matplotlib's tight
+    layout."""
+    fig.set_dpi(dpi)
+    canvas = FigureCanvasAgg(fig)
+    canvas.draw()
+    if fig.get_layout_engine() is None and not _texts_fit(fig, canvas.get_renderer()):
+        fig.set_layout_engine("tight")
+        canvas.draw()
     buffer = io.BytesIO()
-    fig.savefig(buffer, format="png", dpi=dpi)
+    matplotlib.image.imsave(buffer, np.asarray(canvas.buffer_rgba()), format="png", dpi=dpi)
     return atomic_write_bytes(path, buffer.getvalue())
 
 
@@ -125,8 +186,9 @@ def plot_joint(
     _check_joint(traj, joint)
     _check_limits(traj, limits)
     s = _curve(traj, rate)
-    fig = Figure(figsize=(7.0, 8.0), layout="tight")
+    fig = Figure(figsize=(7.0, 8.0))
     axes = fig.subplots(4, 1, sharex=True)
+    _margins(fig, 4, 1, left=0.95, right=0.15, top=0.5, bottom=0.55, hgap=0.2)
     for order, ax in enumerate(axes):
         _draw_joint(ax, traj, s, joint, order, limits)
         _legend(ax)
@@ -157,8 +219,9 @@ def plot_joints(
     n = traj.n_joints
     cols = 2 if n > 3 else 1
     rows = -(-n // cols)
-    fig = Figure(figsize=(5.0 * cols, 2.2 * rows + 0.6), layout="tight")
+    fig = Figure(figsize=(5.0 * cols, 2.2 * rows + 0.6))
     grid = fig.subplots(rows, cols, sharex=True, squeeze=False)
+    _margins(fig, rows, cols, left=0.95, right=0.15, top=0.6, bottom=0.55, hgap=0.4, wgap=0.95)
     axes = list(grid.ravel())
     for joint, ax in enumerate(axes[:n]):
         _draw_joint(ax, traj, s, joint, order, limits)
@@ -182,8 +245,9 @@ def plot_comparison(
         raise InvalidInputError("trajectories", [], "one or more trajectories")
     for traj in trajectories:
         _check_joint(traj, joint)
-    fig = Figure(figsize=(7.5, 8.5), layout="tight")
+    fig = Figure(figsize=(7.5, 8.5))
     axes = fig.subplots(4, 1, sharex=True)
+    _margins(fig, 4, 1, left=0.95, right=0.15, top=0.5, bottom=0.55, hgap=0.2)
     for i, traj in enumerate(trajectories):
         s = _curve(traj, rate)
         for order, ax in enumerate(axes):
