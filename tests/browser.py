@@ -8,12 +8,15 @@ from __future__ import annotations
 import atexit
 import os
 import shutil
+import time
 from collections.abc import Iterator
 from contextlib import contextmanager
 from typing import Any
 
 import numpy as np
 import pytest
+
+FLOAT32 = 2e-6  # meshcat sends float32 transforms
 
 CHROMIUM_ARGS = [
     "--headless",
@@ -123,6 +126,17 @@ def flange_in_page(page: Any, t: float | None = None) -> np.ndarray:
         t,
     )
     return np.array(m).reshape(4, 4).T  # three.js stores column-major
+
+
+def settled_flange(page: Any, expected: np.ndarray, timeout: float = 15.0) -> np.ndarray:
+    """The page's flange pose once it matches ``expected`` to :data:`FLOAT32` (messages take
+    a moment), or the last one seen after ``timeout`` [s]."""
+    deadline = time.monotonic() + timeout
+    while True:
+        seen = flange_in_page(page)
+        if np.abs(seen - expected).max() <= FLOAT32 or time.monotonic() > deadline:
+            return seen
+        page.wait_for_timeout(100)
 
 
 def colour_fraction(png: bytes, rgb: tuple[int, int, int], tol: int = 40) -> float:

@@ -15,7 +15,14 @@ import psutil
 import pytest
 
 import dhkin
-from browser import browser_page, colour_fraction, flange_in_page, wait_for_robot
+from browser import (
+    FLOAT32,
+    browser_page,
+    colour_fraction,
+    flange_in_page,
+    settled_flange,
+    wait_for_robot,
+)
 from dhkin import workspace
 from dhkin.paper import TABLE5_DEG
 from dhkin.traj import time_optimal_353
@@ -24,7 +31,6 @@ from dhkin.viewer import Viewer, export_html, start_server
 DOCS = Path(__file__).resolve().parents[1] / "docs"
 # link colours of the generated URDF (robots/m710ic50), as 0-255 RGB, lit shades vary
 YELLOW, ORANGE, BLUE, GREEN = (242, 196, 15), (230, 97, 20), (41, 128, 186), (38, 173, 97)
-FLOAT32 = 2e-6  # meshcat sends float32 transforms
 
 
 def _listening(pid: int) -> list[tuple[str, int]]:
@@ -114,16 +120,6 @@ def test_viewer_bad_input(m710: dhkin.Robot) -> None:
             viewer.triad("x", np.eye(3))
 
 
-def _settled(page, expected: np.ndarray, timeout: float = 15.0) -> np.ndarray:
-    """The page's flange pose once it matches ``expected`` (messages take a moment), or the last."""
-    deadline = time.monotonic() + timeout
-    while True:
-        seen = flange_in_page(page)
-        if np.abs(seen - expected).max() <= FLOAT32 or time.monotonic() > deadline:
-            return seen
-        page.wait_for_timeout(100)
-
-
 def _check_colours(png: bytes) -> None:
     for name, rgb in (("yellow", YELLOW), ("orange", ORANGE), ("blue", BLUE), ("green", GREEN)):
         assert colour_fraction(png, rgb) > 2e-4, f"no {name} link in the picture"
@@ -136,11 +132,11 @@ def test_live_page_shows_the_pose(m710: dhkin.Robot, tmp_path: Path) -> None:
         viewer.show(q)
         page.goto(viewer.url)
         wait_for_robot(page, n_visuals)
-        np.testing.assert_allclose(_settled(page, m710.fk(q)), m710.fk(q), atol=FLOAT32)
+        np.testing.assert_allclose(settled_flange(page, m710.fk(q)), m710.fk(q), atol=FLOAT32)
         # a live update reaches the page
         q2 = m710.configuration("home")
         viewer.show(q2)
-        np.testing.assert_allclose(_settled(page, m710.fk(q2)), m710.fk(q2), atol=FLOAT32)
+        np.testing.assert_allclose(settled_flange(page, m710.fk(q2)), m710.fk(q2), atol=FLOAT32)
         # a workspace point cloud and a target triad arrive as scene objects
         cloud = workspace.sample_positions(m710, 1000, seed=0)
         viewer.points("workspace", cloud)
@@ -185,16 +181,6 @@ def test_exported_html_plays_the_plan_offline(m710: dhkin.Robot, tmp_path: Path)
     assert len({hash(s) for s in shots}) == len(shots)  # the robot moved between instants
     if os.environ.get("DHKIN_UPDATE_DOCS"):
         (DOCS / "viewer-plan-t2s.png").write_bytes(shots[2])
-
-
-def test_mesh_robots_in_the_page(ur5: dhkin.Robot) -> None:
-    """example-robot-data's UR5 (meshes, its own tool0 frame) through the same viewer."""
-    q = ur5.configuration("home") + 0.4
-    with Viewer(ur5) as viewer, browser_page() as page:
-        viewer.show(q)
-        page.goto(viewer.url)
-        wait_for_robot(page, len(ur5.visual_model().geometryObjects))
-        np.testing.assert_allclose(_settled(page, ur5.fk(q)), ur5.fk(q), atol=FLOAT32)
 
 
 # ------------------------------------------------------------------ the root, a closed viewer

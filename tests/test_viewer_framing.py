@@ -17,7 +17,7 @@ import pytest
 from PIL import Image
 
 import dhkin
-from browser import browser_page, wait_for_camera, wait_for_robot
+from browser import FLOAT32, browser_page, settled_flange, wait_for_camera, wait_for_robot
 from dhkin.paper import TABLE5_DEG
 from dhkin.traj import time_optimal_353
 from dhkin.viewer import Viewer, export_html
@@ -160,13 +160,17 @@ def _grid_rows(page: Any) -> np.ndarray:
 
 
 def test_mesh_robot_is_framed_too() -> None:
-    """example-robot-data's UR5 (meshes, no D-H table) is framed and stands on the grid (its base
-    mesh reaches 3.0 mm below its base plane)."""
+    """example-robot-data's UR5 (meshes, no D-H table, its own tool0 frame) is framed and stands
+    on the grid (its base mesh reaches 3.0 mm below its base plane), and a pose shown then
+    reaches the page (one page: its meshes take seconds to load)."""
     ur5 = dhkin.load("ur5")
+    q = ur5.configuration("home") + 0.4
     with Viewer(ur5) as viewer, browser_page() as page:
         page.goto(viewer.url)
         wait_for_robot(page, len(ur5.visual_model().geometryObjects))
         wait_for_camera(page, viewer)
         measured = page.evaluate(_MEASURE, [False, _base_visuals(ur5)])
+        viewer.show(q)
+        np.testing.assert_allclose(settled_flange(page, ur5.fk(q)), ur5.fk(q), atol=FLOAT32)
     _framed(measured)
     _on_the_floor(measured, below=0.0031)

@@ -63,6 +63,7 @@ CELL = embedded_file(PAPER_ROBOT, "cell.toml")
 POSE_TOL = 1e-5
 TRACE_RATE = 100.0  # [Hz] Viewer.flange_trace's default sampling
 FPS = 30.0  # [Hz] the animations' frame rate (export_html's and Viewer.animate's default)
+UPDATE_DOCS = bool(os.environ.get("DHKIN_UPDATE_DOCS"))  # write the guide's pictures too
 WORST: dict[str, tuple[float, str]] = {}  # test -> (largest offset [m], what)
 
 # The page's scene graph, read without creating nodes (meshcat's own find() creates missing
@@ -258,6 +259,9 @@ def _check_page(page: Any, robot: dhkin.Robot, offsets: Offsets, *, times: list[
     clouds_drawn += [f"points/{n}" for n in clouds]
     readings = []
     T_base_world = np.linalg.inv(robot.T_world_base)
+    if trace:  # the TCP at the trace's instants, once for every reading
+        model_trace = np.array([(_model_frames(robot, qi)[1] @ robot.T_flange_tcp)[:3, 3]
+                                for qi in traj.evaluate(traj.times(TRACE_RATE))])  # fmt: skip
     for t in times:
         paths = [f"meshcat/dhkin/{p}" for p in [*moving, *static]]
         r = page.evaluate(_READ, [paths, None if traj is None else t,
@@ -300,12 +304,9 @@ def _check_page(page: Any, robot: dhkin.Robot, offsets: Offsets, *, times: list[
             offsets.pose("contact triad", at("frames/contact"),
                          _model_frames(robot, contact_q)[1] @ robot.T_flange_tcp)  # fmt: skip
         if trace:
-            Q = traj.evaluate(traj.times(TRACE_RATE))
-            model_points = np.array([(_model_frames(robot, qi)[1] @ robot.T_flange_tcp)[:3, 3]
-                                     for qi in Q])  # fmt: skip
             page_points = np.array(r["points"]["meshcat/dhkin/traces/flange"])
-            assert page_points.shape == model_points.shape
-            offsets.point("flange trace", page_points, model_points)
+            assert page_points.shape == model_trace.shape
+            offsets.point("flange trace", page_points, model_trace)
         for name, P in clouds.items():
             page_points = np.array(r["points"][f"meshcat/dhkin/points/{name}"])
             offsets.point(f"point cloud {name}", page_points, P @ T_base_world[:3, :3].T
@@ -364,8 +365,9 @@ def test_demo_page_draws_everything_where_the_model_is(demo: dict[str, Any],
             _check_page(page, robot, offsets, times=[t], traj=plan, q_static=None,
                         obstacles=obstacles, contact_q=report.q, contact_links={"link_6"},
                         contact_triad=True, clouds={}, trace=True)  # fmt: skip
-            page.wait_for_timeout(200)
-            shots[t] = page.screenshot()
+            if UPDATE_DOCS and t in (0.0, float(report.time)):  # the guide's two pictures
+                page.wait_for_timeout(200)
+                shots[t] = page.screenshot()
         marks = _shape_frames(robot, report.q, {"link_6"})
         readings = page.evaluate(_READ, [[f"meshcat/dhkin/contacts/{n}" for n in marks], None, []])
     # the red link touches what it hits: its lowest point on the floor (z = 0 of the base), to
@@ -378,7 +380,7 @@ def test_demo_page_draws_everything_where_the_model_is(demo: dict[str, Any],
     with capsys.disabled():
         offsets.report()
         print(f"demo page: the red link's lowest point is {lowest * 1e3:+.4f} mm from the floor")
-    if os.environ.get("DHKIN_UPDATE_DOCS"):
+    if UPDATE_DOCS:
         (DOCS / "figures").mkdir(exist_ok=True)
         (DOCS / "figures" / "playback-start.png").write_bytes(shots[0.0])
         (DOCS / "figures" / "playback-contact.png").write_bytes(shots[float(report.time)])
