@@ -70,8 +70,9 @@ def _margins(fig: Figure, rows: int, cols: int, left: float, right: float, top: 
 
 
 def _texts_fit(fig: Figure, renderer: Any) -> bool:
-    """Whether every visible text of the drawn ``fig`` (titles, axis and tick labels, legends)
-    lies inside the figure and outside every panel but its own."""
+    """Whether every visible text of the drawn ``fig`` (titles, axis and tick labels) lies
+    inside the figure and outside every panel but its own (legends are placed inside their
+    panel by matplotlib's ``loc="best"``)."""
     frame = fig.bbox
     panels = [ax for ax in fig.axes if ax.get_visible()]
     texts: list[tuple[Any, Any]] = [(None, t) for t in fig.texts if t.get_text()]
@@ -88,11 +89,6 @@ def _texts_fit(fig: Figure, renderer: Any) -> bool:
                     box = t.get_window_extent(renderer)
                     if lo <= (box.extents[along] + box.extents[along + 2]) / 2 <= hi:
                         texts.append((ax, t))
-        legend = ax.get_legend()
-        if legend is not None:
-            box, inner = legend.get_window_extent(renderer), ax.bbox.padded(1.0)
-            if not (inner.contains(box.x0, box.y0) and inner.contains(box.x1, box.y1)):
-                return False
     for owner, text in texts:
         if not text.get_visible():
             continue
