@@ -236,6 +236,7 @@ def follow_branch(
     q = np.empty((len(poses), robot.n))
     q[:start] = q0
     previous = q0
+    lower, upper = robot.lower, robot.upper
     for i in range(start, len(poses)):
         at = where(i)
         if not batch.valid[i, branch]:
@@ -247,12 +248,13 @@ def follow_branch(
             raise SingularPathError(names.split("_")[0], float(fractions[i]), f"{names} {at}")
         qi = batch.q[i, branch]
         qi = qi + 2 * np.pi * np.round((previous - qi) / (2 * np.pi))  # nearest 2π variant
-        inside = robot.check_limits(qi, tol=POSITION_TOL)
-        if not inside.ok:
-            raise UnreachableError(
-                UnreachableReason.OUTSIDE_LIMITS,
-                f"the {what} leaves the joint limits {at}: {inside}",
-            )
+        if not ((qi > lower) & (qi < upper)).all():  # strictly inside is within: no report
+            inside = robot.check_limits(qi, tol=POSITION_TOL)
+            if not inside.ok:
+                raise UnreachableError(
+                    UnreachableReason.OUTSIDE_LIMITS,
+                    f"the {what} leaves the joint limits {at}: {inside}",
+                )
         if check is not None:
             check(i, qi, at)
         q[i] = previous = qi
