@@ -101,25 +101,44 @@ def test_a_read_only_install_runs_every_command_silently(tmp_path: Path) -> None
     assert after == before
 
 
-def _interrupted_demo(out: Path, delay: float) -> tuple[int, str]:
+def _interrupted_demo(out: Path, after: str | None, delay: float) -> tuple[int, str]:
+    """``dhkin demo`` sent SIGINT ``delay`` [s] after its stderr shows ``after`` (a progress
+    line's start; ``None``: after the start of the process): its status and stderr. Counting
+    from the phase keeps each case in its phase whatever the speed of the machine."""
     proc = subprocess.Popen(
         [sys.executable, "-m", "dhkin.cli", "demo", "--out", str(out)],
-        stdout=subprocess.PIPE,
+        stdout=subprocess.DEVNULL,
         stderr=subprocess.PIPE,
-        text=True,
         # as from a terminal: a test runner started in the background inherits SIGINT ignored
         preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
     )
+    assert proc.stderr is not None
+    err = b""
+    if after is not None:  # progress lines end only when their phase does: read what is there
+        deadline = time.monotonic() + 120
+        while after.encode() not in err and time.monotonic() < deadline:
+            chunk = os.read(proc.stderr.fileno(), 4096)
+            if not chunk:
+                break
+            err += chunk
+        assert after.encode() in err, err.decode()
     time.sleep(delay)
     proc.send_signal(signal.SIGINT)
-    _, err = proc.communicate(timeout=300)
-    return proc.returncode, err
+    _, rest = proc.communicate(timeout=300)
+    return proc.returncode, (err + rest).decode()
 
 
-@pytest.mark.parametrize("delay", [0.3, 0.6, 1.0, 1.3, 1.6, 2.2, 3.0])
-def test_ctrl_c_at_any_moment_ends_the_demo_with_130(tmp_path: Path, delay: float) -> None:
+# the start-up (imports), then each phase: loading and IK, planning, writing the files
+@pytest.mark.parametrize(
+    ("after", "delay"),
+    [(None, 0.3), (None, 0.6), ("[1/4]", 0.0), ("[3/4]", 0.0), ("[3/4]", 0.15), ("[4/4]", 0.2),
+     ("[4/4]", 0.6)],
+)  # fmt: skip
+def test_ctrl_c_at_any_moment_ends_the_demo_with_130(
+    tmp_path: Path, after: str | None, delay: float
+) -> None:
     out = tmp_path / "demo"
-    status, err = _interrupted_demo(out, delay)
+    status, err = _interrupted_demo(out, after, delay)
     assert status == 130, err
     # the message ends the output (it may follow a progress line's "... ")
     assert err.endswith("dhkin: interrupted\n") and err.count("interrupted") == 1, err
