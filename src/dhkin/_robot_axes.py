@@ -97,11 +97,11 @@ def singularities(robot: Robot, q: Any, tol: Any, frame: str | None) -> Singular
     if s is not None and s.spherical_wrist and s.parallel_23:
         u, p = joint_axes(robot, q)
         wc = wrist_centre(u, p)
-        measures["wrist"] = float(np.linalg.norm(np.cross(u[3], u[5])))
-        n_arm = np.cross(u[1], p[2] - p[1])  # normal of the plane of the J2 and J3 axes
+        # u4 × u6, the normal of the plane of the J2 and J3 axes, u1 × u2: one call
+        wrist, n_arm, n_sh = np.cross([u[3], u[1], u[0]], [u[5], p[2] - p[1], u[1]])
+        measures["wrist"] = float(np.linalg.norm(wrist))
         n_arm /= np.linalg.norm(n_arm)
         measures["elbow"] = float(abs(n_arm @ (wc - p[1])))
-        n_sh = np.cross(u[0], u[1])
         if np.linalg.norm(n_sh) > COLLINEAR_TOL:
             n_sh /= np.linalg.norm(n_sh)
             measures["shoulder"] = float(abs(n_sh @ (wc - p[0])))
