@@ -125,6 +125,34 @@ def test_singularity_kinds(m710: dhkin.Robot, q_deg: tuple[float, ...], kind: st
     assert _sigma_min(m710, q_off) > 1e-3
 
 
+def test_a_path_s_check_of_kinds_is_the_report_s(m710: dhkin.Robot, ur5: dhkin.Robot,
+                                                 panda: dhkin.Robot) -> None:  # fmt: skip
+    """The kinds a Cartesian move checks at each sample (without the Jacobian where the arm's
+    structure decides) are those of the whole report: at random configurations, at three of
+    the singular ones above (wrist, elbow, shoulder) and 10⁻⁵ rad beside them, for tolerances
+    around their measures."""
+    from dhkin._robot_axes import singular_kinds
+
+    wrist, elbow, shoulder = (10, 70, 40, 20, 0, 30), math.degrees(THETA3_STRETCHED), \
+        math.degrees(THETA3_SHOULDER)  # fmt: skip
+    singular = [np.radians(q) for q in (wrist, (10, 70, elbow, 20, 50, 30),
+                                        (10, 90, shoulder, 20, 50, 30))]  # fmt: skip
+    cases = [*random_q(m710, 200, seed=5), *singular, *(q + 1e-5 for q in singular)]
+    seen = set()
+    for q in cases:
+        for tol in (1e-9, 1e-5, 1e-3, 0.3):
+            kinds = m710.singularities(q, tol=tol).kinds
+            assert singular_kinds(m710, q, tol) == kinds, (q, tol)
+            seen.update(kinds)
+    assert seen == {"wrist", "elbow", "shoulder"}
+    for robot in (ur5, panda):  # no structure to read: the smallest singular value decides
+        for q in [robot.configuration("home"), *random_q(robot, 20, seed=6)]:
+            for tol in (1e-3, 0.3):
+                assert singular_kinds(robot, q, tol) == robot.singularities(q, tol=tol).kinds
+    with pytest.raises(dhkin.InvalidInputError, match="^tol: got -1"):
+        singular_kinds(m710, np.zeros(6), -1.0)
+
+
 def test_named_configurations_are_regular(m710: dhkin.Robot) -> None:
     for name in ("home", "check"):
         q = m710.configuration(name)

@@ -82,6 +82,29 @@ def _jacobian(robot: Robot, q: FloatArray, frame: str | None) -> FloatArray:
     return frame_jacobian(robot.model, robot.data, q, robot._frame_id(frame))
 
 
+def _measures(robot: Robot, q: FloatArray) -> dict[str, float] | None:
+    """The wrist, elbow and shoulder measures of a spherical-wrist arm with J2 ∥ J3 at the
+    checked ``q`` [rad] (:class:`SingularityReport`), or ``None`` for other robots."""
+    s = robot.structure
+    if s is None or not (s.spherical_wrist and s.parallel_23):
+        return None
+    u, p = joint_axes(robot, q)
+    wc = wrist_centre(u, p)
+    # u4 × u6, the normal of the plane of the J2 and J3 axes, u1 × u2: one call
+    wrist, n_arm, n_sh = np.cross([u[3], u[1], u[0]], [u[5], p[2] - p[1], u[1]])
+    measures = {"wrist": float(np.linalg.norm(wrist))}
+    n_arm /= np.linalg.norm(n_arm)
+    measures["elbow"] = float(abs(n_arm @ (wc - p[1])))
+    if np.linalg.norm(n_sh) > COLLINEAR_TOL:
+        n_sh /= np.linalg.norm(n_sh)
+        measures["shoulder"] = float(abs(n_sh @ (wc - p[0])))
+    return measures
+
+
+def _kinds(measures: dict[str, float], tol: float) -> tuple[str, ...]:
+    return tuple(k for k in SINGULARITY_KINDS if measures.get(k, np.inf) < tol)
+
+
 def singularities(robot: Robot, q: Any, tol: Any, frame: str | None) -> SingularityReport:
     """:meth:`~dhkin.robot.Robot.singularities` of ``robot`` at ``q`` [rad] with ``tol`` for the
     Jacobian of ``frame``."""
@@ -92,20 +115,21 @@ def singularities(robot: Robot, q: Any, tol: Any, frame: str | None) -> Singular
     rank_n = min(J.shape)
     manip = float(np.prod(sv[:rank_n]))
     cond = float(sv[0] / sv[rank_n - 1]) if sv[rank_n - 1] > RANK_RTOL * sv[0] else float("inf")
-    s = robot.structure
-    measures: dict[str, float] = {}
-    if s is not None and s.spherical_wrist and s.parallel_23:
-        u, p = joint_axes(robot, q)
-        wc = wrist_centre(u, p)
-        # u4 × u6, the normal of the plane of the J2 and J3 axes, u1 × u2: one call
-        wrist, n_arm, n_sh = np.cross([u[3], u[1], u[0]], [u[5], p[2] - p[1], u[1]])
-        measures["wrist"] = float(np.linalg.norm(wrist))
-        n_arm /= np.linalg.norm(n_arm)
-        measures["elbow"] = float(abs(n_arm @ (wc - p[1])))
-        if np.linalg.norm(n_sh) > COLLINEAR_TOL:
-            n_sh /= np.linalg.norm(n_sh)
-            measures["shoulder"] = float(abs(n_sh @ (wc - p[0])))
-        kinds = tuple(k for k in SINGULARITY_KINDS if measures.get(k, np.inf) < tol)
+    measures = _measures(robot, q)
+    if measures is not None:
+        kinds = _kinds(measures, tol)
     else:
+        measures = {}
         kinds = ("unclassified",) if sv[rank_n - 1] < tol else ()
     return SingularityReport(sv, manip, cond, kinds, measures, tol)
+
+
+def singular_kinds(robot: Robot, q: Any, tol: Any) -> tuple[str, ...]:
+    """The kinds :func:`singularities` reports at ``q`` [rad] with ``tol`` for the tip,
+    without its Jacobian and singular values where the arm's structure decides (a path checks
+    every sample)."""
+    q = joint_vector(q, robot.n, batch=False)
+    measures = _measures(robot, q)
+    if measures is None:
+        return singularities(robot, q, tol, None).kinds
+    return _kinds(measures, tolerance(tol, "tol", "unitless or m"))

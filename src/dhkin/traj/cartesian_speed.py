@@ -43,6 +43,7 @@ import numpy as np
 from scipy.interpolate import CubicSpline
 
 from dhkin import _memory
+from dhkin._robot_axes import singular_kinds
 from dhkin._validate import (
     FloatArray,
     as_float_array,
@@ -110,8 +111,8 @@ def _solve(robot: Robot, poses: FloatArray, q0: FloatArray, branch: int, fractio
 
 def _singular_check(robot: Robot, q: FloatArray, fractions: FloatArray, tol: float) -> None:
     for i in range(0, len(q)):
-        report = robot.singularities(q[i], tol=tol)
-        if report.kinds:
+        if singular_kinds(robot, q[i], tol):  # the whole report only where it is needed
+            report = robot.singularities(q[i], tol=tol)
             kind = report.kinds[0]
             raise SingularPathError(
                 kind, float(fractions[i]),
