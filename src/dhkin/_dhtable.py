@@ -235,6 +235,18 @@ class DHTable:
         return self._optional("jerk")
 
     @functools.cached_property
+    def _product(self) -> tuple[FloatArray, FloatArray]:
+        """The table's link parameters as :mod:`dhkin._dhproduct` takes them, and its joint
+        offsets [rad] (read-only, computed on first use: the plain-Python product of a single
+        configuration would otherwise spend a third of its time building them)."""
+        from dhkin import _dhproduct
+
+        P = _dhproduct.parameters(self.alpha, self.a, self.d, self.theta_offset)
+        offsets = self.theta_offset
+        P.flags.writeable = offsets.flags.writeable = False
+        return P, offsets
+
+    @functools.cached_property
     def _chain(self) -> DHChain:
         """The table as the compiled D-H product sees it (built on first use)."""
         from dhkin._dhkernel import DHChain

@@ -38,8 +38,8 @@ def joint_axes(robot: Robot, q: FloatArray) -> tuple[FloatArray, FloatArray]:
     """
     dh = robot.dh
     if dh is not None and robot.tip_frame == FLANGE_FRAME:
-        P = _dhproduct.parameters(dh.alpha, dh.a, dh.d, dh.theta_offset)
-        u, o = _dhproduct.joint_axes(P, dh.convention == "modified", q + dh.theta_offset)
+        P, offsets = dh._product
+        u, o = _dhproduct.joint_axes(P, dh.convention == "modified", q + offsets)
         return u, o - np.sum(o * u, axis=1, keepdims=True) * u
     return axes_world(robot.model, robot.data, q)
 

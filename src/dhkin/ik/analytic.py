@@ -173,9 +173,8 @@ def _joint_axes(table: DHTable, q: FloatArray) -> tuple[Any, Any]:
     table."""
     if table.n != 6:
         return None, None
-    P = _dhproduct.parameters(table.alpha, table.a, table.d, table.theta_offset)
-    theta = np.asarray(q, dtype=np.float64) + table.theta_offset
-    return _dhproduct.joint_axes(P, table.convention == "modified", theta)
+    P, offsets = table._product
+    return _dhproduct.joint_axes(P, table.convention == "modified", np.asarray(q) + offsets)
 
 
 def _elbow_above(u: FloatArray, p: FloatArray) -> bool | None:
