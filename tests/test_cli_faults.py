@@ -11,6 +11,8 @@ from __future__ import annotations
 
 import contextlib
 import os
+import re
+import select
 import shutil
 import signal
 import subprocess
@@ -102,9 +104,10 @@ def test_a_read_only_install_runs_every_command_silently(tmp_path: Path) -> None
 
 
 def _interrupted_demo(out: Path, after: str | None, delay: float) -> tuple[int, str]:
-    """``dhkin demo`` sent SIGINT ``delay`` [s] after its stderr shows ``after`` (a progress
-    line's start; ``None``: after the start of the process): its status and stderr. Counting
-    from the phase keeps each case in its phase whatever the speed of the machine."""
+    """``dhkin demo`` sent SIGINT ``delay`` [s] after its stderr matches the pattern ``after``
+    (the start or the end of a progress line; ``None``: after the start of the process): its
+    status and stderr. Counting from the phase keeps each case in its phase whatever the speed
+    of the machine."""
     proc = subprocess.Popen(
         [sys.executable, "-m", "dhkin.cli", "demo", "--out", str(out)],
         stdout=subprocess.DEVNULL,
@@ -114,25 +117,31 @@ def _interrupted_demo(out: Path, after: str | None, delay: float) -> tuple[int, 
     )
     assert proc.stderr is not None
     err = b""
-    if after is not None:  # progress lines end only when their phase does: read what is there
-        deadline = time.monotonic() + 120
-        while after.encode() not in err and time.monotonic() < deadline:
-            chunk = os.read(proc.stderr.fileno(), 4096)
-            if not chunk:
-                break
-            err += chunk
-        assert after.encode() in err, err.decode()
-    time.sleep(delay)
-    proc.send_signal(signal.SIGINT)
-    _, rest = proc.communicate(timeout=300)
+    try:
+        if after is not None:  # a progress line ends only when its phase does: read what is there
+            deadline = time.monotonic() + 120
+            while not re.search(after.encode(), err):
+                left = deadline - time.monotonic()
+                assert left > 0 and select.select([proc.stderr], [], [], left)[0], err.decode()
+                chunk = os.read(proc.stderr.fileno(), 4096)
+                assert chunk, f"the demo ended before {after!r}: {err.decode()}"
+                err += chunk
+        time.sleep(delay)
+        proc.send_signal(signal.SIGINT)
+        _, rest = proc.communicate(timeout=300)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
     return proc.returncode, (err + rest).decode()
 
 
-# the start-up (imports), then each phase: loading and IK, planning, writing the files
+# the start-up (imports), then each phase: loading and IK, planning, the collision check that
+# follows it, writing the files
 @pytest.mark.parametrize(
     ("after", "delay"),
-    [(None, 0.3), (None, 0.6), ("[1/4]", 0.0), ("[3/4]", 0.0), ("[3/4]", 0.15), ("[4/4]", 0.2),
-     ("[4/4]", 0.6)],
+    [(None, 0.3), (None, 0.6), (r"\[1/4\]", 0.0), (r"\[3/4\]", 0.0), (r"\[3/4\]", 0.15),
+     (r"\[3/4\][^\n]*\n", 0.1), (r"\[4/4\]", 0.2), (r"\[4/4\]", 0.6)],
 )  # fmt: skip
 def test_ctrl_c_at_any_moment_ends_the_demo_with_130(
     tmp_path: Path, after: str | None, delay: float

@@ -4,10 +4,12 @@ cubic, not against the trajectory code."""
 
 from __future__ import annotations
 
+import io
 from pathlib import Path
 
 import numpy as np
 import pytest
+from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from PIL import Image
 
@@ -116,3 +118,69 @@ def test_text_beyond_the_margins_is_laid_out_again(tmp_path: Path) -> None:
     save_png(fig, tmp_path / "wide.png")
     assert fig.get_layout_engine() is not None
     _text_inside(fig)
+
+
+def _overlapping_texts(fig: Figure) -> list[tuple[str, str]]:
+    """Pairs of the figure's and the panels' titles and offset texts that overlap, and legends
+    that reach into another panel, read off the drawn figure by matplotlib."""
+    renderer = fig.canvas.get_renderer()
+    items = [t for t in fig.texts if t.get_text()]
+    panels = [ax for ax in fig.axes if ax.get_visible()]
+    for ax in panels:
+        items += [t for t in (ax.title, ax.yaxis.offsetText) if t.get_text() and t.get_visible()]
+    boxes = [(t.get_text(), t.get_window_extent(renderer)) for t in items]
+    pairs = [(a, b) for i, (a, p) in enumerate(boxes) for b, q in boxes[i + 1 :] if p.overlaps(q)]
+    for ax in panels:
+        legend = ax.get_legend()
+        if legend is not None:
+            box = legend.get_window_extent(renderer)
+            pairs += [("legend", "another panel") for o in panels if o is not ax
+                      and o.bbox.overlaps(box)]  # fmt: skip
+    return pairs
+
+
+def test_texts_that_meet_across_panels_are_laid_out_again(tmp_path: Path) -> None:
+    """A panel title pushed up by its axis' offset text ("+1e3") into the figure's title, and a
+    legend of ten plans taller than its panel, are seen: both figures are drawn again with the
+    tight layout, the very PNG matplotlib's own savefig writes of them laid out so (which spaces
+    the legend's panels apart; the titles it cannot)."""
+    names = tuple(f"{'n' * 31}_{k}" for k in range(1, 7))
+    near = cubic_through(np.radians(1000.0) + np.array([Q0, QF, Q0]) * 1e-4, [1.0, 1.0])
+    figures = {
+        "crowded": lambda: plot_joints(near.with_joint_names(names)),
+        "many": lambda: plot_comparison([cubic(Q0, QF * (1 + k / 10), T) for k in range(10)], 1),
+    }
+    for name, build in figures.items():
+        fig = build()
+        assert _overlapping_texts(_drawn(build())), name  # as laid out by the margins
+        written = save_png(fig, tmp_path / f"{name}.png").read_bytes()
+        assert fig.get_layout_engine() is not None, name
+        tight = build()
+        tight.set_layout_engine("tight")
+        FigureCanvasAgg(tight)
+        buffer = io.BytesIO()
+        tight.savefig(buffer, format="png", dpi=110)
+        assert written == buffer.getvalue(), name
+    assert _overlapping_texts(fig) == []  # the legend's panels spaced apart
+
+
+def _drawn(fig: Figure) -> Figure:
+    FigureCanvasAgg(fig).draw()
+    return fig
+
+
+def test_saving_keeps_the_figure_and_the_user_s_savefig_settings(tmp_path: Path) -> None:
+    """The figure keeps its own resolution after a save, and matplotlib's ``savefig.*``
+    settings still apply (a transparent background stays transparent)."""
+    import matplotlib
+
+    fig = plot_joint(cubic(Q0, QF, T), 1)
+    dpi = fig.dpi
+    with Image.open(save_png(fig, tmp_path / "plain.png", dpi=50)) as png:
+        assert png.getpixel((0, 0))[3] == 255  # an opaque white corner
+    assert fig.dpi == dpi
+    with matplotlib.rc_context({"savefig.transparent": True}):
+        path = save_png(plot_joint(cubic(Q0, QF, T), 1), tmp_path / "clear.png", dpi=50)
+    with Image.open(path) as png:
+        assert png.mode == "RGBA" and png.getpixel((0, 0))[3] == 0
+        assert png.size == (350, 400)  # 7 × 8 inches at 50 dpi

@@ -12,6 +12,7 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
+import matplotlib
 import matplotlib.image
 import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
@@ -71,8 +72,8 @@ def _margins(fig: Figure, rows: int, cols: int, left: float, right: float, top: 
 
 def _texts_fit(fig: Figure, renderer: Any) -> bool:
     """Whether every visible text of the drawn ``fig`` (titles, axis and tick labels) lies
-    inside the figure and outside every panel but its own (legends are placed inside their
-    panel by matplotlib's ``loc="best"``)."""
+    inside the figure, outside every panel but its own and clear of the texts of the figure and
+    the other panels, and every legend fits inside its panel (where ``loc="best"`` places it)."""
     frame = fig.bbox
     panels = [ax for ax in fig.axes if ax.get_visible()]
     texts: list[tuple[Any, Any]] = [(None, t) for t in fig.texts if t.get_text()]
@@ -89,6 +90,14 @@ def _texts_fit(fig: Figure, renderer: Any) -> bool:
                     box = t.get_window_extent(renderer)
                     if lo <= (box.extents[along] + box.extents[along + 2]) / 2 <= hi:
                         texts.append((ax, t))
+        legend = ax.get_legend()
+        if legend is not None:  # its size (its place would be searched for again)
+            size = legend._legend_box.get_bbox(renderer)  # type: ignore[attr-defined]
+            font = legend._fontsize  # type: ignore[attr-defined]  # [pt]
+            pad = 2 * legend.borderaxespad * renderer.points_to_pixels(font)
+            if size.width + pad > ax.bbox.width or size.height + pad > ax.bbox.height:
+                return False
+    placed = []
     for owner, text in texts:
         if not text.get_visible():
             continue
@@ -97,23 +106,46 @@ def _texts_fit(fig: Figure, renderer: Any) -> bool:
             return False
         if any(ax is not owner and ax.bbox.overlaps(box) for ax in panels):
             return False
+        placed.append((owner, box))
+    for i, (owner, box) in enumerate(placed):  # a panel's own texts are matplotlib's to place
+        if any((o is None or owner is None or o is not owner) and box.overlaps(b)
+               for o, b in placed[i + 1 :]):  # fmt: skip
+            return False
     return True
+
+
+_SAVEFIG_DEFAULTS = {"savefig.transparent": False, "savefig.facecolor": "auto",
+                     "savefig.edgecolor": "auto", "savefig.bbox": None}  # fmt: skip
 
 
 def save_png(fig: Figure, path: str | Path, dpi: int = 110) -> Path:
     """Render ``fig`` to PNG at ``dpi`` and write it to ``path`` atomically; returns the path.
 
     A figure laid out by fixed margins (no layout engine) is drawn once; if any of its text
-    would be cut off or overlap another panel, it is drawn again with matplotlib's tight
-    layout."""
-    fig.set_dpi(dpi)
-    canvas = FigureCanvasAgg(fig)
-    canvas.draw()
-    if fig.get_layout_engine() is None and not _texts_fit(fig, canvas.get_renderer()):
-        fig.set_layout_engine("tight")
-        canvas.draw()
+    would be cut off or overlap another panel or its texts, it is drawn again with matplotlib's
+    tight layout. Where the ``savefig.*`` settings of matplotlib's rcParams that a drawn canvas
+    does not apply (transparency, face and edge colour, a tight box) were changed, the figure is
+    laid out tightly and saved by ``Figure.savefig``, which applies them."""
     buffer = io.BytesIO()
-    matplotlib.image.imsave(buffer, np.asarray(canvas.buffer_rgba()), format="png", dpi=dpi)
+    rc: Any = matplotlib.rcParams
+    if any(rc[key] != value for key, value in _SAVEFIG_DEFAULTS.items()):
+        if fig.get_layout_engine() is None:
+            fig.set_layout_engine("tight")
+        FigureCanvasAgg(fig)
+        fig.savefig(buffer, format="png", dpi=dpi)
+        return atomic_write_bytes(path, buffer.getvalue())
+    shown = fig.dpi
+    fig.set_dpi(dpi)
+    try:
+        canvas = FigureCanvasAgg(fig)
+        canvas.draw()
+        if fig.get_layout_engine() is None and not _texts_fit(fig, canvas.get_renderer()):
+            fig.set_layout_engine("tight")
+            canvas.draw()
+        matplotlib.image.imsave(buffer, np.asarray(canvas.buffer_rgba()), format="png",
+                                dpi=dpi)  # fmt: skip
+    finally:
+        fig.set_dpi(shown)  # as savefig leaves it
     return atomic_write_bytes(path, buffer.getvalue())
 
 
