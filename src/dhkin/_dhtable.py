@@ -237,8 +237,8 @@ class DHTable:
     @functools.cached_property
     def _product(self) -> tuple[FloatArray, FloatArray]:
         """The table's link parameters as :mod:`dhkin._dhproduct` takes them, and its joint
-        offsets [rad] (read-only, computed on first use: the plain-Python product of a single
-        configuration would otherwise spend a third of its time building them)."""
+        offsets [rad] (read-only, computed on first use: the joint axes of a single
+        configuration spent about a quarter of their time building them)."""
         from dhkin import _dhproduct
 
         P = _dhproduct.parameters(self.alpha, self.a, self.d, self.theta_offset)

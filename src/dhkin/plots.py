@@ -108,8 +108,7 @@ def _texts_fit(fig: Figure, renderer: Any) -> bool:
             return False
         placed.append((owner, box))
     for i, (owner, box) in enumerate(placed):  # a panel's own texts are matplotlib's to place
-        if any((o is None or owner is None or o is not owner) and box.overlaps(b)
-               for o, b in placed[i + 1 :]):  # fmt: skip
+        if any((o is not owner or owner is None) and box.overlaps(b) for o, b in placed[i + 1 :]):
             return False
     return True
 
