@@ -108,6 +108,16 @@ def box_facets(T_base_box: np.ndarray, size: np.ndarray) -> tuple[np.ndarray, np
     return A, A @ c + half
 
 
+def balls_apart(a: np.ndarray, b: np.ndarray) -> bool:
+    """Whether two point sets lie in disjoint balls (each centred at its mean, through its
+    farthest point): then their hulls share no point, and :func:`overlap` of them is < 0 (a
+    common point with ``t ≥ 0`` would lie in both)."""
+    ca, cb = a.mean(axis=0), b.mean(axis=0)
+    ra = np.linalg.norm(a - ca, axis=1).max()
+    rb = np.linalg.norm(b - cb, axis=1).max()
+    return bool(np.linalg.norm(ca - cb) > ra + rb)
+
+
 def overlap(a: tuple[np.ndarray, np.ndarray], b: tuple[np.ndarray, np.ndarray]) -> float:
     """The depth [m] of the deepest point common to two polytopes ``A x ≤ b`` (> 0: they
     overlap; < 0: they are apart)."""

@@ -28,7 +28,14 @@ import trimesh
 from scipy.spatial import ConvexHull
 
 import dhkin
-from collision_reference import Reference, box_facets, example_robot_data_root, facets, overlap
+from collision_reference import (
+    Reference,
+    balls_apart,
+    box_facets,
+    example_robot_data_root,
+    facets,
+    overlap,
+)
 from conftest import random_q
 from dhkin._meshes import MeshError
 from dhkin.collision import Box, Floor, Scene, robot_geometry
@@ -203,10 +210,16 @@ def test_excluded_pairs_are_structural_or_never_meet(case: tuple[dhkin.Robot, Re
                 child = urdf.joint_map[between.pop()].child
                 assert {urdf.joint_map[j].child for j in pa + pb} >= {child}
     sampled = [p for p, r in geometry.excluded.items() if r not in ("same joint", "adjacent")]
+    apart = lp = 0
     for q in random_q(robot, 300, seed=23):
         pts = ref.placed(q)
         for a, b in sampled:
+            if balls_apart(pts[a], pts[b]):  # hulls in disjoint balls: no common point
+                apart += 1
+                continue
+            lp += 1
             assert overlap(facets(pts[a]), facets(pts[b])) < 0, (a, b, q)
+    print(f"{robot.name}: {apart} pairs apart by their balls, {lp} by linear programming")
     expected = {
         "ur5": {("wrist_2_link", "ee_link"): "constant distance"},
         "panda": {
