@@ -108,14 +108,17 @@ def box_facets(T_base_box: np.ndarray, size: np.ndarray) -> tuple[np.ndarray, np
     return A, A @ c + half
 
 
-def balls_apart(a: np.ndarray, b: np.ndarray) -> bool:
-    """Whether two point sets lie in disjoint balls (each centred at its mean, through its
-    farthest point): then their hulls share no point, and :func:`overlap` of them is < 0 (a
-    common point with ``t ≥ 0`` would lie in both)."""
+def ball_gap(a: np.ndarray, b: np.ndarray) -> float:
+    """The gap [m] between two point sets' balls (each centred at its mean, through its
+    farthest point), a lower bound of the distance between their hulls: where it is > 0 the
+    hulls share no point and :func:`overlap` of them is < 0 (a common point with ``t ≥ 0``
+    would lie in both); :func:`overlap` < −m, in turn, says no more than a distance > 2 m
+    (midway between the hulls' nearest points, at distance d, no facet of either is crossed by
+    more than d / 2, so ``t ≥ −d / 2``)."""
     ca, cb = a.mean(axis=0), b.mean(axis=0)
     ra = np.linalg.norm(a - ca, axis=1).max()
     rb = np.linalg.norm(b - cb, axis=1).max()
-    return bool(np.linalg.norm(ca - cb) > ra + rb)
+    return float(np.linalg.norm(ca - cb) - ra - rb)
 
 
 def overlap(a: tuple[np.ndarray, np.ndarray], b: tuple[np.ndarray, np.ndarray]) -> float:

@@ -30,7 +30,7 @@ from scipy.spatial import ConvexHull
 import dhkin
 from collision_reference import (
     Reference,
-    balls_apart,
+    ball_gap,
     box_facets,
     example_robot_data_root,
     facets,
@@ -158,7 +158,8 @@ def test_self_contacts_are_the_checked_pairs_whose_hulls_meet(
     case: tuple[dhkin.Robot, Reference],
 ) -> None:
     """At random configurations the self contacts reported are the checked link pairs whose
-    hulls overlap, and no other (the hulls decided by linear programming)."""
+    hulls overlap, and no other (the hulls decided by linear programming, or proved far apart
+    by their bounding balls)."""
     robot, ref = case
     checked = robot_geometry(robot).checked
     colliding = free = 0
@@ -167,6 +168,10 @@ def test_self_contacts_are_the_checked_pairs_whose_hulls_meet(
         report = Scene().check(robot, q)
         reported = {(c.first, c.second) for c in report.contacts if c.kind == "self"}
         for a, b in checked:
+            if ball_gap(pts[a], pts[b]) > 2 * MARGIN:  # as far as depth < -MARGIN says: ball_gap
+                assert (a, b) not in reported, (a, b, q)
+                free += 1
+                continue
             depth = overlap(facets(pts[a]), facets(pts[b]))
             if depth > MARGIN:
                 assert (a, b) in reported, (a, b, q)
@@ -214,7 +219,7 @@ def test_excluded_pairs_are_structural_or_never_meet(case: tuple[dhkin.Robot, Re
     for q in random_q(robot, 300, seed=23):
         pts = ref.placed(q)
         for a, b in sampled:
-            if balls_apart(pts[a], pts[b]):  # hulls in disjoint balls: no common point
+            if ball_gap(pts[a], pts[b]) > 0:  # hulls in disjoint balls: no common point
                 apart += 1
                 continue
             lp += 1
