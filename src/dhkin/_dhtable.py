@@ -235,16 +235,16 @@ class DHTable:
         return self._optional("jerk")
 
     @functools.cached_property
-    def _product(self) -> tuple[FloatArray, FloatArray]:
-        """The table's link parameters as :mod:`dhkin._dhproduct` takes them, and its joint
-        offsets [rad] (read-only, computed on first use: the joint axes of a single
-        configuration spent about a quarter of their time building them)."""
+    def _parameters(self) -> FloatArray:
+        """The table's link parameters as :mod:`dhkin._dhproduct` and the compiled chain take
+        them (:func:`dhkin._dhproduct.parameters`, the joint offsets in column ``OFFSET``),
+        read-only, built on first use: the joint axes of a single configuration spent about a
+        quarter of their time building them."""
         from dhkin import _dhproduct
 
         P = _dhproduct.parameters(self.alpha, self.a, self.d, self.theta_offset)
-        offsets = self.theta_offset
-        P.flags.writeable = offsets.flags.writeable = False
-        return P, offsets
+        P.flags.writeable = False
+        return P
 
     @functools.cached_property
     def _chain(self) -> DHChain:

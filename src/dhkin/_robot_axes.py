@@ -38,8 +38,8 @@ def joint_axes(robot: Robot, q: FloatArray) -> tuple[FloatArray, FloatArray]:
     """
     dh = robot.dh
     if dh is not None and robot.tip_frame == FLANGE_FRAME:
-        P, offsets = dh._product
-        u, o = _dhproduct.joint_axes(P, dh.convention == "modified", q + offsets)
+        P = dh._parameters
+        u, o = _dhproduct.joint_axes(P, dh.convention == "modified", q + P[:, _dhproduct.OFFSET])
         return u, o - np.sum(o * u, axis=1, keepdims=True) * u
     return axes_world(robot.model, robot.data, q)
 

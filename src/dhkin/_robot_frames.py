@@ -16,7 +16,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from dhkin import _dhproduct, _frames
+from dhkin import _frames
 from dhkin._validate import FloatArray, transform
 from dhkin.dh import FLANGE_FRAME
 from dhkin.errors import InvalidInputError
@@ -138,7 +138,7 @@ def native_chain(robot: Robot) -> Any:
     if _dhnative is None or dh is None or robot.tip_frame != FLANGE_FRAME:
         return None
     return _dhnative.Chain(
-        _dhproduct.parameters(dh.alpha, dh.a, dh.d, dh.theta_offset),
+        dh._parameters,
         dh.convention == "modified",
         None if mount.base_identity else mount.T_world_base,
         None if mount.tool_identity else mount.T_flange_tcp,

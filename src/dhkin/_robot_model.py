@@ -72,10 +72,10 @@ def check_model_against_table(model: pin.Model, data: pin.Data, table: DHTable) 
     import pinocchio as pin
 
     fid = model.getFrameId(FLANGE_FRAME)
-    P = _dhproduct.parameters(table.alpha, table.a, table.d, table.theta_offset)
+    P = table._parameters
     modified = table.convention == "modified"
     for q in qs:
-        T = _dhproduct.chain_pose(P, modified, q + table.theta_offset)
+        T = _dhproduct.chain_pose(P, modified, q + P[:, _dhproduct.OFFSET])
         pin.framesForwardKinematics(model, data, q)
         err = float(np.abs(data.oMf[fid].homogeneous - T).max())
         if not err <= _POSE_ATOL:

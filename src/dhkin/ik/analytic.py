@@ -173,8 +173,9 @@ def _joint_axes(table: DHTable, q: FloatArray) -> tuple[Any, Any]:
     table."""
     if table.n != 6:
         return None, None
-    P, offsets = table._product
-    return _dhproduct.joint_axes(P, table.convention == "modified", np.asarray(q) + offsets)
+    P = table._parameters
+    return _dhproduct.joint_axes(P, table.convention == "modified",
+                                  np.asarray(q) + P[:, _dhproduct.OFFSET])  # fmt: skip
 
 
 def _elbow_above(u: FloatArray, p: FloatArray) -> bool | None:
@@ -392,10 +393,9 @@ class AnalyticIK(ClosedFormIK):
             vote = _elbow_above(u, p)
             if vote is None:
                 continue
-            P = _dhproduct.parameters(
-                self.table.alpha, self.table.a, self.table.d, self.table.theta_offset
-            )
-            T = _dhproduct.chain_pose(P, self.table.convention == "modified", q + P[:, 4])
+            P = self.table._parameters
+            T = _dhproduct.chain_pose(P, self.table.convention == "modified",
+                                      q + P[:, _dhproduct.OFFSET])  # fmt: skip
             try:
                 sols = self.solutions(T, q)
             except DhkinError:  # a pose the calibration cannot use
