@@ -54,10 +54,12 @@ def _curve(traj: Trajectory, rate: float) -> Any:
     return traj.sample_at_rate(cap if isinstance(rate, (int, float)) and rate > cap else rate)
 
 
-def _margins(fig: Figure, rows: int, cols: int, left: float, right: float, top: float,
-             bottom: float, hgap: float, wgap: float = 0.0) -> None:  # fmt: skip
+def _margins(fig: Figure, rows: int, cols: int, top: float = 0.5, hgap: float = 0.2,
+             left: float = 0.95, right: float = 0.15, bottom: float = 0.55,
+             wgap: float = 0.95) -> None:  # fmt: skip
     """Place the ``rows`` × ``cols`` panels of ``fig`` by the figure's margins and the gaps
-    between panels [inch].
+    between panels [inch] (the defaults leave room for a figure title, tick labels of up to
+    six characters and an axis label on the left, and one on the bottom).
 
     Fixed margins lay a figure out without measuring its text first, which costs as much as
     drawing it; :func:`save_png` checks after drawing that the text fits in them and otherwise
@@ -215,7 +217,7 @@ def plot_joint(
     s = _curve(traj, rate)
     fig = Figure(figsize=(7.0, 8.0))
     axes = fig.subplots(4, 1, sharex=True)
-    _margins(fig, 4, 1, left=0.95, right=0.15, top=0.5, bottom=0.55, hgap=0.2)
+    _margins(fig, 4, 1)
     for order, ax in enumerate(axes):
         _draw_joint(ax, traj, s, joint, order, limits)
         _legend(ax)
@@ -248,7 +250,7 @@ def plot_joints(
     rows = -(-n // cols)
     fig = Figure(figsize=(5.0 * cols, 2.2 * rows + 0.6))
     grid = fig.subplots(rows, cols, sharex=True, squeeze=False)
-    _margins(fig, rows, cols, left=0.95, right=0.15, top=0.6, bottom=0.55, hgap=0.4, wgap=0.95)
+    _margins(fig, rows, cols, top=0.6, hgap=0.4)  # room for each panel's title
     axes = list(grid.ravel())
     for joint, ax in enumerate(axes[:n]):
         _draw_joint(ax, traj, s, joint, order, limits)
@@ -274,7 +276,7 @@ def plot_comparison(
         _check_joint(traj, joint)
     fig = Figure(figsize=(7.5, 8.5))
     axes = fig.subplots(4, 1, sharex=True)
-    _margins(fig, 4, 1, left=0.95, right=0.15, top=0.5, bottom=0.55, hgap=0.2)
+    _margins(fig, 4, 1)
     for i, traj in enumerate(trajectories):
         s = _curve(traj, rate)
         for order, ax in enumerate(axes):
