@@ -361,13 +361,13 @@ def test_demo_page_draws_everything_where_the_model_is(demo: dict[str, Any],
         )
         # frame instants, and the contact between two frames (the page interpolates there)
         times = [0.0, 1.0, float(report.time), 3.5, float(plan.times(FPS)[-2])]
-        for t in times:
-            _check_page(page, robot, offsets, times=[t], traj=plan, q_static=None,
-                        obstacles=obstacles, contact_q=report.q, contact_links={"link_6"},
-                        contact_triad=True, clouds={}, trace=True)  # fmt: skip
-            if UPDATE_DOCS and t in (0.0, float(report.time)):  # the guide's two pictures
-                page.wait_for_timeout(200)
-                shots[t] = page.screenshot()
+        _check_page(page, robot, offsets, times=times, traj=plan, q_static=None,
+                    obstacles=obstacles, contact_q=report.q, contact_links={"link_6"},
+                    contact_triad=True, clouds={}, trace=True)  # fmt: skip
+        for t in (0.0, float(report.time)) if UPDATE_DOCS else ():  # the guide's two pictures
+            page.evaluate(_READ, [[], t, []])  # seeked there
+            page.wait_for_timeout(200)
+            shots[t] = page.screenshot()
         marks = _shape_frames(robot, report.q, {"link_6"})
         readings = page.evaluate(_READ, [[f"meshcat/dhkin/contacts/{n}" for n in marks], None, []])
     # the red link touches what it hits: its lowest point on the floor (z = 0 of the base), to
