@@ -17,12 +17,10 @@ import numpy as np
 import pytest
 
 import dhkin
-from browser import browser_page, flange_in_page, wait_for_robot
+from browser import FLOAT32, browser_page, flange_in_page, wait_for_robot
 from conftest import run_cli
 from dhkin import fanuc
 from dhkin.cli import EXIT_CHECK_FAILED, EXIT_OK
-
-FLOAT32 = 2e-6  # [m and rotation entries] the page holds float32 transforms
 
 
 def _ls(name: str, positions: list[tuple[int, str, tuple[float, ...]]], motions: list[str]) -> str:
