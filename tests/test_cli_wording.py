@@ -162,9 +162,12 @@ def _sigint_default() -> None:
 
 
 def test_demo_live_holds_until_ctrl_c(tmp_path: Path) -> None:
-    """The printed URL serves the page while the command waits; Ctrl-C ends it (status 130)."""
+    """The printed URL serves the page while the command waits; Ctrl-C ends it (status 130).
+    The plan streams at 8 times real time (the pacing is the viewer's, tests/test_viewer.py):
+    the stream step takes an eighth of the plan's duration."""
     proc = subprocess.Popen([sys.executable, "-m", "dhkin.cli", "demo", "--live", "--out",
-                             str(tmp_path / "d")], stdout=subprocess.PIPE,
+                             str(tmp_path / "d"), "--playback-speed", "8"],
+                            stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True,
                             env={**os.environ, "PYTHONUNBUFFERED": "1"},
                             # as from a terminal: a runner started in the background by a shell
@@ -187,6 +190,11 @@ def test_demo_live_holds_until_ctrl_c(tmp_path: Path) -> None:
         proc.send_signal(signal.SIGINT)
         _, err = proc.communicate(timeout=30)
         assert proc.returncode == 130 and "dhkin: interrupted" in err
+        # paced, not sent at once: the 4.151 s plan (its last frame 1/60 s of plan time early
+        # at most) took at least its eighth
+        step = re.search(r"\[5/5\] streaming [^\n]*\.\.\. (\d+\.\d+) s", err)
+        assert step is not None, err
+        assert float(step.group(1)) >= (4.151 - 1 / 60) / 8
     finally:
         if proc.poll() is None:
             proc.kill()

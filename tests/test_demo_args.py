@@ -18,6 +18,8 @@ from dhkin.demo import run_demo
         ({"hold": -1.0}, "hold: got -1.0"),
         ({"hold": "2"}, "hold: got '2'"),
         ({"live": "yes"}, "live: got 'yes', expected True or False"),
+        ({"playback_speed": 0.0}, "playback_speed: got 0.0, expected a finite number > 0"),
+        ({"playback_speed": float("inf")}, "playback_speed: got inf"),
     ],
 )
 def test_bad_arguments_leave_no_folder(

@@ -21,7 +21,7 @@ from typing import Any, TextIO
 import numpy as np
 import pinocchio as pin
 
-from dhkin._validate import file_path, real_scalar
+from dhkin._validate import file_path, positive_scalar, real_scalar
 from dhkin.errors import InvalidInputError
 from dhkin.paper import TABLE2, TABLE4, TABLE5_DEG, TABLE5_DURATIONS
 from dhkin.registry import load
@@ -61,7 +61,8 @@ def _pose_error(robot: Any, q: np.ndarray, T: np.ndarray) -> tuple[float, float]
 
 
 def run_demo(out: str | Path = "dhkin-demo", live: bool = False, hold: float = 0.0,
-             stream: TextIO | None = None) -> dict[str, Any]:  # fmt: skip
+             stream: TextIO | None = None,
+             playback_speed: float = 1.0) -> dict[str, Any]:  # fmt: skip
     """Run the demo, write its files to ``out`` and print a summary; returns the key figures.
 
     Args:
@@ -72,6 +73,8 @@ def run_demo(out: str | Path = "dhkin-demo", live: bool = False, hold: float = 0
             does. While it is open the page also holds the plan as an animation (play, pause,
             scrub).
         stream: where the numbered progress lines go (default stderr).
+        playback_speed: [unitless] with ``live``, the plan is streamed at this multiple of real
+            time (2: twice as fast), finite and > 0.
     """
     from dhkin.plots import write_comparison
     from dhkin.traj.compare import compare_methods
@@ -84,6 +87,7 @@ def run_demo(out: str | Path = "dhkin-demo", live: bool = False, hold: float = 0
     hold = real_scalar(hold, "hold", expected)
     if not (hold >= 0):  # NaN fails too
         raise InvalidInputError("hold", hold, expected)
+    playback_speed = positive_scalar(playback_speed, "playback_speed", "unitless")
     log = stream or sys.stderr
     out = file_path(out, "out")
     if out.exists() and not out.is_dir():
@@ -195,7 +199,7 @@ def run_demo(out: str | Path = "dhkin-demo", live: bool = False, hold: float = 0
             viewer.frame(best)
 
             def stream_live() -> int:
-                return viewer.stream(best, rate=60.0)
+                return viewer.stream(best, rate=60.0, speed=playback_speed)
 
             figures["live_frames"] = progress("streaming the time-optimal plan to the browser",
                                               stream_live)  # fmt: skip

@@ -112,6 +112,9 @@ def _check_paths(args: argparse.Namespace) -> None:
     hold = getattr(args, "hold", None)
     if hold is not None and not (math.isfinite(hold) and hold >= 0):
         raise InvalidInputError("--hold", hold, "a finite time ≥ 0 [s]")
+    playback = getattr(args, "playback_speed", None)
+    if playback is not None and not (math.isfinite(playback) and playback > 0):
+        raise InvalidInputError("--playback-speed", playback, "a finite factor > 0 (1: real time)")
     radius = getattr(args, "link_radius", None)
     if radius is not None and not (math.isfinite(radius) and radius > 0):
         raise InvalidInputError("--link-radius", radius, "a finite radius > 0 [m]")

@@ -46,5 +46,5 @@ def _cmd_demo(args: argparse.Namespace) -> int:
 
     # --live holds the viewer until Ctrl-C unless --hold says how long
     hold = math.inf if args.hold is None else args.hold
-    run_demo(args.out, live=args.live, hold=hold)
+    run_demo(args.out, live=args.live, hold=hold, playback_speed=args.playback_speed)
     return 0

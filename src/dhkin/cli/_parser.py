@@ -171,6 +171,14 @@ def _demo_arguments(p: argparse.ArgumentParser) -> None:
         help="with --live, close the viewer this long after streaming instead of waiting for "
         "Ctrl-C [s] (default: wait for Ctrl-C)",
     )
+    p.add_argument(
+        "--playback-speed",
+        type=float,
+        default=1.0,
+        metavar="FACTOR",
+        help="with --live, stream the plan at this multiple of real time (2: twice as fast) "
+        "(default: %(default)s)",
+    )
 
 
 def _workspace_arguments(p: argparse.ArgumentParser) -> None:
