@@ -270,8 +270,11 @@ def _cases() -> list[tuple[str, list[str], set[int]]]:
         ("demo hold word", ["demo", "--hold", "long"], {B}),
         ("demo hold nan", ["demo", "--out", "{dir}/d", "--live", "--hold", "nan"], {B}),
         ("demo hold negative", ["demo", "--out", "{dir}/d", "--live", "--hold", "-1"], {B}),
-        ("demo playback zero", ["demo", "--out", "{dir}/d", "--live", "--playback-speed", "0"],
-         {B}),
+        (
+            "demo playback zero",
+            ["demo", "--out", "{dir}/d", "--live", "--playback-speed", "0"],
+            {B},
+        ),
         ("demo playback nan", ["demo", "--out", "{dir}/d", "--playback-speed", "nan"], {B}),
         ("urdf no table", ["urdf"], {B}),
         ("urdf missing table", ["urdf", "{dir}/none.toml"], {B}),
