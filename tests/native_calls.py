@@ -204,6 +204,45 @@ def ik_kernel_calls() -> None:
     call(K.available_cores)
 
 
+def general_kernel_calls() -> None:
+    """The general 6R kernel on random poses of a random arm, the published 16-solution pose,
+    poses at multiples of 90° (special ones), huge and tiny translations, NaN, every reading,
+    and malformed arguments."""
+    from dhkin.ik.general import GeneralIK
+    from dhkin.registry import from_table
+    from test_ik_general import LIMITS, SIXTEEN_A, SIXTEEN_ALPHA, SIXTEEN_D, SIXTEEN_Q, TABLES
+
+    arms = [from_table(TABLES[name]()) for name in ("random1", "crx")]
+    arms.append(from_table(
+        table_from_arrays("sixteen", SIXTEEN_ALPHA, SIXTEEN_A, SIXTEEN_D, *LIMITS)))  # fmt: skip
+    rng = np.random.default_rng(3)
+    for robot in arms:
+        ik = robot.ik_solver
+        assert isinstance(ik, GeneralIK)
+        C, scale, _, _, *rest = ik._kernel_args
+        qs = [*rng.uniform(-3, 3, size=(6, 6)), rng.integers(-2, 3, size=6) * H, SIXTEEN_Q]
+        poses = [np.ascontiguousarray(robot.fk(np.asarray(q, dtype=float))) for q in qs]
+        far = poses[0].copy()
+        far[:3, 3] = [1e300, -1e300, 4e6]
+        tiny = poses[0].copy()
+        tiny[:3, 3] = 5e-324
+        bad = poses[0].copy()
+        bad[2, 2] = np.nan
+        for form in ik.readings:
+            joints = np.array(form.joints, dtype=np.int64)
+            for T in (*poses, far, tiny, bad):
+                out = call(K.general_rows, C, scale, joints, form.backwards, *rest, T)
+                if isinstance(out, tuple):
+                    assert np.isfinite(out[0]).all() and np.isfinite(out[1]).all()
+        for T in poses:
+            call(ik.all, T)
+        call(K.general_rows, C, scale, raises=TypeError)
+        call(K.general_rows, misaligned(C), scale, joints, False, *rest, poses[0],
+             raises=TypeError)  # fmt: skip
+        call(K.general_rows, C, scale, joints[::-1].copy() * 0, False, *rest, poses[0],
+             raises=ValueError)  # fmt: skip
+
+
 def dh_kernel_calls() -> None:
     t = dhkin.load("m710ic50_paper").dh
     P = _dhproduct.parameters(t.alpha, t.a, t.d, t.theta_offset)
@@ -274,6 +313,7 @@ def traj_kernel_calls() -> None:
 
 def main() -> None:
     ik_kernel_calls()
+    general_kernel_calls()
     dh_kernel_calls()
     traj_kernel_calls()
     print("modules:", *(m.__file__ for m in (K, D, N)))

@@ -302,14 +302,22 @@ def test_the_ik_command_solves_a_general_arm_from_its_robot_file(tmp_path: Path)
     assert "of 8 branches" not in result.stdout
 
 
+def _numpy_only(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Every pose solved by the numpy code (GeneralIK._canonical), the compiled kernel left out
+    (as if it had found no reading certain: 0 is no row list)."""
+    monkeypatch.setattr(GeneralIK, "_compiled", lambda self, T: 0)
+
+
 def test_a_pose_left_to_its_first_reading_loses_no_row(
     arm: tuple[DHTable, dhkin.Robot], monkeypatch: pytest.MonkeyPatch
 ) -> None:
     """The rows of a pose that its first reading alone solves are those of both readings
     merged: on random poses, on poses of joints at multiples of 90° (continua of solutions on
-    the special arms) and on poses 1e-7 rad from those."""
+    the special arms) and on poses 1e-7 rad from those (the numpy code's decision; the
+    compiled kernel's is checked against it below)."""
     from dhkin.ik import general
 
+    _numpy_only(monkeypatch)
     _, robot = arm
     ik = robot.ik_solver
     assert isinstance(ik, GeneralIK)
@@ -351,6 +359,7 @@ def test_an_eigenvalue_problem_lapack_does_not_converge_on_is_not_a_crash(
     assert isinstance(ik, GeneralIK)
     q = np.array([0.3, -0.7, 1.1, 0.4, -0.9, 2.0])
     T = robot.fk(q)
+    _numpy_only(monkeypatch)  # LAPACK is the numpy code's
     expected = ik._solve_pose(T, None)[0]
     dggev = _resultant._DGGEV
     calls = []

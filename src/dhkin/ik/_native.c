@@ -1020,6 +1020,9 @@ static int expand(const dhkin_solver *S, branches_t Q, const bool *valid,
     return OK;
 }
 
+/* ------------------------------------------------------------------ the general 6R solver */
+#include "_general.h"
+
 /* ------------------------------------------------------------------ argument checks */
 static const double *pose_arg(PyObject *obj) {
     static const npy_intp shape[2] = {4, 4};
@@ -1222,6 +1225,97 @@ static PyObject *py_solve_batch(PyObject *self, PyObject *const *args, Py_ssize_
 }
 
 /* ------------------------------------------------------------------ the module */
+/* general_rows(C (7, 4, 4), scale, joints (6,) int64, backwards, ortho_tol, lower (6,),
+ * upper (6,), limit_tol, sing_tol, T (4, 4)) -> (rows (n, 6), sv (n,), placed): the rows and
+ * their singular value bounds (gn_solve), and `placed` the rows within the limits when every
+ * joint of every row has exactly one 2π variant within [lower − limit_tol, upper + limit_tol]
+ * (clipped onto the limits) and every bound is at least sing_tol (no row singular), else None.
+ * Or an int: why the reading is not certain (GN_Q_RANK ...), or GN_NOT_RIGID when T is not a
+ * finite rigid transform to ortho_tol (the caller's check says how). */
+static PyObject *py_general_rows(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
+    static const char *fname = "general_rows";
+    static const npy_intp c_shape[3] = {7, 4, 4}, j_shape[1] = {6}, t_shape[2] = {4, 4};
+    if (nargs != 10) {
+        PyErr_Format(PyExc_TypeError,
+                     "%s takes 10 arguments (C, scale, joints, backwards, ortho_tol, lower, "
+                     "upper, limit_tol, sing_tol, T)", fname);
+        return NULL;
+    }
+    PyArrayObject *c = dhkin_array_arg(args[0], fname, "C", NPY_FLOAT64, 3, c_shape, false);
+    PyArrayObject *j = c == NULL ? NULL : dhkin_array_arg(args[2], fname, "joints", NPY_INT64,
+                                                          1, j_shape, false);
+    PyArrayObject *lo = j == NULL ? NULL : dhkin_array_arg(args[5], fname, "lower", NPY_FLOAT64,
+                                                           1, j_shape, false);
+    PyArrayObject *hi = lo == NULL ? NULL : dhkin_array_arg(args[6], fname, "upper",
+                                                            NPY_FLOAT64, 1, j_shape, false);
+    PyArrayObject *t = hi == NULL ? NULL : dhkin_array_arg(args[9], fname, "T", NPY_FLOAT64, 2,
+                                                           t_shape, false);
+    if (t == NULL)
+        return NULL;
+    double scale, ortho_tol, limit_tol, sing_tol;
+    if (!dhkin_double_arg(args[1], &scale) || !dhkin_double_arg(args[4], &ortho_tol) ||
+        !dhkin_double_arg(args[7], &limit_tol) || !dhkin_double_arg(args[8], &sing_tol))
+        return NULL;
+    int backwards = PyObject_IsTrue(args[3]);
+    if (backwards < 0)
+        return NULL;
+    const int64_t *jv = (const int64_t *)PyArray_DATA(j);
+    int joints[6];
+    bool seen[6] = {false};
+    for (int i = 0; i < 6; i++) {
+        if (jv[i] < 0 || jv[i] > 5 || seen[jv[i]]) {
+            PyErr_Format(PyExc_ValueError, "%s: joints must be a permutation of 0..5", fname);
+            return NULL;
+        }
+        seen[jv[i]] = true;
+        joints[i] = (int)jv[i];
+    }
+    if (!(isfinite(scale) && scale > 0.0)) {
+        PyErr_Format(PyExc_ValueError, "%s: scale must be finite and > 0", fname);
+        return NULL;
+    }
+    const double(*C)[16] = (const double(*)[16])PyArray_DATA(c);
+    const double *T = (const double *)PyArray_DATA(t);
+    const double *lower = (const double *)PyArray_DATA(lo);
+    const double *upper = (const double *)PyArray_DATA(hi);
+    if (check_transform(T, ortho_tol) != OK)
+        return PyLong_FromLong(GN_NOT_RIGID);
+    double rows[GN_MAX][6], sv[GN_MAX], placed[GN_MAX][6];
+    int n;
+    bool single = true;
+    Py_BEGIN_ALLOW_THREADS
+    n = gn_solve(C, scale, joints, backwards != 0, T, rows, sv);
+    for (int r = 0; r < n && single; r++) {
+        single = sv[r] >= sing_tol;
+        for (int i = 0; i < 6 && single; i++) {
+            /* as general.py's _all_variants, operation for operation */
+            double first = ceil((lower[i] - limit_tol - rows[r][i]) / TWO_PI);
+            double last = floor((upper[i] + limit_tol - rows[r][i]) / TWO_PI);
+            single = first == last;
+            double v = rows[r][i] + TWO_PI * first;
+            placed[r][i] = v < lower[i] ? lower[i] : v > upper[i] ? upper[i] : v;
+        }
+    }
+    Py_END_ALLOW_THREADS
+    if (n < 0)
+        return PyLong_FromLong(-n);
+    npy_intp rshape[2] = {n, 6}, sshape[1] = {n};
+    PyObject *r = PyArray_SimpleNew(2, rshape, NPY_FLOAT64);
+    PyObject *s = PyArray_SimpleNew(1, sshape, NPY_FLOAT64);
+    PyObject *p = single ? PyArray_SimpleNew(2, rshape, NPY_FLOAT64) : (Py_INCREF(Py_None), Py_None);
+    if (r == NULL || s == NULL || p == NULL) {
+        Py_XDECREF(r);
+        Py_XDECREF(s);
+        Py_XDECREF(p);
+        return NULL;
+    }
+    memcpy(PyArray_DATA((PyArrayObject *)r), rows, (size_t)n * 6 * sizeof(double));
+    memcpy(PyArray_DATA((PyArrayObject *)s), sv, (size_t)n * sizeof(double));
+    if (single)
+        memcpy(PyArray_DATA((PyArrayObject *)p), placed, (size_t)n * 6 * sizeof(double));
+    return Py_BuildValue("(NNN)", r, s, p);
+}
+
 static PyObject *py_wrap(PyObject *self, PyObject *arg) {
     double x = PyFloat_AsDouble(arg);
     if (x == -1.0 && PyErr_Occurred())
@@ -1244,6 +1338,13 @@ static PyMethodDef methods[] = {
      "solve_batch(solver, Ts, seed_a, seed_b, Q, valid, flags, in_limits, status, threads)\n"
      "-> the index of the first pose whose status is not OK (not a rigid transform), or -1;\n"
      "fills the outputs. threads 0 = one per available core."},
+    {"general_rows", (PyCFunction)(void (*)(void))py_general_rows, METH_FASTCALL,
+     "general_rows(C, scale, joints, backwards, ortho_tol, lower, upper, limit_tol, sing_tol,\n"
+     "T) -> (rows (n, 6), sv (n,), placed (n, 6) or None): every row of T by the general 6R\n"
+     "solver's reading (joints, backwards) of the chain C0..C6, a lower bound of the smallest\n"
+     "singular value of each row's Jacobian, and the rows placed within the limits when each\n"
+     "has one 2pi variant there and none is singular; or, an int, why the reading is not\n"
+     "certain to be complete on its own, or GN_NOT_RIGID (GN_* in _general.h)."},
     {"wrap", py_wrap, METH_O, "wrap(x) -> x wrapped into (-pi, pi]."},
     {"available_cores", py_cores, METH_NOARGS,
      "The threads a batch runs on by default: DHKIN_NUM_THREADS, else the cores this process\n"
@@ -1266,6 +1367,7 @@ static const constant_t CONSTANTS[] = {
     {"SHOULDER_SINGULAR", SHOULDER_SINGULAR}, {"REACH_CLAMPED", REACH_CLAMPED},
     {"APPROXIMATE", APPROXIMATE}, {"OK", OK}, {"NOT_FINITE", NOT_FINITE},
     {"NOT_RIGID", NOT_RIGID}, {"TOO_MANY", TOO_MANY}, {"CHUNK", CHUNK},
+    {"GN_NOT_RIGID", GN_NOT_RIGID},
     {"MAX_GRID", MAX_GRID},
 };
 

@@ -9,6 +9,7 @@ from numpy.typing import ArrayLike, NDArray
 APPROXIMATE: int
 CHUNK: int
 ELBOW_SINGULAR: int
+GN_NOT_RIGID: int
 MAX_GRID: int
 NOT_FINITE: int
 NOT_RIGID: int
@@ -101,6 +102,19 @@ class Solver:
     def fields(self) -> dict[str, Any]: ...
     def __getattr__(self, name: str) -> Any: ...
 
+def general_rows(
+    C: NDArray[np.float64],
+    scale: float,
+    joints: NDArray[np.int64],
+    backwards: bool,
+    ortho_tol: float,
+    lower: NDArray[np.float64],
+    upper: NDArray[np.float64],
+    limit_tol: float,
+    sing_tol: float,
+    T: NDArray[np.float64],
+    /,
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64] | None] | int: ...
 def all_rows(
     solver: Solver, T: NDArray[np.float64], seed_a: float, seed_b: float, /
 ) -> NDArray[np.float64] | int: ...

@@ -22,6 +22,13 @@ polynomial, coinciding eigenvalues) where another is not; near a singular config
 readings find different points of a continuum of solutions. On random poses of the test arms
 about 97 % of the poses are left to the first reading.
 
+The first reading is solved by a compiled kernel (``src/dhkin/ik/_general.h``, in tens of
+microseconds): the same equations, with the roots in θ2 found from the determinant of the
+matrix polynomial (its harmonics, sampled exactly, and their 16 roots by the Aberth iteration)
+instead of LAPACK's QZ, and the same test of completeness; a pose it cannot vouch for (about
+5 % of random poses on the test arms, 22 % on the CRX) is solved by the numpy code below, with
+as many readings as it needs.
+
 Every candidate row is polished by a few Gauss–Newton steps on the chain's forward kinematics
 and kept only if it then reaches the pose to ``POSITION_TOL`` (1e-9, [m] and [rad] entries of
 the transform); rows equal to ``DUPLICATE_TOL`` are merged. Each is expanded to its 2π variants
@@ -66,12 +73,20 @@ from dhkin.ik._loop import Chain, Formulation, polish, polish_many
 from dhkin.ik._resultant import Pencil, back_substitute, candidates, pencil, regular
 from dhkin.ik.base import (
     _MAX_ROWS,
+    K,
+    _kernel_array,
     check_tolerances,
     require_batch_memory,
 )
 from dhkin.ik.classify import Classification
 from dhkin.ik.results import UNCLASSIFIED_SINGULAR, IKBatch, IKSolutions
-from dhkin.tolerances import DUPLICATE_TOL, IK_LIMIT_TOL, IK_SING_TOL, POSITION_TOL
+from dhkin.tolerances import (
+    DUPLICATE_TOL,
+    IK_LIMIT_TOL,
+    IK_SING_TOL,
+    POSITION_TOL,
+    ROTATION_ATOL,
+)
 
 #: at most this many real solutions (the degree of the problem)
 MAX_SOLUTIONS = 16
@@ -175,6 +190,12 @@ class GeneralIK(AxesIK):
                 _RANKED.pop(next(iter(_RANKED)))
             _RANKED[key] = readings
         self.readings = readings
+        # the first reading and the limits as the compiled kernel takes them (_general.h)
+        first = readings[0]
+        self._kernel_args = (np.ascontiguousarray(self.chain.C), self.chain.scale,
+                             np.array(first.joints, dtype=np.int64), first.backwards,
+                             ROTATION_ATOL, np.ascontiguousarray(lo), np.ascontiguousarray(hi),
+                             self.limit_tol, self.sing_tol)  # fmt: skip
 
     # ------------------------------------------------------------------ choosing the readings
     def _rank_readings(self) -> tuple[Formulation, ...]:
@@ -324,10 +345,32 @@ class GeneralIK(AxesIK):
             return pose, None
         return pose, joint_vector(q_seed, 6, "q_seed", batch=False)
 
-    def _solve_pose(self, T: FloatArray, seed: FloatArray | None) -> tuple[FloatArray, np.ndarray]:
-        """The canonical rows of ``T`` and their flags."""
-        rows, _ = self._canonical(T, self.readings[:_READINGS])
-        flags = np.where(self._singular(rows), UNCLASSIFIED_SINGULAR, 0).astype(np.uint8)
+    def _compiled(self, T: FloatArray) -> Any:
+        """What the compiled kernel makes of ``T``: ``(rows, bounds, placed)`` or an int
+        (``_native.general_rows``).
+
+        The kernel solves the first reading (``_general.h``: the same equations, its roots in
+        θ2 from the determinant's harmonics) and gives its rows when the reading is complete
+        on its own by :meth:`_collect`'s criteria, with a lower bound of each row's smallest
+        singular value for the conditioning; ``placed`` is the rows within the limits when
+        each has one 2π variant there and none is singular (``UNCLASSIFIED_SINGULAR``)."""
+        return K.general_rows(*self._kernel_args, _kernel_array(T))
+
+    def _solve_pose(self, T: FloatArray, seed: FloatArray | None,
+                    fast: Any = None) -> tuple[FloatArray, np.ndarray]:  # fmt: skip
+        """The canonical rows of ``T`` and their flags: the compiled kernel's (``fast``, its
+        answer when already asked, see :meth:`_compiled`), else :meth:`_canonical`'s."""
+        if fast is None:
+            fast = self._compiled(T)
+        if isinstance(fast, tuple):
+            rows, bound, _ = fast
+            if (bound >= self.sing_tol).all():  # the bound settles every row's flag
+                flags = np.zeros(len(rows), dtype=np.uint8)
+            else:
+                flags = np.where(self._singular(rows), UNCLASSIFIED_SINGULAR, 0).astype(np.uint8)
+        else:
+            rows, _ = self._canonical(T, self.readings[:_READINGS])
+            flags = np.where(self._singular(rows), UNCLASSIFIED_SINGULAR, 0).astype(np.uint8)
         if seed is not None:
             # at a singular pose the solutions may form a continuum, of which the rows are a
             # few points: the seed polished onto the pose is its own (elsewhere it polishes
@@ -390,8 +433,18 @@ class GeneralIK(AxesIK):
             UnreachableError: ``reason`` ``"not_converged"``: LAPACK converged on no reading of
                 the pose (nor on the nearby poses): no row list can be trusted.
         """
+        fast = None
+        if type(T) is np.ndarray and T.shape == (4, 4) and T.dtype == np.float64:
+            # the compiled kernel checks the pose (a finite rigid transform: otherwise the full
+            # check below says why not) and solves it
+            fast = self._compiled(T)
+            if fast == K.GN_NOT_RIGID:
+                fast = None
+            elif q_seed is None and isinstance(fast, tuple) and fast[2] is not None:
+                n = len(fast[2])  # the usual case: one in-limit variant of each row, no flag
+                return GeneralIKSolutions(fast[2], *_plain_labels(n), n)
         pose, seed = self._pose_and_seed(T, q_seed)
-        rows, flags = self._solve_pose(pose, seed)
+        rows, flags = self._solve_pose(pose, seed, fast)
         q_out, b_out, f_out = [], [], []
         for b, (flag, v) in enumerate(zip(flags, self._all_variants(rows))):
             if v is None:
@@ -424,8 +477,6 @@ class GeneralIK(AxesIK):
             UnreachableError: as in :meth:`solutions`, for any of the poses.
             InvalidInputError: a pose is not a finite rigid transform of real numbers.
         """
-        from dhkin.ik.base import _kernel_array
-
         require_batch_memory(T)
         T = _kernel_array(check_transform(T, "T", batch=True))
         seed = None
@@ -462,6 +513,20 @@ class GeneralIK(AxesIK):
                 return None
             out[j] = np.clip(row[j] + _TURN * k[np.argmin(np.abs(k))], self.lower[j], self.upper[j])
         return out
+
+
+_PLAIN: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+
+
+def _plain_labels(n: int) -> tuple[np.ndarray, np.ndarray]:
+    """The branch indices ``0..n−1`` and ``n`` zero flags, read-only, made once per ``n``."""
+    labels = _PLAIN.get(n)
+    if labels is None:
+        branch, flags = np.arange(n, dtype=np.int64), np.zeros(n, dtype=np.uint8)
+        branch.setflags(write=False)
+        flags.setflags(write=False)
+        labels = _PLAIN[n] = (branch, flags)
+    return labels
 
 
 def _slots(previous: FloatArray, rows: FloatArray) -> list[int]:

@@ -1,0 +1,811 @@
+/* The general 6R solver's first reading, compiled: every row of a pose when the reading is
+ * complete on its own, or a verdict that it is not (included by _native.c).
+ *
+ * dhkin.ik._resultant derives the method (the Raghavan–Roth elimination of the loop of
+ * dhkin.ik._loop, Manocha and Canny's eigenvalue form) and dhkin.ik.general decides what a
+ * complete reading is; this file computes the same rows by the same equations, with one
+ * difference in how the roots in θ2 are found. The 12 × 12 matrix polynomial, written in θ2's
+ * sinusoids, is M(θ) = S0 + cos θ·S1 + sin θ·S2, and its determinant is a trigonometric
+ * polynomial of degree 8 (degree 24 in the half angle x, less the eight spurious roots x = ±i
+ * of the (1 + x²) factors). Its determinant is sampled at 25 equally spaced angles (one LU each),
+ * its harmonics read off exactly by a discrete Fourier transform (those of degree 9 to 12 must
+ * vanish: a check of the sampling), and its 16 roots in z = e^{iθ} found together by the
+ * Aberth–Ehrlich iteration; the real θ are the roots on the unit circle. Each is polished by
+ * Newton steps on the determinant, and M's null vector there (inverse iteration on its LU) is
+ * the monomial vector that gives θ3 and θ4. The rest follows the Python code step by step:
+ * least squares for θ0 and θ1 (a Householder QR of Q instead of its pseudo-inverse), the loop
+ * for θ5, Gauss–Newton steps on the chain's forward kinematics, the pose check, the duplicate
+ * check, and a bound of the smallest singular value of each row's Jacobian.
+ *
+ * Anything the Python code would not call complete, or that this code cannot vouch for, ends
+ * in "not certain" (the caller then solves the pose in Python, every reading it needs): Q of
+ * lower rank or poorly conditioned, harmonics above degree 8, a vanishing leading harmonic, an
+ * iteration that does not converge, a root near the unit circle but off it (two close real
+ * roots that rounding may have made complex), two real roots close together, an eigenvector
+ * that is not a clean monomial vector, a candidate whose Gauss–Newton step is not a plain
+ * solve, a candidate that does not reach the pose or repeats a row, an odd number of rows, a
+ * row near a singular configuration. No allocation, no global state: callable from threads.
+ */
+#ifndef DHKIN_GENERAL_H
+#define DHKIN_GENERAL_H
+
+#include <math.h>
+#include <stdbool.h>
+#include <string.h>
+
+#define GN_MAX 16         /* rows at most: the degree of the problem */
+#define GN_SAMPLES 25     /* determinant samples: a trigonometric polynomial of degree ≤ 12 */
+#define GN_DEGREE 8       /* its true degree */
+#define GN_STEPS 4        /* Gauss–Newton steps of a candidate (general.py's _STEPS) */
+#define GN_GIVE_UP 1e-3   /* a candidate this far from the pose is no solution (_GIVE_UP) */
+#define GN_POSITION_TOL 1e-9 /* tolerances.POSITION_TOL */
+#define GN_DUPLICATE_TOL 1e-9 /* tolerances.DUPLICATE_TOL */
+#define GN_CONDITIONED 1e-3  /* general.py's _CONDITIONED */
+#define GN_Q_COND 1e-6    /* |R_ii| of Q's QR below this relative to the largest: not certain */
+#define GN_HIGH_TOL 1e-9  /* harmonics 9..12 relative to the largest: a sampling check */
+#define GN_LEAD_TOL 1e-13 /* the leading harmonic relative to the largest: below, not certain */
+#define GN_REAL_TOL 2e-6  /* |Im θ| of a real root (|Im x|/(1 + |x|²) ≤ 1e-6, as _IMAG_TOL) */
+#define GN_NEAR_REAL 2e-3 /* |Im θ| of a pair that may be two close real roots (_NEAR_REAL) */
+#define GN_CLUSTER 1e-6   /* [rad] real roots this close: not certain */
+#define GN_MONOMIAL_TOL 1e-10 /* _resultant._MONOMIAL_TOL */
+
+/* why a reading is not certain (gn_solve returns the negative) */
+enum { GN_Q_RANK = 1, GN_HARMONICS, GN_ROOTS, GN_NEAR, GN_CLOSE, GN_VECTOR, GN_POLISH,
+       GN_DUPLICATE, GN_SINGULAR, GN_ODD, GN_NOT_RIGID };
+
+/* the shifts of θ2, θ3, θ4 (_resultant.SHIFT) */
+static const double GN_SHIFT[3] = {0.6180339887, 0.4142135624, 0.7320508076};
+
+typedef struct {
+    double re, im;
+} gn_cplx;
+
+static inline gn_cplx gn_c(double re, double im) {
+    gn_cplx z = {re, im};
+    return z;
+}
+static inline gn_cplx gn_add(gn_cplx a, gn_cplx b) { return gn_c(a.re + b.re, a.im + b.im); }
+static inline gn_cplx gn_sub(gn_cplx a, gn_cplx b) { return gn_c(a.re - b.re, a.im - b.im); }
+static inline gn_cplx gn_mul(gn_cplx a, gn_cplx b) {
+    return gn_c(a.re * b.re - a.im * b.im, a.re * b.im + a.im * b.re);
+}
+static inline gn_cplx gn_div(gn_cplx a, gn_cplx b) { /* Smith's: no overflow of |b|² */
+    if (fabs(b.re) >= fabs(b.im)) {
+        if (b.re == 0.0)
+            return gn_c(NAN, NAN);
+        double r = b.im / b.re, d = b.re + b.im * r;
+        return gn_c((a.re + a.im * r) / d, (a.im - a.re * r) / d);
+    }
+    double r = b.re / b.im, d = b.re * r + b.im;
+    return gn_c((a.re * r + a.im) / d, (a.im * r - a.re) / d);
+}
+static inline double gn_abs(gn_cplx a) { return sqrt(a.re * a.re + a.im * a.im); }
+
+/* ------------------------------------------------------------------ 4 × 4 rigid transforms */
+static void gn_mul4(const double *A, const double *B, double *out) {
+    double r[16];
+    for (int i = 0; i < 4; i++)
+        for (int j = 0; j < 4; j++)
+            r[4 * i + j] = A[4 * i] * B[j] + A[4 * i + 1] * B[4 + j] + A[4 * i + 2] * B[8 + j] +
+                           A[4 * i + 3] * B[12 + j];
+    memcpy(out, r, sizeof r);
+}
+
+static void gn_inv4(const double *A, double *out) { /* exactly a rigid transform */
+    double r[16] = {0};
+    for (int i = 0; i < 3; i++) {
+        for (int j = 0; j < 3; j++)
+            r[4 * i + j] = A[4 * j + i];
+        r[4 * i + 3] = -(A[i] * A[3] + A[4 + i] * A[7] + A[8 + i] * A[11]);
+    }
+    r[15] = 1.0;
+    memcpy(out, r, sizeof r);
+}
+
+/* R·v + t (point) or R·v (direction) of a 4 × 4 transform */
+static inline void gn_apply(const double *A, const double v[3], bool point, double out[3]) {
+    double r[3];
+    for (int i = 0; i < 3; i++)
+        r[i] = A[4 * i] * v[0] + A[4 * i + 1] * v[1] + A[4 * i + 2] * v[2] +
+               (point ? A[4 * i + 3] : 0.0);
+    memcpy(out, r, sizeof r);
+}
+
+/* v turned about z by the angle of (c, s) */
+static inline void gn_turn(double c, double s, const double v[3], double out[3]) {
+    double x = c * v[0] - s * v[1], y = s * v[0] + c * v[1];
+    out[0] = x, out[1] = y, out[2] = v[2];
+}
+
+/* ------------------------------------------------------------------ small dense algebra */
+/* LU with partial pivoting of the n × n row-major A (in place); perm, and the determinant */
+static double gn_lu(double *A, int n, int *perm) {
+    double det = 1.0;
+    for (int i = 0; i < n; i++)
+        perm[i] = i;
+    for (int k = 0; k < n; k++) {
+        int p = k;
+        double best = fabs(A[k * n + k]);
+        for (int i = k + 1; i < n; i++)
+            if (fabs(A[i * n + k]) > best)
+                best = fabs(A[i * n + k]), p = i;
+        if (p != k) {
+            for (int j = 0; j < n; j++) {
+                double t = A[k * n + j];
+                A[k * n + j] = A[p * n + j], A[p * n + j] = t;
+            }
+            int t = perm[k];
+            perm[k] = perm[p], perm[p] = t;
+            det = -det;
+        }
+        double piv = A[k * n + k];
+        det *= piv;
+        if (piv == 0.0)
+            continue;
+        double inv = 1.0 / piv;
+        for (int i = k + 1; i < n; i++) {
+            double f = A[i * n + k] * inv;
+            A[i * n + k] = f;
+            for (int j = k + 1; j < n; j++)
+                A[i * n + j] -= f * A[k * n + j];
+        }
+    }
+    return det;
+}
+
+/* x = A⁻¹·b from gn_lu's factors; a zero pivot is taken as `tiny` (inverse iteration) */
+static void gn_lu_solve(const double *LU, int n, const int *perm, const double *b, double *x,
+                        double tiny) {
+    double y[12];
+    for (int i = 0; i < n; i++) {
+        double s = b[perm[i]];
+        for (int j = 0; j < i; j++)
+            s -= LU[i * n + j] * y[j];
+        y[i] = s;
+    }
+    for (int i = n - 1; i >= 0; i--) {
+        double s = y[i];
+        for (int j = i + 1; j < n; j++)
+            s -= LU[i * n + j] * x[j];
+        double piv = LU[i * n + i];
+        x[i] = s / (piv != 0.0 ? piv : tiny);
+    }
+}
+
+/* ------------------------------------------------------------------ the equations */
+/* the 14 Raghavan–Roth quantities of a point p and a direction u */
+static void gn_quantities(const double p[3], const double u[3], double f[14]) {
+    double pp = p[0] * p[0] + p[1] * p[1] + p[2] * p[2];
+    double pl = p[0] * u[0] + p[1] * u[1] + p[2] * u[2];
+    f[0] = p[0], f[1] = p[1], f[2] = p[2], f[3] = u[0], f[4] = u[1], f[5] = u[2];
+    f[6] = pp, f[7] = pl;
+    f[8] = p[1] * u[2] - p[2] * u[1];
+    f[9] = p[2] * u[0] - p[0] * u[2];
+    f[10] = p[0] * u[1] - p[1] * u[0];
+    for (int i = 0; i < 3; i++)
+        f[11 + i] = pp * u[i] - 2.0 * pl * p[i];
+}
+
+/* the grid angles 0, 2π/3, 4π/3 and the map from samples there to (1, cos, sin) coefficients */
+static const double GN_GC[3] = {1.0, -0.5, -0.5};
+static const double GN_GS[3] = {0.0, 0.86602540378443864676, -0.86602540378443864676};
+static const double GN_VINV[3][3] = {{1.0 / 3.0, 1.0 / 3.0, 1.0 / 3.0},
+                                     {2.0 / 3.0, -1.0 / 3.0, -1.0 / 3.0},
+                                     {0.0, 0.57735026918962576451, -0.57735026918962576451}};
+
+typedef struct {
+    double P[14][9][3]; /* row, product of θ3/θ4 sinusoids (θ3 major), sinusoid of θ2 */
+    double Q[14][8];
+    double H[8][14];    /* Q's Householder vectors (each applied as I − v·vᵀ, |v|² = 2) */
+    double R[8][8];
+    double S[6][9][3];  /* the null space's combinations, in the shifted angles and monomials */
+} gn_eqs;
+
+/* P and Q of the loop K (6 row-major 4 × 4 transforms), as _resultant.equations */
+static void gn_equations(const double K[6][16], gn_eqs *E) {
+    double F[3][3][3][14], G[3][3][14];
+    double p4[3] = {K[4][3], K[4][7], K[4][11]}, u4[3] = {K[4][2], K[4][6], K[4][10]};
+    for (int k = 0; k < 3; k++) {
+        double p[3], u[3];
+        gn_turn(GN_GC[k], GN_GS[k], p4, p), gn_turn(GN_GC[k], GN_GS[k], u4, u);
+        gn_apply(K[3], p, true, p), gn_apply(K[3], u, false, u);
+        for (int j = 0; j < 3; j++) {
+            double p3[3], u3[3];
+            gn_turn(GN_GC[j], GN_GS[j], p, p3), gn_turn(GN_GC[j], GN_GS[j], u, u3);
+            gn_apply(K[2], p3, true, p3), gn_apply(K[2], u3, false, u3);
+            for (int i = 0; i < 3; i++) {
+                double p2[3], u2[3];
+                gn_turn(GN_GC[i], GN_GS[i], p3, p2), gn_turn(GN_GC[i], GN_GS[i], u3, u2);
+                gn_quantities(p2, u2, F[i][j][k]);
+            }
+        }
+    }
+    double K5i[16], K0i[16], K1i[16];
+    gn_inv4(K[5], K5i), gn_inv4(K[0], K0i), gn_inv4(K[1], K1i);
+    double p5[3] = {K5i[3], K5i[7], K5i[11]}, u5[3] = {K5i[2], K5i[6], K5i[10]};
+    for (int i = 0; i < 3; i++) { /* θ0, turned by Rz(−g) */
+        double p[3], u[3];
+        gn_turn(GN_GC[i], -GN_GS[i], p5, p), gn_turn(GN_GC[i], -GN_GS[i], u5, u);
+        gn_apply(K0i, p, true, p), gn_apply(K0i, u, false, u);
+        for (int j = 0; j < 3; j++) { /* θ1 */
+            double p1[3], u1[3];
+            gn_turn(GN_GC[j], -GN_GS[j], p, p1), gn_turn(GN_GC[j], -GN_GS[j], u, u1);
+            gn_apply(K1i, p1, true, p1), gn_apply(K1i, u1, false, u1);
+            gn_quantities(p1, u1, G[j][i]);
+        }
+    }
+    for (int f = 0; f < 14; f++) {
+        double right[9];
+        for (int a = 0; a < 3; a++)
+            for (int b = 0; b < 3; b++) {
+                double s = 0.0;
+                for (int i = 0; i < 3; i++)
+                    for (int j = 0; j < 3; j++)
+                        s += GN_VINV[a][i] * GN_VINV[b][j] * G[j][i][f];
+                right[3 * a + b] = s;
+            }
+        double norm = 0.0;
+        for (int b = 0; b < 3; b++)
+            for (int c = 0; c < 3; c++)
+                for (int a = 0; a < 3; a++) {
+                    double s = 0.0;
+                    for (int i = 0; i < 3; i++)
+                        for (int j = 0; j < 3; j++)
+                            for (int k = 0; k < 3; k++)
+                                s += GN_VINV[a][i] * GN_VINV[b][j] * GN_VINV[c][k] *
+                                     F[i][j][k][f];
+                    if (b == 0 && c == 0 && a == 0)
+                        s -= right[0];
+                    E->P[f][3 * b + c][a] = s;
+                    norm += s * s;
+                }
+        for (int m = 0; m < 8; m++)
+            E->Q[f][m] = right[m + 1], norm += right[m + 1] * right[m + 1];
+        norm = norm == 0.0 ? 1.0 : sqrt(norm);
+        for (int m = 0; m < 9; m++)
+            for (int a = 0; a < 3; a++)
+                E->P[f][m][a] /= norm;
+        for (int m = 0; m < 8; m++)
+            E->Q[f][m] /= norm;
+    }
+}
+
+/* Hᵀ·v (reflectors 0..7 in turn) or H·v (7..0) of Q's QR, in place on v (14,) */
+static void gn_reflect(const gn_eqs *E, double v[14], bool transpose) {
+    for (int s = 0; s < 8; s++) {
+        int r = transpose ? s : 7 - s;
+        double d = 0.0;
+        for (int i = r; i < 14; i++)
+            d += E->H[r][i] * v[i];
+        for (int i = r; i < 14; i++)
+            v[i] -= d * E->H[r][i];
+    }
+}
+
+/* Q's Householder QR; false when its R's diagonal says it is not of full, well-conditioned
+ * rank */
+static bool gn_qr(gn_eqs *E) {
+    double A[14][8];
+    memcpy(A, E->Q, sizeof A);
+    memset(E->H, 0, sizeof E->H);
+    double dmax = 0.0, dmin = INFINITY;
+    for (int k = 0; k < 8; k++) {
+        double norm = 0.0;
+        for (int i = k; i < 14; i++)
+            norm += A[i][k] * A[i][k];
+        norm = sqrt(norm);
+        double alpha = A[k][k] > 0 ? -norm : norm;
+        double v[14] = {0}, vv = 0.0;
+        for (int i = k; i < 14; i++)
+            v[i] = A[i][k];
+        v[k] -= alpha;
+        for (int i = k; i < 14; i++)
+            vv += v[i] * v[i];
+        if (vv > 0.0) {
+            double scale = sqrt(2.0 / vv);
+            for (int i = k; i < 14; i++)
+                E->H[k][i] = v[i] * scale;
+            for (int j = k; j < 8; j++) {
+                double d = 0.0;
+                for (int i = k; i < 14; i++)
+                    d += E->H[k][i] * A[i][j];
+                for (int i = k; i < 14; i++)
+                    A[i][j] -= d * E->H[k][i];
+            }
+        }
+        dmax = fmax(dmax, fabs(A[k][k]));
+        dmin = fmin(dmin, fabs(A[k][k]));
+    }
+    for (int i = 0; i < 8; i++)
+        for (int j = 0; j < 8; j++)
+            E->R[i][j] = j >= i ? A[i][j] : 0.0;
+    return dmax > 0.0 && dmin > GN_Q_COND * dmax;
+}
+
+/* (1, cos θ, sin θ) = B·(1, cos θ', sin θ') for θ = θ' + phi */
+static void gn_turn_basis(double phi, double B[3][3]) {
+    double c = cos(phi), s = sin(phi);
+    double b[3][3] = {{1.0, 0.0, 0.0}, {0.0, c, -s}, {0.0, s, c}};
+    memcpy(B, b, sizeof b);
+}
+
+/* the six equations free of θ0, θ1 (Q's left null space applied to P), with θ3, θ4 in the
+ * half-angle monomials of their shifted angles and θ2 in its shifted sinusoids */
+static void gn_combine(gn_eqs *E) {
+    static const double HALF[3][3] = {{1.0, 0.0, 1.0}, {1.0, 0.0, -1.0}, {0.0, 2.0, 0.0}};
+    double B2[3][3], B3[3][3], B4[3][3], H3[3][3], H4[3][3];
+    gn_turn_basis(GN_SHIFT[0], B2), gn_turn_basis(GN_SHIFT[1], B3), gn_turn_basis(GN_SHIFT[2], B4);
+    for (int i = 0; i < 3; i++) /* each angle's sinusoids, shifted, in half-angle powers */
+        for (int j = 0; j < 3; j++) {
+            H3[i][j] = H4[i][j] = 0.0;
+            for (int k = 0; k < 3; k++)
+                H3[i][j] += B3[i][k] * HALF[k][j], H4[i][j] += B4[i][k] * HALF[k][j];
+        }
+    for (int n = 0; n < 6; n++) {
+        double N[14] = {0};
+        N[8 + n] = 1.0;
+        gn_reflect(E, N, false); /* column 8 + n of H: orthogonal to Q's columns */
+        double S[9][3];
+        for (int m = 0; m < 9; m++)
+            for (int c = 0; c < 3; c++) {
+                double s = 0.0;
+                for (int f = 0; f < 14; f++)
+                    s += N[f] * E->P[f][m][c];
+                S[m][c] = s;
+            }
+        for (int k = 0; k < 9; k++)
+            for (int d = 0; d < 3; d++) {
+                double s = 0.0;
+                for (int m = 0; m < 9; m++) {
+                    double split = H3[m / 3][k / 3] * H4[m % 3][k % 3];
+                    if (split == 0.0)
+                        continue;
+                    for (int c = 0; c < 3; c++)
+                        s += S[m][c] * split * B2[c][d];
+                }
+                E->S[n][k][d] = s;
+            }
+    }
+}
+
+/* M(θ') = S0 + cos θ'·S1 + sin θ'·S2, the 12 × 12 matrix (rows: the equations, then the same
+ * times x3) */
+static void gn_matrix(const gn_eqs *E, double theta, double M[144]) {
+    double c = cos(theta), s = sin(theta);
+    memset(M, 0, 144 * sizeof(double));
+    for (int n = 0; n < 6; n++)
+        for (int k = 0; k < 9; k++) {
+            double v = E->S[n][k][0] + c * E->S[n][k][1] + s * E->S[n][k][2];
+            M[12 * n + k] = v;
+            M[12 * (n + 6) + k + 3] = v;
+        }
+}
+
+/* ------------------------------------------------------------------ roots in θ2 */
+/* the determinant's harmonics: a[0..12] (cos), b[0..12] (sin); false when those above degree 8
+ * do not vanish or the leading one does */
+static bool gn_harmonics(const gn_eqs *E, double a[13], double b[13]) {
+    double det[GN_SAMPLES], M[144];
+    int perm[12];
+    for (int k = 0; k < GN_SAMPLES; k++) {
+        gn_matrix(E, 2.0 * M_PI * k / GN_SAMPLES, M);
+        det[k] = gn_lu(M, 12, perm);
+    }
+    double cs[GN_SAMPLES], sn[GN_SAMPLES];
+    for (int k = 0; k < GN_SAMPLES; k++)
+        cs[k] = cos(2.0 * M_PI * k / GN_SAMPLES), sn[k] = sin(2.0 * M_PI * k / GN_SAMPLES);
+    double big = 0.0, high = 0.0;
+    for (int m = 0; m <= 12; m++) {
+        double sa = 0.0, sb = 0.0;
+        for (int k = 0; k < GN_SAMPLES; k++) {
+            int t = (m * k) % GN_SAMPLES;
+            sa += det[k] * cs[t], sb += det[k] * sn[t];
+        }
+        double w = (m == 0 ? 1.0 : 2.0) / GN_SAMPLES;
+        a[m] = w * sa, b[m] = w * sb;
+        double size = sqrt(a[m] * a[m] + b[m] * b[m]);
+        if (m <= GN_DEGREE)
+            big = fmax(big, size);
+        else
+            high = fmax(high, size);
+    }
+    return big > 0.0 && isfinite(big) && high <= GN_HIGH_TOL * big &&
+           sqrt(a[GN_DEGREE] * a[GN_DEGREE] + b[GN_DEGREE] * b[GN_DEGREE]) > GN_LEAD_TOL * big;
+}
+
+/* the determinant and its derivative at θ (a real angle) */
+static void gn_trig(const double a[13], const double b[13], double theta, double *f, double *df) {
+    double s0 = a[0], s1 = 0.0;
+    for (int m = 1; m <= GN_DEGREE; m++) {
+        double c = cos(m * theta), s = sin(m * theta);
+        s0 += a[m] * c + b[m] * s;
+        s1 += m * (b[m] * c - a[m] * s);
+    }
+    *f = s0, *df = s1;
+}
+
+/* the 16 roots z of z^8·p(θ), z = e^{iθ}, by the Aberth–Ehrlich iteration started on the
+ * circles of the coefficients' Newton polygon (the roots' moduli span decades when the
+ * harmonics fall off fast); a root is done when its polynomial's value is within rounding of
+ * zero (its backward error). False when one is not done after 100 sweeps. */
+static bool gn_roots(const double a[13], const double b[13], gn_cplx z[2 * GN_DEGREE]) {
+    enum { N = 2 * GN_DEGREE };
+    gn_cplx c[N + 1]; /* coefficients of z^0..z^16 */
+    double mag[N + 1];
+    c[GN_DEGREE] = gn_c(a[0], 0.0);
+    for (int m = 1; m <= GN_DEGREE; m++) {
+        c[GN_DEGREE + m] = gn_c(0.5 * a[m], -0.5 * b[m]);
+        c[GN_DEGREE - m] = gn_c(0.5 * a[m], 0.5 * b[m]);
+    }
+    for (int k = 0; k <= N; k++)
+        mag[k] = gn_abs(c[k]);
+    /* the upper convex hull of (k, log|c_k|) from k = 0 to N: each edge's slope gives the
+     * modulus of as many roots as it is long */
+    int hull[N + 1], h = 0;
+    for (int k = 0; k <= N; k++) {
+        if (mag[k] == 0.0)
+            continue;
+        double y = log(mag[k]);
+        while (h >= 2) {
+            int i = hull[h - 2], j = hull[h - 1];
+            double yi = log(mag[i]), yj = log(mag[j]);
+            if ((yj - yi) * (k - i) <= (y - yi) * (j - i))
+                h--; /* j lies on or below the chord from i to k */
+            else
+                break;
+        }
+        hull[h++] = k;
+    }
+    if (h < 2 || hull[0] != 0 || hull[h - 1] != N)
+        return false; /* a vanishing end coefficient: a root at 0 or ∞ */
+    int filled = 0;
+    for (int e = 0; e + 1 < h; e++) {
+        int i = hull[e], j = hull[e + 1];
+        double radius = exp((log(mag[i]) - log(mag[j])) / (j - i));
+        for (int m = 0; m < j - i; m++) {
+            double t = 2.0 * M_PI * m / (j - i) + 2.0 * M_PI * e / N + 0.4;
+            z[filled++] = gn_c(radius * cos(t), radius * sin(t));
+        }
+    }
+    bool moving[N];
+    for (int i = 0; i < N; i++)
+        moving[i] = true;
+    for (int iter = 0; iter < 100; iter++) {
+        bool any = false;
+        for (int i = 0; i < N; i++) {
+            if (!moving[i])
+                continue;
+            gn_cplx p = c[N], dp = gn_c(0.0, 0.0);
+            double bound = mag[N], r = gn_abs(z[i]);
+            for (int k = N - 1; k >= 0; k--) {
+                dp = gn_add(gn_mul(dp, z[i]), p), p = gn_add(gn_mul(p, z[i]), c[k]);
+                bound = bound * r + mag[k];
+            }
+            if (gn_abs(p) <= 8.0 * N * 2.220446049250313e-16 * bound) {
+                moving[i] = false; /* its value is rounding: as exact as it gets */
+                continue;
+            }
+            gn_cplx ratio = gn_div(p, dp);
+            double sr = 0.0, si = 0.0; /* Σ 1/(z_i − z_j) = Σ conj(d)/|d|² */
+            for (int j = 0; j < N; j++)
+                if (j != i) {
+                    double dr = z[i].re - z[j].re, di = z[i].im - z[j].im;
+                    double inv = 1.0 / (dr * dr + di * di);
+                    sr += dr * inv, si -= di * inv;
+                }
+            gn_cplx sum = gn_c(sr, si);
+            gn_cplx w = gn_div(ratio, gn_sub(gn_c(1.0, 0.0), gn_mul(ratio, sum)));
+            if (!(isfinite(w.re) && isfinite(w.im)))
+                return false;
+            z[i] = gn_sub(z[i], w);
+            any = true;
+        }
+        if (!any)
+            return true;
+    }
+    return false;
+}
+
+/* ------------------------------------------------------------------ the chain */
+/* the tip pose and the geometric Jacobian (rows: linear, angular; base frame) of the chain
+ * C0..C6 at q, as _loop.Chain.jacobians */
+static void gn_jacobian(const double C[7][16], const double q[6], double Tip[16],
+                        double J[6][6]) {
+    double T[16];
+    memcpy(T, C[0], sizeof T);
+    double origin[6][3], axis[6][3];
+    for (int j = 0; j < 6; j++) {
+        for (int i = 0; i < 3; i++)
+            origin[j][i] = T[4 * i + 3], axis[j][i] = T[4 * i + 2];
+        double c = cos(q[j]), s = sin(q[j]);
+        for (int i = 0; i < 3; i++) {
+            double x = T[4 * i], y = T[4 * i + 1];
+            T[4 * i] = x * c + y * s, T[4 * i + 1] = -x * s + y * c;
+        }
+        gn_mul4(T, C[j + 1], T);
+    }
+    memcpy(Tip, T, sizeof T);
+    for (int j = 0; j < 6; j++) {
+        double r[3] = {T[3] - origin[j][0], T[7] - origin[j][1], T[11] - origin[j][2]};
+        const double *z = axis[j];
+        J[0][j] = z[1] * r[2] - z[2] * r[1];
+        J[1][j] = z[2] * r[0] - z[0] * r[2];
+        J[2][j] = z[0] * r[1] - z[1] * r[0];
+        J[3][j] = z[0], J[4][j] = z[1], J[5][j] = z[2];
+    }
+}
+
+/* the 6-vector from the pose T to the target, as _loop.pose_errors */
+static void gn_pose_error(const double T[16], const double X[16], double e[6]) {
+    for (int i = 0; i < 3; i++)
+        e[i] = X[4 * i + 3] - T[4 * i + 3];
+    /* rows a_i of T's rotation, b_i of the target's */
+#define ROW_DOT(A, i, B, j) (A[4 * (i)] * B[4 * (j)] + A[4 * (i) + 1] * B[4 * (j) + 1] + \
+                             A[4 * (i) + 2] * B[4 * (j) + 2])
+    e[3] = 0.5 * (ROW_DOT(T, 1, X, 2) - ROW_DOT(T, 2, X, 1));
+    e[4] = 0.5 * (ROW_DOT(T, 2, X, 0) - ROW_DOT(T, 0, X, 2));
+    e[5] = 0.5 * (ROW_DOT(T, 0, X, 1) - ROW_DOT(T, 1, X, 0));
+#undef ROW_DOT
+}
+
+/* the monomial vector's θ3, θ4 (shifted) as _resultant._monomial_angles, and whether it is
+ * clean (_is_monomial) */
+static bool gn_monomial(const double w[12], double *t3, double *t4) {
+    double W[4][3];
+    memcpy(W, w, sizeof W);
+    int i3 = 0, j3 = 0, i4 = 0, j4 = 0;
+    double best = -1.0;
+    for (int i = 0; i < 3; i++)
+        for (int j = 0; j < 3; j++) {
+            double v = W[i][j] * W[i][j] + W[i + 1][j] * W[i + 1][j];
+            if (v > best)
+                best = v, i3 = i, j3 = j;
+        }
+    best = -1.0;
+    for (int i = 0; i < 4; i++)
+        for (int j = 0; j < 2; j++) {
+            double v = W[i][j] * W[i][j] + W[i][j + 1] * W[i][j + 1];
+            if (v > best)
+                best = v, i4 = i, j4 = j;
+        }
+    double num3 = W[i3 + 1][j3], den3 = W[i3][j3], num4 = W[i4][j4 + 1], den4 = W[i4][j4];
+    double r3 = fabs(num3) > fabs(den3) ? num3 : den3, r4 = fabs(num4) > fabs(den4) ? num4 : den4;
+    double g3 = r3 < 0 ? -1.0 : 1.0, g4 = r4 < 0 ? -1.0 : 1.0;
+    *t3 = 2.0 * atan2(num3 * g3, den3 * g3);
+    *t4 = 2.0 * atan2(num4 * g4, den4 * g4);
+    double s3 = sin(*t3 / 2), c3 = cos(*t3 / 2), s4 = sin(*t4 / 2), c4 = cos(*t4 / 2);
+    double a[4] = {c3 * c3 * c3, s3 * c3 * c3, s3 * s3 * c3, s3 * s3 * s3};
+    double b[3] = {c4 * c4, s4 * c4, s4 * s4};
+    double vv = 0.0, ww = 0.0, vw = 0.0;
+    for (int i = 0; i < 4; i++)
+        for (int j = 0; j < 3; j++) {
+            double v = a[i] * b[j];
+            vv += v * v, ww += W[i][j] * W[i][j], vw += v * W[i][j];
+        }
+    return vv > 0.0 && ww > 0.0 && 1.0 - fabs(vw) / sqrt(vv * ww) <= GN_MONOMIAL_TOL;
+}
+
+/* θ0..θ5 of the loop from θ2, θ3, θ4 (unshifted), as _resultant.back_substitute */
+static void gn_back_substitute(const gn_eqs *E, const double K[6][16], const double t[3],
+                               double theta[6]) {
+    double b[3][3];
+    for (int i = 0; i < 3; i++)
+        b[i][0] = 1.0, b[i][1] = cos(t[i]), b[i][2] = sin(t[i]);
+    double rhs[14];
+    for (int f = 0; f < 14; f++) {
+        double s = 0.0;
+        for (int k = 0; k < 9; k++) {
+            double m = b[1][k / 3] * b[2][k % 3];
+            s += m * (E->P[f][k][0] * b[0][0] + E->P[f][k][1] * b[0][1] +
+                      E->P[f][k][2] * b[0][2]);
+        }
+        rhs[f] = s;
+    }
+    gn_reflect(E, rhs, true); /* Hᵀ·rhs: R·ν = its first 8 entries */
+    double nu[8];
+    for (int i = 7; i >= 0; i--) {
+        double s = rhs[i];
+        for (int j = i + 1; j < 8; j++)
+            s -= E->R[i][j] * nu[j];
+        nu[i] = s / E->R[i][i];
+    }
+    theta[0] = atan2(nu[5], nu[2]);
+    theta[1] = atan2(nu[1], nu[0]);
+    theta[2] = t[0], theta[3] = t[1], theta[4] = t[2];
+    double T[16] = {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1};
+    for (int place = 0; place < 5; place++) {
+        double c = cos(theta[place]), s = sin(theta[place]);
+        for (int i = 0; i < 3; i++) {
+            double x = T[4 * i], y = T[4 * i + 1];
+            T[4 * i] = x * c + y * s, T[4 * i + 1] = -x * s + y * c;
+        }
+        gn_mul4(T, K[place], T);
+    }
+    double R[3][3]; /* K5's rotation times T's */
+    for (int i = 0; i < 3; i++)
+        for (int j = 0; j < 3; j++)
+            R[i][j] = K[5][4 * i] * T[j] + K[5][4 * i + 1] * T[4 + j] + K[5][4 * i + 2] * T[8 + j];
+    theta[5] = atan2(R[0][1] - R[1][0], R[0][0] + R[1][1]);
+}
+
+/* one candidate polished (polish_many's steps for one row); false when it is dropped, its
+ * step is not a plain solve, or it does not reach the target */
+static bool gn_polish(const double C[7][16], double scale, const double X[16], double q[6]) {
+    double done = 1e-14 * fmax(1.0, scale), Tip[16], J[6][6];
+    for (int k = 0; k <= GN_STEPS; k++) {
+        gn_jacobian(C, q, Tip, J);
+        if (k == GN_STEPS)
+            break;
+        double e[6], err = 0.0;
+        gn_pose_error(Tip, X, e);
+        for (int i = 0; i < 6; i++)
+            err = fmax(err, fabs(e[i]));
+        if (k == 0 && !(err <= GN_GIVE_UP))
+            return false;
+        if (!(err > done))
+            break;
+        double A[36], step[6];
+        int perm[6];
+        memcpy(A, J, sizeof A);
+        double det = gn_lu(A, 6, perm);
+        if (!(det != 0.0 && isfinite(det)))
+            return false;
+        gn_lu_solve(A, 6, perm, e, step, 1.0);
+        for (int i = 0; i < 6; i++)
+            if (!(fabs(step[i]) < 1.0))
+                return false;
+        for (int i = 0; i < 6; i++)
+            q[i] += step[i];
+    }
+    for (int i = 0; i < 16; i++)
+        if (!(fabs(Tip[i] - X[i]) <= GN_POSITION_TOL))
+            return false;
+    return true;
+}
+
+/* a lower bound of the smallest singular value σ of the Jacobian at q (linear rows divided by
+ * scale): 1/‖J⁻¹‖_F, within a factor √6 of σ (‖J⁻¹‖₂ = 1/σ ≤ ‖J⁻¹‖_F ≤ √6/σ); 0 when J is
+ * singular to rounding */
+static double gn_sv_bound(const double C[7][16], double scale, const double q[6]) {
+    double Tip[16], J[6][6];
+    int perm[6];
+    gn_jacobian(C, q, Tip, J);
+    for (int j = 0; j < 6; j++)
+        for (int i = 0; i < 3; i++)
+            J[i][j] /= scale;
+    double det = gn_lu(&J[0][0], 6, perm);
+    if (!(det != 0.0 && isfinite(det)))
+        return 0.0;
+    double frob = 0.0;
+    for (int k = 0; k < 6; k++) { /* the columns of J⁻¹ */
+        double e[6] = {0}, x[6];
+        e[k] = 1.0;
+        gn_lu_solve(&J[0][0], 6, perm, e, x, 1.0);
+        for (int i = 0; i < 6; i++)
+            frob += x[i] * x[i];
+    }
+    return isfinite(frob) && frob > 0.0 ? 1.0 / sqrt(frob) : 0.0;
+}
+
+/* The rows of the target X (row-major 4 × 4) by the reading (joints, backwards) of the chain
+ * C0..C6 (lengths in m; `scale` its length): their number (0..16) with rows[n][6] (angles in
+ * (−π, π], sorted) and sv[n] (a lower bound of the smallest singular value of each row's scaled
+ * Jacobian, gn_sv_bound: every row's above GN_CONDITIONED), or
+ * minus the reason (GN_Q_RANK ...) when the reading is not certain to be complete on its own. */
+static int gn_solve(const double C[7][16], double scale, const int joints[6], bool backwards,
+                    const double X[16], double rows[GN_MAX][6], double sv[GN_MAX]) {
+    /* the loop K1..K6 (_loop.Chain.loop), lengths in units of scale, then this reading's */
+    double K[6][16], Kf[6][16], Xi[16];
+    for (int j = 0; j < 5; j++)
+        memcpy(K[j], C[j + 1], sizeof K[j]);
+    gn_inv4(X, Xi);
+    gn_mul4(C[6], Xi, K[5]);
+    gn_mul4(K[5], C[0], K[5]);
+    for (int j = 0; j < 6; j++)
+        for (int i = 0; i < 3; i++)
+            K[j][4 * i + 3] /= scale;
+    for (int i = 0; i < 6; i++) {
+        if (backwards)
+            gn_inv4(K[(joints[i] + 5) % 6], Kf[i]);
+        else
+            memcpy(Kf[i], K[joints[i]], sizeof Kf[i]);
+    }
+    gn_eqs E;
+    gn_equations(Kf, &E);
+    if (!gn_qr(&E))
+        return -GN_Q_RANK;
+    gn_combine(&E);
+    double a[13], b[13];
+    gn_cplx z[2 * GN_DEGREE];
+    if (!gn_harmonics(&E, a, b))
+        return -GN_HARMONICS;
+    if (!gn_roots(a, b, z))
+        return -GN_ROOTS;
+    double real[2 * GN_DEGREE];
+    int n_real = 0;
+    for (int i = 0; i < 2 * GN_DEGREE; i++) {
+        double im = fabs(log(gn_abs(z[i]))); /* |Im θ| of z = e^{iθ} */
+        if (im <= GN_REAL_TOL)
+            real[n_real++] = atan2(z[i].im, z[i].re);
+        else if (im <= GN_NEAR_REAL)
+            return -GN_NEAR;
+    }
+    for (int i = 0; i < n_real; i++) { /* Newton on the determinant, then apart from the rest */
+        for (int s = 0; s < 2; s++) {
+            double f, df;
+            gn_trig(a, b, real[i], &f, &df);
+            if (df != 0.0 && fabs(f / df) < 1e-6)
+                real[i] -= f / df;
+        }
+    }
+    for (int i = 0; i < n_real; i++)
+        for (int j = i + 1; j < n_real; j++)
+            if (fabs(wrap(real[i] - real[j])) <= GN_CLUSTER)
+                return -GN_CLOSE;
+    int n = 0;
+    for (int r = 0; r < n_real; r++) {
+        double M[144], w[12], v[12];
+        int perm[12];
+        gn_matrix(&E, real[r], M);
+        double big = 0.0;
+        for (int i = 0; i < 144; i++)
+            big = fmax(big, fabs(M[i]));
+        gn_lu(M, 12, perm);
+        for (int i = 0; i < 12; i++)
+            v[i] = 1.0 + 0.1 * i;
+        for (int it = 0; it < 2; it++) { /* inverse iteration */
+            gn_lu_solve(M, 12, perm, v, w, 1e-300 + 1e-16 * big);
+            double norm = 0.0;
+            for (int i = 0; i < 12; i++)
+                norm += w[i] * w[i];
+            norm = sqrt(norm);
+            if (!(norm > 0.0 && isfinite(norm)))
+                return -GN_VECTOR;
+            for (int i = 0; i < 12; i++)
+                v[i] = w[i] / norm;
+        }
+        double t3, t4;
+        if (!gn_monomial(v, &t3, &t4))
+            return -GN_VECTOR;
+        double t[3] = {real[r] + GN_SHIFT[0], t3 + GN_SHIFT[1], t4 + GN_SHIFT[2]};
+        double theta[6], q[6];
+        gn_back_substitute(&E, Kf, t, theta);
+        for (int i = 0; i < 6; i++)
+            q[joints[i]] = backwards ? -theta[i] : theta[i];
+        if (!gn_polish(C, scale, X, q))
+            return -GN_POLISH;
+        for (int i = 0; i < 6; i++)
+            q[i] = wrap(q[i]);
+        for (int k = 0; k < n; k++) {
+            double d = 0.0;
+            for (int i = 0; i < 6; i++)
+                d = fmax(d, fabs(wrap(rows[k][i] - q[i])));
+            if (d <= GN_DUPLICATE_TOL)
+                return -GN_DUPLICATE;
+        }
+        memcpy(rows[n], q, sizeof rows[n]);
+        sv[n] = gn_sv_bound(C, scale, q);
+        if (!(sv[n] > GN_CONDITIONED))
+            return -GN_SINGULAR;
+        n++;
+    }
+    if (n % 2)
+        return -GN_ODD;
+    for (int i = 1; i < n; i++) { /* sorted as tuples */
+        for (int k = i; k > 0; k--) {
+            int c = 0;
+            for (int j = 0; j < 6 && c == 0; j++)
+                c = rows[k - 1][j] < rows[k][j] ? -1 : rows[k - 1][j] > rows[k][j] ? 1 : 0;
+            if (c <= 0)
+                break;
+            double tq[6], ts = sv[k];
+            memcpy(tq, rows[k], sizeof tq);
+            memcpy(rows[k], rows[k - 1], sizeof tq);
+            memcpy(rows[k - 1], tq, sizeof tq);
+            sv[k] = sv[k - 1], sv[k - 1] = ts;
+        }
+    }
+    return n;
+}
+
+#endif
