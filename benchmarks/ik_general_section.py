@@ -4,7 +4,11 @@ For three random D-H tables (seeds 1, 2, 3: a, d uniform in ±0.5 m, α and offs
 Kinova Jaco² 6-DOF (60° wrist) and the FANUC CRX-10iA (the tables of tests/test_ik_general.py),
 on the flange poses of random joint vectors (seed 11):
 
-* ``GeneralIK.all`` per pose (numpy, median of the poses): every real solution;
+* ``GeneralIK.all`` per pose, median and mean of the poses: every real solution (the compiled
+  kernel's first reading, numpy's readings where it leaves the pose; ``kernel``: the share of
+  poses it answered), and the same solver with the kernel left out (numpy alone) on the same
+  poses, each pose timed as the best of 3 calls; ``batch``: ``GeneralIK.batch`` of all the
+  poses at once (the kernel over the cores), per pose;
 * the anchor, measured on the same poses in the same run: dhkin's numeric solver
   (``solve_dls``, damped least squares) from ``--starts`` random starts per pose, the way to
   find all solutions without a closed form; its distinct converged rows are also the
@@ -88,10 +92,11 @@ def run(n: int, starts: int) -> None:
     from dhkin.ik.general import GeneralIK
     from dhkin.registry import from_table
 
-    print(f"\nGeneral 6R (GeneralIK, numpy): {n} poses per arm; anchor: solve_dls from "
-          f"{starts} starts per pose")  # fmt: skip
-    print(f"{'arm':<12}{'rows min/med/max':>18}{'missed':>8}{'worst FK':>11}"
-          f"{'GeneralIK':>12}{'numeric':>11}{'ratio':>8}  ik_geo (median rows a pose)")  # fmt: skip
+    print(f"\nGeneral 6R (GeneralIK): {n} poses per arm; times per pose, median / mean; "
+          f"anchor: solve_dls from {starts} starts per pose")  # fmt: skip
+    print(f"{'arm':<12}{'rows min/med/max':>18}{'missed':>8}{'worst FK':>10}{'kernel':>8}"
+          f"{'GeneralIK':>18}{'batch':>9}{'numpy alone':>18}{'numeric':>10}{'ratio':>8}"
+          "  ik_geo (median rows a pose)")  # fmt: skip
     for name, table in _tables().items():
         robot = from_table(table)
         ik = robot.ik_solver
@@ -99,11 +104,14 @@ def run(n: int, starts: int) -> None:
         rng = np.random.default_rng(11)
         Q = rng.uniform(-math.pi, math.pi, size=(n, 6))
         poses = table.fk(Q)
-        counts, times, missed, worst, anchor = [], [], 0, 0.0, []
+        counts, times, alone, missed, worst, anchor = [], [], [], 0, 0.0, []
+        answered = sum(isinstance(ik._compiled(T), tuple) for T in poses)
+        numpy_only = _numpy_only(ik)
         for T, q in zip(poses, Q):
-            t = time.perf_counter()
+            times.append(_best_of(3, ik.all, T))
+            alone.append(_best_of(3, numpy_only.all, T))
             rows = ik.all(T)
-            times.append(time.perf_counter() - t)
+            np.testing.assert_array_equal(rows, ik.all(T))  # deterministic
             counts.append(len(rows))
             assert np.abs(_wrap(rows - q)).max(axis=1).min() < 1e-6, (name, q)
             worst = max(worst, _residual(robot, rows, T))
@@ -126,7 +134,31 @@ def run(n: int, starts: int) -> None:
             exact = statistics.median(sum(r <= 1e-9 for r in rs) for rs in res)
             close = statistics.median(sum(r <= 1e-4 for r in rs) for rs in res)
             geo_time += f" ({exact:g} rows to 1e-9, {close:g} to 1e-4)"
+        batch = min(_best_of(1, ik.batch, np.ascontiguousarray(poses)) for _ in range(3)) / n
         med, num = statistics.median(times), statistics.median(anchor)
+        both = f"{med * 1e6:.0f} / {statistics.mean(times) * 1e6:.0f} us"
+        slow = f"{statistics.median(alone) * 1e6:.0f} / {statistics.mean(alone) * 1e6:.0f} us"
         print(f"{name:<12}{min(counts):>6}/{statistics.median(counts):>4g}/{max(counts):<4}"
-              f"{missed:>10}{worst:>11.1e}{med * 1e3:>9.2f} ms{num * 1e3:>8.0f} ms"
-              f"{num / med:>7.0f}x   {geo_time}")  # fmt: skip
+              f"{missed:>10}{worst:>10.1e}{answered / n:>8.0%}{both:>18}"
+              f"{batch * 1e6:>6.0f} us{slow:>18}"
+              f"{num * 1e3:>7.0f} ms{num / med:>7.0f}x   {geo_time}")  # fmt: skip
+
+
+def _best_of(k: int, f, *args) -> float:
+    """The shortest of ``k`` timed calls of ``f(*args)`` [s]."""
+    best = math.inf
+    for _ in range(k):
+        t = time.perf_counter()
+        f(*args)
+        best = min(best, time.perf_counter() - t)
+    return best
+
+
+def _numpy_only(ik):
+    """A copy of the solver ``ik`` that leaves every pose to its numpy code (its compiled
+    kernel answers as if it could vouch for none)."""
+    import copy
+
+    other = copy.copy(ik)
+    other._compiled = lambda T: 0
+    return other

@@ -219,7 +219,7 @@ def general_kernel_calls() -> None:
     for robot in arms:
         ik = robot.ik_solver
         assert isinstance(ik, GeneralIK)
-        C, scale, _, _, *rest = ik._kernel_args
+        C, scale, _, _, *rest = ik._kernel_args[0]
         qs = [*rng.uniform(-3, 3, size=(6, 6)), rng.integers(-2, 3, size=6) * H, SIXTEEN_Q]
         poses = [np.ascontiguousarray(robot.fk(np.asarray(q, dtype=float))) for q in qs]
         far = poses[0].copy()
@@ -236,6 +236,18 @@ def general_kernel_calls() -> None:
                     assert np.isfinite(out[0]).all() and np.isfinite(out[1]).all()
         for T in poses:
             call(ik.all, T)
+        Ts = np.ascontiguousarray(np.stack([*poses, far, tiny, bad]))
+        for threads in (0, 1, 3):
+            rows = np.empty((len(Ts), K.GN_MAX, 6))
+            sv = np.empty((len(Ts), K.GN_MAX))
+            count = np.empty(len(Ts), dtype=np.int64)
+            call(K.general_batch, C, scale, joints, False, Ts, rows, sv, count, threads)
+            call(K.general_batch, C, scale, joints, False, Ts[:0], rows[:0], sv[:0], count[:0],
+                 threads)  # fmt: skip
+            call(K.general_batch, C, scale, joints, False, Ts, rows[:-1], sv, count, threads,
+                 raises=TypeError)  # fmt: skip
+        call(ik.batch, Ts[: len(poses)])
+        call(ik.batch, Ts[: len(poses)], np.zeros(6))
         call(K.general_rows, C, scale, raises=TypeError)
         call(K.general_rows, misaligned(C), scale, joints, False, *rest, poses[0],
              raises=TypeError)  # fmt: skip

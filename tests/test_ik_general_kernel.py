@@ -37,7 +37,7 @@ from test_ik_general import (
 
 PI = math.pi
 #: the kernel's reasons for leaving a pose to numpy (_general.h's GN_* codes)
-REASONS = set(range(1, 11))
+REASONS = set(range(1, 10))
 #: [rad] the kernel's rows and numpy's are the same rows: each is polished onto the pose from
 #: its own candidate (they differ by ~1e-12 where the Jacobian is less well conditioned), and
 #: rows this close are one row to the solver (tolerances.DUPLICATE_TOL)
@@ -52,6 +52,17 @@ def _numpy_rows(ik: GeneralIK, T: np.ndarray) -> np.ndarray:
     return rows
 
 
+def _same_rows(a: np.ndarray, b: np.ndarray) -> bool:
+    """``a`` and ``b`` ``(n, 6)`` list the same rows: as many, each within SAME_ROW (wrapped)
+    of one of the other's (matched, not in order: a joint at ±π may round to either side)."""
+    if a.shape != b.shape:
+        return False
+    if not len(a):
+        return True
+    d = np.abs(_wrap(a[:, None, :] - b[None, :, :])).max(axis=2)
+    return bool(d.min(axis=1).max() <= SAME_ROW and d.min(axis=0).max() <= SAME_ROW)
+
+
 @pytest.fixture(scope="module", params=list(TABLES))
 def arm(request: pytest.FixtureRequest) -> tuple[DHTable, dhkin.Robot]:
     table = TABLES[request.param]()
@@ -60,7 +71,8 @@ def arm(request: pytest.FixtureRequest) -> tuple[DHTable, dhkin.Robot]:
 
 def test_the_kernel_s_rows_are_numpy_s(arm: tuple[DHTable, dhkin.Robot]) -> None:
     """On 60 random poses: where the kernel answers, its rows (count and values), their
-    placement in the limits and their singular-value bounds agree with numpy's; elsewhere it
+    placement in the limits and their singular-value bounds agree with numpy's (the first
+    reading alone, or both merged where the first is not complete on its own); elsewhere it
     names a reason."""
     table, robot = arm
     ik = robot.ik_solver
@@ -74,18 +86,42 @@ def test_the_kernel_s_rows_are_numpy_s(arm: tuple[DHTable, dhkin.Robot]) -> None
             assert fast in REASONS
             continue
         certain += 1
-        rows, bound, placed = fast
+        rows, bound, placed, alone = fast
+        assert alone or placed is None  # merged rows are placed by numpy
         expected = _numpy_rows(ik, T)
-        assert rows.shape == expected.shape
-        assert np.abs(_wrap(rows - expected)).max(initial=0.0) <= SAME_ROW
+        assert _same_rows(rows, expected)
         assert np.abs(_wrap(rows - q)).max(axis=1).min() < 1e-9  # the pose's own joints
         sigma = ik._smallest_sv(rows)
         assert np.all(bound <= sigma * (1 + 1e-9)) and np.all(sigma <= math.sqrt(6) * bound)
-        assert np.all(bound > 1e-3)  # complete only away from singular rows (_CONDITIONED)
-        variants = ik._all_variants(expected)
-        assert placed is not None and all(v is not None and len(v) == 1 for v in variants)
-        np.testing.assert_allclose(placed, np.vstack(variants), rtol=0, atol=SAME_ROW)
+        if placed is None:
+            continue
+        assert np.all(bound > 1e-3)  # alone only away from singular rows (_CONDITIONED)
+        variants = ik._all_variants(rows)  # numpy's placement of the kernel's rows
+        assert all(v is not None and len(v) == 1 for v in variants)
+        np.testing.assert_array_equal(placed, np.vstack(variants))
     assert certain >= CERTAIN_SHARE * len(qs)
+
+
+def test_a_reading_near_a_singular_row_is_merged_with_the_next() -> None:
+    """Poses near a singular configuration of the random arms (a row's smallest singular value
+    below 1e-3, where a first reading is not complete on its own): the kernel's two readings,
+    merged, are numpy's rows."""
+    merged = 0
+    for name in ("random1", "random2", "random3"):
+        table = TABLES[name]()
+        ik = from_table(table).ik_solver
+        assert isinstance(ik, GeneralIK)
+        for q in np.random.default_rng(5).uniform(-PI, PI, size=(150, 6)):
+            T = np.ascontiguousarray(table.fk(q))
+            first = K.general_rows(*ik._kernel_args[0], T)
+            if not (isinstance(first, tuple) and not first[3]):
+                continue
+            fast = ik._compiled(T)
+            if not isinstance(fast, tuple):
+                continue
+            merged += 1
+            assert _same_rows(fast[0], _numpy_rows(ik, T))
+    assert merged >= 10  # measured: 18 of the 450 poses
 
 
 def test_a_pose_with_sixteen_real_solutions_is_the_kernel_s() -> None:
@@ -97,7 +133,7 @@ def test_a_pose_with_sixteen_real_solutions_is_the_kernel_s() -> None:
     T = np.ascontiguousarray(table.fk(np.array(SIXTEEN_Q)))
     found = numeric_search(table, T, starts=600)
     assert len(found) == 16
-    C, scale, _, _, *rest = ik._kernel_args
+    C, scale, _, _, *rest = ik._kernel_args[0]
     for form in ik.readings:
         out = K.general_rows(C, scale, np.array(form.joints, dtype=np.int64), form.backwards,
                              *rest, T)  # fmt: skip
@@ -145,7 +181,7 @@ def test_flags_the_bound_cannot_settle_are_computed_exactly() -> None:
         fast = ik._compiled(T)
         if not isinstance(fast, tuple):
             continue
-        rows, bound, placed = fast
+        rows, bound, placed, _ = fast
         unsettled += int((bound < 0.05).any())
         assert placed is None or (bound >= 0.05).all()
         sol = ik.solutions(T)
@@ -160,7 +196,7 @@ def test_the_kernel_refuses_malformed_arguments() -> None:
     code, not a crash (the caller's check then says what is wrong)."""
     ik = from_table(TABLES["random1"]()).ik_solver
     assert isinstance(ik, GeneralIK)
-    C, scale, joints, backwards, ortho, lo, hi, ltol, stol = ik._kernel_args
+    C, scale, joints, backwards, ortho, lo, hi, ltol, stol = ik._kernel_args[0]
     T = np.ascontiguousarray(ik.chain.fk(np.zeros(6)))
     with pytest.raises(TypeError, match="takes 10 arguments"):
         K.general_rows(C, scale)
@@ -184,3 +220,120 @@ def test_the_kernel_refuses_malformed_arguments() -> None:
     nan[1, 3] = np.nan
     with pytest.raises(dhkin.InvalidInputError, match="T"):
         ik.all(nan)
+
+
+def test_a_batch_is_the_poses_solved_one_by_one() -> None:
+    """ik_batch over the cores (the kernel's first reading of every pose in threads): each
+    pose's valid rows are its canonical rows solved alone, the same on one thread as on all,
+    and each slot stays on one solution along a path."""
+    table = TABLES["jaco"]()
+    robot = from_table(table)
+    ik = robot.ik_solver
+    assert isinstance(ik, GeneralIK)
+    rng = np.random.default_rng(4)
+    q0 = rng.uniform(-2, 2, 6)
+    path = q0 + np.linspace(0, 1, 40)[:, None] * rng.uniform(-0.5, 0.5, 6)
+    Ts = np.ascontiguousarray(table.fk(path))
+    batch = ik.batch(Ts, q_seed=q0)
+    for i, T in enumerate(Ts):
+        alone, _ = ik._solve_pose(T, None)
+        assert _same_rows(batch.q[i][batch.valid[i]], alone)
+    assert np.abs(_wrap(batch.q[:, 0] - path)).max() < 1e-9  # the seed's slot follows it
+    args = ik._kernel_args[0][:4]
+    outs = []
+    for threads in (1, 0):
+        rows = np.empty((len(Ts), K.GN_MAX, 6))
+        sv = np.empty((len(Ts), K.GN_MAX))
+        count = np.empty(len(Ts), dtype=np.int64)
+        K.general_batch(*args, Ts, rows, sv, count, threads)
+        outs.append([rows[i, :c] for i, c in enumerate(count) if c > 0])
+        assert (count >= 0).sum() >= 30
+    assert all(np.array_equal(a, b) for a, b in zip(*outs))
+    assert len(outs[0]) == len(outs[1])
+
+
+def test_a_pose_beyond_the_arm_s_length_has_no_row_and_no_warning() -> None:
+    """1 km and 1e300 m away: no row (ik says out of reach), no overflow warning on the way,
+    in ik_all, ik and ik_batch alike; a pose within the length is still solved."""
+    import warnings
+
+    table = TABLES["random1"]()
+    robot = from_table(table)
+    near = robot.fk(np.full(6, 0.3))
+    for where in ([1e3, 0.0, 0.0], [1e300, -1e300, 4e6]):
+        T = near.copy()
+        T[:3, 3] = where
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")
+            assert len(robot.ik_all(T)) == 0
+            batch = robot.ik_batch(np.stack([T, near]))
+            with pytest.raises(dhkin.UnreachableError) as caught:
+                robot.ik(T, q_seed=np.zeros(6))
+        assert caught.value.reason.value == "out_of_reach"
+        assert not batch.valid[0].any() and batch.valid[1].any()
+
+
+def _reference_slots(previous: np.ndarray, rows: np.ndarray) -> list[int]:
+    """The slot rule written out plainly: each row takes the slot of the nearest row of
+    ``previous`` (NaN: empty; wrapped max-joint distance), nearest pairs first; the free slots
+    in order for the rest."""
+    pairs = sorted(
+        (float(np.abs(_wrap(r - p)).max()), i * 16 + b)
+        for i, r in enumerate(rows)
+        for b, p in enumerate(previous)
+        if not np.isnan(p).any()
+    )
+    slots = [-1] * len(rows)
+    taken: set[int] = set()
+    for _, flat in pairs:
+        i, b = divmod(flat, 16)
+        if slots[i] < 0 and b not in taken:
+            slots[i], _ = b, taken.add(b)
+    free = iter(b for b in range(16) if b not in taken)
+    return [s if s >= 0 else next(free) for s in slots]
+
+
+def test_the_batch_s_slots_and_variants_follow_the_rule() -> None:
+    """general_assign against the rule written out here: on random row sets of 0 to 16 rows
+    after random previous rows (some slots empty), every row lands in its slot, flagged as
+    given, placed at its 2π variant nearest to (−π, π] within limits of more than a turn, or
+    left as it is with in_limits False where a joint has no variant in the limits."""
+    rng = np.random.default_rng(12)
+    n = 200
+    lower, upper = (
+        np.array([-4.0, -1.0, -PI, -7.0, 0.5, -PI]),
+        np.array([4.0, 1.0, PI, 7.0, 2.5, PI]),
+    )
+    rows = rng.uniform(-PI, PI, size=(n, 16, 6))
+    count = rng.integers(0, 17, size=n).astype(np.int64)
+    row_flags = rng.integers(0, 2, size=(n, 16)).astype(np.uint8) * UNCLASSIFIED_SINGULAR
+    previous = rng.uniform(-PI, PI, size=(16, 6))
+    previous[rng.random(16) < 0.3] = np.nan
+    Q = np.full((n, 16, 6), np.nan)
+    valid = np.zeros((n, 16), dtype=bool)
+    in_limits = np.zeros((n, 16), dtype=bool)
+    flags = np.zeros((n, 16), dtype=np.uint8)
+    K.general_assign(rows, count, row_flags, previous, lower, upper, 1e-9, Q, valid, in_limits,
+                     flags)  # fmt: skip
+    prev = previous.copy()
+    for i in range(n):
+        r = rows[i, : count[i]]
+        slots = _reference_slots(prev, r)
+        assert sorted(np.flatnonzero(valid[i])) == sorted(slots)
+        prev = np.full((16, 6), np.nan)
+        for k, b in enumerate(slots):
+            prev[b] = r[k]
+            assert flags[i, b] == row_flags[i, k]
+            variants = [r[k, j] + 2 * PI * np.arange(-3, 4) for j in range(6)]
+            ok = [
+                v[(v >= lower[j] - 1e-9) & (v <= upper[j] + 1e-9)] for j, v in enumerate(variants)
+            ]
+            assert in_limits[i, b] == all(len(o) for o in ok)
+            if in_limits[i, b]:
+                nearest = [o[np.argmin(np.abs(o - _wrap(r[k, j])))] for j, o in enumerate(ok)]
+                np.testing.assert_allclose(Q[i, b], np.clip(nearest, lower, upper), atol=1e-12)
+            else:
+                np.testing.assert_array_equal(Q[i, b], r[k])
+    with pytest.raises(ValueError, match="count"):
+        K.general_assign(rows, count + 17, row_flags, previous, lower, upper, 1e-9, Q, valid,
+                         in_limits, flags)  # fmt: skip

@@ -17,14 +17,17 @@
  * for θ5, Gauss–Newton steps on the chain's forward kinematics, the pose check, the duplicate
  * check, and a bound of the smallest singular value of each row's Jacobian.
  *
- * Anything the Python code would not call complete, or that this code cannot vouch for, ends
- * in "not certain" (the caller then solves the pose in Python, every reading it needs): Q of
- * lower rank or poorly conditioned, harmonics above degree 8, a vanishing leading harmonic, an
- * iteration that does not converge, a root near the unit circle but off it (two close real
- * roots that rounding may have made complex), two real roots close together, an eigenvector
- * that is not a clean monomial vector, a candidate whose Gauss–Newton step is not a plain
- * solve, a candidate that does not reach the pose or repeats a row, an odd number of rows, a
- * row near a singular configuration. No allocation, no global state: callable from threads.
+ * Candidates this code cannot vouch for end in "not certain" (the caller then solves the pose
+ * in Python, every reading it needs): Q of lower rank or poorly conditioned, harmonics above
+ * degree 8, a vanishing leading harmonic, an iteration that does not converge, a root near the
+ * unit circle but off it (two close real roots that rounding may have made complex), two real
+ * roots close together, an eigenvector that is not a clean monomial vector, a candidate whose
+ * Gauss–Newton step is not a plain solve, a candidate that does not reach the pose or repeats
+ * a row, a row at a singular configuration (GN_SINGULAR_SV). Certain candidates that leave the
+ * reading incomplete by the Python code's test (an odd number of rows, a row near a singular
+ * configuration) are rows all the same, returned as such: the caller merges them with the next
+ * reading's. No allocation, no global state:
+ * callable from threads.
  */
 #ifndef DHKIN_GENERAL_H
 #define DHKIN_GENERAL_H
@@ -41,17 +44,21 @@
 #define GN_POSITION_TOL 1e-9 /* tolerances.POSITION_TOL */
 #define GN_DUPLICATE_TOL 1e-9 /* tolerances.DUPLICATE_TOL */
 #define GN_CONDITIONED 1e-3  /* general.py's _CONDITIONED */
+/* a row's singular-value bound below this: the pose is at a singular configuration, where the
+ * solutions may form a continuum and the numpy code decides which of its points are rows */
+#define GN_SINGULAR_SV 1e-5
 #define GN_Q_COND 1e-6    /* |R_ii| of Q's QR below this relative to the largest: not certain */
 #define GN_HIGH_TOL 1e-9  /* harmonics 9..12 relative to the largest: a sampling check */
 #define GN_LEAD_TOL 1e-13 /* the leading harmonic relative to the largest: below, not certain */
 #define GN_REAL_TOL 2e-6  /* |Im θ| of a real root (|Im x|/(1 + |x|²) ≤ 1e-6, as _IMAG_TOL) */
 #define GN_NEAR_REAL 2e-3 /* |Im θ| of a pair that may be two close real roots (_NEAR_REAL) */
-#define GN_CLUSTER 1e-6   /* [rad] real roots this close: not certain */
+#define GN_CLUSTER 1e-7   /* [rad] real roots this close: not certain (_CLUSTER_TOL) */
+#define GN_GROUP 1e-2     /* [rad] roots whose real parts are this close are found together */
 #define GN_MONOMIAL_TOL 1e-10 /* _resultant._MONOMIAL_TOL */
 
 /* why a reading is not certain (gn_solve returns the negative) */
 enum { GN_Q_RANK = 1, GN_HARMONICS, GN_ROOTS, GN_NEAR, GN_CLOSE, GN_VECTOR, GN_POLISH,
-       GN_DUPLICATE, GN_SINGULAR, GN_ODD, GN_NOT_RIGID };
+       GN_DUPLICATE, GN_SINGULAR, GN_NOT_RIGID };
 
 /* the shifts of θ2, θ3, θ4 (_resultant.SHIFT) */
 static const double GN_SHIFT[3] = {0.6180339887, 0.4142135624, 0.7320508076};
@@ -119,7 +126,7 @@ static inline void gn_turn(double c, double s, const double v[3], double out[3])
 
 /* ------------------------------------------------------------------ small dense algebra */
 /* LU with partial pivoting of the n × n row-major A (in place); perm, and the determinant */
-static double gn_lu(double *A, int n, int *perm) {
+static inline double gn_lu(double *A, int n, int *perm) {
     double det = 1.0;
     for (int i = 0; i < n; i++)
         perm[i] = i;
@@ -154,7 +161,7 @@ static double gn_lu(double *A, int n, int *perm) {
 }
 
 /* x = A⁻¹·b from gn_lu's factors; a zero pivot is taken as `tiny` (inverse iteration) */
-static void gn_lu_solve(const double *LU, int n, const int *perm, const double *b, double *x,
+static inline void gn_lu_solve(const double *LU, int n, const int *perm, const double *b, double *x,
                         double tiny) {
     double y[12];
     for (int i = 0; i < n; i++) {
@@ -382,9 +389,10 @@ static void gn_matrix(const gn_eqs *E, double theta, double M[144]) {
 }
 
 /* ------------------------------------------------------------------ roots in θ2 */
-/* the determinant's harmonics: a[0..12] (cos), b[0..12] (sin); false when those above degree 8
- * do not vanish or the leading one does */
-static bool gn_harmonics(const gn_eqs *E, double a[13], double b[13]) {
+/* the determinant's harmonics: a[0..12] (cos), b[0..12] (sin), and *noise the largest of those
+ * above degree 8 (zero but for rounding: the size of the harmonics' error); false when they do
+ * not vanish or the leading one does */
+static bool gn_harmonics(const gn_eqs *E, double a[13], double b[13], double *noise) {
     double det[GN_SAMPLES], M[144];
     int perm[12];
     for (int k = 0; k < GN_SAMPLES; k++) {
@@ -409,6 +417,7 @@ static bool gn_harmonics(const gn_eqs *E, double a[13], double b[13]) {
         else
             high = fmax(high, size);
     }
+    *noise = high;
     return big > 0.0 && isfinite(big) && high <= GN_HIGH_TOL * big &&
            sqrt(a[GN_DEGREE] * a[GN_DEGREE] + b[GN_DEGREE] * b[GN_DEGREE]) > GN_LEAD_TOL * big;
 }
@@ -426,9 +435,11 @@ static void gn_trig(const double a[13], const double b[13], double theta, double
 
 /* the 16 roots z of z^8·p(θ), z = e^{iθ}, by the Aberth–Ehrlich iteration started on the
  * circles of the coefficients' Newton polygon (the roots' moduli span decades when the
- * harmonics fall off fast); a root is done when its polynomial's value is within rounding of
- * zero (its backward error). False when one is not done after 100 sweeps. */
-static bool gn_roots(const double a[13], const double b[13], gn_cplx z[2 * GN_DEGREE]) {
+ * harmonics fall off fast), each with radius[i], how far (in θ) the root of the exact
+ * harmonics may be from it; a root is done when its correction is rounding, or three sweeps
+ * after its polynomial's value is. False when one is not done after 100 sweeps. */
+static bool gn_roots(const double a[13], const double b[13], double noise,
+                     gn_cplx z[2 * GN_DEGREE], double radius[2 * GN_DEGREE]) {
     enum { N = 2 * GN_DEGREE };
     gn_cplx c[N + 1]; /* coefficients of z^0..z^16 */
     double mag[N + 1];
@@ -467,13 +478,13 @@ static bool gn_roots(const double a[13], const double b[13], gn_cplx z[2 * GN_DE
             z[filled++] = gn_c(radius * cos(t), radius * sin(t));
         }
     }
-    bool moving[N];
+    int moving[N]; /* sweeps left once its value is rounding (< 0: still converging) */
     for (int i = 0; i < N; i++)
-        moving[i] = true;
+        moving[i] = -1;
     for (int iter = 0; iter < 100; iter++) {
         bool any = false;
         for (int i = 0; i < N; i++) {
-            if (!moving[i])
+            if (moving[i] == 0)
                 continue;
             gn_cplx p = c[N], dp = gn_c(0.0, 0.0);
             double bound = mag[N], r = gn_abs(z[i]);
@@ -481,10 +492,10 @@ static bool gn_roots(const double a[13], const double b[13], gn_cplx z[2 * GN_DE
                 dp = gn_add(gn_mul(dp, z[i]), p), p = gn_add(gn_mul(p, z[i]), c[k]);
                 bound = bound * r + mag[k];
             }
-            if (gn_abs(p) <= 8.0 * N * 2.220446049250313e-16 * bound) {
-                moving[i] = false; /* its value is rounding: as exact as it gets */
-                continue;
-            }
+            /* its value is rounding: three more corrections (each may still gain digits where
+             * roots crowd, the value being rounding over a wider disc there), then done */
+            if (moving[i] < 0 && gn_abs(p) <= 8.0 * N * 2.220446049250313e-16 * bound)
+                moving[i] = 3;
             gn_cplx ratio = gn_div(p, dp);
             double sr = 0.0, si = 0.0; /* Σ 1/(z_i − z_j) = Σ conj(d)/|d|² */
             for (int j = 0; j < N; j++)
@@ -498,12 +509,31 @@ static bool gn_roots(const double a[13], const double b[13], gn_cplx z[2 * GN_DE
             if (!(isfinite(w.re) && isfinite(w.im)))
                 return false;
             z[i] = gn_sub(z[i], w);
-            any = true;
+            if (moving[i] > 0)
+                moving[i]--;
+            if (gn_abs(w) <= 4.0 * 2.220446049250313e-16 * gn_abs(z[i]))
+                moving[i] = 0; /* converged to rounding */
+            any = any || moving[i] != 0;
         }
         if (!any)
-            return true;
+            break;
     }
-    return false;
+    for (int i = 0; i < N; i++)
+        if (moving[i] != 0)
+            return false;
+    /* each root's inclusion radius, in θ: a disc of N·|P/P'| about it holds a root of P
+     * (degree N), P's value counted with what the coefficients' error (noise, each) adds */
+    for (int i = 0; i < N; i++) {
+        gn_cplx p = c[N], dp = gn_c(0.0, 0.0);
+        double r = gn_abs(z[i]), powers = 1.0;
+        for (int k = N - 1; k >= 0; k--) {
+            dp = gn_add(gn_mul(dp, z[i]), p), p = gn_add(gn_mul(p, z[i]), c[k]);
+            powers = powers * r + 1.0;
+        }
+        double slope = gn_abs(dp);
+        radius[i] = slope > 0.0 ? N * (gn_abs(p) + noise * powers) / (slope * r) : INFINITY;
+    }
+    return true;
 }
 
 /* ------------------------------------------------------------------ the chain */
@@ -628,10 +658,11 @@ static void gn_back_substitute(const gn_eqs *E, const double K[6][16], const dou
     theta[5] = atan2(R[0][1] - R[1][0], R[0][0] + R[1][1]);
 }
 
-/* one candidate polished (polish_many's steps for one row); false when it is dropped, its
- * step is not a plain solve, or it does not reach the target */
-static bool gn_polish(const double C[7][16], double scale, const double X[16], double q[6]) {
-    double done = 1e-14 * fmax(1.0, scale), Tip[16], J[6][6];
+/* one candidate polished (polish_many's steps for one row), J its Jacobian at the last q;
+ * false when it is dropped, its step is not a plain solve, or it does not reach the target */
+static bool gn_polish(const double C[7][16], double scale, const double X[16], double q[6],
+                      double J[6][6]) {
+    double done = 1e-14 * fmax(1.0, scale), Tip[16];
     for (int k = 0; k <= GN_STEPS; k++) {
         gn_jacobian(C, q, Tip, J);
         if (k == GN_STEPS)
@@ -663,13 +694,11 @@ static bool gn_polish(const double C[7][16], double scale, const double X[16], d
     return true;
 }
 
-/* a lower bound of the smallest singular value σ of the Jacobian at q (linear rows divided by
- * scale): 1/‖J⁻¹‖_F, within a factor √6 of σ (‖J⁻¹‖₂ = 1/σ ≤ ‖J⁻¹‖_F ≤ √6/σ); 0 when J is
+/* a lower bound of the smallest singular value σ of the Jacobian J (overwritten; its linear
+ * rows divided by scale): 1/‖J⁻¹‖_F, within a factor √6 of σ (‖J⁻¹‖₂ = 1/σ ≤ ‖J⁻¹‖_F ≤ √6/σ); 0 when J is
  * singular to rounding */
-static double gn_sv_bound(const double C[7][16], double scale, const double q[6]) {
-    double Tip[16], J[6][6];
+static double gn_sv_bound(double J[6][6], double scale) {
     int perm[6];
-    gn_jacobian(C, q, Tip, J);
     for (int j = 0; j < 6; j++)
         for (int i = 0; i < 3; i++)
             J[i][j] /= scale;
@@ -687,13 +716,157 @@ static double gn_sv_bound(const double C[7][16], double scale, const double q[6]
     return isfinite(frob) && frob > 0.0 ? 1.0 / sqrt(frob) : 0.0;
 }
 
+/* det M(θ) by one LU (accurate near a root of M itself, unlike the harmonics, whose error is
+ * relative to the determinant's largest value over all θ) */
+static double gn_det(const gn_eqs *E, double theta) {
+    double M[144];
+    int perm[12];
+    gn_matrix(E, theta, M);
+    return gn_lu(M, 12, perm);
+}
+
+/* the root of det M in [lo, hi] (its values flo, fhi there of opposite signs), by regula falsi
+ * with the Illinois halving, to rounding */
+static double gn_bracketed(const gn_eqs *E, double lo, double hi, double flo, double fhi) {
+    int side = 0;
+    for (int it = 0; it < 100 && hi - lo > 4e-16 * (1.0 + fabs(lo)); it++) {
+        double x = (lo * fhi - hi * flo) / (fhi - flo);
+        if (!(x > lo && x < hi))
+            x = 0.5 * (lo + hi);
+        double fx = gn_det(E, x);
+        if (fx == 0.0)
+            return x;
+        if ((fx < 0) == (flo < 0)) {
+            lo = x, flo = fx;
+            if (side == -1)
+                fhi *= 0.5;
+            side = -1;
+        } else {
+            hi = x, fhi = fx;
+            if (side == 1)
+                flo *= 0.5;
+            side = 1;
+        }
+    }
+    return 0.5 * (lo + hi);
+}
+
+/* The real roots θ' of det M from the 16 roots z of its harmonics, or minus the reason they
+ * are not certain. A root alone (no other within GN_GROUP of its real part) and real to
+ * GN_REAL_TOL is polished by Newton steps on the harmonics. Roots that crowd, or that lie near
+ * the real axis but off it, are found again from the determinant itself: the harmonics' error
+ * is relative to the determinant's largest value over all θ, and where several roots crowd on
+ * an arc it moves them by far more than rounding (a close pair of real roots comes out as a
+ * complex pair, a real root off the axis), while det M by LU is accurate to rounding near a
+ * root of M. The sign of det M is read at nine points around each such root (spaced by its
+ * distance from the axis or a quarter of the gap to its neighbour) and every sign change is a
+ * real root, refined to rounding; the roots are certain when there are as many sign changes
+ * as roots in each crowd (a complex pair near the axis, as the numpy code's _NEAR_REAL test
+ * says, has none: not certain). */
+static int gn_real_roots(const gn_eqs *E, const double a[13], const double b[13],
+                         const gn_cplx z[2 * GN_DEGREE], const double radius[2 * GN_DEGREE],
+                         double real[2 * GN_DEGREE]) {
+    enum { N = 2 * GN_DEGREE, STEPS = 4 };
+    double re[N], im[N], rad[N];
+    int m = 0;
+    for (int i = 0; i < N; i++) {
+        double t = fabs(log(gn_abs(z[i]))); /* |Im θ| of z = e^{iθ} */
+        if (t - radius[i] <= GN_NEAR_REAL) { /* it may be real, or a root near the axis */
+            if (!(radius[i] <= GN_GROUP))
+                return -GN_NEAR; /* too uncertain to look for */
+            re[m] = atan2(z[i].im, z[i].re), im[m] = t, rad[m] = radius[i];
+            m++;
+        }
+    }
+    for (int i = 1; i < m; i++) /* by real part */
+        for (int k = i; k > 0 && re[k - 1] > re[k]; k--) {
+            double t = re[k];
+            re[k] = re[k - 1], re[k - 1] = t;
+            t = im[k], im[k] = im[k - 1], im[k - 1] = t;
+            t = rad[k], rad[k] = rad[k - 1], rad[k - 1] = t;
+        }
+    /* roots on both sides of ±π are neighbours: bring the last ones round to the front */
+    for (int guard = 0; m > 1 && guard < m && re[0] + TWO_PI - re[m - 1] <= GN_GROUP; guard++) {
+        double r = re[m - 1] - TWO_PI, t = im[m - 1], d = rad[m - 1];
+        memmove(re + 1, re, (size_t)(m - 1) * sizeof(double));
+        memmove(im + 1, im, (size_t)(m - 1) * sizeof(double));
+        memmove(rad + 1, rad, (size_t)(m - 1) * sizeof(double));
+        re[0] = r, im[0] = t, rad[0] = d;
+    }
+    int n = 0;
+    for (int i = 0; i < m;) {
+        int j = i + 1;
+        while (j < m && re[j] - re[j - 1] <= GN_GROUP)
+            j++;
+        if (j - i == 1 && im[i] + rad[i] <= GN_REAL_TOL) {
+            double t = re[i];
+            for (int s = 0; s < 2; s++) {
+                double f, df;
+                gn_trig(a, b, t, &f, &df);
+                if (df != 0.0 && fabs(f / df) < 1e-6)
+                    t -= f / df;
+            }
+            real[n++] = t;
+            i = j;
+            continue;
+        }
+        double x[N * (2 * STEPS + 1)];
+        int nx = 0;
+        for (int k = i; k < j; k++) {
+            double gap = INFINITY;
+            if (k > i)
+                gap = re[k] - re[k - 1];
+            if (k + 1 < j)
+                gap = fmin(gap, re[k + 1] - re[k]);
+            double h = fmax(fmax(2.0 * im[k], rad[k]), 1e-9);
+            if (isfinite(gap))
+                h = fmax(h, 0.25 * gap);
+            for (int s = -STEPS; s <= STEPS; s++)
+                x[nx++] = re[k] + s * h;
+        }
+        for (int p = 1; p < nx; p++) /* ascending */
+            for (int k = p; k > 0 && x[k - 1] > x[k]; k--) {
+                double t = x[k];
+                x[k] = x[k - 1], x[k - 1] = t;
+            }
+        if ((i > 0 && x[0] <= re[i - 1]) || (j < m && x[nx - 1] >= re[j]))
+            return -GN_CLOSE; /* the points would reach the next roots */
+        int found = 0;
+        double f0 = gn_det(E, x[0]);
+        for (int p = 1; p < nx; p++) {
+            if (!(x[p] > x[p - 1]))
+                continue;
+            double f1 = gn_det(E, x[p]);
+            if (f0 == 0.0 || (f0 < 0) != (f1 < 0)) {
+                if (found == j - i)
+                    return -GN_CLOSE; /* more sign changes than roots */
+                real[n + found++] = f0 == 0.0 ? x[p - 1] : gn_bracketed(E, x[p - 1], x[p], f0, f1);
+            }
+            f0 = f1;
+        }
+        if (found != j - i)
+            return -GN_NEAR; /* a complex pair near the axis, or roots too close to tell */
+        n += found;
+        i = j;
+    }
+    for (int i = 0; i < n; i++)
+        for (int k = i + 1; k < n; k++)
+            if (fabs(wrap(real[i] - real[k])) <= GN_CLUSTER)
+                return -GN_CLOSE;
+    return n;
+}
+
 /* The rows of the target X (row-major 4 × 4) by the reading (joints, backwards) of the chain
  * C0..C6 (lengths in m; `scale` its length): their number (0..16) with rows[n][6] (angles in
  * (−π, π], sorted) and sv[n] (a lower bound of the smallest singular value of each row's scaled
- * Jacobian, gn_sv_bound: every row's above GN_CONDITIONED), or
- * minus the reason (GN_Q_RANK ...) when the reading is not certain to be complete on its own. */
+ * Jacobian, gn_sv_bound), when every candidate of the reading is certain and a row; *complete
+ * says whether the reading is also complete on its own (an even number of rows, each bound
+ * above GN_CONDITIONED: away from singular configurations), as general.py's _collect decides.
+ * Minus the reason (GN_Q_RANK ...) when its candidates are not certain. */
 static int gn_solve(const double C[7][16], double scale, const int joints[6], bool backwards,
-                    const double X[16], double rows[GN_MAX][6], double sv[GN_MAX]) {
+                    const double X[16], double rows[GN_MAX][6], double sv[GN_MAX],
+                    bool *complete) {
+    *complete = false;
     /* the loop K1..K6 (_loop.Chain.loop), lengths in units of scale, then this reading's */
     double K[6][16], Kf[6][16], Xi[16];
     for (int j = 0; j < 5; j++)
@@ -715,33 +888,18 @@ static int gn_solve(const double C[7][16], double scale, const int joints[6], bo
     if (!gn_qr(&E))
         return -GN_Q_RANK;
     gn_combine(&E);
-    double a[13], b[13];
+    double a[13], b[13], noise, radius[2 * GN_DEGREE];
     gn_cplx z[2 * GN_DEGREE];
-    if (!gn_harmonics(&E, a, b))
+    if (!gn_harmonics(&E, a, b, &noise))
         return -GN_HARMONICS;
-    if (!gn_roots(a, b, z))
+    /* the harmonics' error: ten times what those that should vanish measure, halved as the
+     * coefficients of z^m are */
+    if (!gn_roots(a, b, 5.0 * noise, z, radius))
         return -GN_ROOTS;
     double real[2 * GN_DEGREE];
-    int n_real = 0;
-    for (int i = 0; i < 2 * GN_DEGREE; i++) {
-        double im = fabs(log(gn_abs(z[i]))); /* |Im θ| of z = e^{iθ} */
-        if (im <= GN_REAL_TOL)
-            real[n_real++] = atan2(z[i].im, z[i].re);
-        else if (im <= GN_NEAR_REAL)
-            return -GN_NEAR;
-    }
-    for (int i = 0; i < n_real; i++) { /* Newton on the determinant, then apart from the rest */
-        for (int s = 0; s < 2; s++) {
-            double f, df;
-            gn_trig(a, b, real[i], &f, &df);
-            if (df != 0.0 && fabs(f / df) < 1e-6)
-                real[i] -= f / df;
-        }
-    }
-    for (int i = 0; i < n_real; i++)
-        for (int j = i + 1; j < n_real; j++)
-            if (fabs(wrap(real[i] - real[j])) <= GN_CLUSTER)
-                return -GN_CLOSE;
+    int n_real = gn_real_roots(&E, a, b, z, radius, real);
+    if (n_real < 0)
+        return n_real;
     int n = 0;
     for (int r = 0; r < n_real; r++) {
         double M[144], w[12], v[12];
@@ -772,7 +930,8 @@ static int gn_solve(const double C[7][16], double scale, const int joints[6], bo
         gn_back_substitute(&E, Kf, t, theta);
         for (int i = 0; i < 6; i++)
             q[joints[i]] = backwards ? -theta[i] : theta[i];
-        if (!gn_polish(C, scale, X, q))
+        double J[6][6];
+        if (!gn_polish(C, scale, X, q, J))
             return -GN_POLISH;
         for (int i = 0; i < 6; i++)
             q[i] = wrap(q[i]);
@@ -784,13 +943,16 @@ static int gn_solve(const double C[7][16], double scale, const int joints[6], bo
                 return -GN_DUPLICATE;
         }
         memcpy(rows[n], q, sizeof rows[n]);
-        sv[n] = gn_sv_bound(C, scale, q);
-        if (!(sv[n] > GN_CONDITIONED))
-            return -GN_SINGULAR;
+        sv[n] = gn_sv_bound(J, scale);
         n++;
     }
-    if (n % 2)
-        return -GN_ODD;
+    bool conditioned = true;
+    for (int i = 0; i < n; i++) {
+        if (!(sv[i] >= GN_SINGULAR_SV))
+            return -GN_SINGULAR; /* at a singular pose: the numpy code's, nudges and all */
+        conditioned = conditioned && sv[i] > GN_CONDITIONED;
+    }
+    *complete = conditioned && n % 2 == 0;
     for (int i = 1; i < n; i++) { /* sorted as tuples */
         for (int k = i; k > 0; k--) {
             int c = 0;

@@ -1226,10 +1226,11 @@ static PyObject *py_solve_batch(PyObject *self, PyObject *const *args, Py_ssize_
 
 /* ------------------------------------------------------------------ the module */
 /* general_rows(C (7, 4, 4), scale, joints (6,) int64, backwards, ortho_tol, lower (6,),
- * upper (6,), limit_tol, sing_tol, T (4, 4)) -> (rows (n, 6), sv (n,), placed): the rows and
- * their singular value bounds (gn_solve), and `placed` the rows within the limits when every
- * joint of every row has exactly one 2π variant within [lower − limit_tol, upper + limit_tol]
- * (clipped onto the limits) and every bound is at least sing_tol (no row singular), else None.
+ * upper (6,), limit_tol, sing_tol, T (4, 4)) -> (rows (n, 6), sv (n,), placed, complete): the
+ * rows and their singular value bounds (gn_solve), whether the reading is complete on its own,
+ * and `placed` the rows within the limits when it is, every joint of every row has exactly one
+ * 2π variant within [lower − limit_tol, upper + limit_tol] (clipped onto the limits) and every
+ * bound is at least sing_tol (no row singular), else None.
  * Or an int: why the reading is not certain (GN_Q_RANK ...), or GN_NOT_RIGID when T is not a
  * finite rigid transform to ortho_tol (the caller's check says how). */
 static PyObject *py_general_rows(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
@@ -1282,9 +1283,10 @@ static PyObject *py_general_rows(PyObject *self, PyObject *const *args, Py_ssize
         return PyLong_FromLong(GN_NOT_RIGID);
     double rows[GN_MAX][6], sv[GN_MAX], placed[GN_MAX][6];
     int n;
-    bool single = true;
+    bool complete, single;
     Py_BEGIN_ALLOW_THREADS
-    n = gn_solve(C, scale, joints, backwards != 0, T, rows, sv);
+    n = gn_solve(C, scale, joints, backwards != 0, T, rows, sv, &complete);
+    single = complete;
     for (int r = 0; r < n && single; r++) {
         single = sv[r] >= sing_tol;
         for (int i = 0; i < 6 && single; i++) {
@@ -1313,7 +1315,233 @@ static PyObject *py_general_rows(PyObject *self, PyObject *const *args, Py_ssize
     memcpy(PyArray_DATA((PyArrayObject *)s), sv, (size_t)n * sizeof(double));
     if (single)
         memcpy(PyArray_DATA((PyArrayObject *)p), placed, (size_t)n * 6 * sizeof(double));
-    return Py_BuildValue("(NNN)", r, s, p);
+    return Py_BuildValue("(NNNO)", r, s, p, complete ? Py_True : Py_False);
+}
+
+/* general_batch(C, scale, joints, backwards, Ts (N, 4, 4), rows (N, 16, 6), sv (N, 16),
+ * count (N,) int64, threads): gn_solve of each pose over the threads (the GIL released);
+ * count[i] the number of rows when the reading is complete on its own, −1 when its candidates
+ * are certain but it is not complete, else minus 100 less the reason (the caller solves those
+ * poses itself). The poses are not checked: the caller has. */
+typedef struct {
+    const double (*C)[16];
+    double scale;
+    int joints[6];
+    bool backwards;
+    const double *Ts;
+    double *rows, *sv;
+    int64_t *count;
+    npy_intp n;
+    dhkin_counter next;
+} general_job_t;
+
+#define GENERAL_CHUNK 8 /* poses a thread takes at a time (each takes tens of microseconds) */
+
+static void *general_worker(void *arg) {
+    general_job_t *job = arg;
+    for (;;) {
+        npy_intp start = (npy_intp)dhkin_counter_add(&job->next, GENERAL_CHUNK);
+        if (start >= job->n)
+            break;
+        npy_intp stop = start + GENERAL_CHUNK < job->n ? start + GENERAL_CHUNK : job->n;
+        for (npy_intp i = start; i < stop; i++) {
+            double rows[GN_MAX][6], sv[GN_MAX];
+            bool complete;
+            int n = gn_solve(job->C, job->scale, job->joints, job->backwards, job->Ts + 16 * i,
+                             rows, sv, &complete);
+            if (n >= 0) {
+                memcpy(job->rows + (size_t)i * GN_MAX * 6, rows, (size_t)n * 6 * sizeof(double));
+                memcpy(job->sv + (size_t)i * GN_MAX, sv, (size_t)n * sizeof(double));
+            }
+            job->count[i] = n < 0 ? n - 100 : complete ? n : -1;
+        }
+    }
+    return NULL;
+}
+
+static PyObject *py_general_batch(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
+    static const char *fname = "general_batch";
+    static const npy_intp c_shape[3] = {7, 4, 4}, j_shape[1] = {6}, t_shape[3] = {-1, 4, 4},
+                          r_shape[3] = {-1, GN_MAX, 6}, s_shape[2] = {-1, GN_MAX};
+    if (nargs != 9) {
+        PyErr_Format(PyExc_TypeError,
+                     "%s takes 9 arguments (C, scale, joints, backwards, Ts, rows, sv, count, "
+                     "threads)", fname);
+        return NULL;
+    }
+    PyArrayObject *c = dhkin_array_arg(args[0], fname, "C", NPY_FLOAT64, 3, c_shape, false);
+    PyArrayObject *j = c == NULL ? NULL : dhkin_array_arg(args[2], fname, "joints", NPY_INT64,
+                                                          1, j_shape, false);
+    PyArrayObject *t = j == NULL ? NULL : dhkin_array_arg(args[4], fname, "Ts", NPY_FLOAT64, 3,
+                                                          t_shape, false);
+    PyArrayObject *r = t == NULL ? NULL : dhkin_array_arg(args[5], fname, "rows", NPY_FLOAT64,
+                                                          3, r_shape, true);
+    PyArrayObject *v = r == NULL ? NULL : dhkin_array_arg(args[6], fname, "sv", NPY_FLOAT64, 2,
+                                                          s_shape, true);
+    PyArrayObject *k = v == NULL ? NULL : dhkin_array_arg(args[7], fname, "count", NPY_INT64, 1,
+                                                          NULL, true);
+    if (k == NULL)
+        return NULL;
+    double scale;
+    if (!dhkin_double_arg(args[1], &scale))
+        return NULL;
+    int backwards = PyObject_IsTrue(args[3]);
+    if (backwards < 0)
+        return NULL;
+    long threads = PyLong_AsLong(args[8]);
+    if (threads == -1 && PyErr_Occurred())
+        return NULL;
+    npy_intp n = PyArray_DIM(t, 0);
+    if (PyArray_DIM(r, 0) != n || PyArray_DIM(v, 0) != n || PyArray_DIM(k, 0) != n) {
+        PyErr_Format(PyExc_TypeError, "%s: outputs of another length than Ts", fname);
+        return NULL;
+    }
+    if (!(isfinite(scale) && scale > 0.0)) {
+        PyErr_Format(PyExc_ValueError, "%s: scale must be finite and > 0", fname);
+        return NULL;
+    }
+    general_job_t job;
+    const int64_t *jv = (const int64_t *)PyArray_DATA(j);
+    bool seen[6] = {false};
+    for (int i = 0; i < 6; i++) {
+        if (jv[i] < 0 || jv[i] > 5 || seen[jv[i]]) {
+            PyErr_Format(PyExc_ValueError, "%s: joints must be a permutation of 0..5", fname);
+            return NULL;
+        }
+        seen[jv[i]] = true;
+        job.joints[i] = (int)jv[i];
+    }
+    job.C = (const double(*)[16])PyArray_DATA(c);
+    job.scale = scale;
+    job.backwards = backwards != 0;
+    job.Ts = PyArray_DATA(t);
+    job.rows = PyArray_DATA(r);
+    job.sv = PyArray_DATA(v);
+    job.count = PyArray_DATA(k);
+    job.n = n;
+    dhkin_counter_init(&job.next, 0);
+    threads = dhkin_thread_count(threads, (long)((n + GENERAL_CHUNK - 1) / GENERAL_CHUNK));
+    Py_BEGIN_ALLOW_THREADS
+    dhkin_run_threads(general_worker, &job, 0, threads);
+    Py_END_ALLOW_THREADS
+    Py_RETURN_NONE;
+}
+
+/* general_assign(rows (N, 16, 6), count (N,), row_flags (N, 16), previous (16, 6), lower (6,),
+ * upper (6,), limit_tol, Q (N, 16, 6), valid (N, 16), in_limits (N, 16), flags (N, 16)): the
+ * slots of a batch, pose after pose (each row takes the slot of the nearest row of the pose
+ * before, nearest pairs first, NaN rows of `previous` empty; the free
+ * slots in order for the rest), and each row's in-limit 2π variant nearest to (−π, π] (clipped
+ * onto the limits; the row itself where a joint has none, in_limits False). The outputs are
+ * filled where valid (the caller has set the rest). */
+static PyObject *py_general_assign(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
+    static const char *fname = "general_assign";
+    static const npy_intp r_shape[3] = {-1, GN_MAX, 6}, f_shape[2] = {-1, GN_MAX},
+                          p_shape[2] = {GN_MAX, 6}, l_shape[1] = {6};
+    if (nargs != 11) {
+        PyErr_Format(PyExc_TypeError, "%s takes 11 arguments", fname);
+        return NULL;
+    }
+    PyArrayObject *a[11] = {NULL};
+    a[0] = dhkin_array_arg(args[0], fname, "rows", NPY_FLOAT64, 3, r_shape, false);
+    a[1] = a[0] ? dhkin_array_arg(args[1], fname, "count", NPY_INT64, 1, NULL, false) : NULL;
+    a[2] = a[1] ? dhkin_array_arg(args[2], fname, "row_flags", NPY_UINT8, 2, f_shape, false)
+                : NULL;
+    a[3] = a[2] ? dhkin_array_arg(args[3], fname, "previous", NPY_FLOAT64, 2, p_shape, false)
+                : NULL;
+    a[4] = a[3] ? dhkin_array_arg(args[4], fname, "lower", NPY_FLOAT64, 1, l_shape, false) : NULL;
+    a[5] = a[4] ? dhkin_array_arg(args[5], fname, "upper", NPY_FLOAT64, 1, l_shape, false) : NULL;
+    double limit_tol;
+    if (a[5] == NULL || !dhkin_double_arg(args[6], &limit_tol))
+        return NULL;
+    a[7] = dhkin_array_arg(args[7], fname, "Q", NPY_FLOAT64, 3, r_shape, true);
+    a[8] = a[7] ? dhkin_array_arg(args[8], fname, "valid", NPY_BOOL, 2, f_shape, true) : NULL;
+    a[9] = a[8] ? dhkin_array_arg(args[9], fname, "in_limits", NPY_BOOL, 2, f_shape, true) : NULL;
+    a[10] = a[9] ? dhkin_array_arg(args[10], fname, "flags", NPY_UINT8, 2, f_shape, true) : NULL;
+    if (a[10] == NULL)
+        return NULL;
+    npy_intp n = PyArray_DIM(a[0], 0);
+    for (int k = 1; k < 11; k++)
+        if (k != 3 && k != 4 && k != 5 && k != 6 && PyArray_DIM(a[k], 0) != n) {
+            PyErr_Format(PyExc_TypeError, "%s: arrays of another length than rows", fname);
+            return NULL;
+        }
+    const double *rows = PyArray_DATA(a[0]), *lower = PyArray_DATA(a[4]),
+                 *upper = PyArray_DATA(a[5]);
+    const int64_t *count = PyArray_DATA(a[1]);
+    const uint8_t *row_flags = PyArray_DATA(a[2]);
+    for (npy_intp i = 0; i < n; i++)
+        if (count[i] < 0 || count[i] > GN_MAX) {
+            PyErr_Format(PyExc_ValueError, "%s: count[%zd] is not within 0..%d", fname, i, GN_MAX);
+            return NULL;
+        }
+    double previous[GN_MAX][6];
+    memcpy(previous, PyArray_DATA(a[3]), sizeof previous);
+    double *Q = PyArray_DATA(a[7]);
+    npy_bool *valid = PyArray_DATA(a[8]), *in_limits = PyArray_DATA(a[9]);
+    uint8_t *flags = PyArray_DATA(a[10]);
+    for (npy_intp i = 0; i < n; i++) {
+        int m = (int)count[i];
+        const double(*r)[6] = (const double(*)[6])(rows + (size_t)i * GN_MAX * 6);
+        double d[GN_MAX * GN_MAX];
+        int order[GN_MAX * GN_MAX], pairs = 0;
+        for (int a_ = 0; a_ < m; a_++)
+            for (int b_ = 0; b_ < GN_MAX; b_++) {
+                double dist = 0.0;
+                for (int j = 0; j < 6; j++)
+                    dist = fmax(dist, fabs(wrap(r[a_][j] - previous[b_][j])));
+                if (isnan(previous[b_][0]))
+                    dist = INFINITY;
+                d[a_ * GN_MAX + b_] = dist;
+                if (isfinite(dist))
+                    order[pairs++] = a_ * GN_MAX + b_;
+            }
+        for (int p = 1; p < pairs; p++) /* nearest first, ties by index */
+            for (int k = p; k > 0 && (d[order[k - 1]] > d[order[k]] ||
+                                      (d[order[k - 1]] == d[order[k]] && order[k - 1] > order[k]));
+                 k--) {
+                int t = order[k];
+                order[k] = order[k - 1], order[k - 1] = t;
+            }
+        int slot[GN_MAX];
+        bool taken[GN_MAX] = {false};
+        for (int a_ = 0; a_ < m; a_++)
+            slot[a_] = -1;
+        for (int p = 0; p < pairs; p++) {
+            int a_ = order[p] / GN_MAX, b_ = order[p] % GN_MAX;
+            if (slot[a_] < 0 && !taken[b_])
+                slot[a_] = b_, taken[b_] = true;
+        }
+        int free_ = 0;
+        for (int a_ = 0; a_ < m; a_++)
+            if (slot[a_] < 0) {
+                while (taken[free_])
+                    free_++;
+                slot[a_] = free_, taken[free_] = true;
+            }
+        for (int b_ = 0; b_ < GN_MAX; b_++)
+            previous[b_][0] = NAN;
+        for (int a_ = 0; a_ < m; a_++) {
+            int b_ = slot[a_];
+            size_t at = (size_t)i * GN_MAX + (size_t)b_;
+            memcpy(previous[b_], r[a_], sizeof previous[b_]);
+            valid[at] = 1;
+            flags[at] = row_flags[(size_t)i * GN_MAX + (size_t)a_];
+            bool inside = true;
+            double placed[6];
+            for (int j = 0; j < 6; j++) { /* as general.py's batch did, operation for operation */
+                double first = ceil((lower[j] - limit_tol - r[a_][j]) / TWO_PI);
+                double last = floor((upper[j] + limit_tol - r[a_][j]) / TWO_PI);
+                inside = inside && first <= last;
+                double k = fmin(fmax(first, 0.0), last);
+                double v = r[a_][j] + TWO_PI * k;
+                placed[j] = v < lower[j] ? lower[j] : v > upper[j] ? upper[j] : v;
+            }
+            in_limits[at] = inside;
+            memcpy(Q + at * 6, inside ? placed : r[a_], sizeof placed);
+        }
+    }
+    Py_RETURN_NONE;
 }
 
 static PyObject *py_wrap(PyObject *self, PyObject *arg) {
@@ -1340,11 +1568,21 @@ static PyMethodDef methods[] = {
      "fills the outputs. threads 0 = one per available core."},
     {"general_rows", (PyCFunction)(void (*)(void))py_general_rows, METH_FASTCALL,
      "general_rows(C, scale, joints, backwards, ortho_tol, lower, upper, limit_tol, sing_tol,\n"
-     "T) -> (rows (n, 6), sv (n,), placed (n, 6) or None): every row of T by the general 6R\n"
-     "solver's reading (joints, backwards) of the chain C0..C6, a lower bound of the smallest\n"
-     "singular value of each row's Jacobian, and the rows placed within the limits when each\n"
-     "has one 2pi variant there and none is singular; or, an int, why the reading is not\n"
-     "certain to be complete on its own, or GN_NOT_RIGID (GN_* in _general.h)."},
+     "T) -> (rows (n, 6), sv (n,), placed (n, 6) or None, complete): the rows of T by the\n"
+     "general 6R solver's reading (joints, backwards) of the chain C0..C6, a lower bound of\n"
+     "the smallest singular value of each row's Jacobian, the rows placed within the limits\n"
+     "(when complete, each has one 2pi variant there and none is singular) and whether the\n"
+     "reading is complete on its own; or, an int, why its candidates are not certain, or\n"
+     "GN_NOT_RIGID (GN_* in _general.h)."},
+    {"general_batch", (PyCFunction)(void (*)(void))py_general_batch, METH_FASTCALL,
+     "general_batch(C, scale, joints, backwards, Ts, rows, sv, count, threads) -> None: the\n"
+     "general 6R kernel on each pose of Ts over the threads (0 = one per available core);\n"
+     "count[i] the rows of a complete reading, -1 when certain but not complete, below -100\n"
+     "when not certain (-100 - the reason)."},
+    {"general_assign", (PyCFunction)(void (*)(void))py_general_assign, METH_FASTCALL,
+     "general_assign(rows, count, row_flags, previous, lower, upper, limit_tol, Q, valid,\n"
+     "in_limits, flags) -> None: a general 6R batch's slots, pose after pose, and each row's\n"
+     "in-limit 2pi variant nearest to (-pi, pi]."},
     {"wrap", py_wrap, METH_O, "wrap(x) -> x wrapped into (-pi, pi]."},
     {"available_cores", py_cores, METH_NOARGS,
      "The threads a batch runs on by default: DHKIN_NUM_THREADS, else the cores this process\n"
@@ -1367,7 +1605,7 @@ static const constant_t CONSTANTS[] = {
     {"SHOULDER_SINGULAR", SHOULDER_SINGULAR}, {"REACH_CLAMPED", REACH_CLAMPED},
     {"APPROXIMATE", APPROXIMATE}, {"OK", OK}, {"NOT_FINITE", NOT_FINITE},
     {"NOT_RIGID", NOT_RIGID}, {"TOO_MANY", TOO_MANY}, {"CHUNK", CHUNK},
-    {"GN_NOT_RIGID", GN_NOT_RIGID},
+    {"GN_NOT_RIGID", GN_NOT_RIGID}, {"GN_MAX", GN_MAX},
     {"MAX_GRID", MAX_GRID},
 };
 

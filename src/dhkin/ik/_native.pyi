@@ -9,6 +9,7 @@ from numpy.typing import ArrayLike, NDArray
 APPROXIMATE: int
 CHUNK: int
 ELBOW_SINGULAR: int
+GN_MAX: int
 GN_NOT_RIGID: int
 MAX_GRID: int
 NOT_FINITE: int
@@ -115,6 +116,32 @@ def general_rows(
     T: NDArray[np.float64],
     /,
 ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64] | None] | int: ...
+def general_batch(
+    C: NDArray[np.float64],
+    scale: float,
+    joints: NDArray[np.int64],
+    backwards: bool,
+    Ts: NDArray[np.float64],
+    rows: NDArray[np.float64],
+    sv: NDArray[np.float64],
+    count: NDArray[np.int64],
+    threads: int,
+    /,
+) -> None: ...
+def general_assign(
+    rows: NDArray[np.float64],
+    count: NDArray[np.int64],
+    row_flags: NDArray[np.uint8],
+    previous: NDArray[np.float64],
+    lower: NDArray[np.float64],
+    upper: NDArray[np.float64],
+    limit_tol: float,
+    Q: NDArray[np.float64],
+    valid: NDArray[np.bool_],
+    in_limits: NDArray[np.bool_],
+    flags: NDArray[np.uint8],
+    /,
+) -> None: ...
 def all_rows(
     solver: Solver, T: NDArray[np.float64], seed_a: float, seed_b: float, /
 ) -> NDArray[np.float64] | int: ...

@@ -54,6 +54,7 @@ ceased to exist).
 from __future__ import annotations
 
 import contextlib
+import math
 from dataclasses import dataclass
 from typing import Any, NoReturn
 
@@ -190,12 +191,14 @@ class GeneralIK(AxesIK):
                 _RANKED.pop(next(iter(_RANKED)))
             _RANKED[key] = readings
         self.readings = readings
-        # the first reading and the limits as the compiled kernel takes them (_general.h)
-        first = readings[0]
-        self._kernel_args = (np.ascontiguousarray(self.chain.C), self.chain.scale,
-                             np.array(first.joints, dtype=np.int64), first.backwards,
-                             ROTATION_ATOL, np.ascontiguousarray(lo), np.ascontiguousarray(hi),
-                             self.limit_tol, self.sing_tol)  # fmt: skip
+        # the first two readings and the limits as the compiled kernel takes them (_general.h)
+        C = np.ascontiguousarray(self.chain.C)
+        limits = (ROTATION_ATOL, np.ascontiguousarray(lo), np.ascontiguousarray(hi),
+                  self.limit_tol, self.sing_tol)  # fmt: skip
+        self._kernel_args: tuple[tuple[Any, ...], ...] = tuple(
+            (C, self.chain.scale, np.array(form.joints, dtype=np.int64), form.backwards, *limits)
+            for form in readings[:_READINGS]
+        )
 
     # ------------------------------------------------------------------ choosing the readings
     def _rank_readings(self) -> tuple[Formulation, ...]:
@@ -346,31 +349,77 @@ class GeneralIK(AxesIK):
         return pose, joint_vector(q_seed, 6, "q_seed", batch=False)
 
     def _compiled(self, T: FloatArray) -> Any:
-        """What the compiled kernel makes of ``T``: ``(rows, bounds, placed)`` or an int
-        (``_native.general_rows``).
+        """What the compiled kernel makes of ``T``: ``(rows, bounds, placed, alone)`` or an
+        int (see ``_native.general_rows``).
 
         The kernel solves the first reading (``_general.h``: the same equations, its roots in
-        θ2 from the determinant's harmonics) and gives its rows when the reading is complete
-        on its own by :meth:`_collect`'s criteria, with a lower bound of each row's smallest
-        singular value for the conditioning; ``placed`` is the rows within the limits when
-        each has one 2π variant there and none is singular (``UNCLASSIFIED_SINGULAR``)."""
-        return K.general_rows(*self._kernel_args, _kernel_array(T))
+        θ2 from the determinant's harmonics) and says whether its candidates are certain and
+        whether the reading is complete on its own by :meth:`_collect`'s criteria (a lower
+        bound of each row's smallest singular value for the conditioning). Complete: its rows;
+        ``placed`` is them within the limits when each has one 2π variant there and none is
+        singular (``UNCLASSIFIED_SINGULAR``). Certain but not complete (a row near a singular
+        configuration, an odd count): the second reading's rows are merged in, as
+        :meth:`_canonical` merges them, when its candidates are certain too (``alone`` False).
+        Anything else is an int (why not), and the pose is numpy's."""
+        first = self._reading(0, T)
+        if not isinstance(first, tuple) or first[3]:
+            return first
+        second = self._reading(1, T)
+        if not isinstance(second, tuple):
+            return second
+        rows, bound = list(first[0]), list(first[1])
+        for row, b in zip(second[0], second[1]):
+            if not rows or np.abs(wrap_angle(np.array(rows) - row)).max(axis=1).min() >= _NEAR:
+                rows.append(row)
+                bound.append(b)
+        order = sorted(range(len(rows)), key=lambda i: tuple(rows[i]))
+        merged = np.array([rows[i] for i in order]).reshape(-1, 6)
+        return merged, np.array([bound[i] for i in order]), None, False
 
     def _solve_pose(self, T: FloatArray, seed: FloatArray | None,
                     fast: Any = None) -> tuple[FloatArray, np.ndarray]:  # fmt: skip
         """The canonical rows of ``T`` and their flags: the compiled kernel's (``fast``, its
         answer when already asked, see :meth:`_compiled`), else :meth:`_canonical`'s."""
+        if not self._within_reach(T):
+            return np.empty((0, 6)), np.empty(0, dtype=np.uint8)
         if fast is None:
             fast = self._compiled(T)
         if isinstance(fast, tuple):
-            rows, bound, _ = fast
-            if (bound >= self.sing_tol).all():  # the bound settles every row's flag
-                flags = np.zeros(len(rows), dtype=np.uint8)
-            else:
-                flags = np.where(self._singular(rows), UNCLASSIFIED_SINGULAR, 0).astype(np.uint8)
+            rows, bound, _, alone = fast
+            return self._kernel_rows(rows, bound, alone, T, seed)
+        rows, _ = self._canonical(T, self.readings[:_READINGS])
+        flags = np.where(self._singular(rows), UNCLASSIFIED_SINGULAR, 0).astype(np.uint8)
+        return self._with_seed(rows, flags, T, seed)
+
+    def _reading(self, k: int, T: FloatArray) -> Any:
+        """``_native.general_rows`` of reading ``k`` (0 or 1) at ``T``."""
+        C, scale, joints, backwards, ortho, lo, hi, limit_tol, sing_tol = self._kernel_args[k]
+        return K.general_rows(C, scale, joints, backwards, ortho, lo, hi, limit_tol, sing_tol,
+                              _kernel_array(T))  # fmt: skip
+
+    def _within_reach(self, T: FloatArray) -> bool:
+        """Whether the tip position of ``T`` is no farther from the first joint's axis point
+        than the chain's length (the sum of the distances from one axis point to the next and
+        to the tip bounds every reach): a pose beyond it has no row, and is not solved (its
+        equations would overflow for a pose at 1e300 m)."""
+        reach = math.hypot(*(T[:3, 3] - self.chain.C[0][:3, 3]))  # no overflow at 1e300
+        return reach <= self.chain.scale * (1.0 + 1e-9)
+
+    def _kernel_rows(self, rows: FloatArray, bound: FloatArray, alone: bool, T: FloatArray,
+                     seed: FloatArray | None) -> tuple[FloatArray, np.ndarray]:  # fmt: skip
+        """The kernel's ``rows`` of ``T`` and their flags (from their singular-value bounds
+        ``bound`` where those settle them), with the seed's row where it adds one (not when
+        the first reading was complete ``alone``: then every solution is a row, isolated)."""
+        if (bound >= self.sing_tol).all():  # the bound settles every row's flag
+            flags = np.zeros(len(rows), dtype=np.uint8)
         else:
-            rows, _ = self._canonical(T, self.readings[:_READINGS])
             flags = np.where(self._singular(rows), UNCLASSIFIED_SINGULAR, 0).astype(np.uint8)
+        return (rows, flags) if alone else self._with_seed(rows, flags, T, seed)
+
+    def _with_seed(self, rows: FloatArray, flags: np.ndarray, T: FloatArray,
+                   seed: FloatArray | None) -> tuple[FloatArray, np.ndarray]:  # fmt: skip
+        """``rows`` and ``flags`` of ``T`` with the row ``seed`` polishes onto, if it is none
+        of them."""
         if seed is not None:
             # at a singular pose the solutions may form a continuum, of which the rows are a
             # few points: the seed polished onto the pose is its own (elsewhere it polishes
@@ -487,32 +536,31 @@ class GeneralIK(AxesIK):
         valid = np.zeros((n, MAX_SOLUTIONS), dtype=np.bool_)
         in_limits = np.zeros((n, MAX_SOLUTIONS), dtype=np.bool_)
         flags = np.zeros((n, MAX_SOLUTIONS), dtype=np.uint8)
+        # the first reading of every pose by the compiled kernel, over the cores
+        rows = np.empty((n, K.GN_MAX, 6))
+        bound = np.empty((n, K.GN_MAX))
+        count = np.empty(n, dtype=np.int64)
+        C, scale, joints, backwards = self._kernel_args[0][:4]
+        K.general_batch(C, scale, joints, backwards, T, rows, bound, count, 0)
+        row_flags = np.zeros((n, K.GN_MAX), dtype=np.uint8)
+        listed = np.arange(K.GN_MAX) < count[:, None]
+        settled = (count >= 0) & ~((bound < self.sing_tol) & listed).any(axis=1)
+        for i in np.flatnonzero(~settled):  # the poses it leaves, flags its bounds leave open
+            c = int(count[i])
+            if c >= 0:
+                r, fl = self._kernel_rows(rows[i, :c], bound[i, :c], True, T[i], seed)
+            else:  # the second reading too, or numpy
+                r, fl = self._solve_pose(T[i], seed)
+            c = min(len(r), MAX_SOLUTIONS)
+            rows[i, :c], row_flags[i, :c], count[i] = r[:c], fl[:c], c
         previous = np.full((MAX_SOLUTIONS, 6), np.nan)
         if seed is not None:
             previous[0] = wrap_angle(seed)
-        for i in range(n):
-            rows, fl = self._solve_pose(T[i], seed)
-            slots = _slots(previous, rows[:MAX_SOLUTIONS])
-            previous = np.full((MAX_SOLUTIONS, 6), np.nan)
-            for b, row, flag in zip(slots, rows, fl):
-                previous[b] = row
-                valid[i, b] = True
-                flags[i, b] = flag
-                inside = self._nearest_variant(row)
-                in_limits[i, b] = inside is not None
-                Q[i, b] = row if inside is None else inside
+        # each pose's rows into the slots of the rows they are nearest to, in the limits
+        K.general_assign(rows, count, row_flags, previous, self._kernel_args[0][5],
+                         self._kernel_args[0][6], self.limit_tol, Q, valid, in_limits,
+                         flags)  # fmt: skip
         return IKBatch(Q, valid, in_limits, flags)
-
-    def _nearest_variant(self, row: FloatArray) -> FloatArray | None:
-        """The in-limit 2π variant of ``row`` nearest to (−π, π] per joint, or None."""
-        out = np.empty(6)
-        for j in range(6):
-            lo, hi = self.lower[j] - self.limit_tol, self.upper[j] + self.limit_tol
-            k = np.arange(np.ceil((lo - row[j]) / _TURN), np.floor((hi - row[j]) / _TURN) + 1)
-            if len(k) == 0:
-                return None
-            out[j] = np.clip(row[j] + _TURN * k[np.argmin(np.abs(k))], self.lower[j], self.upper[j])
-        return out
 
 
 _PLAIN: dict[int, tuple[np.ndarray, np.ndarray]] = {}
@@ -527,22 +575,3 @@ def _plain_labels(n: int) -> tuple[np.ndarray, np.ndarray]:
         flags.setflags(write=False)
         labels = _PLAIN[n] = (branch, flags)
     return labels
-
-
-def _slots(previous: FloatArray, rows: FloatArray) -> list[int]:
-    """The slot of each of ``rows`` ``(m, 6)``: the slot of the nearest row of ``previous``
-    ``(16, 6)`` (NaN: an empty slot), nearest pairs first, and the free slots in order for the
-    rest."""
-    d = np.abs(wrap_angle(rows[:, None, :] - previous[None, :, :])).max(axis=2)
-    d = np.where(np.isnan(d), np.inf, d)
-    slots = [-1] * len(rows)
-    taken: set[int] = set()
-    for flat in np.argsort(d, axis=None):
-        r, b = divmod(int(flat), previous.shape[0])
-        if not np.isfinite(d[r, b]):
-            break
-        if slots[r] < 0 and b not in taken:
-            slots[r] = b
-            taken.add(b)
-    free = (b for b in range(previous.shape[0]) if b not in taken)
-    return [s if s >= 0 else next(free) for s in slots]
