@@ -437,14 +437,10 @@ def test_limits_filter_the_rows() -> None:
     assert info.value.reason is UnreachableReason.OUTSIDE_LIMITS
 
 
-def test_a_singular_row_is_flagged() -> None:
-    """The CRX stretched out (J3 at its elbow singularity): the row is flagged."""
-    table = _crx()
-    robot = from_table(table)
-    ik = robot.ik_solver
-    assert isinstance(ik, GeneralIK)
+def crx_elbow_singular(ik: GeneralIK) -> np.ndarray:
+    """A joint vector [rad] of the CRX stretched out: J2 ∥ J3 with the forearm along the upper
+    arm, a rank drop, found by scanning q3 and refined."""
     q = np.array([0.2, 0.4, 0.0, 0.3, 0.6, 0.1])
-    # J2 ∥ J3 with the forearm along the upper arm: a rank drop, found by scanning q3
     grid = np.linspace(-PI, PI, 3601)
     sigma = []
     for q3 in grid:
@@ -453,6 +449,16 @@ def test_a_singular_row_is_flagged() -> None:
         sigma.append(np.linalg.svd(J, compute_uv=False)[-1])
     q[2] = grid[int(np.argmin(sigma))]
     q[2] = _refine_singular(ik, q)
+    return q
+
+
+def test_a_singular_row_is_flagged() -> None:
+    """The CRX stretched out (J3 at its elbow singularity): the row is flagged."""
+    table = _crx()
+    robot = from_table(table)
+    ik = robot.ik_solver
+    assert isinstance(ik, GeneralIK)
+    q = crx_elbow_singular(ik)
     sol = robot.ik_solutions(robot.fk(q), q_seed=q)
     assert _contains(np.asarray(sol.q), q)
     row = int(np.abs(_wrap(sol.q - q)).max(axis=1).argmin())

@@ -30,8 +30,8 @@ from test_ik_general import (
     SIXTEEN_Q,
     TABLES,
     _crx,
-    _refine_singular,
     _wrap,
+    crx_elbow_singular,
     numeric_search,
 )
 
@@ -150,14 +150,7 @@ def test_a_singular_pose_is_left_to_numpy_and_flagged() -> None:
     robot = from_table(table)
     ik = robot.ik_solver
     assert isinstance(ik, GeneralIK)
-    q = np.array([0.2, 0.4, 0.0, 0.3, 0.6, 0.1])
-    grid = np.linspace(-PI, PI, 3601)
-    sigma = []
-    for q3 in grid:
-        q[2] = q3
-        sigma.append(np.linalg.svd(ik.chain.jacobian(q)[1], compute_uv=False)[-1])
-    q[2] = grid[int(np.argmin(sigma))]
-    q[2] = _refine_singular(ik, q)
+    q = crx_elbow_singular(ik)
     T = robot.fk(q)
     assert ik._compiled(T) in REASONS
     sol = robot.ik_solutions(T, q_seed=q)

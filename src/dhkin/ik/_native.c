@@ -1225,6 +1225,39 @@ static PyObject *py_solve_batch(PyObject *self, PyObject *const *args, Py_ssize_
 }
 
 /* ------------------------------------------------------------------ the module */
+/* the chain arguments of the general kernels: C (7, 4, 4) at args[0], scale at args[1], joints
+ * (a permutation of 0..5) at args[2], backwards at args[3]; false with the exception set */
+static bool general_chain_args(PyObject *const *args, const char *fname,
+                               const double (**C)[16], double *scale, int joints[6],
+                               bool *backwards) {
+    static const npy_intp c_shape[3] = {7, 4, 4}, j_shape[1] = {6};
+    PyArrayObject *c = dhkin_array_arg(args[0], fname, "C", NPY_FLOAT64, 3, c_shape, false);
+    PyArrayObject *j = c == NULL ? NULL : dhkin_array_arg(args[2], fname, "joints", NPY_INT64,
+                                                          1, j_shape, false);
+    if (j == NULL || !dhkin_double_arg(args[1], scale))
+        return false;
+    int b = PyObject_IsTrue(args[3]);
+    if (b < 0)
+        return false;
+    const int64_t *jv = (const int64_t *)PyArray_DATA(j);
+    bool seen[6] = {false};
+    for (int i = 0; i < 6; i++) {
+        if (jv[i] < 0 || jv[i] > 5 || seen[jv[i]]) {
+            PyErr_Format(PyExc_ValueError, "%s: joints must be a permutation of 0..5", fname);
+            return false;
+        }
+        seen[jv[i]] = true;
+        joints[i] = (int)jv[i];
+    }
+    if (!(isfinite(*scale) && *scale > 0.0)) {
+        PyErr_Format(PyExc_ValueError, "%s: scale must be finite and > 0", fname);
+        return false;
+    }
+    *C = (const double(*)[16])PyArray_DATA(c);
+    *backwards = b != 0;
+    return true;
+}
+
 /* general_rows(C (7, 4, 4), scale, joints (6,) int64, backwards, ortho_tol, lower (6,),
  * upper (6,), limit_tol, sing_tol, T (4, 4)) -> (rows (n, 6), sv (n,), placed, complete): the
  * rows and their singular value bounds (gn_solve), whether the reading is complete on its own,
@@ -1235,47 +1268,29 @@ static PyObject *py_solve_batch(PyObject *self, PyObject *const *args, Py_ssize_
  * finite rigid transform to ortho_tol (the caller's check says how). */
 static PyObject *py_general_rows(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
     static const char *fname = "general_rows";
-    static const npy_intp c_shape[3] = {7, 4, 4}, j_shape[1] = {6}, t_shape[2] = {4, 4};
+    static const npy_intp j_shape[1] = {6}, t_shape[2] = {4, 4};
     if (nargs != 10) {
         PyErr_Format(PyExc_TypeError,
                      "%s takes 10 arguments (C, scale, joints, backwards, ortho_tol, lower, "
                      "upper, limit_tol, sing_tol, T)", fname);
         return NULL;
     }
-    PyArrayObject *c = dhkin_array_arg(args[0], fname, "C", NPY_FLOAT64, 3, c_shape, false);
-    PyArrayObject *j = c == NULL ? NULL : dhkin_array_arg(args[2], fname, "joints", NPY_INT64,
-                                                          1, j_shape, false);
-    PyArrayObject *lo = j == NULL ? NULL : dhkin_array_arg(args[5], fname, "lower", NPY_FLOAT64,
-                                                           1, j_shape, false);
+    const double(*C)[16];
+    double scale, ortho_tol, limit_tol, sing_tol;
+    int joints[6];
+    bool backwards;
+    if (!general_chain_args(args, fname, &C, &scale, joints, &backwards))
+        return NULL;
+    PyArrayObject *lo = dhkin_array_arg(args[5], fname, "lower", NPY_FLOAT64, 1, j_shape, false);
     PyArrayObject *hi = lo == NULL ? NULL : dhkin_array_arg(args[6], fname, "upper",
                                                             NPY_FLOAT64, 1, j_shape, false);
     PyArrayObject *t = hi == NULL ? NULL : dhkin_array_arg(args[9], fname, "T", NPY_FLOAT64, 2,
                                                            t_shape, false);
     if (t == NULL)
         return NULL;
-    double scale, ortho_tol, limit_tol, sing_tol;
-    if (!dhkin_double_arg(args[1], &scale) || !dhkin_double_arg(args[4], &ortho_tol) ||
-        !dhkin_double_arg(args[7], &limit_tol) || !dhkin_double_arg(args[8], &sing_tol))
+    if (!dhkin_double_arg(args[4], &ortho_tol) || !dhkin_double_arg(args[7], &limit_tol) ||
+        !dhkin_double_arg(args[8], &sing_tol))
         return NULL;
-    int backwards = PyObject_IsTrue(args[3]);
-    if (backwards < 0)
-        return NULL;
-    const int64_t *jv = (const int64_t *)PyArray_DATA(j);
-    int joints[6];
-    bool seen[6] = {false};
-    for (int i = 0; i < 6; i++) {
-        if (jv[i] < 0 || jv[i] > 5 || seen[jv[i]]) {
-            PyErr_Format(PyExc_ValueError, "%s: joints must be a permutation of 0..5", fname);
-            return NULL;
-        }
-        seen[jv[i]] = true;
-        joints[i] = (int)jv[i];
-    }
-    if (!(isfinite(scale) && scale > 0.0)) {
-        PyErr_Format(PyExc_ValueError, "%s: scale must be finite and > 0", fname);
-        return NULL;
-    }
-    const double(*C)[16] = (const double(*)[16])PyArray_DATA(c);
     const double *T = (const double *)PyArray_DATA(t);
     const double *lower = (const double *)PyArray_DATA(lo);
     const double *upper = (const double *)PyArray_DATA(hi);
@@ -1285,7 +1300,7 @@ static PyObject *py_general_rows(PyObject *self, PyObject *const *args, Py_ssize
     int n;
     bool complete, single;
     Py_BEGIN_ALLOW_THREADS
-    n = gn_solve(C, scale, joints, backwards != 0, T, rows, sv, &complete);
+    n = gn_solve(C, scale, joints, backwards, T, rows, sv, &complete);
     single = complete;
     for (int r = 0; r < n && single; r++) {
         single = sv[r] >= sing_tol;
@@ -1361,19 +1376,18 @@ static void *general_worker(void *arg) {
 
 static PyObject *py_general_batch(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
     static const char *fname = "general_batch";
-    static const npy_intp c_shape[3] = {7, 4, 4}, j_shape[1] = {6}, t_shape[3] = {-1, 4, 4},
-                          r_shape[3] = {-1, GN_MAX, 6}, s_shape[2] = {-1, GN_MAX};
+    static const npy_intp t_shape[3] = {-1, 4, 4}, r_shape[3] = {-1, GN_MAX, 6},
+                          s_shape[2] = {-1, GN_MAX};
     if (nargs != 9) {
         PyErr_Format(PyExc_TypeError,
                      "%s takes 9 arguments (C, scale, joints, backwards, Ts, rows, sv, count, "
                      "threads)", fname);
         return NULL;
     }
-    PyArrayObject *c = dhkin_array_arg(args[0], fname, "C", NPY_FLOAT64, 3, c_shape, false);
-    PyArrayObject *j = c == NULL ? NULL : dhkin_array_arg(args[2], fname, "joints", NPY_INT64,
-                                                          1, j_shape, false);
-    PyArrayObject *t = j == NULL ? NULL : dhkin_array_arg(args[4], fname, "Ts", NPY_FLOAT64, 3,
-                                                          t_shape, false);
+    general_job_t job;
+    if (!general_chain_args(args, fname, &job.C, &job.scale, job.joints, &job.backwards))
+        return NULL;
+    PyArrayObject *t = dhkin_array_arg(args[4], fname, "Ts", NPY_FLOAT64, 3, t_shape, false);
     PyArrayObject *r = t == NULL ? NULL : dhkin_array_arg(args[5], fname, "rows", NPY_FLOAT64,
                                                           3, r_shape, true);
     PyArrayObject *v = r == NULL ? NULL : dhkin_array_arg(args[6], fname, "sv", NPY_FLOAT64, 2,
@@ -1381,12 +1395,6 @@ static PyObject *py_general_batch(PyObject *self, PyObject *const *args, Py_ssiz
     PyArrayObject *k = v == NULL ? NULL : dhkin_array_arg(args[7], fname, "count", NPY_INT64, 1,
                                                           NULL, true);
     if (k == NULL)
-        return NULL;
-    double scale;
-    if (!dhkin_double_arg(args[1], &scale))
-        return NULL;
-    int backwards = PyObject_IsTrue(args[3]);
-    if (backwards < 0)
         return NULL;
     long threads = PyLong_AsLong(args[8]);
     if (threads == -1 && PyErr_Occurred())
@@ -1396,24 +1404,6 @@ static PyObject *py_general_batch(PyObject *self, PyObject *const *args, Py_ssiz
         PyErr_Format(PyExc_TypeError, "%s: outputs of another length than Ts", fname);
         return NULL;
     }
-    if (!(isfinite(scale) && scale > 0.0)) {
-        PyErr_Format(PyExc_ValueError, "%s: scale must be finite and > 0", fname);
-        return NULL;
-    }
-    general_job_t job;
-    const int64_t *jv = (const int64_t *)PyArray_DATA(j);
-    bool seen[6] = {false};
-    for (int i = 0; i < 6; i++) {
-        if (jv[i] < 0 || jv[i] > 5 || seen[jv[i]]) {
-            PyErr_Format(PyExc_ValueError, "%s: joints must be a permutation of 0..5", fname);
-            return NULL;
-        }
-        seen[jv[i]] = true;
-        job.joints[i] = (int)jv[i];
-    }
-    job.C = (const double(*)[16])PyArray_DATA(c);
-    job.scale = scale;
-    job.backwards = backwards != 0;
     job.Ts = PyArray_DATA(t);
     job.rows = PyArray_DATA(r);
     job.sv = PyArray_DATA(v);
