@@ -726,10 +726,11 @@ static double gn_det(const gn_eqs *E, double theta) {
 }
 
 /* the root of det M in [lo, hi] (its values flo, fhi there of opposite signs), by regula falsi
- * with the Illinois halving, to rounding */
+ * with the Illinois halving, to 1e-13 (relative; the Gauss–Newton steps on the chain do the
+ * rest) */
 static double gn_bracketed(const gn_eqs *E, double lo, double hi, double flo, double fhi) {
     int side = 0;
-    for (int it = 0; it < 100 && hi - lo > 4e-16 * (1.0 + fabs(lo)); it++) {
+    for (int it = 0; it < 100 && hi - lo > 1e-13 * (1.0 + fabs(lo)); it++) {
         double x = (lo * fhi - hi * flo) / (fhi - flo);
         if (!(x > lo && x < hi))
             x = 0.5 * (lo + hi);
@@ -758,7 +759,7 @@ static double gn_bracketed(const gn_eqs *E, double lo, double hi, double flo, do
  * is relative to the determinant's largest value over all θ, and where several roots crowd on
  * an arc it moves them by far more than rounding (a close pair of real roots comes out as a
  * complex pair, a real root off the axis), while det M by LU is accurate to rounding near a
- * root of M. The sign of det M is read at nine points around each such root (spaced by its
+ * root of M. The sign of det M is read at five points around each such root (spaced by its
  * distance from the axis or a quarter of the gap to its neighbour) and every sign change is a
  * real root, refined to rounding; the roots are certain when there are as many sign changes
  * as roots in each crowd (a complex pair near the axis, as the numpy code's _NEAR_REAL test
@@ -766,7 +767,7 @@ static double gn_bracketed(const gn_eqs *E, double lo, double hi, double flo, do
 static int gn_real_roots(const gn_eqs *E, const double a[13], const double b[13],
                          const gn_cplx z[2 * GN_DEGREE], const double radius[2 * GN_DEGREE],
                          double real[2 * GN_DEGREE]) {
-    enum { N = 2 * GN_DEGREE, STEPS = 4 };
+    enum { N = 2 * GN_DEGREE, STEPS = 2 };
     double re[N], im[N], rad[N];
     int m = 0;
     for (int i = 0; i < N; i++) {
