@@ -759,9 +759,9 @@ static double gn_bracketed(const gn_eqs *E, double lo, double hi, double flo, do
  * is relative to the determinant's largest value over all θ, and where several roots crowd on
  * an arc it moves them by far more than rounding (a close pair of real roots comes out as a
  * complex pair, a real root off the axis), while det M by LU is accurate to rounding near a
- * root of M. The sign of det M is read at five points around each such root (spaced by its
- * distance from the axis or a quarter of the gap to its neighbour) and every sign change is a
- * real root, refined to rounding; the roots are certain when there are as many sign changes
+ * root of M. The sign of det M is read at four points around each such root (half steps of
+ * its distance from the axis or its inclusion radius) and midway to the next, and every sign
+ * change is a real root, refined; the roots are certain when there are as many sign changes
  * as roots in each crowd (a complex pair near the axis, as the numpy code's _NEAR_REAL test
  * says, has none: not certain). */
 static int gn_real_roots(const gn_eqs *E, const double a[13], const double b[13],
@@ -814,16 +814,15 @@ static int gn_real_roots(const gn_eqs *E, const double a[13], const double b[13]
         double x[N * (2 * STEPS + 1)];
         int nx = 0;
         for (int k = i; k < j; k++) {
-            double gap = INFINITY;
-            if (k > i)
-                gap = re[k] - re[k - 1];
-            if (k + 1 < j)
-                gap = fmin(gap, re[k + 1] - re[k]);
+            /* half steps either side of the root (never on it: the determinant is rounding
+             * there, of either sign), and the midpoint to the next root, between the two */
             double h = fmax(fmax(2.0 * im[k], rad[k]), 1e-9);
-            if (isfinite(gap))
-                h = fmax(h, 0.25 * gap);
-            for (int s = -STEPS; s <= STEPS; s++)
-                x[nx++] = re[k] + s * h;
+            for (int s = 0; s < STEPS; s++) {
+                x[nx++] = re[k] - (s + 0.5) * h;
+                x[nx++] = re[k] + (s + 0.5) * h;
+            }
+            if (k + 1 < j)
+                x[nx++] = 0.5 * (re[k] + re[k + 1]);
         }
         for (int p = 1; p < nx; p++) /* ascending */
             for (int k = p; k > 0 && x[k - 1] > x[k]; k--) {
