@@ -229,6 +229,38 @@ def test_an_interrupt_during_a_compiled_modules_init_waits_for_the_import(
     assert capsys.readouterr().err == "dhkin: interrupted\n"
 
 
+def test_an_interrupt_while_threading_is_imported_is_still_130(
+    monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """A SIGINT that lands while ``threading`` is being imported, before dhkin._atomic is: the
+    handler must not import _atomic then (it would meet the half-made module: "partially
+    initialized module 'threading' has no attribute 'Event'", an internal error, status 4; seen
+    once in the Ctrl-C cases under load)."""
+    import types
+
+    from dhkin import cli
+    from dhkin.cli import _models
+
+    def import_threading(args: object) -> int:
+        import dhkin
+        import dhkin._atomic as atomic  # imported, then taken out: as at a command's start
+
+        real = sys.modules["threading"], sys.modules.pop("dhkin._atomic")
+        del dhkin._atomic
+        sys.modules["threading"] = types.ModuleType("threading")  # midway through its import
+        try:
+            signal.raise_signal(signal.SIGINT)  # Ctrl-C inside that import
+        finally:
+            sys.modules["threading"], sys.modules["dhkin._atomic"] = real
+            dhkin._atomic = atomic
+        return 0
+
+    monkeypatch.setattr(_models, "_cmd_robots", import_threading)
+    status = cli.main(["robots"])
+    assert status == cli.EXIT_INTERRUPTED
+    assert capsys.readouterr().err == "dhkin: interrupted\n"
+
+
 def test_an_interrupt_turned_into_another_error_is_still_130(
     monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
 ) -> None:

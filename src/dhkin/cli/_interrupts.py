@@ -40,10 +40,15 @@ class _Interrupts:
                         _in_extension_init.__code__}  # fmt: skip
 
     def _on_sigint(self, signum: int, frame: Any) -> None:
-        from dhkin import _atomic
-
         self.received = True
-        _atomic.INTERRUPTED.set()
+        # no import here: a SIGINT that lands while ``threading`` is being imported would import
+        # _atomic inside that import and fail on the half-made module; until _atomic is
+        # imported no file can have been started, and the trace raises the interrupt again at
+        # the next call of whatever swallows this one
+        atomic = sys.modules.get("dhkin._atomic")
+        interrupted = getattr(atomic, "INTERRUPTED", None)
+        if interrupted is not None:
+            interrupted.set()
         if not self._armed:
             self._armed = True
             self._tracer = sys.gettrace()
