@@ -1,7 +1,10 @@
 /* Compiled kernels of dhkin's closed-form IK, for both solver families.
  *
  * spherical: 6R arms with J2 ∥ J3 and a spherical wrist (dhkin.ik.analytic derives them);
- * parallel:  6R arms with J2 ∥ J3 ∥ J4 and J5, J6 meeting (dhkin.ik.parallel derives them).
+ * parallel:  6R arms with J2 ∥ J3 ∥ J4 and J5, J6 meeting (dhkin.ik.parallel derives them);
+ * general:   any other 6R arm, one reading of its loop per call (_general.h; dhkin.ik.general
+ *            decides when its rows are complete and solves the rest): general_rows, a batch
+ *            over the cores (general_batch) and the batch's slots (general_assign).
  *
  * Each family's solve_pose computes the eight canonical branches of one pose
  * (b = 4·shoulder + 2·elbow + wrist); the code shared by both turns branches into every
