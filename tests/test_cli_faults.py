@@ -261,6 +261,28 @@ def test_an_interrupt_while_threading_is_imported_is_still_130(
     assert capsys.readouterr().err == "dhkin: interrupted\n"
 
 
+def test_disarming_after_an_interrupt_is_caught_raises_nothing() -> None:
+    """A SIGINT that arms the trace after the context's cleanup has disarmed it (the moment
+    before the handler is restored): the command catches its interrupt and disarms; that call
+    must not raise the interrupt again (it escaped the command: status -2, a traceback from
+    the trace function, once in 57 interrupts under load)."""
+    import sys
+
+    from dhkin.cli._interrupts import _Interrupts
+
+    interrupts = _Interrupts()
+    before = sys.gettrace()
+    try:
+        try:  # noqa: SIM105  (suppress's __exit__ would be one more call for the trace)
+            interrupts._on_sigint(signal.SIGINT, None)  # arms the trace, raises
+        except KeyboardInterrupt:
+            pass
+        interrupts.disarm()  # the first call after the interrupt was handled
+    finally:
+        sys.settrace(before)
+    assert interrupts.received and not interrupts._armed
+
+
 def test_an_interrupt_turned_into_another_error_is_still_130(
     monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
 ) -> None:

@@ -36,8 +36,11 @@ class _Interrupts:
         self._handler: Any = None
         self._tracer: Any = None
         self._armed = False
+        # disarm too: a SIGINT in the moment its context's cleanup has disarmed the trace and
+        # not yet restored the handler arms it again, and the command's own call to disarm,
+        # once the interrupt is caught, must not be the call that raises it a second time
         self._exempt = {self._on_sigint.__code__, self._unraisable.__code__,
-                        _in_extension_init.__code__}  # fmt: skip
+                        self.disarm.__code__, _in_extension_init.__code__}  # fmt: skip
 
     def _on_sigint(self, signum: int, frame: Any) -> None:
         self.received = True
