@@ -265,7 +265,7 @@ def test_disarming_after_an_interrupt_is_caught_raises_nothing() -> None:
     """A SIGINT that arms the trace after the context's cleanup has disarmed it (the moment
     before the handler is restored): the command catches its interrupt and disarms; that call
     must not raise the interrupt again (it escaped the command: status -2, a traceback from
-    the trace function, once in 57 interrupts under load)."""
+    the trace function, once in 112 interrupts under load)."""
     import sys
 
     from dhkin.cli._interrupts import _Interrupts

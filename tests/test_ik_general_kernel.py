@@ -105,12 +105,14 @@ def test_the_kernel_s_rows_are_numpy_s(arm: tuple[DHTable, dhkin.Robot]) -> None
 def test_a_reading_near_a_singular_row_is_merged_with_the_next() -> None:
     """Poses near a singular configuration of the random arms (a row's smallest singular value
     below 1e-3, where a first reading is not complete on its own): the kernel's two readings,
-    merged, are numpy's rows."""
+    merged, are numpy's rows, alone and in a batch of those poses (whose kernel passes on the
+    first reading's rows to the merge)."""
     merged = 0
     for name in ("random1", "random2", "random3"):
         table = TABLES[name]()
         ik = from_table(table).ik_solver
         assert isinstance(ik, GeneralIK)
+        poses = []
         for q in np.random.default_rng(5).uniform(-PI, PI, size=(150, 6)):
             T = np.ascontiguousarray(table.fk(q))
             first = K.general_rows(*ik._kernel_args[0], T)
@@ -120,7 +122,13 @@ def test_a_reading_near_a_singular_row_is_merged_with_the_next() -> None:
             if not isinstance(fast, tuple):
                 continue
             merged += 1
-            assert _same_rows(fast[0], _numpy_rows(ik, T))
+            expected = _numpy_rows(ik, T)
+            assert _same_rows(fast[0], expected)
+            poses.append((T, expected))
+        if poses:
+            batch = ik.batch(np.stack([T for T, _ in poses]))
+            for i, (_, expected) in enumerate(poses):
+                assert _same_rows(batch.q[i][batch.valid[i]], expected)
     assert merged >= 10  # measured: 18 of the 450 poses
 
 

@@ -1338,9 +1338,10 @@ static PyObject *py_general_rows(PyObject *self, PyObject *const *args, Py_ssize
 
 /* general_batch(C, scale, joints, backwards, Ts (N, 4, 4), rows (N, 16, 6), sv (N, 16),
  * count (N,) int64, threads): gn_solve of each pose over the threads (the GIL released);
- * count[i] the number of rows when the reading is complete on its own, −1 when its candidates
- * are certain but it is not complete, else minus 100 less the reason (the caller solves those
- * poses itself). The poses are not checked: the caller has. */
+ * count[i] the number of rows n when the reading is complete on its own, −1 − n when its
+ * candidates are certain but it is not complete (its n rows are written all the same), else
+ * −100 − the reason (the caller solves those poses itself). The poses are not checked: the
+ * caller has. */
 typedef struct {
     const double (*C)[16];
     double scale;
@@ -1371,7 +1372,7 @@ static void *general_worker(void *arg) {
                 memcpy(job->rows + (size_t)i * GN_MAX * 6, rows, (size_t)n * 6 * sizeof(double));
                 memcpy(job->sv + (size_t)i * GN_MAX, sv, (size_t)n * sizeof(double));
             }
-            job->count[i] = n < 0 ? n - 100 : complete ? n : -1;
+            job->count[i] = n < 0 ? n - 100 : complete ? n : -1 - n;
         }
     }
     return NULL;
@@ -1570,8 +1571,8 @@ static PyMethodDef methods[] = {
     {"general_batch", (PyCFunction)(void (*)(void))py_general_batch, METH_FASTCALL,
      "general_batch(C, scale, joints, backwards, Ts, rows, sv, count, threads) -> None: the\n"
      "general 6R kernel on each pose of Ts over the threads (0 = one per available core);\n"
-     "count[i] the rows of a complete reading, -1 when certain but not complete, below -100\n"
-     "when not certain (-100 - the reason)."},
+     "count[i] the rows n of a complete reading, -1 - n when certain but not complete (the\n"
+     "rows written all the same), -100 - the reason when not certain."},
     {"general_assign", (PyCFunction)(void (*)(void))py_general_assign, METH_FASTCALL,
      "general_assign(rows, count, row_flags, previous, lower, upper, limit_tol, Q, valid,\n"
      "in_limits, flags) -> None: a general 6R batch's slots, pose after pose, and each row's\n"

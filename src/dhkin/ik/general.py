@@ -25,9 +25,9 @@ about 97 % of the poses are left to the first reading.
 The first reading is solved by a compiled kernel (``src/dhkin/ik/_general.h``, in tens of
 microseconds): the same equations, with the roots in θ2 found from the determinant of the
 matrix polynomial (its harmonics, sampled exactly, and their 16 roots by the Aberth iteration)
-instead of LAPACK's QZ, and the same test of completeness; a pose it cannot vouch for (1–2 %
-of random poses on the random test arms and the Jaco, 11 % on the CRX) is solved by the numpy
-code below, with as many readings as it needs.
+instead of LAPACK's QZ, and the same test of completeness; a pose it cannot vouch for (2 %
+at most of random poses on the random test arms and the Jaco, 11 % on the CRX) is solved by
+the numpy code below, with as many readings as it needs.
 
 Every candidate row is polished by a few Gauss–Newton steps on the chain's forward kinematics
 and kept only if it then reaches the pose to ``POSITION_TOL`` (1e-9, [m] and [rad] entries of
@@ -364,10 +364,16 @@ class GeneralIK(AxesIK):
         first = self._reading(0, T)
         if not isinstance(first, tuple) or first[3]:
             return first
+        return self._merged(T, first[0], first[1])
+
+    def _merged(self, T: FloatArray, first: FloatArray, first_bound: FloatArray) -> Any:
+        """The first reading's certain rows ``first`` of ``T`` (and their bounds) merged with
+        the second reading's, as :meth:`_compiled` gives them, or the second reading's reason
+        (an int) when its candidates are not certain."""
         second = self._reading(1, T)
         if not isinstance(second, tuple):
             return second
-        rows, bound = list(first[0]), list(first[1])
+        rows, bound = list(first), list(first_bound)
         for row, b in zip(second[0], second[1]):
             if not rows or np.abs(wrap_angle(np.array(rows) - row)).max(axis=1).min() >= _NEAR:
                 rows.append(row)
@@ -549,8 +555,10 @@ class GeneralIK(AxesIK):
             c = int(count[i])
             if c >= 0:
                 r, fl = self._kernel_rows(rows[i, :c], bound[i, :c], True, T[i], seed)
-            else:  # the second reading too, or numpy
-                r, fl = self._solve_pose(T[i], seed)
+            else:  # the first reading alone is not the answer: its certain rows (count −1 − m)
+                m = -1 - c  # with the second reading's merged in, or numpy's (given why not)
+                fast = self._merged(T[i], rows[i, :m], bound[i, :m]) if m <= K.GN_MAX else -100 - c
+                r, fl = self._solve_pose(T[i], seed, fast)
             c = min(len(r), MAX_SOLUTIONS)
             rows[i, :c], row_flags[i, :c], count[i] = r[:c], fl[:c], c
         previous = np.full((MAX_SOLUTIONS, 6), np.nan)
