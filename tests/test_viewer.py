@@ -183,6 +183,35 @@ def test_exported_html_plays_the_plan_offline(m710: dhkin.Robot, tmp_path: Path)
         (DOCS / "viewer-plan-t2s.png").write_bytes(shots[2])
 
 
+def test_the_exported_page_is_the_one_meshcat_s_server_writes(m710: dhkin.Robot, tmp_path: Path,
+                                                             monkeypatch: pytest.MonkeyPatch
+                                                             ) -> None:  # fmt: skip
+    """export_html keeps the scene in this process (no server): its page is, byte for byte, the
+    one a real meshcat server writes for the same commands (a scene, a contact, a trace and an
+    animation; meshcat's random object ids made a counter's for both)."""
+    import itertools
+    import uuid
+
+    import meshcat.geometry
+
+    from dhkin.collision import Box, Floor, Scene
+    from dhkin.viewer import _static_page
+
+    traj = time_optimal_353(np.radians(TABLE5_DEG), m710.limits())
+    T_world_box = np.eye(4)
+    T_world_box[:3, 3] = [1.2, 0.0, 0.4]
+    scene = Scene([Floor(), Box("table", [0.6, 0.6, 0.8], T_world_box)])
+    pages = []
+    for viewer in (_static_page._PageViewer, Viewer):  # in this process, then through a server
+        ids = itertools.count()
+        monkeypatch.setattr(meshcat.geometry.uuid, "uuid1",
+                            lambda ids=ids: uuid.UUID(int=next(ids)))  # fmt: skip
+        monkeypatch.setattr(_static_page, "_PageViewer", viewer)
+        pages.append(export_html(m710, traj, tmp_path / "plan.html", scene=scene).read_text())
+    assert pages[0].count("handle_command_bytearray") > 20  # robot, triads, scene, trace, ...
+    assert pages[0] == pages[1]
+
+
 # ------------------------------------------------------------------ the root, a closed viewer
 def test_drawing_reaches_only_nodes_below_the_root(m710: dhkin.Robot) -> None:
     """``node(path)`` (and the root node ``viewer.meshcat``) refuse every path meshcat would

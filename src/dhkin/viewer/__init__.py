@@ -6,6 +6,8 @@ URDF visuals through Pinocchio's ``MeshcatVisualizer``. The servers it starts ar
 :meth:`Viewer.close`, when the viewer is garbage-collected and at interpreter exit (meshcat's own
 ``close`` leaves them running); a server whose Python process dies without stopping it (SIGKILL,
 a crash) ends by itself within a second, when the pipe from that process closes.
+:func:`export_html` starts none: its scene goes through meshcat's own server code in the Python
+process, which writes the page a server would.
 
 Only the robot's own mesh files reach the scene (and so a page made from it): each mesh, and each
 texture or material file it names, must lie inside the robot's asset folders (the URDF's package

@@ -7,6 +7,8 @@ from typing import Any
 
 import meshcat
 import zmq
+from meshcat.servers.tree import SceneTree
+from meshcat.servers.zmqserver import ZMQWebSocketBridge
 from meshcat.visualizer import ViewerWindow
 
 from dhkin.errors import InvalidInputError, ViewerError
@@ -37,6 +39,54 @@ class _Window(ViewerWindow):
         if self.closed:
             raise _closed_error()
         return str(super().get_scene())
+
+
+class _Replies:
+    """Where meshcat's server code puts its answers, for :class:`_InProcessSocket`."""
+
+    def __init__(self) -> None:
+        self.last = b""
+
+    def send(self, data: bytes) -> None:
+        self.last = data
+
+
+class _InProcessSocket:
+    """A stand-in for a window's ZeroMQ socket: each request is answered at once by meshcat's
+    own server code (its scene tree and the page it writes), run in this process on a server
+    object with no sockets, web server or browser connection (nothing is forwarded)."""
+
+    def __init__(self) -> None:
+        self._replies = _Replies()
+        self._bridge = ZMQWebSocketBridge.__new__(ZMQWebSocketBridge)  # its state only
+        self._bridge.tree = SceneTree()
+        self._bridge.websocket_pool = set()
+        self._bridge.zmq_socket = self._replies
+
+    def send_multipart(self, frames: list[bytes]) -> None:
+        self._replies.last = b""
+        self._bridge.handle_zmq(frames)
+        if frames[0] != b"get_scene" and self._replies.last != b"ok":
+            raise ViewerError(f"viewer: meshcat refused the command {frames[0]!r} "
+                              f"({self._replies.last!r})")  # fmt: skip
+
+    def send(self, data: bytes) -> None:
+        self.send_multipart([data])
+
+    def recv(self) -> bytes:
+        return self._replies.last
+
+
+class _PageWindow(_Window):
+    """The window of a page that no browser shows live (an exported page): meshcat's own
+    window code, its requests answered in this process (:class:`_InProcessSocket`), so that its
+    scene, asked for, is the page a server would write, and no server is started."""
+
+    def __init__(self) -> None:
+        self.server_proc = None
+        self.zmq_url = None
+        self.web_url = None
+        self.zmq_socket = _InProcessSocket()
 
 
 def _relative_path(path: Any) -> str:

@@ -17,7 +17,7 @@ from dhkin.viewer._page_size import (
     _fixed_page_bytes,
     _require_page_room,
 )
-from dhkin.viewer._viewer import Viewer
+from dhkin.viewer._viewer import _PageViewer
 
 
 def export_html(robot: Robot, trajectory: Trajectory | None, path: str | Path, fps: float = 30.0,
@@ -25,7 +25,8 @@ def export_html(robot: Robot, trajectory: Trajectory | None, path: str | Path, f
     """Write an offline HTML page of ``robot`` playing ``trajectory`` (opens from disk, no network).
 
     The animation plays once on opening; the page's "Animations" controls play, pause and scrub
-    it. Written atomically. With ``trajectory=None`` the page shows the robot at home. The page
+    it. Written atomically; no server is started (the page is built in this process, as
+    meshcat's server would build it). With ``trajectory=None`` the page shows the robot at home. The page
     holds the robot's own mesh files and textures only (module doc). With ``scene`` (a
     :class:`dhkin.collision.Scene`) the page draws its obstacles and, if the trajectory collides,
     the colliding links in red where they first touch (:meth:`Viewer.draw_scene`,
@@ -65,7 +66,7 @@ def export_html(robot: Robot, trajectory: Trajectory | None, path: str | Path, f
         if trace:
             fixed += (trajectory.duration * _TRACE_RATE + 2.0) * _TRACE_POINT_BYTES
         _require_page_room(trajectory.duration, fps, _animated_nodes(robot), fixed)
-    with Viewer(robot) as viewer:
+    with _PageViewer(robot) as viewer:  # no server: the page is written from this process
         if scene is not None:
             viewer.draw_scene(scene)
             if trajectory is not None:

@@ -24,7 +24,15 @@ from dhkin.robot import Robot
 from dhkin.traj.trajectory import Trajectory
 from dhkin.viewer._assets import _checked_meshes, _CheckedVisualizer
 from dhkin.viewer._camera import CAMERA_FOV_DEG, camera_pose
-from dhkin.viewer._connection import ROOT, _closed_error, _Node, _relative_path, _Window, _window
+from dhkin.viewer._connection import (
+    ROOT,
+    _closed_error,
+    _Node,
+    _PageWindow,
+    _relative_path,
+    _Window,
+    _window,
+)
 from dhkin.viewer._page_size import _TRACE_RATE, _animated_nodes, _require_page_room
 from dhkin.viewer._server import _release, start_server
 from dhkin.viewer._shapes import (
@@ -68,6 +76,8 @@ class Viewer:
         InvalidInputError: ``robot`` is not a dhkin Robot.
     """
 
+    _page_only = False  # True: no server, the scene kept in this process for static_html()
+
     def __init__(self, robot: Robot, zmq_url: str | None = None, triads: bool = True) -> None:
         if not isinstance(robot, Robot):
             raise InvalidInputError("robot", robot, "a dhkin Robot (see dhkin.load)")
@@ -85,16 +95,19 @@ class Viewer:
             raise MeshError(robot.name, f"the visual geometry cannot be loaded ({exc})") from exc
         checked = _checked_meshes(robot, visual)  # before any server starts or byte is sent
         self._server: subprocess.Popen[bytes] | None = None
-        web_url: str | None = None
-        if zmq_url is None:
-            self._server, zmq_url, web_url = start_server()
         sockets: list[zmq.Socket[Any]] = []
+        web_url: str | None = None
+        if zmq_url is None and not self._page_only:
+            self._server, zmq_url, web_url = start_server()
         self._finalizer = weakref.finalize(self, _release, self._server, sockets)
         self._closed = False
         try:
-            window = _window(zmq_url, web_url)
+            if zmq_url is None:  # a page-only viewer
+                window: _Window = _PageWindow()
+            else:
+                window = _window(zmq_url, web_url)
+                sockets.append(window.zmq_socket)
             self._window = window
-            sockets.append(window.zmq_socket)
             self.zmq_url = zmq_url
             self.url = window.web_url
             self._page = meshcat.Visualizer(window=window)  # /meshcat, the camera
@@ -490,3 +503,10 @@ class Viewer:
             self._window.closed = True
         self._finalizer()
         self._server = None
+
+
+class _PageViewer(Viewer):
+    """A viewer of a page that no browser shows live (:func:`export_html`'s): no server, its
+    scene kept in this process (:class:`_PageWindow`); ``url`` and ``zmq_url`` are None."""
+
+    _page_only = True
