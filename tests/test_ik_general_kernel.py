@@ -43,7 +43,7 @@ REASONS = set(range(1, 10))
 #: rows this close are one row to the solver (tolerances.DUPLICATE_TOL)
 SAME_ROW = DUPLICATE_TOL
 #: the share of random poses the kernel solves, at least (measured on 300 poses: 0.99 on the
-#: random arms, 0.98 on the Jaco, 0.89 on the CRX, whose poses have close root pairs more often)
+#: random arms, 1.00 on the Jaco, 0.97 on the CRX, whose poses have close root pairs more often)
 CERTAIN_SHARE = 0.7
 
 
@@ -130,6 +130,29 @@ def test_a_reading_near_a_singular_row_is_merged_with_the_next() -> None:
             for i, (_, expected) in enumerate(poses):
                 assert _same_rows(batch.q[i][batch.valid[i]], expected)
     assert merged >= 10  # measured: 18 of the 450 poses
+
+
+def test_roots_crowding_on_an_arc_are_found_on_the_determinant_itself() -> None:
+    """CRX poses whose real roots in θ2 crowd on an arc of about a radian (8 to 12 roots, pairs
+    1e-3 apart, a complex pair 1.6e-2 off the axis among them): the harmonics' roots there are
+    too uncertain to look for (inclusion radii up to a radian), so the kernel finds them again
+    on det M itself; its rows are numpy's (QZ), and so is their number."""
+    table = TABLES["crx"]()
+    ik = from_table(table).ik_solver
+    assert isinstance(ik, GeneralIK)
+    qs = np.random.default_rng(5).uniform(-PI, PI, size=(32, 6))
+    counts = []
+    for k in (7, 12, 21, 30, 31):  # of these 32 random poses, those whose roots crowd
+        T = np.ascontiguousarray(table.fk(qs[k]))
+        first = K.general_rows(*ik._kernel_args[0], T)
+        assert isinstance(first, tuple), (k, first)
+        fast = ik._compiled(T)
+        assert isinstance(fast, tuple)
+        expected = _numpy_rows(ik, T)
+        assert _same_rows(fast[0], expected), k
+        assert np.abs(_wrap(fast[0] - qs[k])).max(axis=1).min() < 1e-9
+        counts.append(len(expected))
+    assert min(counts) >= 8
 
 
 def test_a_pose_with_sixteen_real_solutions_is_the_kernel_s() -> None:

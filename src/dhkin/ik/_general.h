@@ -536,6 +536,103 @@ static bool gn_roots(const double a[13], const double b[13], double noise,
     return true;
 }
 
+/* P'/P at z of P(z) = z^8·det M(θ), z = e^{iθ} (complex θ), from det M itself: a complex LU of
+ * M and tr(M⁻¹·dM/dθ), so that P'/P = (8 − i·tr(M⁻¹·dM/dθ))/z; false where M is singular to
+ * rounding (z is a root) */
+static bool gn_log_slope(const gn_eqs *E, gn_cplx z, gn_cplx *out) {
+    gn_cplx zi = gn_div(gn_c(1.0, 0.0), z);
+    gn_cplx c = gn_c(0.5 * (z.re + zi.re), 0.5 * (z.im + zi.im));   /* cos θ */
+    gn_cplx s = gn_c(0.5 * (z.im - zi.im), -0.5 * (z.re - zi.re));  /* sin θ = (z − 1/z)/2i */
+    gn_cplx A[144], D[144];
+    for (int i = 0; i < 144; i++)
+        A[i] = D[i] = gn_c(0.0, 0.0);
+    for (int n = 0; n < 6; n++)
+        for (int k = 0; k < 9; k++) {
+            const double *S = E->S[n][k];
+            gn_cplx v = gn_c(S[0] + c.re * S[1] + s.re * S[2], c.im * S[1] + s.im * S[2]);
+            gn_cplx d = gn_c(-s.re * S[1] + c.re * S[2], -s.im * S[1] + c.im * S[2]);
+            A[12 * n + k] = A[12 * (n + 6) + k + 3] = v;
+            D[12 * n + k] = D[12 * (n + 6) + k + 3] = d;
+        }
+    for (int k = 0; k < 12; k++) { /* LU of A with partial pivoting, the rows of D along */
+        int p = k;
+        double best = gn_abs(A[12 * k + k]);
+        for (int i = k + 1; i < 12; i++)
+            if (gn_abs(A[12 * i + k]) > best)
+                best = gn_abs(A[12 * i + k]), p = i;
+        if (!(best > 0.0) || !isfinite(best))
+            return false;
+        if (p != k)
+            for (int j = 0; j < 12; j++) {
+                gn_cplx t = A[12 * k + j];
+                A[12 * k + j] = A[12 * p + j], A[12 * p + j] = t;
+                t = D[12 * k + j], D[12 * k + j] = D[12 * p + j], D[12 * p + j] = t;
+            }
+        for (int i = k + 1; i < 12; i++) {
+            gn_cplx f = gn_div(A[12 * i + k], A[12 * k + k]);
+            for (int j = k + 1; j < 12; j++)
+                A[12 * i + j] = gn_sub(A[12 * i + j], gn_mul(f, A[12 * k + j]));
+            for (int j = 0; j < 12; j++)
+                D[12 * i + j] = gn_sub(D[12 * i + j], gn_mul(f, D[12 * k + j]));
+        }
+    }
+    gn_cplx trace = gn_c(0.0, 0.0);
+    for (int col = 0; col < 12; col++) { /* U·x = (L⁻¹·P·D)[:, col]; x[col] is on the diagonal */
+        gn_cplx x[12];
+        for (int i = 11; i >= col; i--) {
+            gn_cplx v = D[12 * i + col];
+            for (int j = i + 1; j < 12; j++)
+                v = gn_sub(v, gn_mul(A[12 * i + j], x[j]));
+            x[i] = gn_div(v, A[12 * i + i]);
+        }
+        trace = gn_add(trace, x[col]);
+    }
+    if (!(isfinite(trace.re) && isfinite(trace.im)))
+        return false;
+    *out = gn_div(gn_c(GN_DEGREE + trace.im, -trace.re), z); /* (8 − i·tr)/z */
+    return true;
+}
+
+/* The roots z near the unit circle (all that may be real), found again by Aberth–Ehrlich steps
+ * on det M itself (gn_log_slope), the roots far from it held, and their inclusion radii
+ * N·|P/P'| from it: for the poses whose roots crowd on an arc, where the harmonics' error
+ * moves them by far more than rounding (gn_real_roots cannot tell them apart from the
+ * harmonics alone), to what det M by LU resolves, as the numpy code's QZ does. */
+static void gn_refine(const gn_eqs *E, gn_cplx z[2 * GN_DEGREE], double radius[2 * GN_DEGREE]) {
+    enum { N = 2 * GN_DEGREE, ITERATIONS = 16 };
+    bool wanted[N], todo[N];
+    int left = 0;
+    for (int i = 0; i < N; i++) {
+        double t = fabs(log(gn_abs(z[i])));
+        wanted[i] = todo[i] = t - radius[i] <= GN_NEAR_REAL && t < 0.5;
+        left += todo[i];
+    }
+    for (int it = 0; it < ITERATIONS && left > 0; it++)
+        for (int i = 0; i < N; i++) {
+            if (!todo[i])
+                continue;
+            gn_cplx g;
+            if (!gn_log_slope(E, z[i], &g)) { /* a root to rounding */
+                todo[i] = false, left--;
+                continue;
+            }
+            gn_cplx sum = gn_c(0.0, 0.0);
+            for (int j = 0; j < N; j++)
+                if (j != i)
+                    sum = gn_add(sum, gn_div(gn_c(1.0, 0.0), gn_sub(z[i], z[j])));
+            gn_cplx w = gn_div(gn_c(1.0, 0.0), gn_sub(g, sum));
+            z[i] = gn_sub(z[i], w);
+            if (gn_abs(w) <= 1e-15 * gn_abs(z[i]))
+                todo[i] = false, left--;
+        }
+    for (int i = 0; i < N; i++) {
+        gn_cplx g;
+        if (wanted[i])
+            radius[i] = gn_log_slope(E, z[i], &g) ? fmax(N / (gn_abs(g) * gn_abs(z[i])), 1e-13)
+                                                  : 1e-13;
+    }
+}
+
 /* ------------------------------------------------------------------ the chain */
 /* the tip pose and the geometric Jacobian (rows: linear, angular; base frame) of the chain
  * C0..C6 at q, as _loop.Chain.jacobians */
@@ -752,21 +849,78 @@ static double gn_bracketed(const gn_eqs *E, double lo, double hi, double flo, do
     return 0.5 * (lo + hi);
 }
 
+/* a point of (lo, hi) where s·det M < 0, det M's sign at both ends being s: looked for at the
+ * minimum of s·det M by Brent's method (golden sections and parabolic steps, to 1e-13
+ * relative), which two close roots between the ends make negative; NAN if it is not */
+static double gn_dip(const gn_eqs *E, double lo, double hi, double s) {
+    const double golden = 0.38196601125010515; /* (3 - √5) / 2 */
+    double a = lo, b = hi, x = a + golden * (b - a), w = x, v = x;
+    double fx = s * gn_det(E, x), fw = fx, fv = fx, d = 0.0, e = 0.0;
+    if (fx < 0.0)
+        return x;
+    for (int it = 0; it < 80; it++) {
+        double m = 0.5 * (a + b), tol = 1e-13 * (1.0 + fabs(x)), tol2 = 2.0 * tol;
+        if (fabs(x - m) <= tol2 - 0.5 * (b - a))
+            break;
+        bool parabolic = false;
+        if (fabs(e) > tol) { /* the parabola through x, w, v */
+            double r = (x - w) * (fx - fv), q = (x - v) * (fx - fw), p = (x - v) * q - (x - w) * r;
+            q = 2.0 * (q - r);
+            if (q > 0.0)
+                p = -p;
+            else
+                q = -q;
+            if (fabs(p) < fabs(0.5 * q * e) && p > q * (a - x) && p < q * (b - x)) {
+                e = d, d = p / q;
+                if (x + d - a < tol2 || b - (x + d) < tol2)
+                    d = m >= x ? tol : -tol;
+                parabolic = true;
+            }
+        }
+        if (!parabolic)
+            e = x >= m ? a - x : b - x, d = golden * e;
+        double u = fabs(d) >= tol ? x + d : x + (d > 0.0 ? tol : -tol);
+        double fu = s * gn_det(E, u);
+        if (fu < 0.0)
+            return u;
+        if (fu <= fx) {
+            if (u >= x)
+                a = x;
+            else
+                b = x;
+            v = w, fv = fw, w = x, fw = fx, x = u, fx = fu;
+        } else {
+            if (u < x)
+                a = u;
+            else
+                b = u;
+            if (fu <= fw || w == x)
+                v = w, fv = fw, w = u, fw = fu;
+            else if (fu <= fv || v == x || v == w)
+                v = u, fv = fu;
+        }
+    }
+    return NAN;
+}
+
 /* The real roots θ' of det M from the 16 roots z of its harmonics, or minus the reason they
  * are not certain. A root alone (no other within GN_GROUP of its real part) and real to
- * GN_REAL_TOL is polished by Newton steps on the harmonics. Roots that crowd, or that lie near
+ * GN_REAL_TOL is polished by Newton steps on the harmonics (not when `refined`: gn_refine found
+ * it on det M). Roots that crowd, or that lie near
  * the real axis but off it, are found again from the determinant itself: the harmonics' error
  * is relative to the determinant's largest value over all θ, and where several roots crowd on
  * an arc it moves them by far more than rounding (a close pair of real roots comes out as a
  * complex pair, a real root off the axis), while det M by LU is accurate to rounding near a
  * root of M. The sign of det M is read at four points around each such root (half steps of
  * its distance from the axis or its inclusion radius) and midway to the next, and every sign
- * change is a real root, refined; the roots are certain when there are as many sign changes
- * as roots in each crowd (a complex pair near the axis, as the numpy code's _NEAR_REAL test
+ * change is a real root, refined. When they are fewer than the roots, each interval of one sign
+ * that holds a root's real part is searched for a dip of det M through zero (two close real
+ * roots no point separates: the harmonics' pair of complex roots), at its extremum (gn_dip).
+ * The roots are certain when there are as many sign changes as roots in each crowd (a complex pair near the axis, as the numpy code's _NEAR_REAL test
  * says, has none: not certain). */
 static int gn_real_roots(const gn_eqs *E, const double a[13], const double b[13],
                          const gn_cplx z[2 * GN_DEGREE], const double radius[2 * GN_DEGREE],
-                         double real[2 * GN_DEGREE]) {
+                         bool refined, double real[2 * GN_DEGREE]) {
     enum { N = 2 * GN_DEGREE, STEPS = 2 };
     double re[N], im[N], rad[N];
     int m = 0;
@@ -801,7 +955,7 @@ static int gn_real_roots(const gn_eqs *E, const double a[13], const double b[13]
             j++;
         if (j - i == 1 && im[i] + rad[i] <= GN_REAL_TOL) {
             double t = re[i];
-            for (int s = 0; s < 2; s++) {
+            for (int s = 0; s < 2 && !refined; s++) { /* refined: found on det M already */
                 double f, df;
                 gn_trig(a, b, t, &f, &df);
                 if (df != 0.0 && fabs(f / df) < 1e-6)
@@ -831,18 +985,39 @@ static int gn_real_roots(const gn_eqs *E, const double a[13], const double b[13]
             }
         if ((i > 0 && x[0] <= re[i - 1]) || (j < m && x[nx - 1] >= re[j]))
             return -GN_CLOSE; /* the points would reach the next roots */
+        double f[N * (2 * STEPS + 1)];
+        for (int p = 0; p < nx; p++)
+            f[p] = p > 0 && !(x[p] > x[p - 1]) ? f[p - 1] : gn_det(E, x[p]);
         int found = 0;
-        double f0 = gn_det(E, x[0]);
-        for (int p = 1; p < nx; p++) {
-            if (!(x[p] > x[p - 1]))
-                continue;
-            double f1 = gn_det(E, x[p]);
-            if (f0 == 0.0 || (f0 < 0) != (f1 < 0)) {
-                if (found == j - i)
-                    return -GN_CLOSE; /* more sign changes than roots */
-                real[n + found++] = f0 == 0.0 ? x[p - 1] : gn_bracketed(E, x[p - 1], x[p], f0, f1);
+        for (int dips = 0; dips < 2 && found != j - i; dips++) {
+            /* first the sign changes between the points; when they are fewer than the roots,
+             * again, each interval of one sign that holds a root's real part searched for a
+             * dip through zero too (two close roots between two points) */
+            found = 0;
+            for (int p = 1; p < nx; p++) {
+                if (!(x[p] > x[p - 1]))
+                    continue;
+                double lo = x[p - 1], hi = x[p], flo = f[p - 1], fhi = f[p];
+                if (flo == 0.0 || (flo < 0) != (fhi < 0)) {
+                    if (found == j - i)
+                        return -GN_CLOSE; /* more sign changes than roots */
+                    real[n + found++] = flo == 0.0 ? lo : gn_bracketed(E, lo, hi, flo, fhi);
+                    continue;
+                }
+                bool holds = false;
+                for (int k = i; k < j && dips == 1; k++)
+                    holds = holds || (re[k] > lo && re[k] < hi);
+                if (!holds)
+                    continue;
+                double mid = gn_dip(E, lo, hi, flo < 0 ? -1.0 : 1.0);
+                if (isnan(mid))
+                    continue;
+                if (found + 2 > j - i)
+                    return -GN_CLOSE;
+                double fmid = gn_det(E, mid);
+                real[n + found++] = gn_bracketed(E, lo, mid, flo, fmid);
+                real[n + found++] = gn_bracketed(E, mid, hi, fmid, fhi);
             }
-            f0 = f1;
         }
         if (found != j - i)
             return -GN_NEAR; /* a complex pair near the axis, or roots too close to tell */
@@ -897,7 +1072,11 @@ static int gn_solve(const double C[7][16], double scale, const int joints[6], bo
     if (!gn_roots(a, b, 5.0 * noise, z, radius))
         return -GN_ROOTS;
     double real[2 * GN_DEGREE];
-    int n_real = gn_real_roots(&E, a, b, z, radius, real);
+    int n_real = gn_real_roots(&E, a, b, z, radius, false, real);
+    if (n_real == -GN_NEAR) { /* the harmonics cannot tell: det M itself, then */
+        gn_refine(&E, z, radius);
+        n_real = gn_real_roots(&E, a, b, z, radius, true, real);
+    }
     if (n_real < 0)
         return n_real;
     int n = 0;
