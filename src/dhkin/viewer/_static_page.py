@@ -26,11 +26,11 @@ def export_html(robot: Robot, trajectory: Trajectory | None, path: str | Path, f
 
     The animation plays once on opening; the page's "Animations" controls play, pause and scrub
     it. Written atomically; no server is started (the page is built in this process, as
-    meshcat's server would build it). With ``trajectory=None`` the page shows the robot at home. The page
-    holds the robot's own mesh files and textures only (module doc). With ``scene`` (a
-    :class:`dhkin.collision.Scene`) the page draws its obstacles and, if the trajectory collides,
-    the colliding links in red where they first touch (:meth:`Viewer.draw_scene`,
-    :meth:`Viewer.mark_contact`).
+    meshcat's server would build it). With ``trajectory=None`` the page shows the robot at
+    home. The page holds the robot's own mesh files and textures only (module doc). With
+    ``scene`` (a :class:`dhkin.collision.Scene`) the page draws its obstacles and, if the
+    trajectory collides, the colliding links in red where they first touch
+    (:meth:`Viewer.draw_scene`, :meth:`Viewer.mark_contact`).
 
     The page's size is estimated before anything is built (at most 132 bytes per moving node
     and frame, :data:`MAX_PAGE_BYTES` in all).
