@@ -24,10 +24,11 @@ about 97 % of the poses are left to the first reading.
 
 The first reading is solved by a compiled kernel (``src/dhkin/ik/_general.h``, in tens of
 microseconds): the same equations, with the roots in θ2 found from the determinant of the
-matrix polynomial (its harmonics, sampled exactly, and their 16 roots by the Aberth iteration)
-instead of LAPACK's QZ, and the same test of completeness; a pose it cannot vouch for (2 %
-at most of random poses on the random test arms and the Jaco, 11 % on the CRX) is solved by
-the numpy code below, with as many readings as it needs.
+matrix polynomial (its harmonics, sampled exactly, and their 16 roots by the Aberth iteration;
+where they crowd on an arc, found again on the determinant itself) instead of LAPACK's QZ,
+and the same test of completeness; a pose it cannot vouch for (1 % at most of random poses on
+the random test arms and the Jaco, 3–5 % on the CRX) is solved by the numpy code below, with
+as many readings as it needs.
 
 Every candidate row is polished by a few Gauss–Newton steps on the chain's forward kinematics
 and kept only if it then reaches the pose to ``POSITION_TOL`` (1e-9, [m] and [rad] entries of
