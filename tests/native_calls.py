@@ -206,8 +206,8 @@ def ik_kernel_calls() -> None:
 
 def general_kernel_calls() -> None:
     """The general 6R kernel on random poses of a random arm, the published 16-solution pose,
-    poses at multiples of 90° (special ones), huge and tiny translations, NaN, every reading,
-    and malformed arguments."""
+    poses at multiples of 90° (special ones), crowded roots, huge and tiny translations, NaN,
+    every reading, and malformed arguments."""
     from dhkin.ik.general import GeneralIK
     from dhkin.registry import from_table
     from test_ik_general import LIMITS, SIXTEEN_A, SIXTEEN_ALPHA, SIXTEEN_D, SIXTEEN_Q, TABLES
@@ -216,11 +216,19 @@ def general_kernel_calls() -> None:
     arms.append(from_table(
         table_from_arrays("sixteen", SIXTEEN_ALPHA, SIXTEEN_A, SIXTEEN_D, *LIMITS)))  # fmt: skip
     rng = np.random.default_rng(3)
+    # the CRX poses whose roots crowd on an arc (tests/test_ik_general_kernel.py): det M's
+    # complex LU and the dips between points
+    crowded = np.random.default_rng(5).uniform(-math.pi, math.pi, size=(32, 6))[[7, 12, 21, 30, 31]]
     for robot in arms:
         ik = robot.ik_solver
         assert isinstance(ik, GeneralIK)
         C, scale, _, _, *rest = ik._kernel_args[0]
-        qs = [*rng.uniform(-3, 3, size=(6, 6)), rng.integers(-2, 3, size=6) * H, SIXTEEN_Q]
+        qs = [
+            *rng.uniform(-3, 3, size=(6, 6)),
+            rng.integers(-2, 3, size=6) * H,
+            SIXTEEN_Q,
+            *crowded,
+        ]
         poses = [np.ascontiguousarray(robot.fk(np.asarray(q, dtype=float))) for q in qs]
         far = poses[0].copy()
         far[:3, 3] = [1e300, -1e300, 4e6]
