@@ -251,16 +251,24 @@ static void gn_equations(const double K[6][16], gn_eqs *E) {
                         s += GN_VINV[a][i] * GN_VINV[b][j] * G[j][i][f];
                 right[3 * a + b] = s;
             }
+        /* the samples' coefficients, one angle at a time (the map is a product of three) */
+        double T1[3][3][3], T2[3][3][3];
+        for (int a = 0; a < 3; a++)
+            for (int j = 0; j < 3; j++)
+                for (int k = 0; k < 3; k++)
+                    T1[a][j][k] = GN_VINV[a][0] * F[0][j][k][f] + GN_VINV[a][1] * F[1][j][k][f] +
+                                  GN_VINV[a][2] * F[2][j][k][f];
+        for (int a = 0; a < 3; a++)
+            for (int b = 0; b < 3; b++)
+                for (int k = 0; k < 3; k++)
+                    T2[a][b][k] = GN_VINV[b][0] * T1[a][0][k] + GN_VINV[b][1] * T1[a][1][k] +
+                                  GN_VINV[b][2] * T1[a][2][k];
         double norm = 0.0;
         for (int b = 0; b < 3; b++)
             for (int c = 0; c < 3; c++)
                 for (int a = 0; a < 3; a++) {
-                    double s = 0.0;
-                    for (int i = 0; i < 3; i++)
-                        for (int j = 0; j < 3; j++)
-                            for (int k = 0; k < 3; k++)
-                                s += GN_VINV[a][i] * GN_VINV[b][j] * GN_VINV[c][k] *
-                                     F[i][j][k][f];
+                    double s = GN_VINV[c][0] * T2[a][b][0] + GN_VINV[c][1] * T2[a][b][1] +
+                               GN_VINV[c][2] * T2[a][b][2];
                     if (b == 0 && c == 0 && a == 0)
                         s -= right[0];
                     E->P[f][3 * b + c][a] = s;
