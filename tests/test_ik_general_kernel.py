@@ -42,8 +42,8 @@ REASONS = set(range(1, 10))
 #: its own candidate (they differ by ~1e-12 where the Jacobian is less well conditioned), and
 #: rows this close are one row to the solver (tolerances.DUPLICATE_TOL)
 SAME_ROW = DUPLICATE_TOL
-#: the share of random poses the kernel solves, at least (measured on 300 poses: 0.99 on the
-#: random arms, 1.00 on the Jaco, 0.97 on the CRX, whose poses have close root pairs more often)
+#: the share of random poses the kernel solves, at least (measured on 300 poses: 1.00 on the
+#: random arms and the Jaco, 0.97 on the CRX, whose poses have close root pairs more often)
 CERTAIN_SHARE = 0.7
 
 
@@ -153,6 +153,28 @@ def test_roots_crowding_on_an_arc_are_found_on_the_determinant_itself() -> None:
         assert np.abs(_wrap(fast[0] - qs[k])).max(axis=1).min() < 1e-9
         counts.append(len(expected))
     assert min(counts) >= 8
+
+
+def test_a_complex_pair_near_the_axis_found_on_the_determinant_is_certain() -> None:
+    """Poses of the random arms whose first reading has a complex pair of roots about 1e-3 off
+    the real axis: the numpy code cannot tell it from two close real roots rounding made
+    complex (its QZ is not certain there) and solves the second reading too; the kernel finds
+    the pair again on det M, with an inclusion radius far below its distance from the axis,
+    and so knows it is not real: the first reading alone is certain and complete, and its
+    rows are numpy's rows of both readings."""
+    from dhkin.ik import _resultant
+
+    qs = np.random.default_rng(5).uniform(-PI, PI, size=(300, 6))
+    for name, k in (("random1", 232), ("random2", 152), ("random3", 108)):
+        table = TABLES[name]()
+        ik = from_table(table).ik_solver
+        assert isinstance(ik, GeneralIK)
+        T = np.ascontiguousarray(table.fk(qs[k]))
+        pen = _resultant.pencil(ik.readings[0].transforms(ik.chain.loop(T)))
+        assert not _resultant.candidates(pen)[1]  # numpy: not certain
+        first = K.general_rows(*ik._kernel_args[0], T)
+        assert isinstance(first, tuple) and first[3], (name, first)  # certain and complete
+        assert _same_rows(first[0], _numpy_rows(ik, T)), name
 
 
 def test_a_pose_with_sixteen_real_solutions_is_the_kernel_s() -> None:

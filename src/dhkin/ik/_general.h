@@ -20,8 +20,9 @@
  * Candidates this code cannot vouch for end in "not certain" (the caller then solves the pose
  * in Python, every reading it needs): Q of lower rank or poorly conditioned, harmonics above
  * degree 8, a vanishing leading harmonic, an iteration that does not converge, a root near the
- * unit circle but off it (two close real roots that rounding may have made complex), two real
- * roots close together, an eigenvector that is not a clean monomial vector, a candidate whose
+ * unit circle but off it (two close real roots that rounding may have made complex; found again
+ * on det M itself, gn_refine, only if its inclusion disc there still reaches the circle), two
+ * real roots close together (a double root), an eigenvector that is not a clean monomial vector, a candidate whose
  * Gauss–Newton step is not a plain solve, a candidate that does not reach the pose or repeats
  * a row, a row at a singular configuration (GN_SINGULAR_SV). Certain candidates that leave the
  * reading incomplete by the Python code's test (an odd number of rows, a row near a singular
@@ -934,7 +935,9 @@ static int gn_real_roots(const gn_eqs *E, const double a[13], const double b[13]
     int m = 0;
     for (int i = 0; i < N; i++) {
         double t = fabs(log(gn_abs(z[i]))); /* |Im θ| of z = e^{iθ} */
-        if (t - radius[i] <= GN_NEAR_REAL) { /* it may be real, or a root near the axis */
+        /* it may be real, or a root near the axis; found on det M (refined), a root whose disc
+         * keeps off the axis is not real: rounding cannot have moved a real one there */
+        if (t - radius[i] <= (refined ? GN_REAL_TOL : GN_NEAR_REAL)) {
             if (!(radius[i] <= GN_GROUP))
                 return -GN_NEAR; /* too uncertain to look for */
             re[m] = atan2(z[i].im, z[i].re), im[m] = t, rad[m] = radius[i];
