@@ -19,8 +19,8 @@ from dhkin.robot import Robot
 # [bytes] the largest page export_html writes, and the largest animation a viewer sends. The
 # animation is one base64 string in the page, at most 132 bytes per moving node and frame (126
 # measured; the M-710iC/50 moves 17 nodes: 30 000 frames in 64 MiB, 1000 s at 30 frames/s);
-# building it takes ~2 ms a frame and ~13 bytes of memory (this process and the server) per byte
-# of page.
+# building it takes ~2 ms a frame and ~8 bytes of memory per byte of page (export_html: all in
+# this process; a live viewer's server holds a copy of the animation besides).
 MAX_PAGE_BYTES = 64 * 2**20
 MIB = 2**20
 # [bytes] one moving node at one frame of an animation, in the page: its position and quaternion
@@ -31,7 +31,8 @@ _TRACE_RATE = 100.0  # [Hz] the samples of a flange trace (Viewer.flange_trace's
 _TRACE_POINT_BYTES = 16.0  # [bytes] one trace point: 3 float32 in base64
 _SCENE_BYTES = 256 * 1024  # [bytes] what a page holds besides its script, meshes and animation
 # [bytes of memory per byte of page] building a page: the animation's Python objects, its
-# message, the server's copy and the page itself (measured: 13 on a 22 MB page of the M-710iC/50)
+# message, the scene's copy and the page itself (measured: 7.7 on a 23.5 MiB page of the
+# M-710iC/50, the scene kept in this process; 13 on a 22 MB page when a server held it)
 _PAGE_MEMORY_FACTOR = 16.0
 _SCRIPT = Path(meshcat.__file__).parent / "viewer" / "dist" / "main.min.js"
 
