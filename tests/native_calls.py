@@ -216,9 +216,11 @@ def general_kernel_calls() -> None:
     arms.append(from_table(
         table_from_arrays("sixteen", SIXTEEN_ALPHA, SIXTEEN_A, SIXTEEN_D, *LIMITS)))  # fmt: skip
     rng = np.random.default_rng(3)
-    # the CRX poses whose roots crowd on an arc (tests/test_ik_general_kernel.py): det M's
-    # complex LU and the dips between points
-    crowded = np.random.default_rng(5).uniform(-math.pi, math.pi, size=(32, 6))[[7, 12, 21, 30, 31]]
+    # the CRX poses whose roots crowd on an arc, and whose second reading's solutions share θ2
+    # in pairs (tests/test_ik_general_kernel.py): det M's complex LU, the dips between points,
+    # the split of a double root
+    picked = [7, 12, 21, 30, 31, 48, 154, 261]
+    crowded = np.random.default_rng(5).uniform(-math.pi, math.pi, size=(300, 6))[picked]
     for robot in arms:
         ik = robot.ik_solver
         assert isinstance(ik, GeneralIK)

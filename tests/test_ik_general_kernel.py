@@ -177,6 +177,32 @@ def test_a_complex_pair_near_the_axis_found_on_the_determinant_is_certain() -> N
         assert _same_rows(first[0], _numpy_rows(ik, T)), name
 
 
+def test_solutions_that_share_the_eliminated_angle_are_split() -> None:
+    """CRX poses whose first reading is certain but not complete, and whose second reading's
+    solutions all come in pairs sharing θ2 (the numpy code's QZ finds each pair as one double
+    eigenvalue and splits it through M's null space): the kernel finds the double roots on
+    det M, splits each the same way, and the two readings merged are numpy's rows."""
+    from dhkin.ik import _resultant
+
+    table = TABLES["crx"]()
+    ik = from_table(table).ik_solver
+    assert isinstance(ik, GeneralIK)
+    qs = np.random.default_rng(5).uniform(-PI, PI, size=(300, 6))
+    for k in (48, 91, 152, 154, 261, 276):  # of these 300 random poses, all such poses
+        T = np.ascontiguousarray(table.fk(qs[k]))
+        pen = _resultant.pencil(ik.readings[1].transforms(ik.chain.loop(T)))
+        theta2 = np.array([c[0] for c in _resultant.candidates(pen)[0]])
+        shared = np.abs(_wrap(theta2[:, None] - theta2[None, :])) < 1e-7
+        assert shared.sum() == 2 * len(theta2), k  # each shares θ2 with exactly one other
+        first = K.general_rows(*ik._kernel_args[0], T)
+        assert isinstance(first, tuple) and not first[3], k  # certain, not complete
+        second = K.general_rows(*ik._kernel_args[1], T)
+        assert isinstance(second, tuple) and len(second[0]) == len(theta2), (k, second)
+        fast = ik._compiled(T)
+        assert isinstance(fast, tuple) and not fast[3]  # merged
+        assert _same_rows(fast[0], _numpy_rows(ik, T)), k
+
+
 def test_a_pose_with_sixteen_real_solutions_is_the_kernel_s() -> None:
     """The published 16-solution pose: the kernel gives the 16 rows in every reading, and they
     are the numeric search's 16."""

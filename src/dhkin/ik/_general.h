@@ -22,7 +22,8 @@
  * degree 8, a vanishing leading harmonic, an iteration that does not converge, a root near the
  * unit circle but off it (two close real roots that rounding may have made complex; found again
  * on det M itself, gn_refine, only if its inclusion disc there still reaches the circle), two
- * real roots close together (a double root), an eigenvector that is not a clean monomial vector, a candidate whose
+ * real roots close together (but a double root found on det M where M's null space is
+ * two-dimensional is two solutions that share θ2, split as the numpy code splits them), an eigenvector that is not a clean monomial vector, a candidate whose
  * Gauss–Newton step is not a plain solve, a candidate that does not reach the pose or repeats
  * a row, a row at a singular configuration (GN_SINGULAR_SV). Certain candidates that leave the
  * reading incomplete by the Python code's test (an odd number of rows, a row near a singular
@@ -721,6 +722,79 @@ static bool gn_monomial(const double w[12], double *t3, double *t4) {
     return vv > 0.0 && ww > 0.0 && 1.0 - fabs(vw) / sqrt(vv * ww) <= GN_MONOMIAL_TOL;
 }
 
+/* The monomial vectors of two solutions that share θ2, from M's LU (`LU`, `perm`) and M itself
+ * (`M0`, its largest entry `big`) there, as _resultant._split_cluster: M's null space, two
+ * vectors N by inverse iteration, must be two-dimensional (both ‖M·n‖ ≤ 1e-9 of M); in it the
+ * two monomial vectors are the eigenvectors of the 2 × 2 map X that multiplying by x3 is (N's
+ * rows of x3^(i+1) = those of x3^i times X, in least squares). False where M's null space is
+ * not two-dimensional or X's eigenvalues (the two x3) are not real and distinct. */
+static bool gn_split(const double *LU, const int *perm, const double *M0, double big,
+                     double vec[2][12]) {
+    double V[2][12], W[12];
+    for (int i = 0; i < 12; i++)
+        V[0][i] = 1.0 + 0.1 * i, V[1][i] = (i % 2 ? -1.0 : 1.0) * (0.5 + 0.07 * i);
+    for (int it = 0; it < 3; it++) /* inverse iteration of the pair, orthonormalised */
+        for (int k = 0; k < 2; k++) {
+            gn_lu_solve(LU, 12, perm, V[k], W, 1e-300 + 1e-16 * big);
+            if (k == 1) {
+                double d = 0.0;
+                for (int i = 0; i < 12; i++)
+                    d += W[i] * V[0][i];
+                for (int i = 0; i < 12; i++)
+                    W[i] -= d * V[0][i];
+            }
+            double norm = 0.0;
+            for (int i = 0; i < 12; i++)
+                norm += W[i] * W[i];
+            norm = sqrt(norm);
+            if (!(norm > 0.0 && isfinite(norm)))
+                return false;
+            for (int i = 0; i < 12; i++)
+                V[k][i] = W[i] / norm;
+        }
+    double frob = 0.0;
+    for (int i = 0; i < 144; i++)
+        frob += M0[i] * M0[i];
+    for (int k = 0; k < 2; k++) {
+        double r = 0.0;
+        for (int i = 0; i < 12; i++) {
+            double s = 0.0;
+            for (int j = 0; j < 12; j++)
+                s += M0[12 * i + j] * V[k][j];
+            r += s * s;
+        }
+        if (!(r <= 1e-18 * frob)) /* ‖M·n‖ ≤ 1e-9·‖M‖_F */
+            return false;
+    }
+    double G[2][2] = {{0}}, H[2][2] = {{0}}; /* LᵀL and LᵀU, L and U N's rows 0..8 and 3..11 */
+    for (int i = 0; i < 9; i++)
+        for (int a = 0; a < 2; a++)
+            for (int b = 0; b < 2; b++)
+                G[a][b] += V[a][i] * V[b][i], H[a][b] += V[a][i] * V[b][i + 3];
+    double det = G[0][0] * G[1][1] - G[0][1] * G[1][0];
+    if (!(fabs(det) > 1e-12 * (G[0][0] * G[1][1])))
+        return false;
+    double X[2][2] = {{(G[1][1] * H[0][0] - G[0][1] * H[1][0]) / det,
+                       (G[1][1] * H[0][1] - G[0][1] * H[1][1]) / det},
+                      {(G[0][0] * H[1][0] - G[1][0] * H[0][0]) / det,
+                       (G[0][0] * H[1][1] - G[1][0] * H[0][1]) / det}};
+    double tr = X[0][0] + X[1][1], dt = X[0][0] * X[1][1] - X[0][1] * X[1][0];
+    double disc = tr * tr - 4.0 * dt;
+    if (!(disc > 0.0))
+        return false;
+    for (int m = 0; m < 2; m++) {
+        double lambda = 0.5 * (tr + (m ? -1.0 : 1.0) * sqrt(disc)), e[2];
+        double e0[2] = {X[0][1], lambda - X[0][0]}, e1[2] = {lambda - X[1][1], X[1][0]};
+        if (hypot(e0[0], e0[1]) >= hypot(e1[0], e1[1]))
+            e[0] = e0[0], e[1] = e0[1];
+        else
+            e[0] = e1[0], e[1] = e1[1];
+        for (int i = 0; i < 12; i++) /* N·e: the coordinates e are of the rows x3^i */
+            vec[m][i] = e[0] * V[0][i] + e[1] * V[1][i];
+    }
+    return true;
+}
+
 /* θ0..θ5 of the loop from θ2, θ3, θ4 (unshifted), as _resultant.back_substitute */
 static void gn_back_substitute(const gn_eqs *E, const double K[6][16], const double t[3],
                                double theta[6]) {
@@ -929,7 +1003,7 @@ static double gn_dip(const gn_eqs *E, double lo, double hi, double s) {
  * says, has none: not certain). */
 static int gn_real_roots(const gn_eqs *E, const double a[13], const double b[13],
                          const gn_cplx z[2 * GN_DEGREE], const double radius[2 * GN_DEGREE],
-                         bool refined, double real[2 * GN_DEGREE]) {
+                         bool refined, double real[2 * GN_DEGREE], int mult[2 * GN_DEGREE]) {
     enum { N = 2 * GN_DEGREE, STEPS = 2 };
     double re[N], im[N], rad[N];
     int m = 0;
@@ -972,7 +1046,15 @@ static int gn_real_roots(const gn_eqs *E, const double a[13], const double b[13]
                 if (df != 0.0 && fabs(f / df) < 1e-6)
                     t -= f / df;
             }
-            real[n++] = t;
+            mult[n] = 1, real[n++] = t;
+            i = j;
+            continue;
+        }
+        if (refined && j - i == 2 && fabs(re[i + 1] - re[i]) <= GN_CLUSTER &&
+            im[i] + rad[i] <= GN_REAL_TOL && im[i + 1] + rad[i + 1] <= GN_REAL_TOL) {
+            /* a double root found on det M: two solutions that share θ2 (M's null space is
+             * two-dimensional there, gn_split), or two that coincide (it is not: not certain) */
+            mult[n] = 2, real[n++] = 0.5 * (re[i] + re[i + 1]);
             i = j;
             continue;
         }
@@ -1012,6 +1094,7 @@ static int gn_real_roots(const gn_eqs *E, const double a[13], const double b[13]
                 if (flo == 0.0 || (flo < 0) != (fhi < 0)) {
                     if (found == j - i)
                         return -GN_CLOSE; /* more sign changes than roots */
+                    mult[n + found] = 1;
                     real[n + found++] = flo == 0.0 ? lo : gn_bracketed(E, lo, hi, flo, fhi);
                     continue;
                 }
@@ -1026,6 +1109,7 @@ static int gn_real_roots(const gn_eqs *E, const double a[13], const double b[13]
                 if (found + 2 > j - i)
                     return -GN_CLOSE;
                 double fmid = gn_det(E, mid);
+                mult[n + found] = mult[n + found + 1] = 1;
                 real[n + found++] = gn_bracketed(E, lo, mid, flo, fmid);
                 real[n + found++] = gn_bracketed(E, mid, hi, fmid, fhi);
             }
@@ -1083,58 +1167,68 @@ static int gn_solve(const double C[7][16], double scale, const int joints[6], bo
     if (!gn_roots(a, b, 5.0 * noise, z, radius))
         return -GN_ROOTS;
     double real[2 * GN_DEGREE];
-    int n_real = gn_real_roots(&E, a, b, z, radius, false, real);
+    int mult[2 * GN_DEGREE];
+    int n_real = gn_real_roots(&E, a, b, z, radius, false, real, mult);
     if (n_real == -GN_NEAR) { /* the harmonics cannot tell: det M itself, then */
         gn_refine(&E, z, radius);
-        n_real = gn_real_roots(&E, a, b, z, radius, true, real);
+        n_real = gn_real_roots(&E, a, b, z, radius, true, real, mult);
     }
     if (n_real < 0)
         return n_real;
     int n = 0;
     for (int r = 0; r < n_real; r++) {
-        double M[144], w[12], v[12];
+        double M[144], M0[144], w[12], vec[2][12];
         int perm[12];
         gn_matrix(&E, real[r], M);
+        memcpy(M0, M, sizeof M0);
         double big = 0.0;
         for (int i = 0; i < 144; i++)
             big = fmax(big, fabs(M[i]));
         gn_lu(M, 12, perm);
-        for (int i = 0; i < 12; i++)
-            v[i] = 1.0 + 0.1 * i;
-        for (int it = 0; it < 2; it++) { /* inverse iteration */
-            gn_lu_solve(M, 12, perm, v, w, 1e-300 + 1e-16 * big);
-            double norm = 0.0;
+        if (mult[r] == 2) {
+            if (!gn_split(M, perm, M0, big, vec))
+                return -GN_CLOSE; /* two solutions that coincide, or no clean split */
+        } else {
+            double *v = vec[0];
             for (int i = 0; i < 12; i++)
-                norm += w[i] * w[i];
-            norm = sqrt(norm);
-            if (!(norm > 0.0 && isfinite(norm)))
+                v[i] = 1.0 + 0.1 * i;
+            for (int it = 0; it < 2; it++) { /* inverse iteration */
+                gn_lu_solve(M, 12, perm, v, w, 1e-300 + 1e-16 * big);
+                double norm = 0.0;
+                for (int i = 0; i < 12; i++)
+                    norm += w[i] * w[i];
+                norm = sqrt(norm);
+                if (!(norm > 0.0 && isfinite(norm)))
+                    return -GN_VECTOR;
+                for (int i = 0; i < 12; i++)
+                    v[i] = w[i] / norm;
+            }
+        }
+        for (int m = 0; m < mult[r]; m++) {
+            double t3, t4;
+            if (!gn_monomial(vec[m], &t3, &t4))
                 return -GN_VECTOR;
-            for (int i = 0; i < 12; i++)
-                v[i] = w[i] / norm;
-        }
-        double t3, t4;
-        if (!gn_monomial(v, &t3, &t4))
-            return -GN_VECTOR;
-        double t[3] = {real[r] + GN_SHIFT[0], t3 + GN_SHIFT[1], t4 + GN_SHIFT[2]};
-        double theta[6], q[6];
-        gn_back_substitute(&E, Kf, t, theta);
-        for (int i = 0; i < 6; i++)
-            q[joints[i]] = backwards ? -theta[i] : theta[i];
-        double J[6][6];
-        if (!gn_polish(C, scale, X, q, J))
-            return -GN_POLISH;
-        for (int i = 0; i < 6; i++)
-            q[i] = wrap(q[i]);
-        for (int k = 0; k < n; k++) {
-            double d = 0.0;
+            double t[3] = {real[r] + GN_SHIFT[0], t3 + GN_SHIFT[1], t4 + GN_SHIFT[2]};
+            double theta[6], q[6];
+            gn_back_substitute(&E, Kf, t, theta);
             for (int i = 0; i < 6; i++)
-                d = fmax(d, fabs(wrap(rows[k][i] - q[i])));
-            if (d <= GN_DUPLICATE_TOL)
-                return -GN_DUPLICATE;
+                q[joints[i]] = backwards ? -theta[i] : theta[i];
+            double J[6][6];
+            if (!gn_polish(C, scale, X, q, J))
+                return -GN_POLISH;
+            for (int i = 0; i < 6; i++)
+                q[i] = wrap(q[i]);
+            for (int k = 0; k < n; k++) {
+                double d = 0.0;
+                for (int i = 0; i < 6; i++)
+                    d = fmax(d, fabs(wrap(rows[k][i] - q[i])));
+                if (d <= GN_DUPLICATE_TOL)
+                    return -GN_DUPLICATE;
+            }
+            memcpy(rows[n], q, sizeof rows[n]);
+            sv[n] = gn_sv_bound(J, scale);
+            n++;
         }
-        memcpy(rows[n], q, sizeof rows[n]);
-        sv[n] = gn_sv_bound(J, scale);
-        n++;
     }
     bool conditioned = true;
     for (int i = 0; i < n; i++) {
