@@ -43,7 +43,7 @@ REASONS = set(range(1, 10))
 #: rows this close are one row to the solver (tolerances.DUPLICATE_TOL)
 SAME_ROW = DUPLICATE_TOL
 #: the share of random poses the kernel solves, at least (measured on 300 poses: 1.00 on the
-#: random arms and the Jaco, 0.97 on the CRX, whose poses have close root pairs more often)
+#: random arms and the Jaco, 0.99 on the CRX, whose poses have close root pairs more often)
 CERTAIN_SHARE = 0.7
 
 

@@ -27,7 +27,7 @@ microseconds): the same equations, with the roots in θ2 found from the determin
 matrix polynomial (its harmonics, sampled exactly, and their 16 roots by the Aberth iteration;
 where they crowd on an arc, found again on the determinant itself) instead of LAPACK's QZ,
 and the same test of completeness; a pose it cannot vouch for (1 % at most of random poses on
-the random test arms and the Jaco, 3–5 % on the CRX) is solved by the numpy code below, with
+the random test arms and the Jaco, 1–2 % on the CRX) is solved by the numpy code below, with
 as many readings as it needs.
 
 Every candidate row is polished by a few Gauss–Newton steps on the chain's forward kinematics
