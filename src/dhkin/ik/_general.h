@@ -632,7 +632,7 @@ static void gn_refine(const gn_eqs *E, gn_cplx z[2 * GN_DEGREE], double radius[2
                     sum = gn_add(sum, gn_div(gn_c(1.0, 0.0), gn_sub(z[i], z[j])));
             gn_cplx w = gn_div(gn_c(1.0, 0.0), gn_sub(g, sum));
             z[i] = gn_sub(z[i], w);
-            if (gn_abs(w) <= 1e-15 * gn_abs(z[i]))
+            if (gn_abs(w) <= 1e-13 * gn_abs(z[i]))
                 todo[i] = false, left--;
         }
     for (int i = 0; i < N; i++) {
