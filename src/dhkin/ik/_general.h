@@ -1082,37 +1082,35 @@ static int gn_real_roots(const gn_eqs *E, const double a[13], const double b[13]
         for (int p = 0; p < nx; p++)
             f[p] = p > 0 && !(x[p] > x[p - 1]) ? f[p - 1] : gn_det(E, x[p]);
         int found = 0;
-        for (int dips = 0; dips < 2 && found != j - i; dips++) {
-            /* first the sign changes between the points; when they are fewer than the roots,
-             * again, each interval of one sign that holds a root's real part searched for a
-             * dip through zero too (two close roots between two points) */
-            found = 0;
-            for (int p = 1; p < nx; p++) {
-                if (!(x[p] > x[p - 1]))
-                    continue;
-                double lo = x[p - 1], hi = x[p], flo = f[p - 1], fhi = f[p];
-                if (flo == 0.0 || (flo < 0) != (fhi < 0)) {
-                    if (found == j - i)
-                        return -GN_CLOSE; /* more sign changes than roots */
-                    mult[n + found] = 1;
-                    real[n + found++] = flo == 0.0 ? lo : gn_bracketed(E, lo, hi, flo, fhi);
-                    continue;
-                }
-                bool holds = false;
-                for (int k = i; k < j && dips == 1; k++)
-                    holds = holds || (re[k] > lo && re[k] < hi);
-                if (!holds)
-                    continue;
-                double mid = gn_dip(E, lo, hi, flo < 0 ? -1.0 : 1.0);
-                if (isnan(mid))
-                    continue;
-                if (found + 2 > j - i)
-                    return -GN_CLOSE;
-                double fmid = gn_det(E, mid);
-                mult[n + found] = mult[n + found + 1] = 1;
-                real[n + found++] = gn_bracketed(E, lo, mid, flo, fmid);
-                real[n + found++] = gn_bracketed(E, mid, hi, fmid, fhi);
+        for (int p = 1; p < nx; p++) { /* the sign changes between the points */
+            if (!(x[p] > x[p - 1]))
+                continue;
+            double lo = x[p - 1], hi = x[p], flo = f[p - 1], fhi = f[p];
+            if (flo == 0.0 || (flo < 0) != (fhi < 0)) {
+                if (found == j - i)
+                    return -GN_CLOSE; /* more sign changes than roots */
+                mult[n + found] = 1;
+                real[n + found++] = flo == 0.0 ? lo : gn_bracketed(E, lo, hi, flo, fhi);
             }
+        }
+        for (int p = 1; p < nx && found < j - i; p++) {
+            /* fewer than the roots: each interval of one sign that holds a root's real part,
+             * searched for a dip through zero (two close roots between two points) */
+            double lo = x[p - 1], hi = x[p], flo = f[p - 1], fhi = f[p];
+            if (!(hi > lo) || flo == 0.0 || (flo < 0) != (fhi < 0))
+                continue;
+            bool holds = false;
+            for (int k = i; k < j; k++)
+                holds = holds || (re[k] > lo && re[k] < hi);
+            double mid = holds ? gn_dip(E, lo, hi, flo < 0 ? -1.0 : 1.0) : NAN;
+            if (isnan(mid))
+                continue;
+            if (found + 2 > j - i)
+                return -GN_CLOSE;
+            double fmid = gn_det(E, mid);
+            mult[n + found] = mult[n + found + 1] = 1;
+            real[n + found++] = gn_bracketed(E, lo, mid, flo, fmid);
+            real[n + found++] = gn_bracketed(E, mid, hi, fmid, fhi);
         }
         if (found != j - i)
             return -GN_NEAR; /* a complex pair near the axis, or roots too close to tell */
@@ -1180,7 +1178,8 @@ static int gn_solve(const double C[7][16], double scale, const int joints[6], bo
         double M[144], M0[144], w[12], vec[2][12];
         int perm[12];
         gn_matrix(&E, real[r], M);
-        memcpy(M0, M, sizeof M0);
+        if (mult[r] == 2)
+            memcpy(M0, M, sizeof M0); /* gn_split checks M's null space on M itself */
         double big = 0.0;
         for (int i = 0; i < 144; i++)
             big = fmax(big, fabs(M[i]));
