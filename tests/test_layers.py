@@ -180,6 +180,25 @@ def test_fk_command_of_a_urdf_robot_loads_pinocchio() -> None:
     assert _under(modules, UPPER[:-1]) == []
 
 
+def test_the_viewer_leaves_trimesh_unloaded_and_pinocchio_s_backends_as_they_were() -> None:
+    """Pinocchio's viser backend imports trimesh (0.6 s) and then finds viser missing: the viewer
+    imports Pinocchio's visualizers without it, and leaves them as a plain import does."""
+    probe = ("import json, importlib.util; import pinocchio.visualize as v; "
+             "print(json.dumps([v.viser_visualizer.import_viser_succeed, "
+             "v.meshcat_visualizer.import_meshcat_succeed, hasattr(v, 'ViserVisualizer'), "
+             "importlib.util.find_spec('viser') is not None]))")  # fmt: skip
+    env = {k: v for k, v in os.environ.items() if not k.startswith("DHKIN")}
+    seen = []
+    for code in ("import sys, dhkin.viewer; assert 'trimesh' not in sys.modules\n"
+                 f"{probe}\nimport trimesh; trimesh.creation.box()",  # importable afterwards
+                 probe):  # fmt: skip
+        result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                                env=env, timeout=120)  # fmt: skip
+        assert result.returncode == 0, result.stderr[-2000:]
+        seen.append(json.loads(result.stdout.splitlines()[-1]))
+    assert seen[0] == seen[1] and seen[0][1] is True
+
+
 def test_version_is_the_one_in_pyproject() -> None:
     try:
         import tomllib

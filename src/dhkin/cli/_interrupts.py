@@ -16,7 +16,7 @@ class _Interrupts:
     The ``KeyboardInterrupt`` of a SIGINT is raised wherever Python is, and two places drop it:
     a ctypes callback (a library calling back into Python while it works: ctypes reports
     "Exception ignored" and carries on) and imports wrapped in
-    ``except BaseException`` (trimesh's optional imports, loaded with the viewer). The command
+    ``except BaseException`` (as trimesh does around its optional imports). The command
     then ran on to the end. So a SIGINT also arms a one-shot trace function that raises the
     interrupt again at the next Python call made while no ``KeyboardInterrupt`` is being handled
     (cleanup code that runs while it propagates, ``finally`` or ``except BaseException: …;

@@ -4,18 +4,51 @@ checked bytes only (COLLADA textures as data URIs)."""
 from __future__ import annotations
 
 import base64
+import importlib
+import importlib.util
 import io
 import mimetypes
+import sys
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import coal
 import meshcat.geometry as g
-from pinocchio.visualize import MeshcatVisualizer
-from pinocchio.visualize.meshcat_visualizer import DaeMeshGeometry
 
 from dhkin._meshes import Mesh, asset_roots, read_mesh
 from dhkin.robot import Robot
+
+
+def _import_pinocchio_visualize() -> Any:
+    """``pinocchio.visualize``, without the trimesh its viser backend imports when viser is not
+    installed.
+
+    The package imports every backend; the viser one runs ``import trimesh`` and then ``import
+    viser`` in one ``try``, and sets itself unavailable when either fails. Without viser, trimesh
+    is imported for nothing, and costs 0.6 s. Imported with trimesh blocked (``None`` in
+    ``sys.modules``, which makes its import fail), the package is in the same state (its viser
+    backend unavailable, for the same reason: no viser); trimesh is unblocked at once, and
+    imports as usual afterwards. With viser installed, or trimesh or the package already
+    imported, it is a plain import.
+    """
+    if ("pinocchio.visualize" in sys.modules or "trimesh" in sys.modules
+            or importlib.util.find_spec("viser") is not None):  # fmt: skip
+        return importlib.import_module("pinocchio.visualize")
+    sys.modules["trimesh"] = None  # type: ignore[assignment]
+    try:
+        return importlib.import_module("pinocchio.visualize")
+    finally:
+        if sys.modules.get("trimesh", 0) is None:
+            del sys.modules["trimesh"]
+
+
+if TYPE_CHECKING:
+    from pinocchio.visualize import MeshcatVisualizer
+    from pinocchio.visualize.meshcat_visualizer import DaeMeshGeometry
+else:
+    _visualize = _import_pinocchio_visualize()
+    MeshcatVisualizer = _visualize.MeshcatVisualizer
+    DaeMeshGeometry = _visualize.meshcat_visualizer.DaeMeshGeometry
 
 
 def _data_uri(path: Path) -> str:
