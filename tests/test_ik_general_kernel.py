@@ -18,6 +18,7 @@ import pytest
 import dhkin
 from dhkin.dh import DHTable, table_from_arrays
 from dhkin.ik import _native as K
+from dhkin.ik import general
 from dhkin.ik.general import GeneralIK
 from dhkin.ik.results import UNCLASSIFIED_SINGULAR
 from dhkin.registry import from_table
@@ -95,26 +96,37 @@ def test_the_kernel_s_rows_are_numpy_s(arm: tuple[DHTable, dhkin.Robot]) -> None
         assert np.all(bound <= sigma * (1 + 1e-9)) and np.all(sigma <= math.sqrt(6) * bound)
         if placed is None:
             continue
-        assert np.all(bound > 1e-3)  # alone only away from singular rows (_CONDITIONED)
+        assert np.all(bound > general._CONDITIONED)  # alone only away from singular rows
         variants = ik._all_variants(rows)  # numpy's placement of the kernel's rows
         assert all(v is not None and len(v) == 1 for v in variants)
         np.testing.assert_array_equal(placed, np.vstack(variants))
     assert certain >= CERTAIN_SHARE * len(qs)
 
 
+def _near_singular(ik: GeneralIK, table: DHTable, low: float, high: float, count: int
+                   ) -> list[np.ndarray]:  # fmt: skip
+    """Up to ``count`` poses of ``table`` made from random joint vectors whose Jacobian's
+    smallest singular value (:meth:`GeneralIK._smallest_sv`) lies in ``[low, high)``, found
+    among 20 000 (seeded)."""
+    qs = np.random.default_rng(5).uniform(-PI, PI, size=(20_000, 6))
+    sigma = ik._smallest_sv(qs)
+    picked = qs[(sigma >= low) & (sigma < high)][:count]
+    return [np.ascontiguousarray(table.fk(q)) for q in picked]
+
+
 def test_a_reading_near_a_singular_row_is_merged_with_the_next() -> None:
-    """Poses near a singular configuration of the random arms (a row's smallest singular value
-    below 1e-3, where a first reading is not complete on its own): the kernel's two readings,
-    merged, are numpy's rows, alone and in a batch of those poses (whose kernel passes on the
-    first reading's rows to the merge)."""
+    """Poses near a singular configuration of the random arms (the Jacobian's smallest singular
+    value at the joint vector they are made from between 3e-5 and 1e-4, below _CONDITIONED,
+    where a first reading is not complete on its own): the kernel's two readings, merged, are
+    numpy's rows, alone and in a batch of those poses (whose kernel passes on the first
+    reading's rows to the merge)."""
     merged = 0
     for name in ("random1", "random2", "random3"):
         table = TABLES[name]()
         ik = from_table(table).ik_solver
         assert isinstance(ik, GeneralIK)
         poses = []
-        for q in np.random.default_rng(5).uniform(-PI, PI, size=(150, 6)):
-            T = np.ascontiguousarray(table.fk(q))
+        for T in _near_singular(ik, table, 3e-5, general._CONDITIONED, 8):
             first = K.general_rows(*ik._kernel_args[0], T)
             if not (isinstance(first, tuple) and not first[3]):
                 continue
@@ -129,7 +141,32 @@ def test_a_reading_near_a_singular_row_is_merged_with_the_next() -> None:
             batch = ik.batch(np.stack([T for T, _ in poses]))
             for i, (_, expected) in enumerate(poses):
                 assert _same_rows(batch.q[i][batch.valid[i]], expected)
-    assert merged >= 10  # measured: 18 of the 450 poses
+    assert merged >= 10  # measured: 22 of the 24 poses
+
+
+def test_a_first_reading_a_little_away_from_a_singular_row_loses_none(
+    arm: tuple[DHTable, dhkin.Robot], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Poses of each arm a little away from a singular configuration (the smallest singular
+    value between 2e-4 and 1e-3: above _CONDITIONED, so the first reading is complete on its
+    own): its rows are both readings' rows merged (numpy's, with the merge forced), and a
+    many-start numeric search finds no other."""
+    table, robot = arm
+    ik = robot.ik_solver
+    assert isinstance(ik, GeneralIK)
+    poses = _near_singular(ik, table, 2e-4, 1e-3, 4)
+    assert len(poses) == 4
+    alone = []
+    for T in poses:
+        first = K.general_rows(*ik._kernel_args[0], T)
+        assert isinstance(first, tuple) and first[3], first  # certain and complete
+        alone.append(first[0])
+    monkeypatch.setattr(general, "_CONDITIONED", np.inf)  # never complete: both, always
+    for T, rows in zip(poses, alone):
+        assert _same_rows(rows, _numpy_rows(ik, T))
+        found = numeric_search(table, T, starts=100)
+        assert len(found)  # the pose's own joint vector, at least
+        assert all(np.abs(_wrap(rows - r)).max(axis=1).min() < 1e-6 for r in found)
 
 
 def test_roots_crowding_on_an_arc_are_found_on_the_determinant_itself() -> None:
@@ -178,29 +215,30 @@ def test_a_complex_pair_near_the_axis_found_on_the_determinant_is_certain() -> N
 
 
 def test_solutions_that_share_the_eliminated_angle_are_split() -> None:
-    """CRX poses whose first reading is certain but not complete, and whose second reading's
-    solutions all come in pairs sharing θ2 (the numpy code's QZ finds each pair as one double
-    eigenvalue and splits it through M's null space): the kernel finds the double roots on
-    det M, splits each the same way, and the two readings merged are numpy's rows."""
+    """CRX poses whose second reading's solutions all come in pairs sharing θ2 (the numpy
+    code's QZ finds each pair as one double eigenvalue and splits it through M's null space):
+    the kernel finds the double roots on det M, splits each the same way, and its rows of that
+    reading are numpy's; the first reading's, complete, are the same rows."""
     from dhkin.ik import _resultant
 
     table = TABLES["crx"]()
     ik = from_table(table).ik_solver
     assert isinstance(ik, GeneralIK)
     qs = np.random.default_rng(5).uniform(-PI, PI, size=(300, 6))
+    second_alone = ik.readings[1]
     for k in (48, 91, 152, 154, 261, 276):  # of these 300 random poses, all such poses
         T = np.ascontiguousarray(table.fk(qs[k]))
-        pen = _resultant.pencil(ik.readings[1].transforms(ik.chain.loop(T)))
+        pen = _resultant.pencil(second_alone.transforms(ik.chain.loop(T)))
         theta2 = np.array([c[0] for c in _resultant.candidates(pen)[0]])
         shared = np.abs(_wrap(theta2[:, None] - theta2[None, :])) < 1e-7
         assert shared.sum() == 2 * len(theta2), k  # each shares θ2 with exactly one other
-        first = K.general_rows(*ik._kernel_args[0], T)
-        assert isinstance(first, tuple) and not first[3], k  # certain, not complete
         second = K.general_rows(*ik._kernel_args[1], T)
         assert isinstance(second, tuple) and len(second[0]) == len(theta2), (k, second)
-        fast = ik._compiled(T)
-        assert isinstance(fast, tuple) and not fast[3]  # merged
-        assert _same_rows(fast[0], _numpy_rows(ik, T)), k
+        numpy_second, _ = ik._canonical(T, (second_alone,))
+        assert _same_rows(second[0], numpy_second), k
+        first = K.general_rows(*ik._kernel_args[0], T)
+        assert isinstance(first, tuple) and first[3], k  # certain and complete
+        assert _same_rows(first[0], numpy_second), k
 
 
 def test_a_pose_with_sixteen_real_solutions_is_the_kernel_s() -> None:

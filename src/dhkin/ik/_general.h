@@ -45,7 +45,7 @@
 #define GN_GIVE_UP 1e-3   /* a candidate this far from the pose is no solution (_GIVE_UP) */
 #define GN_POSITION_TOL 1e-9 /* tolerances.POSITION_TOL */
 #define GN_DUPLICATE_TOL 1e-9 /* tolerances.DUPLICATE_TOL */
-#define GN_CONDITIONED 1e-3  /* general.py's _CONDITIONED */
+#define GN_CONDITIONED 1e-4  /* general.py's _CONDITIONED */
 /* a row's singular-value bound below this: the pose is at a singular configuration, where the
  * solutions may form a continuum and the numpy code decides which of its points are rows */
 #define GN_SINGULAR_SV 1e-5

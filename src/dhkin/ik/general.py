@@ -19,16 +19,16 @@ near the real axis, every candidate a row of its own, an even number of them (co
 come in pairs) and every row's Jacobian well conditioned (:data:`_CONDITIONED`). A special arm
 (zero lengths, right-angle or parallel axes) can make one reading degenerate (a singular matrix
 polynomial, coinciding eigenvalues) where another is not; near a singular configuration the
-readings find different points of a continuum of solutions. On random poses of the test arms
-about 97 % of the poses are left to the first reading.
+readings find different points of a continuum of solutions. Of 2000 random poses of each test
+arm, 99.55 % (the CRX) to 99.85 % are left to the first reading.
 
 The first reading is solved by a compiled kernel (``src/dhkin/ik/_general.h``, in tens of
 microseconds): the same equations, with the roots in θ2 found from the determinant of the
 matrix polynomial (its harmonics, sampled exactly, and their 16 roots by the Aberth iteration;
 where they crowd on an arc, found again on the determinant itself) instead of LAPACK's QZ,
-and the same test of completeness; a pose it cannot vouch for (1 % at most of random poses on
-the random test arms and the Jaco, 1–2 % on the CRX) is solved by the numpy code below, with
-as many readings as it needs.
+and the same test of completeness; a pose it cannot vouch for (of 2000 random poses, none to
+0.05 % on the random test arms and the Jaco, 0.35 % on the CRX) is solved by the numpy code
+below, with as many readings as it needs.
 
 Every candidate row is polished by a few Gauss–Newton steps on the chain's forward kinematics
 and kept only if it then reaches the pose to ``POSITION_TOL`` (1e-9, [m] and [rad] entries of
@@ -120,8 +120,15 @@ def _nudge(delta: float) -> FloatArray:
 _NUDGES = (_nudge(1e-4), _nudge(1e-3))
 _NEAR = 1e-8  # [rad] a candidate this close to a kept row is that row (candidates: ~1e-12)
 # [unitless] rows whose Jacobians' smallest singular values are all above this leave a pose to
-# its first reading (when that is complete); nearer a singular configuration both are solved
-_CONDITIONED = 1e-3
+# its first reading (when that is complete); nearer a singular configuration both are solved.
+# A certain reading finds every solution wherever its roots are simple (each is one solution:
+# two that share θ2 make M's null space two-dimensional, a double root), so this is a margin for
+# the numerics only. Measured on 10 000 random poses of the five test arms: on each of the 268
+# whose first reading was certain with a row between 1.3e-5 and 1e-3, the second reading added
+# no row, nor did a 60-start numeric search (bar its own rows 1e-6 rad from one of them, where
+# the Jacobian's 2e-5 lets a pose error of 1e-10 through). 1e-3 sent 2.7 % of the poses to both
+# readings; 1e-4, a tenth of that.
+_CONDITIONED = 1e-4
 
 
 @dataclass(frozen=True)
