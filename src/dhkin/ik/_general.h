@@ -64,6 +64,9 @@ enum { GN_Q_RANK = 1, GN_HARMONICS, GN_ROOTS, GN_NEAR, GN_CLOSE, GN_VECTOR, GN_P
 
 /* the shifts of θ2, θ3, θ4 (_resultant.SHIFT) */
 static const double GN_SHIFT[3] = {0.6180339887, 0.4142135624, 0.7320508076};
+/* cos and sin of the sample angles 2πk/GN_SAMPLES (k = 0..24), to the last bit */
+static const double GN_COS[GN_SAMPLES] = {1.0, 0.9685831611286311, 0.8763066800438636, 0.7289686274214116, 0.5358267949789965, 0.30901699437494745, 0.06279051952931353, -0.1873813145857246, -0.4257792915650727, -0.6374239897486897, -0.8090169943749473, -0.9297764858882513, -0.9921147013144778, -0.9921147013144779, -0.9297764858882515, -0.8090169943749478, -0.6374239897486895, -0.42577929156507216, -0.18738131458572463, 0.06279051952931283, 0.30901699437494723, 0.5358267949789968, 0.7289686274214112, 0.8763066800438631, 0.968583161128631};
+static const double GN_SIN[GN_SAMPLES] = {0.0, 0.2486898871648548, 0.4817536741017153, 0.6845471059286886, 0.8443279255020151, 0.9510565162951535, 0.9980267284282716, 0.9822872507286887, 0.9048270524660195, 0.7705132427757893, 0.5877852522924732, 0.36812455268467814, 0.12533323356430454, -0.12533323356430429, -0.3681245526846779, -0.5877852522924727, -0.7705132427757894, -0.9048270524660198, -0.9822872507286887, -0.9980267284282716, -0.9510565162951536, -0.844327925502015, -0.684547105928689, -0.4817536741017161, -0.24868988716485535};
 
 typedef struct {
     double re, im;
@@ -153,6 +156,9 @@ static inline double gn_lu(double *A, int n, int *perm) {
             continue;
         double inv = 1.0 / piv;
         for (int i = k + 1; i < n; i++) {
+            if (A[i * n + k] == 0.0)
+                continue; /* nothing to take off (M's second block of rows, in its first
+                           * three columns): the same factors, a third fewer operations */
             double f = A[i * n + k] * inv;
             A[i * n + k] = f;
             for (int j = k + 1; j < n; j++)
@@ -387,8 +393,7 @@ static void gn_combine(gn_eqs *E) {
 
 /* M(θ') = S0 + cos θ'·S1 + sin θ'·S2, the 12 × 12 matrix (rows: the equations, then the same
  * times x3) */
-static void gn_matrix(const gn_eqs *E, double theta, double M[144]) {
-    double c = cos(theta), s = sin(theta);
+static void gn_matrix_at(const gn_eqs *E, double c, double s, double M[144]) {
     memset(M, 0, 144 * sizeof(double));
     for (int n = 0; n < 6; n++)
         for (int k = 0; k < 9; k++) {
@@ -396,6 +401,10 @@ static void gn_matrix(const gn_eqs *E, double theta, double M[144]) {
             M[12 * n + k] = v;
             M[12 * (n + 6) + k + 3] = v;
         }
+}
+
+static void gn_matrix(const gn_eqs *E, double theta, double M[144]) {
+    gn_matrix_at(E, cos(theta), sin(theta), M);
 }
 
 /* ------------------------------------------------------------------ roots in θ2 */
@@ -406,12 +415,10 @@ static bool gn_harmonics(const gn_eqs *E, double a[13], double b[13], double *no
     double det[GN_SAMPLES], M[144];
     int perm[12];
     for (int k = 0; k < GN_SAMPLES; k++) {
-        gn_matrix(E, 2.0 * M_PI * k / GN_SAMPLES, M);
+        gn_matrix_at(E, GN_COS[k], GN_SIN[k], M);
         det[k] = gn_lu(M, 12, perm);
     }
-    double cs[GN_SAMPLES], sn[GN_SAMPLES];
-    for (int k = 0; k < GN_SAMPLES; k++)
-        cs[k] = cos(2.0 * M_PI * k / GN_SAMPLES), sn[k] = sin(2.0 * M_PI * k / GN_SAMPLES);
+    const double *cs = GN_COS, *sn = GN_SIN;
     double big = 0.0, high = 0.0;
     for (int m = 0; m <= 12; m++) {
         double sa = 0.0, sb = 0.0;
@@ -434,13 +441,43 @@ static bool gn_harmonics(const gn_eqs *E, double a[13], double b[13], double *no
 
 /* the determinant and its derivative at θ (a real angle) */
 static void gn_trig(const double a[13], const double b[13], double theta, double *f, double *df) {
-    double s0 = a[0], s1 = 0.0;
-    for (int m = 1; m <= GN_DEGREE; m++) {
-        double c = cos(m * theta), s = sin(m * theta);
+    double s0 = a[0], s1 = 0.0, c1 = cos(theta), s1_ = sin(theta), c = c1, s = s1_;
+    for (int m = 1; m <= GN_DEGREE; m++) { /* cos mθ, sin mθ by angle addition */
         s0 += a[m] * c + b[m] * s;
         s1 += m * (b[m] * c - a[m] * s);
+        double cn = c * c1 - s * s1_;
+        s = s * c1 + c * s1_, c = cn;
     }
     *f = s0, *df = s1;
+}
+
+/* one Aberth–Ehrlich correction of root i of the 16 z (P(z_i) = p, P'(z_i) = dp, `bound` the
+ * value's scale, Σ|c_k|·|z_i|^k): false when it is not finite */
+static inline bool gn_aberth_step(gn_cplx z[2 * GN_DEGREE], int moving[2 * GN_DEGREE], int i,
+                                  gn_cplx p, gn_cplx dp, double bound) {
+    enum { N = 2 * GN_DEGREE };
+    /* its value is rounding: three more corrections (each may still gain digits where roots
+     * crowd, the value being rounding over a wider disc there), then done */
+    if (moving[i] < 0 && gn_abs(p) <= 8.0 * N * 2.220446049250313e-16 * bound)
+        moving[i] = 3;
+    gn_cplx ratio = gn_div(p, dp);
+    double sr = 0.0, si = 0.0; /* Σ 1/(z_i − z_j) = Σ conj(d)/|d|² */
+    for (int j = 0; j < N; j++)
+        if (j != i) {
+            double dr = z[i].re - z[j].re, di = z[i].im - z[j].im;
+            double inv = 1.0 / (dr * dr + di * di);
+            sr += dr * inv, si -= di * inv;
+        }
+    gn_cplx sum = gn_c(sr, si);
+    gn_cplx w = gn_div(ratio, gn_sub(gn_c(1.0, 0.0), gn_mul(ratio, sum)));
+    if (!(isfinite(w.re) && isfinite(w.im)))
+        return false;
+    z[i] = gn_sub(z[i], w);
+    if (moving[i] > 0)
+        moving[i]--;
+    if (gn_abs(w) <= 4.0 * 2.220446049250313e-16 * gn_abs(z[i]))
+        moving[i] = 0; /* converged to rounding */
+    return true;
 }
 
 /* the 16 roots z of z^8·p(θ), z = e^{iθ}, by the Aberth–Ehrlich iteration started on the
@@ -492,41 +529,30 @@ static bool gn_roots(const double a[13], const double b[13], double noise,
     for (int i = 0; i < N; i++)
         moving[i] = -1;
     for (int iter = 0; iter < 100; iter++) {
-        bool any = false;
-        for (int i = 0; i < N; i++) {
-            if (moving[i] == 0)
-                continue;
-            gn_cplx p = c[N], dp = gn_c(0.0, 0.0);
-            double bound = mag[N], r = gn_abs(z[i]);
-            for (int k = N - 1; k >= 0; k--) {
-                dp = gn_add(gn_mul(dp, z[i]), p), p = gn_add(gn_mul(p, z[i]), c[k]);
-                bound = bound * r + mag[k];
-            }
-            /* its value is rounding: three more corrections (each may still gain digits where
-             * roots crowd, the value being rounding over a wider disc there), then done */
-            if (moving[i] < 0 && gn_abs(p) <= 8.0 * N * 2.220446049250313e-16 * bound)
-                moving[i] = 3;
-            gn_cplx ratio = gn_div(p, dp);
-            double sr = 0.0, si = 0.0; /* Σ 1/(z_i − z_j) = Σ conj(d)/|d|² */
-            for (int j = 0; j < N; j++)
-                if (j != i) {
-                    double dr = z[i].re - z[j].re, di = z[i].im - z[j].im;
-                    double inv = 1.0 / (dr * dr + di * di);
-                    sr += dr * inv, si -= di * inv;
-                }
-            gn_cplx sum = gn_c(sr, si);
-            gn_cplx w = gn_div(ratio, gn_sub(gn_c(1.0, 0.0), gn_mul(ratio, sum)));
-            if (!(isfinite(w.re) && isfinite(w.im)))
-                return false;
-            z[i] = gn_sub(z[i], w);
-            if (moving[i] > 0)
-                moving[i]--;
-            if (gn_abs(w) <= 4.0 * 2.220446049250313e-16 * gn_abs(z[i]))
-                moving[i] = 0; /* converged to rounding */
-            any = any || moving[i] != 0;
-        }
-        if (!any)
+        int active[N], na = 0;
+        for (int i = 0; i < N; i++)
+            if (moving[i] != 0)
+                active[na++] = i;
+        if (na == 0)
             break;
+        /* two roots at a time: their values are independent of each other (each at its own
+         * point), so they are evaluated side by side; the corrections then run one after the
+         * other, as a sweep does (the second's sum sees the first's new point) */
+        for (int u = 0; u < na; u += 2) {
+            int i1 = active[u], i2 = u + 1 < na ? active[u + 1] : active[u];
+            gn_cplx z1 = z[i1], z2 = z[i2];
+            gn_cplx p1 = c[N], dp1 = gn_c(0.0, 0.0), p2 = c[N], dp2 = gn_c(0.0, 0.0);
+            double b1 = mag[N], b2 = mag[N], r1 = gn_abs(z1), r2 = gn_abs(z2);
+            for (int k = N - 1; k >= 0; k--) {
+                dp1 = gn_add(gn_mul(dp1, z1), p1), p1 = gn_add(gn_mul(p1, z1), c[k]);
+                dp2 = gn_add(gn_mul(dp2, z2), p2), p2 = gn_add(gn_mul(p2, z2), c[k]);
+                b1 = b1 * r1 + mag[k], b2 = b2 * r2 + mag[k];
+            }
+            if (!gn_aberth_step(z, moving, i1, p1, dp1, b1))
+                return false;
+            if (i2 != i1 && !gn_aberth_step(z, moving, i2, p2, dp2, b2))
+                return false;
+        }
     }
     for (int i = 0; i < N; i++)
         if (moving[i] != 0)
@@ -578,8 +604,12 @@ static bool gn_log_slope(const gn_eqs *E, gn_cplx z, gn_cplx *out) {
                 A[12 * k + j] = A[12 * p + j], A[12 * p + j] = t;
                 t = D[12 * k + j], D[12 * k + j] = D[12 * p + j], D[12 * p + j] = t;
             }
+        gn_cplx pivot = gn_div(gn_c(1.0, 0.0), A[12 * k + k]);
+        A[12 * k + k] = pivot; /* its reciprocal, for the solves below */
         for (int i = k + 1; i < 12; i++) {
-            gn_cplx f = gn_div(A[12 * i + k], A[12 * k + k]);
+            if (A[12 * i + k].re == 0.0 && A[12 * i + k].im == 0.0)
+                continue; /* nothing to take off (as in gn_lu) */
+            gn_cplx f = gn_mul(A[12 * i + k], pivot);
             for (int j = k + 1; j < 12; j++)
                 A[12 * i + j] = gn_sub(A[12 * i + j], gn_mul(f, A[12 * k + j]));
             for (int j = 0; j < 12; j++)
@@ -593,7 +623,7 @@ static bool gn_log_slope(const gn_eqs *E, gn_cplx z, gn_cplx *out) {
             gn_cplx v = D[12 * i + col];
             for (int j = i + 1; j < 12; j++)
                 v = gn_sub(v, gn_mul(A[12 * i + j], x[j]));
-            x[i] = gn_div(v, A[12 * i + i]);
+            x[i] = gn_mul(v, A[12 * i + i]); /* the pivot's reciprocal */
         }
         trace = gn_add(trace, x[col]);
     }
@@ -879,19 +909,34 @@ static bool gn_polish(const double C[7][16], double scale, const double X[16], d
  * singular to rounding */
 static double gn_sv_bound(double J[6][6], double scale) {
     int perm[6];
+    double inv_scale = 1.0 / scale, inv[6];
     for (int j = 0; j < 6; j++)
         for (int i = 0; i < 3; i++)
-            J[i][j] /= scale;
+            J[i][j] *= inv_scale;
     double det = gn_lu(&J[0][0], 6, perm);
     if (!(det != 0.0 && isfinite(det)))
         return 0.0;
+    for (int i = 0; i < 6; i++)
+        inv[i] = 1.0 / J[i][i];
+    /* ‖J⁻¹‖_F = ‖U⁻¹·L⁻¹‖_F (the permutation moves columns only): column k of L⁻¹ is zero
+     * above k and 1 at k */
     double frob = 0.0;
-    for (int k = 0; k < 6; k++) { /* the columns of J⁻¹ */
-        double e[6] = {0}, x[6];
-        e[k] = 1.0;
-        gn_lu_solve(&J[0][0], 6, perm, e, x, 1.0);
-        for (int i = 0; i < 6; i++)
+    for (int k = 0; k < 6; k++) {
+        double y[6] = {0}, x[6];
+        y[k] = 1.0;
+        for (int i = k + 1; i < 6; i++) {
+            double v = 0.0;
+            for (int j = k; j < i; j++)
+                v -= J[i][j] * y[j];
+            y[i] = v;
+        }
+        for (int i = 5; i >= 0; i--) {
+            double v = y[i];
+            for (int j = i + 1; j < 6; j++)
+                v -= J[i][j] * x[j];
+            x[i] = v * inv[i];
             frob += x[i] * x[i];
+        }
     }
     return isfinite(frob) && frob > 0.0 ? 1.0 / sqrt(frob) : 0.0;
 }

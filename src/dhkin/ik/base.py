@@ -42,10 +42,16 @@ if TYPE_CHECKING:
 _MAX_ROWS = 1 << 20  # rows one pose may expand to in ik_all (2π variants of wide ranges)
 
 
+_NATIVE_F8 = np.dtype("=f8")
+
+
 def _kernel_array(T: Any) -> FloatArray:
     """``T`` as the kernels take it: C-contiguous, aligned float64 in native byte order, copied
-    only when it is not already."""
-    return np.require(T, dtype=np.dtype("=f8"), requirements=("C", "A"))
+    only when it is not already (an array that is, returned at once: ``np.require`` takes 1.4 µs
+    to say so, a tenth of a call of the fastest kernel)."""
+    if type(T) is np.ndarray and T.dtype is _NATIVE_F8 and T.flags.carray:
+        return T
+    return np.require(T, dtype=_NATIVE_F8, requirements=("C", "A"))
 
 
 def _is_kernel_batch(T: Any) -> bool:
