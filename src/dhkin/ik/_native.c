@@ -1478,33 +1478,36 @@ static PyObject *py_general_assign(PyObject *self, PyObject *const *args, Py_ssi
         int m = (int)count[i];
         const double(*r)[6] = (const double(*)[6])(rows + (size_t)i * GN_MAX * 6);
         double d[GN_MAX * GN_MAX];
-        int order[GN_MAX * GN_MAX], pairs = 0;
         for (int a_ = 0; a_ < m; a_++)
             for (int b_ = 0; b_ < GN_MAX; b_++) {
-                double dist = 0.0;
-                for (int j = 0; j < 6; j++)
-                    dist = fmax(dist, fabs(wrap(r[a_][j] - previous[b_][j])));
-                if (isnan(previous[b_][0]))
-                    dist = INFINITY;
+                double dist = INFINITY; /* an empty slot of `previous`: no pair */
+                if (!isnan(previous[b_][0])) {
+                    dist = 0.0;
+                    for (int j = 0; j < 6; j++)
+                        dist = fmax(dist, fabs(wrap(r[a_][j] - previous[b_][j])));
+                }
                 d[a_ * GN_MAX + b_] = dist;
-                if (isfinite(dist))
-                    order[pairs++] = a_ * GN_MAX + b_;
             }
-        for (int p = 1; p < pairs; p++) /* nearest first, ties by index */
-            for (int k = p; k > 0 && (d[order[k - 1]] > d[order[k]] ||
-                                      (d[order[k - 1]] == d[order[k]] && order[k - 1] > order[k]));
-                 k--) {
-                int t = order[k];
-                order[k] = order[k - 1], order[k - 1] = t;
-            }
+        /* the nearest pairs first, ties by index: each round takes the least (distance,
+         * index) of the pairs whose row and slot are both free (what a scan of all pairs
+         * sorted so takes, in m rounds of at most 16 × 16 comparisons instead of a sort) */
         int slot[GN_MAX];
         bool taken[GN_MAX] = {false};
         for (int a_ = 0; a_ < m; a_++)
             slot[a_] = -1;
-        for (int p = 0; p < pairs; p++) {
-            int a_ = order[p] / GN_MAX, b_ = order[p] % GN_MAX;
-            if (slot[a_] < 0 && !taken[b_])
-                slot[a_] = b_, taken[b_] = true;
+        for (int round = 0; round < m; round++) {
+            int best = -1;
+            double least = INFINITY;
+            for (int a_ = 0; a_ < m; a_++) {
+                if (slot[a_] >= 0)
+                    continue;
+                for (int b_ = 0; b_ < GN_MAX; b_++)
+                    if (!taken[b_] && d[a_ * GN_MAX + b_] < least)
+                        least = d[a_ * GN_MAX + b_], best = a_ * GN_MAX + b_;
+            }
+            if (best < 0)
+                break; /* no pair left */
+            slot[best / GN_MAX] = best % GN_MAX, taken[best % GN_MAX] = true;
         }
         int free_ = 0;
         for (int a_ = 0; a_ < m; a_++)
