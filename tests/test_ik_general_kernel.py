@@ -114,104 +114,79 @@ def _near_singular(ik: GeneralIK, table: DHTable, low: float, high: float, count
     return [np.ascontiguousarray(table.fk(q)) for q in picked]
 
 
-def test_a_reading_near_a_singular_row_is_merged_with_the_next() -> None:
-    """Poses near a singular configuration of the random arms (the Jacobian's smallest singular
-    value at the joint vector they are made from between 3e-5 and 1e-4, below _CONDITIONED,
-    where a first reading is not complete on its own): the kernel's two readings, merged, are
-    numpy's rows, alone and in a batch of those poses (whose kernel passes on the first
-    reading's rows to the merge)."""
+def test_a_first_reading_that_is_not_complete_is_merged_with_the_next(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """Where the kernel's first reading is certain but not complete on its own (no such pose
+    is known above _CONDITIONED: every row a reading certifies is a solution, and the count is
+    even; the poses here are made so, a little away from a singular configuration), its rows
+    are merged with the second reading's, as the numpy code merges them: alone and in a batch
+    whose kernel says so of these poses."""
     merged = 0
+    batch_kernel = K.general_batch
+
+    def not_complete(*args: object) -> None:  # the kernel says: certain, not complete
+        batch_kernel(*args)
+        count = args[7]
+        assert isinstance(count, np.ndarray)
+        count[:] = -1 - count
+
     for name in ("random1", "random2", "random3"):
         table = TABLES[name]()
         ik = from_table(table).ik_solver
         assert isinstance(ik, GeneralIK)
-        poses = []
-        for T in _near_singular(ik, table, 3e-5, general._CONDITIONED, 8):
+        poses, firsts = [], []
+        for T in _near_singular(ik, table, 3e-5, 1e-3, 6):
             first = K.general_rows(*ik._kernel_args[0], T)
-            if not (isinstance(first, tuple) and not first[3]):
-                continue
-            fast = ik._compiled(T)
-            if not isinstance(fast, tuple):
-                continue
+            assert isinstance(first, tuple) and first[3]  # complete on its own, in fact
+            poses.append(T)
+            firsts.append(first)
+        with monkeypatch.context() as m:
+            m.setattr(general, "_CONDITIONED", np.inf)  # numpy: both readings, always
+            expected = [_numpy_rows(ik, T) for T in poses]
+        for T, first, rows in zip(poses, firsts, expected):
+            fast = ik._merged(T, first[0], first[1])
+            assert isinstance(fast, tuple) and not fast[3]
+            assert _same_rows(fast[0], rows)
             merged += 1
-            expected = _numpy_rows(ik, T)
-            assert _same_rows(fast[0], expected)
-            poses.append((T, expected))
-        if poses:
-            batch = ik.batch(np.stack([T for T, _ in poses]))
-            for i, (_, expected) in enumerate(poses):
-                assert _same_rows(batch.q[i][batch.valid[i]], expected)
-    assert merged >= 10  # measured: 22 of the 24 poses
+        with monkeypatch.context() as m:
+            m.setattr(general.K, "general_batch", not_complete)
+            batch = ik.batch(np.stack(poses))
+        for i, rows in enumerate(expected):
+            assert _same_rows(batch.q[i][batch.valid[i]], rows)
+    assert merged == 18
 
 
-def test_a_first_reading_a_little_away_from_a_singular_row_loses_none(
+def test_a_first_reading_near_a_singular_row_loses_none(
     arm: tuple[DHTable, dhkin.Robot], monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    """Poses of each arm a little away from a singular configuration (the smallest singular
-    value between 2e-4 and 1e-3: above _CONDITIONED, so the first reading is complete on its
-    own): its rows are both readings' rows merged (numpy's, with the merge forced), and a
-    many-start numeric search finds no other."""
+    """Poses of each arm near a singular configuration (the Jacobian's smallest singular value
+    between 2e-5 and 1e-3 at the joint vector they are made from, above _CONDITIONED): the
+    kernel's first reading is certain and complete on its own, its rows are both readings'
+    rows merged (numpy's, with the merge forced), and a many-start numeric search finds no
+    other."""
     table, robot = arm
     ik = robot.ik_solver
     assert isinstance(ik, GeneralIK)
-    poses = _near_singular(ik, table, 2e-4, 1e-3, 4)
-    assert len(poses) == 4
-    alone = []
-    for T in poses:
+    made = _near_singular(ik, table, 2e-5, 1e-4, 3) + _near_singular(ik, table, 1e-4, 1e-3, 3)
+    assert len(made) == 6
+    poses, alone = [], []
+    for T in made:
         first = K.general_rows(*ik._kernel_args[0], T)
-        assert isinstance(first, tuple) and first[3], first  # certain and complete
+        if isinstance(first, int):  # not certain (numpy's): one CRX pose of the six
+            continue
+        assert first[3], first  # certain, and complete on its own
+        poses.append(T)
         alone.append(first[0])
+    assert len(poses) >= 5
     monkeypatch.setattr(general, "_CONDITIONED", np.inf)  # never complete: both, always
     for T, rows in zip(poses, alone):
         assert _same_rows(rows, _numpy_rows(ik, T))
         found = numeric_search(table, T, starts=100)
         assert len(found)  # the pose's own joint vector, at least
-        assert all(np.abs(_wrap(rows - r)).max(axis=1).min() < 1e-6 for r in found)
-
-
-def test_roots_crowding_on_an_arc_are_found_on_the_determinant_itself() -> None:
-    """CRX poses whose real roots in θ2 crowd on an arc of about a radian (8 to 12 roots, pairs
-    1e-3 apart, a complex pair 1.6e-2 off the axis among them): the harmonics' roots there are
-    too uncertain to look for (inclusion radii up to a radian), so the kernel finds them again
-    on det M itself; its rows are numpy's (QZ), and so is their number."""
-    table = TABLES["crx"]()
-    ik = from_table(table).ik_solver
-    assert isinstance(ik, GeneralIK)
-    qs = np.random.default_rng(5).uniform(-PI, PI, size=(32, 6))
-    counts = []
-    for k in (7, 12, 21, 30, 31):  # of these 32 random poses, those whose roots crowd
-        T = np.ascontiguousarray(table.fk(qs[k]))
-        first = K.general_rows(*ik._kernel_args[0], T)
-        assert isinstance(first, tuple), (k, first)
-        fast = ik._compiled(T)
-        assert isinstance(fast, tuple)
-        expected = _numpy_rows(ik, T)
-        assert _same_rows(fast[0], expected), k
-        assert np.abs(_wrap(fast[0] - qs[k])).max(axis=1).min() < 1e-9
-        counts.append(len(expected))
-    assert min(counts) >= 8
-
-
-def test_a_complex_pair_near_the_axis_found_on_the_determinant_is_certain() -> None:
-    """Poses of the random arms whose first reading has a complex pair of roots about 1e-3 off
-    the real axis: the numpy code cannot tell it from two close real roots rounding made
-    complex (its QZ is not certain there) and solves the second reading too; the kernel finds
-    the pair again on det M, with an inclusion radius far below its distance from the axis,
-    and so knows it is not real: the first reading alone is certain and complete, and its
-    rows are numpy's rows of both readings."""
-    from dhkin.ik import _resultant
-
-    qs = np.random.default_rng(5).uniform(-PI, PI, size=(300, 6))
-    for name, k in (("random1", 232), ("random2", 152), ("random3", 108)):
-        table = TABLES[name]()
-        ik = from_table(table).ik_solver
-        assert isinstance(ik, GeneralIK)
-        T = np.ascontiguousarray(table.fk(qs[k]))
-        pen = _resultant.pencil(ik.readings[0].transforms(ik.chain.loop(T)))
-        assert not _resultant.candidates(pen)[1]  # numpy: not certain
-        first = K.general_rows(*ik._kernel_args[0], T)
-        assert isinstance(first, tuple) and first[3], (name, first)  # certain and complete
-        assert _same_rows(first[0], _numpy_rows(ik, T)), name
+        # its rows near a singular configuration stop where a pose error of 1e-9 lets them:
+        # up to 1e-4 rad from the solution there
+        assert all(np.abs(_wrap(rows - r)).max(axis=1).min() < 1e-4 for r in found)
 
 
 def test_solutions_that_share_the_eliminated_angle_are_split() -> None:

@@ -45,7 +45,7 @@
 #define GN_GIVE_UP 1e-3   /* a candidate this far from the pose is no solution (_GIVE_UP) */
 #define GN_POSITION_TOL 1e-9 /* tolerances.POSITION_TOL */
 #define GN_DUPLICATE_TOL 1e-9 /* tolerances.DUPLICATE_TOL */
-#define GN_CONDITIONED 1e-4  /* general.py's _CONDITIONED */
+#define GN_CONDITIONED 1e-5  /* general.py's _CONDITIONED */
 /* a row's singular-value bound below this: the pose is at a singular configuration, where the
  * solutions may form a continuum and the numpy code decides which of its points are rows */
 #define GN_SINGULAR_SV 1e-5
@@ -1212,7 +1212,9 @@ static int gn_solve(const double C[7][16], double scale, const int joints[6], bo
     double real[2 * GN_DEGREE];
     int mult[2 * GN_DEGREE];
     int n_real = gn_real_roots(&E, a, b, z, radius, false, real, mult);
-    if (n_real == -GN_NEAR) { /* the harmonics cannot tell: det M itself, then */
+    if (n_real == -GN_NEAR || n_real == -GN_CLOSE) {
+        /* the harmonics cannot tell (roots too uncertain, or a sign count that does not add
+         * up): det M itself, then */
         gn_refine(&E, z, radius);
         n_real = gn_real_roots(&E, a, b, z, radius, true, real, mult);
     }

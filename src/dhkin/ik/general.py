@@ -20,14 +20,14 @@ come in pairs) and every row's Jacobian well conditioned (:data:`_CONDITIONED`).
 (zero lengths, right-angle or parallel axes) can make one reading degenerate (a singular matrix
 polynomial, coinciding eigenvalues) where another is not; near a singular configuration the
 readings find different points of a continuum of solutions. Of 2000 random poses of each test
-arm, 99.55 % (the CRX) to 99.85 % are left to the first reading.
+arm, 99.9 % (the CRX) to 100 % are left to the first reading.
 
 The first reading is solved by a compiled kernel (``src/dhkin/ik/_general.h``, in tens of
 microseconds): the same equations, with the roots in θ2 found from the determinant of the
 matrix polynomial (its harmonics, sampled exactly, and their 16 roots by the Aberth iteration;
 where they crowd on an arc, found again on the determinant itself) instead of LAPACK's QZ,
 and the same test of completeness; a pose it cannot vouch for (of 2000 random poses, none to
-0.05 % on the random test arms and the Jaco, 0.35 % on the CRX) is solved by the numpy code
+0.05 % on the random test arms and the Jaco, 0.1 % on the CRX) is solved by the numpy code
 below, with as many readings as it needs.
 
 Every candidate row is polished by a few Gauss–Newton steps on the chain's forward kinematics
@@ -122,13 +122,16 @@ _NEAR = 1e-8  # [rad] a candidate this close to a kept row is that row (candidat
 # [unitless] rows whose Jacobians' smallest singular values are all above this leave a pose to
 # its first reading (when that is complete); nearer a singular configuration both are solved.
 # A certain reading finds every solution wherever its roots are simple (each is one solution:
-# two that share θ2 make M's null space two-dimensional, a double root), so this is a margin for
-# the numerics only. Measured on 10 000 random poses of the five test arms: on each of the 268
-# whose first reading was certain with a row between 1.3e-5 and 1e-3, the second reading added
-# no row, nor did a 60-start numeric search (bar its own rows 1e-6 rad from one of them, where
-# the Jacobian's 2e-5 lets a pose error of 1e-10 through). 1e-3 sent 2.7 % of the poses to both
-# readings; 1e-4, a tenth of that.
-_CONDITIONED = 1e-4
+# two that share θ2 make M's null space two-dimensional, a double root), so this only guards
+# the numerics where the Jacobian all but loses rank (the compiled kernel leaves such poses to
+# this code: _general.h's GN_SINGULAR_SV). Measured on random poses of the five test arms: on
+# the 268 of 10 000 whose first reading was certain with a row between 1.3e-5 and 1e-3, and on
+# 210 poses made between 1e-5 and 1e-4, the second reading added no row (numpy's or the
+# kernel's first reading alone gave both readings' rows), nor did a 60- or 100-start numeric
+# search, bar its own rows 1e-6 to 1e-4 rad from one of them (where a Jacobian of 1e-5 lets a
+# pose error of 1e-10 through). At 1e-3 the CRX's poses went to both readings 4 % of the time,
+# at 1.5 to 9 ms each.
+_CONDITIONED = 1e-5
 
 
 @dataclass(frozen=True)
