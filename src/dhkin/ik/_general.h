@@ -641,11 +641,13 @@ static bool gn_log_slope(const gn_eqs *E, gn_cplx z, gn_cplx *out) {
 static void gn_refine(const gn_eqs *E, gn_cplx z[2 * GN_DEGREE], double radius[2 * GN_DEGREE]) {
     enum { N = 2 * GN_DEGREE, ITERATIONS = 16 };
     bool wanted[N], todo[N];
+    double disc[N]; /* N·|P/P'| where P'/P was last taken, plus the step made from there */
     int left = 0;
     for (int i = 0; i < N; i++) {
         double t = fabs(log(gn_abs(z[i])));
         wanted[i] = todo[i] = t - radius[i] <= GN_NEAR_REAL && t < 0.5;
         left += todo[i];
+        disc[i] = INFINITY;
     }
     for (int it = 0; it < ITERATIONS && left > 0; it++)
         for (int i = 0; i < N; i++) {
@@ -654,6 +656,7 @@ static void gn_refine(const gn_eqs *E, gn_cplx z[2 * GN_DEGREE], double radius[2
             gn_cplx g;
             if (!gn_log_slope(E, z[i], &g)) { /* a root to rounding */
                 todo[i] = false, left--;
+                disc[i] = 0.0;
                 continue;
             }
             gn_cplx sum = gn_c(0.0, 0.0);
@@ -661,15 +664,20 @@ static void gn_refine(const gn_eqs *E, gn_cplx z[2 * GN_DEGREE], double radius[2
                 if (j != i)
                     sum = gn_add(sum, gn_div(gn_c(1.0, 0.0), gn_sub(z[i], z[j])));
             gn_cplx w = gn_div(gn_c(1.0, 0.0), gn_sub(g, sum));
+            /* a disc of N·|P/P'| about the point P'/P was taken at holds a root; about the
+             * point stepped to, one wider by the step */
+            disc[i] = N / gn_abs(g) + gn_abs(w);
             z[i] = gn_sub(z[i], w);
             if (gn_abs(w) <= 1e-13 * gn_abs(z[i]))
                 todo[i] = false, left--;
         }
     for (int i = 0; i < N; i++) {
-        gn_cplx g;
-        if (wanted[i])
-            radius[i] = gn_log_slope(E, z[i], &g) ? fmax(N / (gn_abs(g) * gn_abs(z[i])), 1e-13)
-                                                  : 1e-13;
+        if (!wanted[i])
+            continue;
+        gn_cplx g; /* a root still moving: its disc where it stopped */
+        if (todo[i])
+            disc[i] = gn_log_slope(E, z[i], &g) ? N / gn_abs(g) : 0.0;
+        radius[i] = fmax(disc[i] / gn_abs(z[i]), 1e-13); /* in θ */
     }
 }
 
