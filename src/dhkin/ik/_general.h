@@ -23,13 +23,14 @@
  * unit circle but off it (two close real roots that rounding may have made complex; found again
  * on det M itself, gn_refine, only if its inclusion disc there still reaches the circle), two
  * real roots close together (but a double root found on det M where M's null space is
- * two-dimensional is two solutions that share θ2, split as the numpy code splits them), an eigenvector that is not a clean monomial vector, a candidate whose
- * Gauss–Newton step is not a plain solve, a candidate that does not reach the pose or repeats
- * a row, a row at a singular configuration (GN_SINGULAR_SV). Certain candidates that leave the
- * reading incomplete by the Python code's test (an odd number of rows, a row near a singular
- * configuration) are rows all the same, returned as such: the caller merges them with the next
- * reading's. No allocation, no global state:
- * callable from threads.
+ * two-dimensional is two solutions that share θ2, split as the numpy code splits them), an
+ * eigenvector that is not a clean monomial vector, a candidate whose Gauss–Newton step is not a
+ * plain solve, a candidate that does not reach the pose or repeats a row, a row at a singular
+ * configuration (GN_SINGULAR_SV). Certain candidates that leave the reading incomplete by the
+ * Python code's test (an odd number of rows: none is known, a certain reading's real roots
+ * being those of a real trigonometric polynomial) are rows all the same, returned as such: the
+ * caller merges them with the next reading's. No allocation, no global state: callable from
+ * threads.
  */
 #ifndef DHKIN_GENERAL_H
 #define DHKIN_GENERAL_H

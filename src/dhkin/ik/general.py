@@ -301,7 +301,7 @@ class GeneralIK(AxesIK):
         row of its own, their number even (a real polynomial's complex roots come in pairs,
         and the problem has 16 roots) and every such row's Jacobian well conditioned
         (:data:`_CONDITIONED`). Anything else (a root lost to rounding, two candidates of one
-        row, a degenerate pencil, a pose near a singular configuration) and the next reading
+        row, a degenerate pencil, a pose at a singular configuration) and the next reading
         is solved too."""
         joints, signs = list(form.joints), np.array(form.signs, dtype=np.float64)
         found, certain = candidates(pen)
@@ -319,8 +319,8 @@ class GeneralIK(AxesIK):
         added = len(rows) - before
         if not (certain and pen.q_rank == 8 and added == len(found) and added % 2 == 0):
             return False
-        # near a singular configuration the solutions crowd (or form a continuum, of which
-        # each reading finds other points): there the next reading is solved too
+        # at a singular configuration the solutions may form a continuum, of which each
+        # reading finds other points: there the next reading is solved too
         return bool(added == 0 or self._smallest_sv(np.array(rows[before:])).min() > _CONDITIONED)
 
     def _reaches(self, q: FloatArray, T: FloatArray) -> bool:
@@ -368,8 +368,8 @@ class GeneralIK(AxesIK):
         whether the reading is complete on its own by :meth:`_collect`'s criteria (a lower
         bound of each row's smallest singular value for the conditioning). Complete: its rows;
         ``placed`` is them within the limits when each has one 2π variant there and none is
-        singular (``UNCLASSIFIED_SINGULAR``). Certain but not complete (a row near a singular
-        configuration, an odd count): the second reading's rows are merged in, as
+        singular (``UNCLASSIFIED_SINGULAR``). Certain but not complete (an odd count, a bound
+        at :data:`_CONDITIONED` exactly): the second reading's rows are merged in, as
         :meth:`_canonical` merges them, when its candidates are certain too (``alone`` False).
         Anything else is an int (why not), and the pose is numpy's."""
         first = self._reading(0, T)
