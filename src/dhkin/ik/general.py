@@ -499,16 +499,23 @@ class GeneralIK(AxesIK):
             UnreachableError: ``reason`` ``"not_converged"``: LAPACK converged on no reading of
                 the pose (nor on the nearby poses): no row list can be trusted.
         """
-        fast = None
+        fast = self._fast(T)
+        if q_seed is None and isinstance(fast, tuple) and fast[2] is not None:
+            n = len(fast[2])  # the usual case: one in-limit variant of each row, no flag
+            return GeneralIKSolutions(fast[2], *_plain_labels(n), n)
+        return self._solutions(T, q_seed, fast)
+
+    def _fast(self, T: Any) -> Any:
+        """:meth:`_compiled` of ``T`` when it is a 4 × 4 float64 array (the kernel checks the
+        pose: when it is not a finite rigid transform, :meth:`_solutions`' full check says why
+        not), else None."""
         if type(T) is np.ndarray and T.shape == (4, 4) and T.dtype == np.float64:
-            # the compiled kernel checks the pose (a finite rigid transform: otherwise the full
-            # check below says why not) and solves it
             fast = self._compiled(T)
-            if fast == K.GN_NOT_RIGID:
-                fast = None
-            elif q_seed is None and isinstance(fast, tuple) and fast[2] is not None:
-                n = len(fast[2])  # the usual case: one in-limit variant of each row, no flag
-                return GeneralIKSolutions(fast[2], *_plain_labels(n), n)
+            return None if fast == K.GN_NOT_RIGID else fast
+        return None
+
+    def _solutions(self, T: Any, q_seed: Any, fast: Any) -> GeneralIKSolutions:
+        """:meth:`solutions` of ``T`` and ``q_seed``, the kernel's answer ``fast`` given."""
         pose, seed = self._pose_and_seed(T, q_seed)
         rows, flags = self._solve_pose(pose, seed, fast)
         q_out, b_out, f_out = [], [], []
@@ -528,7 +535,10 @@ class GeneralIK(AxesIK):
     def all(self, T: Any, q_seed: Any = None) -> FloatArray:
         """``(k, 6)`` joint vectors [rad]: :meth:`solutions` of ``T`` and ``q_seed`` without
         the labels."""
-        return np.array(self.solutions(T, q_seed).q)
+        fast = self._fast(T)
+        if q_seed is None and isinstance(fast, tuple) and fast[2] is not None:
+            return np.asarray(fast[2])  # the kernel's rows in the limits, a new array
+        return np.array(self._solutions(T, q_seed, fast).q)
 
     def branch_name(self, q: Any, branch: int) -> str:
         """``"solution k"`` for ``branch`` k (``q`` [rad] is not needed)."""
