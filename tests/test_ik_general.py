@@ -261,6 +261,59 @@ def test_a_pose_with_sixteen_real_solutions() -> None:
     assert all(_contains(sol.q, r) for r in found)
 
 
+# The published pose with 16 real solutions: D. Manocha and J. F. Canny, "Efficient inverse
+# kinematics for general 6R manipulators", IEEE Trans. Robotics and Automation 10(5), 648-657,
+# 1994, section V: the arm of their Table I (problem 6 of Wampler and Morgan 1991, a variation
+# of Manseur and Doty's 1989 arm; standard D-H), the hand pose printed in the text (to four
+# decimals) and the 16 solutions of their Table III (to 0.01 deg).
+PUBLISHED_ALPHA = [90.0, 1.0, 90.0, 1.0, 90.0, 1.0]  # [deg]
+PUBLISHED_A = [0.3, 1.0, 0.0, 1.5, 0.0, 0.0]
+PUBLISHED_D = [0.0, 0.0, 0.2, 0.0, 0.0, 0.0]
+PUBLISHED_HAND = [[-0.7601, -0.6416, 0.1022, -1.1401], [0.1333, 0.0, 0.9910, 0.0],
+                  [-0.6359, 0.7669, 0.0855, 0.0], [0.0, 0.0, 0.0, 1.0]]  # fmt: skip
+PUBLISHED_Q = [  # [deg] Table III
+    [-96.28, -6.27, 179.96, 38.48, 52.55, -39.40],
+    [-120.78, 172.33, -179.07, 31.33, -146.71, 142.82],
+    [88.67, -176.72, -176.72, -63.24, 157.19, 140.43],
+    [113.84, 5.30, -177.74, -55.92, -62.98, -43.37],
+    [-178.12, 108.19, -147.73, -5.69, -164.67, 179.58],
+    [168.32, -103.89, 146.60, -17.24, -171.87, 98.16],
+    [-12.94, -105.09, -114.97, 3.02, 7.41, -79.42],
+    [2.51, 108.07, 112.04, -10.52, 0.00, -0.10],
+    [2.51, 108.07, -67.95, -169.47, 179.99, 179.89],
+    [-12.94, -105.09, 65.02, 176.97, 172.58, 100.57],
+    [168.32, -103.89, -33.39, -162.75, -8.12, -81.83],
+    [-178.12, 108.19, 32.26, -174.30, -15.32, -0.41],
+    [88.67, -176.72, 3.27, -116.75, 22.80, -39.56],
+    [-96.28, -6.27, -0.03, 141.51, 127.44, 140.59],
+    [-120.78, 172.33, 0.92, 148.66, -33.28, -37.17],
+    [113.84, 5.30, 2.25, -124.07, -117.01, 136.62],
+]
+
+
+def test_the_published_pose_with_sixteen_real_solutions() -> None:
+    """Manocha and Canny's example: the hand pose as printed (its rotation made orthonormal,
+    a change of 8.5e-5), 16 rows reaching it, each within 0.03 deg of one of the paper's 16
+    and the paper's each within 0.03 deg of one of them (measured: 0.016; the table is rounded
+    to 0.01 deg and the pose to 1e-4), and a many-start numeric search finds the same 16."""
+    alpha = np.radians(PUBLISHED_ALPHA)
+    table = table_from_arrays("manocha_canny", alpha, PUBLISHED_A, PUBLISHED_D, *LIMITS)
+    robot = from_table(table)
+    assert isinstance(robot.ik_solver, GeneralIK)
+    hand = np.array(PUBLISHED_HAND)
+    U, _, Vt = np.linalg.svd(hand[:3, :3])
+    T = hand.copy()
+    T[:3, :3] = U @ Vt
+    assert np.abs(T - hand).max() < 1e-4
+    sol = robot.ik_solutions(T)
+    assert sol.n_branches == 16 and len(sol) == 16
+    assert pin_residual(robot, sol.q, T) <= REACH_TOL
+    d = np.degrees(np.abs(_wrap(sol.q[:, None, :] - np.radians(PUBLISHED_Q)[None])).max(axis=2))
+    assert d.min(axis=0).max() < 0.03 and d.min(axis=1).max() < 0.03
+    found = numeric_search(table, T, starts=600)
+    assert len(found) == 16 and all(_contains(sol.q, r) for r in found)
+
+
 CRX_FILE = """\
 [robot]
 name = "crx10ia"

@@ -25,6 +25,10 @@ from dhkin.registry import from_table
 from dhkin.tolerances import DUPLICATE_TOL
 from test_ik_general import (
     LIMITS,
+    PUBLISHED_A,
+    PUBLISHED_ALPHA,
+    PUBLISHED_D,
+    PUBLISHED_HAND,
     SIXTEEN_A,
     SIXTEEN_ALPHA,
     SIXTEEN_D,
@@ -216,9 +220,29 @@ def test_solutions_that_share_the_eliminated_angle_are_split() -> None:
         assert _same_rows(first[0], numpy_second), k
 
 
+def test_the_published_pose_with_sixteen_real_solutions_is_the_kernel_s() -> None:
+    """Manocha and Canny's 16-solution pose (tests/test_ik_general.py): the kernel answers it
+    from the first reading alone, certain and complete, and the second reading the solver
+    would merge gives the same 16 rows."""
+    alpha = np.radians(PUBLISHED_ALPHA)
+    table = table_from_arrays("manocha_canny", alpha, PUBLISHED_A, PUBLISHED_D, *LIMITS)
+    ik = from_table(table).ik_solver
+    assert isinstance(ik, GeneralIK)
+    hand = np.array(PUBLISHED_HAND)
+    U, _, Vt = np.linalg.svd(hand[:3, :3])
+    T = hand.copy()
+    T[:3, :3] = U @ Vt
+    T = np.ascontiguousarray(T)
+    first = K.general_rows(*ik._kernel_args[0], T)
+    second = K.general_rows(*ik._kernel_args[1], T)
+    assert isinstance(first, tuple) and first[3] and len(first[0]) == 16
+    assert isinstance(second, tuple) and _same_rows(second[0], first[0])
+    assert _same_rows(first[0], _numpy_rows(ik, T))
+
+
 def test_a_pose_with_sixteen_real_solutions_is_the_kernel_s() -> None:
-    """The published 16-solution pose: the kernel gives the 16 rows in every reading, and they
-    are the numeric search's 16."""
+    """The constructed 16-solution pose (tests/test_ik_general.py): the kernel gives the 16
+    rows in every reading, and they are the numeric search's 16."""
     table = table_from_arrays("sixteen", SIXTEEN_ALPHA, SIXTEEN_A, SIXTEEN_D, *LIMITS)
     ik = from_table(table).ik_solver
     assert isinstance(ik, GeneralIK)
