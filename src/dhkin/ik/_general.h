@@ -442,14 +442,14 @@ static bool gn_harmonics(const gn_eqs *E, double a[13], double b[13], double *no
 
 /* the determinant and its derivative at θ (a real angle) */
 static void gn_trig(const double a[13], const double b[13], double theta, double *f, double *df) {
-    double s0 = a[0], s1 = 0.0, c1 = cos(theta), s1_ = sin(theta), c = c1, s = s1_;
-    for (int m = 1; m <= GN_DEGREE; m++) { /* cos mθ, sin mθ by angle addition */
-        s0 += a[m] * c + b[m] * s;
-        s1 += m * (b[m] * c - a[m] * s);
-        double cn = c * c1 - s * s1_;
-        s = s * c1 + c * s1_, c = cn;
+    double value = a[0], slope = 0.0, ct = cos(theta), st = sin(theta), c = ct, s = st;
+    for (int m = 1; m <= GN_DEGREE; m++) { /* c, s: cos mθ, sin mθ, by angle addition */
+        value += a[m] * c + b[m] * s;
+        slope += m * (b[m] * c - a[m] * s);
+        double next = c * ct - s * st;
+        s = s * ct + c * st, c = next;
     }
-    *f = s0, *df = s1;
+    *f = value, *df = slope;
 }
 
 /* one Aberth–Ehrlich correction of root i of the 16 z (P(z_i) = p, P'(z_i) = dp, `bound` the

@@ -500,9 +500,10 @@ class GeneralIK(AxesIK):
                 the pose (nor on the nearby poses): no row list can be trusted.
         """
         fast = self._fast(T)
-        if q_seed is None and isinstance(fast, tuple) and fast[2] is not None:
-            n = len(fast[2])  # the usual case: one in-limit variant of each row, no flag
-            return GeneralIKSolutions(fast[2], *_plain_labels(n), n)
+        placed = _placed(fast, q_seed)
+        if placed is not None:
+            n = len(placed)
+            return GeneralIKSolutions(placed, *_plain_labels(n), n)
         return self._solutions(T, q_seed, fast)
 
     def _fast(self, T: Any) -> Any:
@@ -536,8 +537,9 @@ class GeneralIK(AxesIK):
         """``(k, 6)`` joint vectors [rad]: :meth:`solutions` of ``T`` and ``q_seed`` without
         the labels."""
         fast = self._fast(T)
-        if q_seed is None and isinstance(fast, tuple) and fast[2] is not None:
-            return np.asarray(fast[2])  # the kernel's rows in the limits, a new array
+        placed = _placed(fast, q_seed)
+        if placed is not None:
+            return placed  # a new array, the kernel's
         return np.array(self._solutions(T, q_seed, fast).q)
 
     def branch_name(self, q: Any, branch: int) -> str:
@@ -590,6 +592,15 @@ class GeneralIK(AxesIK):
                          self._kernel_args[0][6], self.limit_tol, Q, valid, in_limits,
                          flags)  # fmt: skip
         return IKBatch(Q, valid, in_limits, flags)
+
+
+def _placed(fast: Any, q_seed: Any) -> FloatArray | None:
+    """The kernel's rows within the limits from its answer ``fast`` (see
+    :meth:`GeneralIK._compiled`) when they are the whole answer: no seed to add, one in-limit
+    variant of each row, no flag (the usual case); else None."""
+    if q_seed is None and isinstance(fast, tuple) and fast[2] is not None:
+        return np.asarray(fast[2])
+    return None
 
 
 _PLAIN: dict[int, tuple[np.ndarray, np.ndarray]] = {}
