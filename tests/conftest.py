@@ -87,3 +87,45 @@ def panda() -> dhkin.Robot:
 settings.register_profile("ci", derandomize=True, print_blob=True)
 if os.environ.get("CI") == "true":
     settings.load_profile("ci")
+
+
+# The test files that take longest, run first (seconds on one worker, measured per file with
+# the 10^7-squares loop at 1.2 s): a test file stays in one worker (--dist loadfile) and, with
+# --no-loadscope-reorder, the files go to the workers in collection order, so that the last
+# ones are short and the two workers end together (one of these collected last kept one
+# worker busy 10 s after the other had finished).
+_LONGEST_FIRST = (
+    "test_viewer.py",  # 20 s, Chromium
+    "test_cli_faults.py",  # 20 s: commands interrupted in real processes
+    "journeys/test_journey_page.py",  # 17 s, Chromium
+    "test_fastest.py",  # 14 s
+    "test_cli.py",  # 14 s
+    "test_layers.py",  # 13 s: imports in fresh interpreters
+    "test_ik_general.py",  # 12 s
+    "test_ik_parallel.py",  # 12 s
+    "test_viewer_framing.py",  # 11 s, Chromium
+    "test_plots.py",  # 10 s
+    "test_cli_wording.py",  # 10 s
+    "test_collision_urdf.py",  # 10 s
+    "test_workspace.py",  # 10 s
+    "test_ik_general_kernel.py",  # 9 s
+    "test_native353.py",  # 9 s
+    "test_ik_analytic.py",  # 9 s
+    "test_viewer_processes.py",  # 8 s
+    "test_traj_properties.py",  # 7 s
+    "test_fuzz_surfaces.py",  # 7 s
+    "test_collision_cli.py",  # 7 s
+)
+
+
+def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
+    """The files of :data:`_LONGEST_FIRST` first, in its order; the rest as collected."""
+    here = Path(__file__).parent
+    rank = {name: i for i, name in enumerate(_LONGEST_FIRST)}
+
+    def key(item: pytest.Item) -> int:
+        path = Path(str(item.path)).resolve()
+        name = path.relative_to(here).as_posix() if path.is_relative_to(here) else path.name
+        return rank.get(name, len(rank))
+
+    items.sort(key=key)  # stable: within a file, and among the rest, the collected order
