@@ -120,12 +120,12 @@ _LONGEST_FIRST = (
 
 def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
     """The files of :data:`_LONGEST_FIRST` first, in its order; the rest as collected."""
-    here = Path(__file__).parent
+    here = Path(__file__).resolve().parent
     rank = {name: i for i, name in enumerate(_LONGEST_FIRST)}
 
     def key(item: pytest.Item) -> int:
-        path = Path(str(item.path)).resolve()
-        name = path.relative_to(here).as_posix() if path.is_relative_to(here) else path.name
-        return rank.get(name, len(rank))
+        path = item.path.resolve()
+        return rank.get(path.relative_to(here).as_posix() if path.is_relative_to(here) else "",
+                        len(rank))  # fmt: skip
 
     items.sort(key=key)  # stable: within a file, and among the rest, the collected order

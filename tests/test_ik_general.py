@@ -291,20 +291,26 @@ PUBLISHED_Q = [  # [deg] Table III
 ]
 
 
+def published_example() -> tuple[DHTable, np.ndarray]:
+    """Manocha and Canny's arm and its hand pose as printed, the rotation made orthonormal (by
+    the nearest rotation, a change of 8.5e-5)."""
+    alpha = np.radians(PUBLISHED_ALPHA)
+    table = table_from_arrays("manocha_canny", alpha, PUBLISHED_A, PUBLISHED_D, *LIMITS)
+    T = np.array(PUBLISHED_HAND)
+    U, _, Vt = np.linalg.svd(T[:3, :3])
+    T[:3, :3] = U @ Vt
+    return table, T
+
+
 def test_the_published_pose_with_sixteen_real_solutions() -> None:
     """Manocha and Canny's example: the hand pose as printed (its rotation made orthonormal,
     a change of 8.5e-5), 16 rows reaching it, each within 0.03 deg of one of the paper's 16
     and the paper's each within 0.03 deg of one of them (measured: 0.016; the table is rounded
     to 0.01 deg and the pose to 1e-4), and a many-start numeric search finds the same 16."""
-    alpha = np.radians(PUBLISHED_ALPHA)
-    table = table_from_arrays("manocha_canny", alpha, PUBLISHED_A, PUBLISHED_D, *LIMITS)
+    table, T = published_example()
     robot = from_table(table)
     assert isinstance(robot.ik_solver, GeneralIK)
-    hand = np.array(PUBLISHED_HAND)
-    U, _, Vt = np.linalg.svd(hand[:3, :3])
-    T = hand.copy()
-    T[:3, :3] = U @ Vt
-    assert np.abs(T - hand).max() < 1e-4
+    assert np.abs(T - np.array(PUBLISHED_HAND)).max() < 1e-4
     sol = robot.ik_solutions(T)
     assert sol.n_branches == 16 and len(sol) == 16
     assert pin_residual(robot, sol.q, T) <= REACH_TOL

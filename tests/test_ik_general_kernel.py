@@ -25,10 +25,6 @@ from dhkin.registry import from_table
 from dhkin.tolerances import DUPLICATE_TOL
 from test_ik_general import (
     LIMITS,
-    PUBLISHED_A,
-    PUBLISHED_ALPHA,
-    PUBLISHED_D,
-    PUBLISHED_HAND,
     SIXTEEN_A,
     SIXTEEN_ALPHA,
     SIXTEEN_D,
@@ -38,6 +34,7 @@ from test_ik_general import (
     _wrap,
     crx_elbow_singular,
     numeric_search,
+    published_example,
 )
 
 PI = math.pi
@@ -224,15 +221,9 @@ def test_the_published_pose_with_sixteen_real_solutions_is_the_kernel_s() -> Non
     """Manocha and Canny's 16-solution pose (tests/test_ik_general.py): the kernel answers it
     from the first reading alone, certain and complete, and the second reading the solver
     would merge gives the same 16 rows."""
-    alpha = np.radians(PUBLISHED_ALPHA)
-    table = table_from_arrays("manocha_canny", alpha, PUBLISHED_A, PUBLISHED_D, *LIMITS)
+    table, T = published_example()
     ik = from_table(table).ik_solver
     assert isinstance(ik, GeneralIK)
-    hand = np.array(PUBLISHED_HAND)
-    U, _, Vt = np.linalg.svd(hand[:3, :3])
-    T = hand.copy()
-    T[:3, :3] = U @ Vt
-    T = np.ascontiguousarray(T)
     first = K.general_rows(*ik._kernel_args[0], T)
     second = K.general_rows(*ik._kernel_args[1], T)
     assert isinstance(first, tuple) and first[3] and len(first[0]) == 16
