@@ -1,6 +1,11 @@
 """Ruckig as the segment engine of the fastest plan: one time-optimal, time-synchronised,
 jerk-limited motion from one state to another per call, counted, with the per-joint shortest
-durations it computes on the way, and the last segment as exact cubic pieces."""
+durations it computes on the way, and the last segment as exact cubic pieces.
+
+A joint's own shortest duration depends on its two boundary states alone, so a move of one
+joint's via state is first judged by that joint's duration alone (:meth:`SegmentEngine.joint`,
+one degree of freedom: the same number the synchronised plan reports for it), the others'
+known; only a move that can shorten the plan is planned whole."""
 
 from __future__ import annotations
 
@@ -35,6 +40,14 @@ class SegmentEngine:
         self.out = RuckigTrajectory(n)
         self.ok = (Result.Working, Result.Finished)
         self.count = 0
+        self.joint_count = 0
+        self._joints = []  # one single-joint planner per joint, with that joint's limits
+        for j in range(n):
+            inp = InputParameter(1)
+            inp.max_velocity = [float(limits.velocity[j])]
+            inp.max_acceleration = [float(limits.acceleration[j])]
+            inp.max_jerk = [float(limits.jerk[j])]
+            self._joints.append((Ruckig(1), inp, RuckigTrajectory(1)))
         self.range: tuple[FloatArray, FloatArray] | None = None
         if limits.lower is not None and limits.upper is not None:
             margin = POSITION_TOL / 4  # inside the exact check's tolerance
@@ -58,6 +71,22 @@ class SegmentEngine:
         except self.refused:  # ruckig raises on input it cannot plan
             return np.inf
         return float(self.out.duration) if result in self.ok else np.inf
+
+    def joint(self, j: int, q0: float, v0: float, a0: float, q1: float, v1: float,
+              a1: float) -> float:  # fmt: skip
+        """[s] joint ``j``'s own shortest duration from ``(q0, v0, a0)`` to ``(q1, v1, a1)``
+        [rad, rad/s, rad/s²], the other joints ignored: a lower bound on any segment's duration
+        with these states for joint ``j`` (``inf`` if ruckig finds none). Counted apart
+        (:attr:`joint_count`)."""
+        otg, inp, out = self._joints[j]
+        inp.current_position, inp.current_velocity, inp.current_acceleration = [q0], [v0], [a0]
+        inp.target_position, inp.target_velocity, inp.target_acceleration = [q1], [v1], [a1]
+        self.joint_count += 1
+        try:
+            result = otg.calculate(inp, out)
+        except self.refused:
+            return np.inf
+        return float(out.duration) if result in self.ok else np.inf
 
     def leaves_range(self, q0: list[float], q1: list[float]) -> bool:
         """Whether the last planned segment, from ``q0`` to ``q1`` [rad], leaves the position

@@ -21,6 +21,8 @@ in the number of waypoints, this one's is not).
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
 from dhkin._validate import FloatArray
@@ -40,6 +42,22 @@ def _project(v: FloatArray, a: FloatArray, vmax: FloatArray, amax: FloatArray,
     a = np.clip(a, -a_cap, a_cap)
     v_cap = (vmax - a * a / (2.0 * jmax)) * SAFETY
     return np.clip(v, -v_cap, v_cap), a
+
+
+def _may_gain(engine: SegmentEngine, j: int, w: list[list[float]], m: int, V: FloatArray,
+              A: FloatArray, D: list[list[float]], others: Any, before: float) -> bool:  # fmt: skip
+    """Whether joint ``j``'s new state at via ``m`` can shorten the two segments around it:
+    each lasts at least its slowest joint's own duration, the others' known (``D``), joint
+    ``j``'s planned alone. When not, the two segments need not be planned."""
+    v, a = float(V[m, j]), float(A[m, j])
+    rest_out = others(D[m], j)
+    d_in = engine.joint(j, w[m - 1][j], float(V[m - 1, j]), float(A[m - 1, j]), w[m][j], v, a)
+    low_in = max(others(D[m - 1], j), d_in)
+    if not low_in + rest_out < before - 1e-12:
+        return False
+    d_out = engine.joint(j, w[m][j], v, a, w[m + 1][j], float(V[m + 1, j]),
+                         float(A[m + 1, j]))  # fmt: skip
+    return bool(low_in + max(rest_out, d_out) < before - 1e-12)
 
 
 def pattern_search(engine: SegmentEngine, w: FloatArray, rest: FloatArray, vmax: FloatArray,
@@ -65,6 +83,12 @@ def pattern_search(engine: SegmentEngine, w: FloatArray, rest: FloatArray, vmax:
         return engine.plan_lists(w_lists[i], V[i].tolist(), A[i].tolist(), w_lists[i + 1],
                                  V[i + 1].tolist(), A[i + 1].tolist())  # fmt: skip
 
+    def joints(T: float) -> list[float]:  # every joint's own duration in the last plan
+        return list(engine.out.independent_min_durations) if np.isfinite(T) else [np.inf] * n
+
+    def others(d: list[float], j: int) -> float:  # the slowest joint but j
+        return max(d[:j] + d[j + 1 :]) if n > 1 else 0.0
+
     starts: list[FloatArray] = []  # the structured search's heuristic starts, each once
     for V0 in heuristic_starts(w, rest, vmax, amax, jmax):
         if not any(np.array_equal(V0, s) for s in starts):
@@ -73,7 +97,11 @@ def pattern_search(engine: SegmentEngine, w: FloatArray, rest: FloatArray, vmax:
     a_cap = (np.minimum(amax, np.sqrt(2.0 * jmax) * np.sqrt(vmax)) * SAFETY).tolist()
 
     def search(V: FloatArray, A: FloatArray, tol: float) -> tuple[float, int]:
-        T = np.array([seg(i, V, A) for i in range(k - 1)])
+        T = np.empty(k - 1)
+        D = []  # per segment, every joint's own duration
+        for i in range(k - 1):
+            T[i] = seg(i, V, A)
+            D.append(joints(T[i]))
         sweeps = 0
         step = np.full(k, 0.25)
         step[[0, -1]] = 0.0
@@ -105,9 +133,16 @@ def pattern_search(engine: SegmentEngine, w: FloatArray, rest: FloatArray, vmax:
                             if np.array_equal(V[m], vs_old) and np.array_equal(A[m], as_old):
                                 continue
                         before = T[m - 1] + T[m]
-                        t_in, t_out = seg(m - 1, V, A), seg(m, V, A)
+                        if kind < 2 * n and not _may_gain(engine, j, w_lists, m, V, A, D,
+                                                          others, before):  # fmt: skip
+                            V[m, j], A[m, j] = v_old, a_old
+                            continue
+                        t_in = seg(m - 1, V, A)
+                        d_in = joints(t_in)
+                        t_out = seg(m, V, A)
                         if t_in + t_out < before - 1e-12:
                             T[m - 1], T[m] = t_in, t_out
+                            D[m - 1], D[m] = d_in, joints(t_out)
                             improved = True
                             break
                         if kind < 2 * n:

@@ -165,6 +165,20 @@ class Vias:
             return T, self._never
         return T, e.out.independent_min_durations  # a list: the array is seldom needed
 
+    def may_gain(self, m: int, j: int, x: FloatArray) -> bool:
+        """Whether state ``x`` ``(2, n)`` at via ``m``, which moves joint ``j`` alone, can
+        shorten the two segments around it: each lasts at least its slowest joint's own
+        duration, the others' known, joint ``j``'s planned alone (module)."""
+        before = self.T[m - 1] + self.T[m]
+        v, a = self.state(x)
+        d_in, d_out = self.D[m - 1].tolist(), self.D[m].tolist()
+        e, w, j_in, j_out = self.engine, self.w, self.L[m - 1], self.L[m + 1]
+        d_in[j] = e.joint(j, w[m - 1][j], j_in[0][j], j_in[1][j], w[m][j], v[j], a[j])
+        if not max(d_in) + max(d_out[:j] + d_out[j + 1 :] or [0.0]) < before - GAIN:
+            return False
+        d_out[j] = e.joint(j, w[m][j], v[j], a[j], w[m + 1][j], j_out[0][j], j_out[1][j])
+        return bool(max(d_in) + max(d_out) < before - GAIN)
+
     def try_via(self, m: int, x: FloatArray, clean: bool = False) -> bool:
         """Keep state ``x`` ``(2, n)`` at via ``m`` if its two segments get shorter (``clean``:
         and each lasts its slowest joint's own duration)."""
@@ -278,7 +292,7 @@ def _single(vias: Vias, m: int, h: float) -> bool:
                     continue
                 x = vias.X[m].copy()
                 x[0, j], x[1, j] = r, u
-                if vias.try_via(m, x):
+                if vias.may_gain(m, j, x) and vias.try_via(m, x):
                     improved = True
                     break
             else:
