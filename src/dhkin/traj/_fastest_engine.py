@@ -11,6 +11,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from typing import Any
+
 from dhkin._validate import FloatArray
 from dhkin.limits import POSITION_TOL, JointLimits
 
@@ -37,10 +39,13 @@ class SegmentEngine:
         self.inp.max_acceleration = limits.acceleration.tolist()
         self.inp.max_jerk = limits.jerk.tolist()
         self.vmax = limits.velocity
+        self._amax, self._jmax = limits.acceleration, limits.jerk
         self.out = RuckigTrajectory(n)
         self.ok = (Result.Working, Result.Finished)
         self.count = 0
         self.joint_count = 0
+        self._classes = (Ruckig, InputParameter, RuckigTrajectory)
+        self._batches: dict[int, tuple[Any, Any, Any]] = {}  # by size: joints planned apart
         self._joints = []  # one single-joint planner per joint, with that joint's limits
         for j in range(n):
             inp = InputParameter(1)
@@ -87,6 +92,40 @@ class SegmentEngine:
         except self.refused:
             return np.inf
         return float(out.duration) if result in self.ok else np.inf
+
+    def joints(self, js: np.ndarray, q0: FloatArray, v0: FloatArray, a0: FloatArray,
+               q1: FloatArray, v1: FloatArray, a1: FloatArray) -> FloatArray:  # fmt: skip
+        """:meth:`joint` for many: ``(m,)`` [s] the own shortest duration of joint ``js[i]``
+        from ``(q0, v0, a0)[i]`` to ``(q1, v1, a1)[i]``, all in one unsynchronised ruckig call
+        (each a degree of freedom of its own; ruckig's first step alone)."""
+        m = len(js)
+        if m == 0:
+            return np.empty(0)
+        self.joint_count += m
+        if m not in self._batches:
+            from ruckig import Synchronization
+
+            Ruckig, InputParameter, RuckigTrajectory = self._classes
+            inp = InputParameter(m)
+            inp.synchronization = Synchronization.No
+            self._batches[m] = (Ruckig(m), inp, RuckigTrajectory(m))
+        otg, inp, out = self._batches[m]
+        inp.max_velocity = self.vmax[js].tolist()
+        inp.max_acceleration = self._amax[js].tolist()
+        inp.max_jerk = self._jmax[js].tolist()
+        inp.current_position, inp.current_velocity = q0.tolist(), v0.tolist()
+        inp.current_acceleration, inp.target_position = a0.tolist(), q1.tolist()
+        inp.target_velocity, inp.target_acceleration = v1.tolist(), a1.tolist()
+        try:
+            result = otg.calculate(inp, out)
+        except self.refused:
+            result = None
+        if result in self.ok:
+            return np.array(out.independent_min_durations)
+        self.joint_count -= m  # one at a time: the ones ruckig plans
+        rows = zip(js.tolist(), q0.tolist(), v0.tolist(), a0.tolist(), q1.tolist(), v1.tolist(),
+                   a1.tolist(), strict=True)  # fmt: skip
+        return np.array([self.joint(*row) for row in rows])
 
     def leaves_range(self, q0: list[float], q1: list[float]) -> bool:
         """Whether the last planned segment, from ``q0`` to ``q1`` [rad], leaves the position

@@ -63,6 +63,9 @@ from dhkin.traj._fastest_engine import SegmentEngine
 
 SAFETY = 1.0 - 1e-9
 """Via states stay this fraction inside their feasible set."""
+RELEVANT = 0.6
+"""A via step plans a joint for every candidate at first only where its own duration is at
+least this fraction of one of the via's two segments'."""
 GRID = (9, 5)
 """The grid of step 2 over each joint's box: velocity fractions by acceleration fractions."""
 GRID_MANY = (7, 3)
@@ -119,7 +122,7 @@ class Vias:
 
     def __init__(self, engine: SegmentEngine, w: FloatArray, vmax: FloatArray, amax: FloatArray,
                  jmax: FloatArray, V: FloatArray, A: FloatArray) -> None:  # fmt: skip
-        self.engine, self.w = engine, w.tolist()
+        self.engine, self.W, self.w = engine, w, w.tolist()
         self.k, self.n = w.shape
         self.vmax, self.amax, self.jmax = vmax, amax, jmax
         # √(2 j)·√v: 2·j·v overflows for limits near the float range
@@ -164,6 +167,28 @@ class Vias:
         if not np.isfinite(T):
             return T, self._never
         return T, e.out.independent_min_durations  # a list: the array is seldom needed
+
+    def around(self, m: int, V: FloatArray, A: FloatArray, js: np.ndarray, t_in: FloatArray,
+               t_out: FloatArray) -> None:  # fmt: skip
+        """Joints ``js``' own durations [s] in the segments before and after via ``m`` for the
+        candidate states ``(V, A)`` ``(C − 1, n)``, into rows 1… of ``t_in``, ``t_out``."""
+        if not len(js):
+            return
+        c = len(V)
+        J = np.tile(js, c)
+        W, (v_in, a_in), (v_out, a_out) = self.W, self.L[m - 1], self.L[m + 1]
+        v, a = V[:, js].ravel(), A[:, js].ravel()
+        d = self.engine.joints(
+            np.concatenate([J, J]),
+            np.concatenate([W[m - 1][J], W[m][J]]),
+            np.concatenate([np.take(v_in, J), v]),
+            np.concatenate([np.take(a_in, J), a]),
+            np.concatenate([W[m][J], W[m + 1][J]]),
+            np.concatenate([v, np.take(v_out, J)]),
+            np.concatenate([a, np.take(a_out, J)]),
+        )
+        t_in[1:, js] = d[: c * len(js)].reshape(c, len(js))
+        t_out[1:, js] = d[c * len(js) :].reshape(c, len(js))
 
     def may_gain(self, m: int, j: int, x: FloatArray) -> bool:
         """Whether state ``x`` ``(2, n)`` at via ``m``, which moves joint ``j`` alone, can
@@ -228,34 +253,48 @@ def _clean(T: float, joints: list[float]) -> bool:
 
 def via_step(vias: Vias, m: int, cands: FloatArray, tries: int = 3) -> bool:
     """Each joint of via ``m`` takes its best of ``cands`` ``(C, 2, n)`` (``cands[0]`` the
-    current state; module, step 2)."""
+    current state; module, step 2).
+
+    Only the joints near setting a segment's duration (:data:`RELEVANT` of it) are planned for
+    every candidate at first, the others kept where they are; a choice that a kept joint does
+    not fit is made again with that joint planned too, so the choice is the one every joint's
+    plans would give."""
     C, n = len(cands), vias.n
-    t_in, t_out = np.empty((C, n)), np.empty((C, n))
-    t_in[0], t_out[0] = vias.D[m - 1], vias.D[m]
-    for c, s in enumerate(vias.states(cands[1:]), start=1):
-        t_in[c] = vias.seg(m - 1, vias.L[m - 1], s)[1]
-        t_out[c] = vias.seg(m, s, vias.L[m + 1])[1]
+    d_in, d_out = vias.D[m - 1], vias.D[m]
+    planned = (d_in >= RELEVANT * vias.T[m - 1]) | (d_out >= RELEVANT * vias.T[m])
+    t_in, t_out = np.full((C, n), np.inf), np.full((C, n), np.inf)
+    t_in[0], t_out[0] = np.where(planned, d_in, 0.0), np.where(planned, d_out, 0.0)
+    V, A = vias.physical(cands[1:])
     current = vias.T[m - 1] + vias.T[m]
-    # thresholds on the first segment: below the slowest joint's fastest candidate, or above
-    # the current total, none can do better
-    least = float(t_in.min(axis=0).max())
-    thetas = np.unique(t_in[(t_in >= least) & (t_in < current)])
-    if not len(thetas):
-        return False
-    best_out = np.where(t_in[None] <= thetas[:, None, None], t_out[None], np.inf).min(axis=1)
-    total = thetas + best_out.max(axis=1)
-    for idx in np.argsort(total, kind="stable")[:tries]:
-        th, to = thetas[idx], best_out[idx].max()
-        if not th + to < current - GAIN:
-            break
-        fits = (t_in <= th) & (t_out <= to)
-        # the tightest fit, but a joint keeps its state where it fits (it sets no duration)
-        score = np.where(fits, np.maximum((th - t_in) / th, (to - t_out) / to), np.inf)
-        score[0] = np.where(fits[0], -1.0, np.inf)
-        x = cands[score.argmin(axis=0), :, np.arange(n)].T
-        if vias.try_via(m, x):
-            return True
-    return False
+    new = planned
+    while True:
+        vias.around(m, V, A, np.flatnonzero(new), t_in, t_out)
+        least = float(t_in.min(axis=0).max())
+        thetas = np.unique(t_in[(t_in >= least) & (t_in < current)])
+        if not len(thetas):
+            return False
+        best_out = np.where(t_in[None] <= thetas[:, None, None], t_out[None], np.inf).min(axis=1)
+        total = thetas + best_out.max(axis=1)
+        again = False
+        for idx in np.argsort(total, kind="stable")[:tries]:
+            th, to = thetas[idx], best_out[idx].max()
+            if not th + to < current - GAIN:
+                break
+            new = ~planned & ((d_in > th) | (d_out > to))  # kept joints that do not fit
+            if new.any():
+                planned = planned | new
+                t_in[0, new], t_out[0, new] = d_in[new], d_out[new]
+                again = True
+                break
+            fits = (t_in <= th) & (t_out <= to)
+            # the tightest fit, but a joint keeps its state where it fits (it sets no duration)
+            score = np.where(fits, np.maximum((th - t_in) / th, (to - t_out) / to), np.inf)
+            score[0] = np.where(fits[0], -1.0, np.inf)
+            x = cands[score.argmin(axis=0), :, np.arange(n)].T
+            if vias.try_via(m, x):
+                return True
+        if not again:
+            return False
 
 
 def _scaled(vias: Vias, m: int, h: float) -> bool:
