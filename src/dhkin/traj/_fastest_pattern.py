@@ -31,6 +31,8 @@ from dhkin.traj._fastest_search import SAFETY, heuristic_starts
 
 PATTERN_MAX_WAYPOINTS = 12
 """Up to this many waypoints the pattern search runs beside the structured one."""
+STARTS = 1
+"""How many of the heuristic starts (in the order of their fractions) are searched."""
 COARSE_TOL = 0.06
 """The coarse search from each start stops at steps below this fraction of the limits."""
 
@@ -90,7 +92,7 @@ def pattern_search(engine: SegmentEngine, w: FloatArray, rest: FloatArray, vmax:
         return max(d[:j] + d[j + 1 :]) if n > 1 else 0.0
 
     starts: list[FloatArray] = []  # the structured search's heuristic starts, each once
-    for V0 in heuristic_starts(w, rest, vmax, amax, jmax):
+    for V0 in heuristic_starts(w, rest, vmax, amax, jmax)[:STARTS]:
         if not any(np.array_equal(V0, s) for s in starts):
             starts.append(V0)
     vmax_l, amax_l, jmax_l = vmax.tolist(), amax.tolist(), jmax.tolist()
