@@ -21,18 +21,18 @@ from dhkin._validate import FloatArray
 
 class Vias(Protocol):
     """What a chain round needs of the search's via states (:class:`dhkin.traj._fastest_search.
-    Vias`): their count ``k``, the joints ``n``, box coordinates ``X`` ``(k, 2, n)``, the ruckig
-    states of box coordinates, a segment's duration and its joints' own, and keeping new states
-    if they shorten the plan."""
+    Vias`): their count ``k``, the joints ``n``, box coordinates ``X`` ``(k, 2, n)``, the
+    velocities and accelerations of box coordinates, every joint's own durations in a segment
+    for every pair of candidate states, and keeping new states if they shorten the plan."""
 
     k: int
     n: int
     X: FloatArray
 
-    def states(self, X: FloatArray) -> list[tuple[list[float], list[float]]]: ...
+    def physical(self, X: FloatArray) -> tuple[FloatArray, FloatArray]: ...
 
-    def seg(self, i: int, s0: tuple[list[float], list[float]],
-            s1: tuple[list[float], list[float]]) -> tuple[float, list[float]]: ...  # fmt: skip
+    def table(self, i: int, v0: FloatArray, a0: FloatArray, v1: FloatArray,
+              a1: FloatArray) -> FloatArray: ...  # fmt: skip
 
     def take(self, X: FloatArray) -> bool: ...
 
@@ -152,14 +152,8 @@ def chain_round(vias: Vias, cands: list[FloatArray]) -> bool:
     """One round over the whole chain with candidates ``cands[m]`` ``(C, 2, n)`` per via (the
     current state first; one candidate at both ends). True if the plan got shorter."""
     k, n = vias.k, vias.n
-    lists = [vias.states(c) for c in cands]
-    tab = []
-    for i in range(k - 1):
-        t = np.empty((len(lists[i]), len(lists[i + 1]), n))
-        for a, s0 in enumerate(lists[i]):
-            for b, s1 in enumerate(lists[i + 1]):
-                t[a, b] = vias.seg(i, s0, s1)[1]
-        tab.append(t)
+    states = [vias.physical(c) for c in cands]  # each (C, n) velocities, accelerations
+    tab = [vias.table(i, *states[i], *states[i + 1]) for i in range(k - 1)]
     chosen = np.zeros((k, n), dtype=int)  # index 0: the current state
     T0 = np.array([t[0, 0].max() for t in tab])
     budgets = budget_descent(tab, T0)

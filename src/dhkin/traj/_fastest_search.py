@@ -168,6 +168,18 @@ class Vias:
             return T, self._never
         return T, e.out.independent_min_durations  # a list: the array is seldom needed
 
+    def table(self, i: int, v0: FloatArray, a0: FloatArray, v1: FloatArray,
+              a1: FloatArray) -> FloatArray:  # fmt: skip
+        """``(A, B, n)`` [s] every joint's own duration in segment ``i`` from each of ``A``
+        states ``(v0, a0)`` to each of ``B`` states ``(v1, a1)`` (each ``(·, n)``), in one
+        engine call."""
+        A, B, n = len(v0), len(v1), self.n
+        J = np.tile(np.arange(n), A * B)
+        d = self.engine.joints(J, self.W[i][J], np.repeat(v0, B, axis=0).ravel(),
+                               np.repeat(a0, B, axis=0).ravel(), self.W[i + 1][J],
+                               np.tile(v1, (A, 1)).ravel(), np.tile(a1, (A, 1)).ravel())  # fmt: skip
+        return d.reshape(A, B, n)
+
     def around(self, m: int, V: FloatArray, A: FloatArray, js: np.ndarray, t_in: FloatArray,
                t_out: FloatArray) -> None:  # fmt: skip
         """Joints ``js``' own durations [s] in the segments before and after via ``m`` for the
