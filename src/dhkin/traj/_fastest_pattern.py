@@ -62,6 +62,18 @@ def _may_gain(engine: SegmentEngine, j: int, w: list[list[float]], m: int, V: Fl
     return bool(low_in + max(rest_out, d_out) < before - 1e-12)
 
 
+def _vector_may_gain(engine: SegmentEngine, w: FloatArray, m: int, V: FloatArray, A: FloatArray,
+                     before: float) -> bool:  # fmt: skip
+    """Whether via ``m``'s new state can shorten the two segments around it, judged by every
+    joint's own durations (one unsynchronised engine call)."""
+    n = w.shape[1]
+    J = np.arange(n)
+    d = engine.joints(np.concatenate([J, J]), w[m - 1 : m + 1].ravel(), V[m - 1 : m + 1].ravel(),
+                      A[m - 1 : m + 1].ravel(), w[m : m + 2].ravel(), V[m : m + 2].ravel(),
+                      A[m : m + 2].ravel())  # fmt: skip
+    return bool(d[:n].max() + d[n:].max() < before - 1e-12)
+
+
 def pattern_search(engine: SegmentEngine, w: FloatArray, rest: FloatArray, vmax: FloatArray,
                    amax: FloatArray, jmax: FloatArray, tol: float,
                    max_sweeps: int) -> tuple[FloatArray, FloatArray, int]:  # fmt: skip
@@ -138,6 +150,9 @@ def pattern_search(engine: SegmentEngine, w: FloatArray, rest: FloatArray, vmax:
                         if kind < 2 * n and not _may_gain(engine, j, w_lists, m, V, A, D,
                                                           others, before):  # fmt: skip
                             V[m, j], A[m, j] = v_old, a_old
+                            continue
+                        if kind >= 2 * n and not _vector_may_gain(engine, w, m, V, A, before):
+                            V[m], A[m] = vs_old, as_old
                             continue
                         t_in = seg(m - 1, V, A)
                         d_in = joints(t_in)

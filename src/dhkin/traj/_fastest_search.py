@@ -202,6 +202,20 @@ class Vias:
         t_in[1:, js] = d[: c * len(js)].reshape(c, len(js))
         t_out[1:, js] = d[c * len(js) :].reshape(c, len(js))
 
+    def try_first(self, m: int, xs: list[FloatArray]) -> bool:
+        """Keep the first of the states ``xs`` (each ``(2, n)``) at via ``m`` that shortens its
+        two segments (:meth:`try_via`). A candidate whose slowest joints' own durations (all
+        planned in one engine call) already leave no gain is not planned whole."""
+        if not xs:
+            return False
+        X = np.stack(xs)
+        V, A = self.physical(X)
+        t_in, t_out = np.empty((len(xs) + 1, self.n)), np.empty((len(xs) + 1, self.n))
+        self.around(m, V, A, np.arange(self.n), t_in, t_out)
+        bound = t_in[1:].max(axis=1) + t_out[1:].max(axis=1)
+        before = self.T[m - 1] + self.T[m]
+        return any(self.try_via(m, xs[c]) for c in np.flatnonzero(bound < before - GAIN).tolist())
+
     def may_gain(self, m: int, j: int, x: FloatArray) -> bool:
         """Whether state ``x`` ``(2, n)`` at via ``m``, which moves joint ``j`` alone, can
         shorten the two segments around it: each lasts at least its slowest joint's own
@@ -311,13 +325,14 @@ def via_step(vias: Vias, m: int, cands: FloatArray, tries: int = 3) -> bool:
 
 def _scaled(vias: Vias, m: int, h: float) -> bool:
     """The whole via's velocities, then accelerations, scaled by ``1 ± h``."""
+    xs = []
     for part in (0, 1):
         for sign in (1.0, -1.0):
             x = vias.X[m].copy()
             x[part] = np.clip(x[part] * (1.0 + sign * h), -1.0, 1.0)
-            if not np.array_equal(x, vias.X[m]) and vias.try_via(m, x):
-                return True
-    return False
+            if not np.array_equal(x, vias.X[m]):
+                xs.append(x)
+    return vias.try_first(m, xs)
 
 
 def _single(vias: Vias, m: int, h: float) -> bool:
@@ -349,6 +364,7 @@ def _single(vias: Vias, m: int, h: float) -> bool:
             else:
                 continue
             break
+    xs = []
     for part in (0, 1):
         for sign in (1.0, -1.0):
             v, a = (np.array(c) for c in vias.L[m])
@@ -359,9 +375,9 @@ def _single(vias: Vias, m: int, h: float) -> bool:
             u = a / vias.a_cap
             cap = (vias.vmax - a * a / (2.0 * vias.jmax)) * SAFETY
             x = np.stack([np.clip(v / cap, -1.0, 1.0), u])
-            if not np.array_equal(x, vias.X[m]) and vias.try_via(m, x):
-                return True
-    return improved
+            if not np.array_equal(x, vias.X[m]):
+                xs.append(x)
+    return vias.try_first(m, xs) or improved
 
 
 def _local(vias: Vias, first: float, last: float, budget: int, single: bool = False) -> int:
