@@ -288,18 +288,20 @@ def via_step(vias: Vias, m: int, cands: FloatArray, tries: int = 3) -> bool:
     C, n = len(cands), vias.n
     d_in, d_out = vias.D[m - 1], vias.D[m]
     planned = (d_in >= RELEVANT * vias.T[m - 1]) | (d_out >= RELEVANT * vias.T[m])
-    t_in, t_out = np.full((C, n), np.inf), np.full((C, n), np.inf)
-    t_in[0], t_out[0] = np.where(planned, d_in, 0.0), np.where(planned, d_out, 0.0)
+    t_in, t_out = np.empty((C, n)), np.empty((C, n))
+    t_in[0], t_out[0] = d_in, d_out
     V, A = vias.physical(cands[1:])
     current = vias.T[m - 1] + vias.T[m]
     new = planned
     while True:
         vias.around(m, V, A, np.flatnonzero(new), t_in, t_out)
-        least = float(t_in.min(axis=0).max())
-        thetas = np.unique(t_in[(t_in >= least) & (t_in < current)])
+        js = np.flatnonzero(planned)
+        p_in, p_out = t_in[:, js], t_out[:, js]
+        least = float(p_in.min(axis=0).max())
+        thetas = np.unique(p_in[(p_in >= least) & (p_in < current)])
         if not len(thetas):
             return False
-        best_out = np.where(t_in[None] <= thetas[:, None, None], t_out[None], np.inf).min(axis=1)
+        best_out = np.where(p_in[None] <= thetas[:, None, None], p_out[None], np.inf).min(axis=1)
         total = thetas + best_out.max(axis=1)
         again = False
         for idx in np.argsort(total, kind="stable")[:tries]:
@@ -309,14 +311,14 @@ def via_step(vias: Vias, m: int, cands: FloatArray, tries: int = 3) -> bool:
             new = ~planned & ((d_in > th) | (d_out > to))  # kept joints that do not fit
             if new.any():
                 planned = planned | new
-                t_in[0, new], t_out[0, new] = d_in[new], d_out[new]
                 again = True
                 break
-            fits = (t_in <= th) & (t_out <= to)
+            fits = (p_in <= th) & (p_out <= to)
             # the tightest fit, but a joint keeps its state where it fits (it sets no duration)
-            score = np.where(fits, np.maximum((th - t_in) / th, (to - t_out) / to), np.inf)
+            score = np.where(fits, np.maximum((th - p_in) / th, (to - p_out) / to), np.inf)
             score[0] = np.where(fits[0], -1.0, np.inf)
-            x = cands[score.argmin(axis=0), :, np.arange(n)].T
+            x = vias.X[m].copy()
+            x[:, js] = cands[score.argmin(axis=0), :, js].T
             if vias.try_via(m, x):
                 return True
         if not again:
