@@ -63,7 +63,7 @@ from dhkin.traj._fastest_engine import SegmentEngine
 
 SAFETY = 1.0 - 1e-9
 """Via states stay this fraction inside their feasible set."""
-RELEVANT = 0.6
+RELEVANT = 0.8
 """A via step plans a joint for every candidate at first only where its own duration is at
 least this fraction of one of the via's two segments'."""
 GRID = (9, 5)
