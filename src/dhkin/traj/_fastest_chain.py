@@ -1,13 +1,14 @@
 """Rounds over the whole chain of vias for the fastest plan's search.
 
 Every via's joints get a few candidate states around their current one; a table of every joint's
-own shortest duration for every pair of candidates of two neighbouring vias (one segment plan per
-pair gives all joints at once) is searched over the whole chain: a descent over the segments' time
-budgets (lowering one budget, or trading two neighbouring ones, while every joint still has a
-chain of candidates within them: this moves tied joints of several vias together), then one joint
-at a time, its best chain by dynamic programming given the others. Each pass over the chain costs
-time linear in the number of vias: the budgets are swept from the first segment to the last,
-what the first ones allow carried forward and what the later ones allow computed once per pass.
+own shortest duration for every pair of candidates of two neighbouring vias (all pairs and joints
+of a segment planned in one unsynchronised call) is searched over the whole chain: a descent over
+the segments' time budgets (lowering one budget, or trading two neighbouring ones, while every
+joint still has a chain of candidates within them: this moves tied joints of several vias
+together), then one joint at a time, its best chain by dynamic programming given the others. Each
+pass over the chain costs time linear in the number of vias: the budgets are swept from the first
+segment to the last, what the first ones allow carried forward and what the later ones allow
+computed once per pass.
 """
 
 from __future__ import annotations

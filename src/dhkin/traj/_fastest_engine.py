@@ -9,9 +9,9 @@ known; only a move that can shorten the plan is planned whole."""
 
 from __future__ import annotations
 
-import numpy as np
-
 from typing import Any
+
+import numpy as np
 
 from dhkin._validate import FloatArray
 from dhkin.limits import POSITION_TOL, JointLimits

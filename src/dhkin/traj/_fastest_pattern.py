@@ -2,21 +2,21 @@
 waypoint lists (:data:`PATTERN_MAX_WAYPOINTS`).
 
 The structured search (:mod:`dhkin.traj._fastest_search`) finds the shorter plan on most sets,
-but not on all: on some short ones this search, which moves one via's state at a time from
-heuristic starts, stops in a better minimum (the benchmark's 4-point pick-and-place set: 1.881 s
-here against 1.899 s). Both are cheap for a few waypoints, so both run and the shorter plan is
-kept; beyond :data:`PATTERN_MAX_WAYPOINTS` the structured search alone runs (its cost is linear
-in the number of waypoints, this one's is not).
+but not on all: on some short ones this search, which moves one via's state at a time, stops in
+a better minimum (the benchmark's 4-point pick-and-place set). Both are cheap for a few
+waypoints, so both run and the shorter plan is kept; beyond :data:`PATTERN_MAX_WAYPOINTS` the
+structured search alone runs (its cost is linear in the number of waypoints, this one's is not).
 
-1. the structured search's heuristic starts (each joint's via velocity a fraction of the slower
-   of its two neighbouring average speeds in the common direction, 0 where the joint turns back
-   or stands still; the accelerations at 0);
+1. the first :data:`STARTS` of the structured search's heuristic starts (each joint's via
+   velocity a fraction of the slower of its two neighbouring average speeds in the common
+   direction, 0 where the joint turns back or stands still; the accelerations at 0);
 2. a local pattern search: one joint's via velocity or acceleration, or a whole via's velocity or
    acceleration vector, is moved by a step; a move changes only the two segments around its via,
-   so it costs two segment plans; the move is kept if the total gets shorter; a via's step is
-   halved when none of its moves helps, and a via that improves wakes its converged neighbours.
-   Each start is searched coarsely (steps down to :data:`COARSE_TOL` of each limit), the best one
-   then down to ``tol``.
+   which are planned only when the joints' own durations (the moved joint's alone, or every
+   joint's in one unsynchronised call) leave a gain; the move is kept if the total gets shorter;
+   a via's step is halved when none of its moves helps, and a via that improves wakes its
+   converged neighbours. Each start is searched coarsely (steps down to :data:`COARSE_TOL` of
+   each limit), the best one then down to ``tol``.
 """
 
 from __future__ import annotations
@@ -32,7 +32,8 @@ from dhkin.traj._fastest_search import SAFETY, heuristic_starts
 PATTERN_MAX_WAYPOINTS = 12
 """Up to this many waypoints the pattern search runs beside the structured one."""
 STARTS = 1
-"""How many of the heuristic starts (in the order of their fractions) are searched."""
+"""How many of the heuristic starts (in the order of their fractions) are searched: on the
+benchmark's sets, more starts searched coarsely led to a worse one refined, never a better."""
 COARSE_TOL = 0.06
 """The coarse search from each start stops at steps below this fraction of the limits."""
 

@@ -20,13 +20,14 @@ feasible via state.
    is merged with the others by a chain round (step 4) whose candidates at each via are every
    start's state there and a :data:`MERGE_GRID` grid over the box (:data:`MERGE_GRID_MANY`
    beyond :data:`MANY` waypoints).
-2. via steps over a grid: for one via, every joint is given each state of a :data:`GRID` grid
-   (:data:`GRID_MANY` beyond :data:`MANY` waypoints) over its box (the same grid point for all
-   joints in one pair of segment plans), and each joint then takes its own grid state: the choice
+2. via steps over a grid: for one via, every joint is given each state of a grid over its box,
+   and each joint then takes its own grid state: the choice
    minimising the sum of the two segments' longest joint durations is exact over the grid (one
    threshold on the first segment, the best second segment under it); a joint that does not set
    a duration keeps its state where it can. Sweeps over the vias until none improves (a via is
-   stepped again only when it or a neighbour changed).
+   stepped again only when it or a neighbour changed). Each start is searched once per grid
+   of :data:`GRIDS` (:data:`GRIDS_MANY` beyond :data:`MANY` waypoints): grids of different
+   sizes lead a start into different minima, and neither is better on every set.
 3. local via steps, with a step ``h`` per via from :data:`FIRST_STEP` down to
    :data:`COARSE_STEP`: the same exact choice over ``(r, u) + h·{0, ±e_r, ±e_u}``, then the whole
    via's velocities or accelerations scaled by ``1 ± h``; a via's step halves when nothing helps,
@@ -44,11 +45,15 @@ feasible via state.
    :data:`POLISH_STEP` (:data:`COARSE_STEP` beyond :data:`MANY` waypoints) per via down to
    ``tol ·`` :data:`POLISH_TOL`.
 
-Every change is checked by planning its segments; it is kept only if the sum gets shorter, the
-changed segments stay inside the position range (checked exactly, so the plan's exact check
-seldom has to shrink a via), and, for a chain round's moves, every changed segment lasts its
-longest joint's own duration. Every sweep and round is linear in the number of vias and their
-number is bounded, so the cost grows linearly with the waypoints. The search is deterministic.
+A joint's own duration depends on its two states alone, so a candidate is first judged by
+the joints' own durations, planned together in one unsynchronised call (and, for a move of one
+joint, that joint's alone, the others' known): only one that can shorten the plan is planned
+whole. Every change is checked by planning its segments; it is kept only if the sum gets
+shorter, the changed segments stay inside the position range (checked exactly, so the plan's
+exact check seldom has to shrink a via), and, for a chain round's moves, every changed segment
+lasts its longest joint's own duration. Every sweep and round is linear in the number of vias
+and their number is bounded, so the cost grows linearly with the waypoints. The search is
+deterministic.
 """
 
 from __future__ import annotations
@@ -65,11 +70,15 @@ SAFETY = 1.0 - 1e-9
 """Via states stay this fraction inside their feasible set."""
 RELEVANT = 0.8
 """A via step plans a joint for every candidate at first only where its own duration is at
-least this fraction of one of the via's two segments'."""
+least this fraction of the slowest joint's in one of the via's two segments."""
 GRID = (9, 5)
 """The grid of step 2 over each joint's box: velocity fractions by acceleration fractions."""
 GRID_MANY = (7, 3)
 """:data:`GRID` beyond :data:`MANY` waypoints."""
+GRIDS = (GRID, GRID_MANY)
+"""The grids of step 2: each start is searched from its grid steps over each."""
+GRIDS_MANY = (GRID_MANY,)
+""":data:`GRIDS` beyond :data:`MANY` waypoints."""
 FRACTIONS = (0.5, 1.0, 1.5, 2.0)
 """Step 1: the via velocities as fractions of the neighbouring average speeds."""
 STARTS = 5
@@ -133,6 +142,7 @@ class Vias:
         r = np.clip(V / ((vmax - a * a / (2.0 * jmax)) * SAFETY), -1.0, 1.0)
         self.X = np.stack([r, u], axis=1)  # (k, 2, n)
         self._never = [np.inf] * self.n
+        self.rows: dict[tuple[object, ...], FloatArray] = {}
         self.L = self.states(self.X)
         self.T = np.empty(self.k - 1)
         self.D = np.empty((self.k - 1, self.n))
@@ -140,6 +150,14 @@ class Vias:
             self.T[i], self.D[i] = self.seg(i, self.L[i], self.L[i + 1])
             if engine.leaves_range(self.w[i], self.w[i + 1]):
                 self.T[i] = np.inf  # not a start to search from
+
+    def copy(self) -> Vias:
+        """An independent copy of the states and their plans."""
+        other = object.__new__(Vias)
+        other.__dict__.update(self.__dict__)
+        other.X, other.L = self.X.copy(), list(self.L)
+        other.T, other.D = self.T.copy(), self.D.copy()
+        return other
 
     def physical(self, X: FloatArray) -> tuple[FloatArray, FloatArray]:
         """Velocities and accelerations of box coordinates ``(…, 2, n)``."""
@@ -175,32 +193,52 @@ class Vias:
         engine call."""
         A, B, n = len(v0), len(v1), self.n
         J = np.tile(np.arange(n), A * B)
-        d = self.engine.joints(J, self.W[i][J], np.repeat(v0, B, axis=0).ravel(),
-                               np.repeat(a0, B, axis=0).ravel(), self.W[i + 1][J],
-                               np.tile(v1, (A, 1)).ravel(), np.tile(a1, (A, 1)).ravel())  # fmt: skip
+        d = self.engine.joints(
+            J, self.W[i][J], np.repeat(v0, B, axis=0).ravel(), np.repeat(a0, B, axis=0).ravel(),
+            self.W[i + 1][J], np.tile(v1, (A, 1)).ravel(), np.tile(a1, (A, 1)).ravel(),
+        )  # fmt: skip
         return d.reshape(A, B, n)
 
     def around(self, m: int, V: FloatArray, A: FloatArray, js: np.ndarray, t_in: FloatArray,
-               t_out: FloatArray) -> None:  # fmt: skip
+               t_out: FloatArray, grid: tuple[int, int] | None = None) -> None:  # fmt: skip
         """Joints ``js``' own durations [s] in the segments before and after via ``m`` for the
-        candidate states ``(V, A)`` ``(C − 1, n)``, into rows 1… of ``t_in``, ``t_out``."""
-        if not len(js):
-            return
+        candidate states ``(V, A)`` ``(C − 1, n)``, into rows 1… of ``t_in``, ``t_out``.
+
+        For the candidates of a ``grid`` step, a joint's column depends only on that joint's
+        state at the neighbouring via, which seldom changes between two visits (a joint keeps
+        its state where it fits): each column is remembered (:attr:`rows`, shared by every
+        start's search), and only new ones are planned."""
         c = len(V)
-        J = np.tile(js, c)
+        need = []  # (joint, 0 before / 1 after)
+        for j in js.tolist():
+            for side, (nb, into) in enumerate(((self.L[m - 1], t_in), (self.L[m + 1], t_out))):
+                row = None if grid is None else self.rows.get(
+                    (grid, m, side, j, nb[0][j], nb[1][j]))  # fmt: skip
+                if row is None:
+                    need.append((j, side))
+                else:
+                    into[1:, j] = row
+        if not need:
+            return
         W, (v_in, a_in), (v_out, a_out) = self.W, self.L[m - 1], self.L[m + 1]
-        v, a = V[:, js].ravel(), A[:, js].ravel()
+        J = np.repeat([j for j, _ in need], c)
+        after = np.repeat([side == 1 for _, side in need], c)
+        v = V[:, [j for j, _ in need]].T.ravel()
+        a = A[:, [j for j, _ in need]].T.ravel()
         d = self.engine.joints(
-            np.concatenate([J, J]),
-            np.concatenate([W[m - 1][J], W[m][J]]),
-            np.concatenate([np.take(v_in, J), v]),
-            np.concatenate([np.take(a_in, J), a]),
-            np.concatenate([W[m][J], W[m + 1][J]]),
-            np.concatenate([v, np.take(v_out, J)]),
-            np.concatenate([a, np.take(a_out, J)]),
-        )
-        t_in[1:, js] = d[: c * len(js)].reshape(c, len(js))
-        t_out[1:, js] = d[c * len(js) :].reshape(c, len(js))
+            J,
+            np.where(after, W[m][J], W[m - 1][J]),
+            np.where(after, v, np.take(v_in, J)),
+            np.where(after, a, np.take(a_in, J)),
+            np.where(after, W[m + 1][J], W[m][J]),
+            np.where(after, np.take(v_out, J), v),
+            np.where(after, np.take(a_out, J), a),
+        ).reshape(len(need), c)
+        for (j, side), row in zip(need, d, strict=True):
+            nb, into = (self.L[m - 1], t_in) if side == 0 else (self.L[m + 1], t_out)
+            into[1:, j] = row
+            if grid is not None:
+                self.rows[(grid, m, side, j, nb[0][j], nb[1][j])] = row
 
     def try_first(self, m: int, xs: list[FloatArray]) -> bool:
         """Keep the first of the states ``xs`` (each ``(2, n)``) at via ``m`` that shortens its
@@ -277,24 +315,25 @@ def _clean(T: float, joints: list[float]) -> bool:
     return max(joints) * (1.0 + 1e-9) + 1e-12 >= T
 
 
-def via_step(vias: Vias, m: int, cands: FloatArray, tries: int = 3) -> bool:
+def via_step(vias: Vias, m: int, cands: FloatArray, tries: int = 3,
+             grid: tuple[int, int] | None = None) -> bool:  # fmt: skip
     """Each joint of via ``m`` takes its best of ``cands`` ``(C, 2, n)`` (``cands[0]`` the
     current state; module, step 2).
 
-    Only the joints near setting a segment's duration (:data:`RELEVANT` of it) are planned for
-    every candidate at first, the others kept where they are; a choice that a kept joint does
-    not fit is made again with that joint planned too, so the choice is the one every joint's
-    plans would give."""
+    Only the joints near the slowest one of a segment (:data:`RELEVANT` of its own duration)
+    are planned for every candidate at first, the others kept where they are; a choice that a
+    kept joint does not fit is made again with that joint planned too, so the choice is the one
+    every joint's plans would give."""
     C, n = len(cands), vias.n
     d_in, d_out = vias.D[m - 1], vias.D[m]
-    planned = (d_in >= RELEVANT * vias.T[m - 1]) | (d_out >= RELEVANT * vias.T[m])
+    planned = (d_in >= RELEVANT * d_in.max()) | (d_out >= RELEVANT * d_out.max())
     t_in, t_out = np.empty((C, n)), np.empty((C, n))
     t_in[0], t_out[0] = d_in, d_out
     V, A = vias.physical(cands[1:])
     current = vias.T[m - 1] + vias.T[m]
     new = planned
     while True:
-        vias.around(m, V, A, np.flatnonzero(new), t_in, t_out)
+        vias.around(m, V, A, np.flatnonzero(new), t_in, t_out, grid)
         js = np.flatnonzero(planned)
         p_in, p_out = t_in[:, js], t_out[:, js]
         least = float(p_in.min(axis=0).max())
@@ -411,17 +450,17 @@ def _grid(shape: tuple[int, int], n: int) -> FloatArray:
     return np.repeat(np.stack([r.ravel(), u.ravel()], axis=1)[:, :, None], n, axis=2)
 
 
-def _grid_steps(vias: Vias, budget: int) -> int:
+def _grid_steps(vias: Vias, budget: int, shape: tuple[int, int]) -> int:
     """Step 2 (module): sweeps of grid steps until no via improves; returns the sweeps made."""
     k, n = vias.k, vias.n
-    grid = _grid(GRID_MANY if k > MANY else GRID, n)
+    grid = _grid(shape, n)
     active = np.zeros(k, dtype=bool)
     active[1:-1] = True
     sweeps = 0
     while active.any() and sweeps < budget:
         sweeps += 1
         for m in map(int, np.flatnonzero(active)):
-            if via_step(vias, m, np.concatenate([vias.X[m][None], grid])):
+            if via_step(vias, m, np.concatenate([vias.X[m][None], grid]), grid=shape):
                 active[[m - 1, m + 1]] = True  # its neighbours' segments changed
             else:
                 active[m] = False
@@ -478,6 +517,8 @@ def search(engine: SegmentEngine, w: FloatArray, vmax: FloatArray, amax: FloatAr
         return SearchResult(zero, zero.copy(), float(rest.sum()), 0)
     starts = [Vias(engine, w, vmax, amax, jmax, V, zero)
               for V in [*heuristic_starts(w, rest, vmax, amax, jmax), zero]]  # fmt: skip
+    for v in starts[1:]:
+        v.rows = starts[0].rows  # one memory of grid steps' columns
     starts.sort(key=lambda v: float(v.T.sum()))  # stable: ties keep the fractions' order
     start_duration = float(starts[0].T.sum())
     sweeps = 0
@@ -493,9 +534,11 @@ def search(engine: SegmentEngine, w: FloatArray, vmax: FloatArray, amax: FloatAr
         sweeps += 1
     searched: list[Vias] = []
     gridded: list[float] = []  # each searched start's duration after its grid steps
-    for vias in [v for v in starts if np.isfinite(v.T.sum())][: STARTS_MANY if many else STARTS]:
+    chosen = [v for v in starts if np.isfinite(v.T.sum())][: STARTS_MANY if many else STARTS]
+    for vias, shape in [(v.copy() if g else v, shape) for v in chosen
+                        for g, shape in enumerate(GRIDS_MANY if many else GRIDS)]:  # fmt: skip
         if GRID_STEPS:
-            sweeps += _grid_steps(vias, max_sweeps)
+            sweeps += _grid_steps(vias, max_sweeps, shape)
         if any(abs(vias.T.sum() - other) < 1e-9 for other in gridded):
             continue  # the grid led it where another start went (the same durations)
         gridded.append(float(vias.T.sum()))
