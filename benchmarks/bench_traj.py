@@ -29,7 +29,9 @@ scipy's differential evolution over every via's velocity and acceleration, insid
 set, each candidate's segments planned by ruckig directly; the best one re-checked by sampling
 every segment at 2 kHz): Table 5 and 20 random sets of 4, 6 and 10 waypoints (fixed seed), the
 ratio of the two durations, the planning time and segment plans per plan, and the plan's
-certificate (its lower bound). ``--quick``: 5 sets a size and a smaller search (about a minute);
+certificate (its lower bound); and the best known, which also counts a wider search
+(``wider_search``: the planner itself with other grids, more starts and more of them
+finished). ``--quick``: 5 sets a size and a smaller search (about a minute);
 the default run takes about 10 minutes. ``--fastest-only``: only this comparison.
 """
 
@@ -321,6 +323,32 @@ def sampled_ok(w: np.ndarray, V: np.ndarray, A: np.ndarray, limits, rate: float 
     return True
 
 
+WIDER = (
+    {"GRIDS": ((9, 5),)}, {"GRIDS": ((7, 3),)}, {"GRIDS": ((9, 5), (7, 3), (5, 5))},
+    {"STARTS": 8, "FRACTIONS": (0.25, 0.5, 0.75, 1.0, 1.25, 1.5, 2.0)}, {"FINISHED": 5},
+)  # fmt: skip
+"""The wider search's settings of ``dhkin.traj._fastest_search``, one run each."""
+
+
+def wider_search(w: np.ndarray, limits) -> float:  # type: ignore[no-untyped-def]
+    """The shortest plan [s] of ``fastest_plan`` run again with each of :data:`WIDER`'s search
+    settings (other grids, more starts, more of them finished): not independent of the planner,
+    but the minima its own variants find, which the default settings should not miss by much."""
+    import dhkin.traj._fastest_search as search
+
+    best = np.inf
+    for settings in WIDER:
+        saved = {name: getattr(search, name) for name in settings}
+        try:
+            for name, value in settings.items():
+                setattr(search, name, value)
+            best = min(best, fastest_plan(w, limits).duration)
+        finally:
+            for name, value in saved.items():
+                setattr(search, name, value)
+    return best
+
+
 def global_search_section(robot: dhkin.Robot, quick: bool) -> None:
     limits = robot.limits()
     n = robot.n
@@ -332,17 +360,22 @@ def global_search_section(robot: dhkin.Robot, quick: bool) -> None:
     plan = fastest_plan(w5, limits)
     ref, _, _, ok = independent_search(w5, limits, budget[4] * 2)
     print(f"  Table 5: fastest_plan {plan.duration:.4f} s ({plan.planning_time * 1e3:.0f} ms, "
-          f"{plan.evaluations} segment plans); independent search {ref:.4f} s"
-          f"{'' if ok else ' (fails sampling)'}; ratio {plan.duration / ref:.4f}; lower bound "
+          f"{plan.evaluations} segment plans, {plan.joint_evaluations} joint plans); "
+          f"independent search {ref:.4f} s"
+          f"{'' if ok else ' (fails sampling)'}; ratio {plan.duration / ref:.4f}; wider search "
+          f"{wider_search(w5, limits):.4f} s; lower bound "
           f"{plan.lower_bound:.4f} s, stop at vias {plan.stop_duration:.4f} s")  # fmt: skip
     rng = np.random.default_rng(20_240)
     lo, hi = robot.lower, robot.upper
     print(f"\n  {sets_per_size} random sets a size (6 joints, seed 20240)")
     print(f"  {'k':>3s} {'ratio to search: min':>21s} {'median':>8s} {'max':>8s} "
-          f"{'to best known: max':>19s} {'plan ms: median':>16s} {'max':>7s} "
-          f"{'segment plans':>14s} {'gap to bound':>13s} {'search s':>9s}")  # fmt: skip
+          f"{'to best known: max':>19s} {'within 0.2 %':>13s} {'plan ms: median':>16s} "
+          f"{'max':>7s} "
+          f"{'segment plans':>14s} {'joint plans':>12s} {'gap to bound':>13s} "
+          f"{'search s':>9s}")  # fmt: skip
     for k in (4, 6, 10):
         ratios, best_ratios, ms, evals, gaps, search_s = [], [], [], [], [], []
+        joint_evals: list[int] = []
         for _ in range(sets_per_size):
             w = np.clip(rng.uniform(0.6 * lo + 0.4 * hi - 0.5, 0.4 * lo + 0.6 * hi + 0.5,
                                     size=(k, n)), lo, hi)  # fmt: skip
@@ -355,16 +388,22 @@ def global_search_section(robot: dhkin.Robot, quick: bool) -> None:
             ref, _, _, ok = independent_search(w, limits, budget[k])
             search_s.append(time.perf_counter() - started)
             ratios.append(plan.duration / ref)
-            best = min(plan.duration, ref) if ok else plan.duration
+            best = min(plan.duration, ref, wider_search(w, limits)) if ok else plan.duration
             best_ratios.append(plan.duration / best)
             evals.append(plan.evaluations)
+            joint_evals.append(plan.joint_evaluations)
             gaps.append(plan.gap)
         print(f"  {k:3d} {min(ratios):21.4f} {statistics.median(ratios):8.4f} {max(ratios):8.4f} "
-              f"{max(best_ratios):19.4f} {statistics.median(ms):16.1f} {max(ms):7.1f} "
-              f"{statistics.median(evals):14.0f} {statistics.median(gaps):13.3f} "
+              f"{max(best_ratios):19.4f} "
+              f"{sum(r <= 1.002 for r in best_ratios):>6d} of {len(best_ratios):<3d} "
+              f"{statistics.median(ms):16.1f} {max(ms):7.1f} "
+              f"{statistics.median(evals):14.0f} {statistics.median(joint_evals):12.0f} "
+              f"{statistics.median(gaps):13.3f} "
               f"{statistics.median(search_s):9.1f}", flush=True)  # fmt: skip
-    print("  (ratio < 1: fastest_plan shorter than the search; best known: the shorter of the two "
-          "that passes its check; gap: duration / lower bound - 1, median)")  # fmt: skip
+    print("  (ratio < 1: fastest_plan shorter than the search; best known: the shortest of the "
+          "plan, the search if it passes its check, and the wider search (fastest_plan with "
+          "other grids, more starts, more finished); within 0.2 %: sets whose plan is within "
+          "0.2 % of the best known; gap: duration / lower bound - 1, median)")  # fmt: skip
 
 
 if __name__ == "__main__":

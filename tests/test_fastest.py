@@ -133,6 +133,7 @@ def test_the_same_input_gives_the_same_plan(paper_limits: JointLimits) -> None:
     np.testing.assert_array_equal(a.trajectory.breakpoints, b.trajectory.breakpoints)
     np.testing.assert_array_equal(a.trajectory.coefficients, b.trajectory.coefficients)
     assert a.evaluations == b.evaluations
+    assert a.joint_evaluations == b.joint_evaluations > 0
 
 
 def test_table5_boundary_conditions_and_continuity(table5_plan) -> None:  # type: ignore[no-untyped-def]

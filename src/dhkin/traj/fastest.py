@@ -82,8 +82,11 @@ class FastestPlan:
         segment_durations: ``(k − 1,)`` [s].
         stop_duration: [s] the stop-at-vias plan's duration (the same engine, every via at rest).
         start_duration: [s] the best heuristic start's duration, before the search.
-        evaluations: how many segment plans (ruckig calls) the whole call made: the search's
-            cost.
+        evaluations: how many whole segment plans (synchronised ruckig calls, every joint)
+            the whole call made.
+        joint_evaluations: how many single joints' own shortest durations it planned apart
+            (each one degree of freedom of ruckig's first step, many in one call): with
+            :attr:`evaluations`, the search's cost.
         sweeps: how many sweeps over the vias and chain rounds the search made.
         repairs: how many times a failing segment's vias were shrunk towards rest.
         planning_time: [s] wall time of the whole call.
@@ -109,6 +112,7 @@ class FastestPlan:
     planning_time: float
     lower_bound: float = 0.0
     repeated: tuple[int, ...] = ()
+    joint_evaluations: int = 0
 
     @property
     def duration(self) -> float:
@@ -247,6 +251,7 @@ def fastest_plan(
             stop_duration=plan.stop_duration,
             start_duration=plan.start_duration,
             evaluations=plan.evaluations,
+            joint_evaluations=plan.joint_evaluations,
             sweeps=plan.sweeps,
             repairs=plan.repairs,
             planning_time=time.perf_counter() - started,
@@ -281,6 +286,7 @@ def fastest_plan(
         stop_duration=stop_duration,
         start_duration=found.start_duration,
         evaluations=engine.count,
+        joint_evaluations=engine.joint_count,
         sweeps=sweeps,
         repairs=repairs,
         planning_time=time.perf_counter() - started,
