@@ -240,17 +240,24 @@ class Vias:
             if grid is not None:
                 self.rows[(grid, m, side, j, nb[0][j], nb[1][j])] = row
 
+    def relevant(self, m: int) -> np.ndarray:
+        """``(n,)`` the joints near the slowest one (:data:`RELEVANT` of its own duration) in
+        one of the two segments around via ``m``."""
+        d_in, d_out = self.D[m - 1], self.D[m]
+        return np.asarray((d_in >= RELEVANT * d_in.max()) | (d_out >= RELEVANT * d_out.max()))
+
     def try_first(self, m: int, xs: list[FloatArray]) -> bool:
         """Keep the first of the states ``xs`` (each ``(2, n)``) at via ``m`` that shortens its
-        two segments (:meth:`try_via`). A candidate whose slowest joints' own durations (all
-        planned in one engine call) already leave no gain is not planned whole."""
+        two segments (:meth:`try_via`). A candidate whose slowest joints' own durations (planned
+        in one engine call) already leave no gain is not planned whole."""
         if not xs:
             return False
         X = np.stack(xs)
         V, A = self.physical(X)
         t_in, t_out = np.empty((len(xs) + 1, self.n)), np.empty((len(xs) + 1, self.n))
-        self.around(m, V, A, np.arange(self.n), t_in, t_out)
-        bound = t_in[1:].max(axis=1) + t_out[1:].max(axis=1)
+        js = np.flatnonzero(self.relevant(m))  # the bound of these joints alone is one too
+        self.around(m, V, A, js, t_in, t_out)
+        bound = t_in[1:, js].max(axis=1) + t_out[1:, js].max(axis=1)
         before = self.T[m - 1] + self.T[m]
         return any(self.try_via(m, xs[c]) for c in np.flatnonzero(bound < before - GAIN).tolist())
 
@@ -326,7 +333,7 @@ def via_step(vias: Vias, m: int, cands: FloatArray, tries: int = 3,
     every joint's plans would give."""
     C, n = len(cands), vias.n
     d_in, d_out = vias.D[m - 1], vias.D[m]
-    planned = (d_in >= RELEVANT * d_in.max()) | (d_out >= RELEVANT * d_out.max())
+    planned = vias.relevant(m)
     t_in, t_out = np.empty((C, n)), np.empty((C, n))
     t_in[0], t_out[0] = d_in, d_out
     V, A = vias.physical(cands[1:])
