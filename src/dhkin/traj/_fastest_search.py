@@ -300,8 +300,12 @@ class Vias:
         """Keep the states ``X`` of a chain round if the whole plan gets shorter and cleanly;
         else its changed vias one at a time."""
         L = self.states(X)
+        same = [np.array_equal(X[m], self.X[m]) for m in range(self.k)]
         planned = []
         for i in range(self.k - 1):
+            if same[i] and same[i + 1]:  # planned and checked before
+                planned.append((float(self.T[i]), self.D[i].tolist()))
+                continue
             planned.append(self.seg(i, L[i], L[i + 1]))
             if self.engine.leaves_range(self.w[i], self.w[i + 1]):
                 planned[-1] = (np.inf, planned[-1][1])
