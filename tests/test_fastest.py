@@ -443,3 +443,72 @@ def test_the_benchmark_sets_are_well_below_stop_at_vias(deg, paper_limits: Joint
     ends = np.concatenate([[0.0], np.cumsum(plan.segment_durations)])
     assert_boundary_and_continuity(plan.trajectory, w, ends)
     assert plan.duration < 0.8 * ruckig_stop_duration(w, paper_limits)
+
+
+def test_a_joint_planned_alone_has_the_duration_the_whole_segment_reports(
+    paper_limits: JointLimits,
+) -> None:
+    """The search judges moves by each joint's own shortest duration, planned alone
+    (``joint``) or many joints of many candidates in one unsynchronised call (``joints``):
+    the numbers a synchronised ruckig plan of the whole segment reports for them, bit for bit,
+    on random via states (a planner of its own, built here)."""
+    from dhkin.traj._fastest_engine import SegmentEngine
+
+    engine = SegmentEngine(paper_limits)
+    otg, inp, out = Ruckig(6), InputParameter(6), RuckigTrajectory(6)
+    inp.max_velocity = paper_limits.velocity.tolist()
+    inp.max_acceleration = paper_limits.acceleration.tolist()
+    inp.max_jerk = paper_limits.jerk.tolist()
+    vmax, amax, jmax = paper_limits.velocity, paper_limits.acceleration, paper_limits.jerk
+    rng = np.random.default_rng(5)
+    rows, expected = [], []
+    for _ in range(40):
+        q0, q1 = (rng.uniform(-2.0, 2.0, 6) for _ in range(2))
+        a0, a1 = (rng.uniform(-1, 1, 6) * np.minimum(amax, np.sqrt(2 * jmax * vmax)) * 0.999
+                  for _ in range(2))  # fmt: skip
+        v0, v1 = (rng.uniform(-1, 1, 6) * (vmax - a * a / (2 * jmax)) * 0.999 for a in (a0, a1))
+        inp.current_position, inp.current_velocity, inp.current_acceleration = q0, v0, a0
+        inp.target_position, inp.target_velocity, inp.target_acceleration = q1, v1, a1
+        assert otg.calculate(inp, out) in (Result.Working, Result.Finished)
+        whole = list(out.independent_min_durations)
+        assert max(whole) <= out.duration
+        for j in rng.permutation(6)[:3].tolist():  # a few joints of each, in any order
+            alone = engine.joint(j, q0[j], v0[j], a0[j], q1[j], v1[j], a1[j])
+            assert alone == whole[j]
+            rows.append((j, q0[j], v0[j], a0[j], q1[j], v1[j], a1[j]))
+            expected.append(whole[j])
+    js, *columns = (np.array(c) for c in zip(*rows, strict=True))
+    together = engine.joints(js.astype(int), *columns)
+    np.testing.assert_array_equal(together, expected)
+    assert engine.joint_count == 2 * len(rows)
+
+
+@pytest.mark.parametrize(("seed", "k"), [(1, 4), (17, 6)])  # (17, 6) needs a kept joint planned
+def test_judging_by_the_joints_own_durations_changes_no_plan(
+    seed: int, k: int, paper_limits: JointLimits, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """The search plans a candidate whole only when its joints' own durations leave a gain
+    (a segment lasts at least its slowest joint's), a via step plans at first only the joints
+    near the slowest, the others kept, and a grid step's columns are remembered. All only spare
+    plans: with every joint planned, every candidate planned whole and nothing remembered, the
+    plan is the same, bit for bit."""
+    import dhkin.traj._fastest_pattern as pattern
+    import dhkin.traj._fastest_search as search
+
+    rng = np.random.default_rng(seed)
+    lo, hi = paper_limits.lower, paper_limits.upper
+    w = np.clip(rng.uniform(0.6 * lo + 0.4 * hi - 0.5, 0.4 * lo + 0.6 * hi + 0.5, size=(k, 6)),
+                lo, hi)  # fmt: skip
+    quick = fastest_plan(w, paper_limits)
+    monkeypatch.setattr(search.Vias, "relevant", lambda self, m: np.ones(self.n, dtype=bool))
+    monkeypatch.setattr(search.Vias, "may_gain", lambda self, m, j, x: True)
+    monkeypatch.setattr(search.Vias, "try_first",
+                        lambda self, m, xs: any(self.try_via(m, x) for x in xs))  # fmt: skip
+    step = search.via_step  # and every grid step's columns planned anew
+    monkeypatch.setattr(search, "via_step", lambda *args, grid=None: step(*args))
+    monkeypatch.setattr(pattern, "_may_gain", lambda *args: True)
+    monkeypatch.setattr(pattern, "_vector_may_gain", lambda *args: True)
+    full = fastest_plan(w, paper_limits)
+    np.testing.assert_array_equal(full.trajectory.breakpoints, quick.trajectory.breakpoints)
+    np.testing.assert_array_equal(full.trajectory.coefficients, quick.trajectory.coefficients)
+    assert full.evaluations > quick.evaluations
