@@ -148,11 +148,12 @@ class SegmentEngine:
             brake = profile.brake
             parts = ((brake, 2), (profile, 7)) if brake.duration > 0 else ((profile, 7),)
             for part, count in parts:
+                ts, ps, vs, As, js = part.t, part.p, part.v, part.a, part.j  # each read: a list
                 for i in range(count):
-                    t = part.t[i]
+                    t = ts[i]
                     if t <= 0:
                         continue
-                    p, v, a, j = part.p[i], part.v[i], part.a[i], part.j[i]
+                    p, v, a, j = ps[i], vs[i], As[i], js[i]
                     ends = [0.0, t]
                     if j != 0:  # v + a τ + j τ² / 2 = 0
                         disc = a * a - 2 * j * v

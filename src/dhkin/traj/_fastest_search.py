@@ -221,18 +221,23 @@ class Vias:
         if not need:
             return
         W, (v_in, a_in), (v_out, a_out) = self.W, self.L[m - 1], self.L[m + 1]
-        J = np.repeat([j for j, _ in need], c)
-        after = np.repeat([side == 1 for _, side in need], c)
-        v = V[:, [j for j, _ in need]].T.ravel()
-        a = A[:, [j for j, _ in need]].T.ravel()
+        need.sort(key=lambda js: js[1])  # the segment before first
+        ins = [j for j, side in need if side == 0]
+        outs = [j for j, side in need if side == 1]
+        J_in, J_out = (
+            np.repeat(np.array(ins, dtype=int), c),
+            np.repeat(np.array(outs, dtype=int), c),
+        )
+        v_i, a_i = V[:, ins].T.ravel(), A[:, ins].T.ravel()
+        v_o, a_o = V[:, outs].T.ravel(), A[:, outs].T.ravel()
         d = self.engine.joints(
-            J,
-            np.where(after, W[m][J], W[m - 1][J]),
-            np.where(after, v, np.take(v_in, J)),
-            np.where(after, a, np.take(a_in, J)),
-            np.where(after, W[m + 1][J], W[m][J]),
-            np.where(after, np.take(v_out, J), v),
-            np.where(after, np.take(a_out, J), a),
+            np.concatenate([J_in, J_out]),
+            np.concatenate([W[m - 1][J_in], W[m][J_out]]),
+            np.concatenate([np.take(v_in, J_in), v_o]),
+            np.concatenate([np.take(a_in, J_in), a_o]),
+            np.concatenate([W[m][J_in], W[m + 1][J_out]]),
+            np.concatenate([v_i, np.take(v_out, J_out)]),
+            np.concatenate([a_i, np.take(a_out, J_out)]),
         ).reshape(len(need), c)
         for (j, side), row in zip(need, d, strict=True):
             nb, into = (self.L[m - 1], t_in) if side == 0 else (self.L[m + 1], t_out)
@@ -266,13 +271,15 @@ class Vias:
         shorten the two segments around it: each lasts at least its slowest joint's own
         duration, the others' known, joint ``j``'s planned alone (module)."""
         before = self.T[m - 1] + self.T[m]
-        v, a = self.state(x)
+        vmax, _, jmax, a_cap = self.limits
+        a = float(x[1, j]) * a_cap[j]  # as :meth:`state` computes it
+        v = float(x[0, j]) * (vmax[j] - a * a / (2.0 * jmax[j])) * SAFETY
         d_in, d_out = self.D[m - 1].tolist(), self.D[m].tolist()
         e, w, j_in, j_out = self.engine, self.w, self.L[m - 1], self.L[m + 1]
-        d_in[j] = e.joint(j, w[m - 1][j], j_in[0][j], j_in[1][j], w[m][j], v[j], a[j])
+        d_in[j] = e.joint(j, w[m - 1][j], j_in[0][j], j_in[1][j], w[m][j], v, a)
         if not max(d_in) + max(d_out[:j] + d_out[j + 1 :] or [0.0]) < before - GAIN:
             return False
-        d_out[j] = e.joint(j, w[m][j], v[j], a[j], w[m + 1][j], j_out[0][j], j_out[1][j])
+        d_out[j] = e.joint(j, w[m][j], v, a, w[m + 1][j], j_out[0][j], j_out[1][j])
         return bool(max(d_in) + max(d_out) < before - GAIN)
 
     def try_via(self, m: int, x: FloatArray, clean: bool = False) -> bool:
