@@ -10,7 +10,7 @@ motion is a search over the via velocities and accelerations, with one ruckig pl
 its exact inner solve (:mod:`dhkin.traj._fastest_search`: from heuristic starts, steps per via
 over a grid of via states and local steps, rounds over the whole chain of vias, exploiting that a
 segment lasts as long as its slowest joint's own shortest motion, and a last polish by moves of
-one joint at a time). Up to 12 waypoints a local pattern search from heuristic starts runs too
+one joint at a time). Up to 12 waypoints a local pattern search from a heuristic start runs too
 (:mod:`dhkin.traj._fastest_pattern`), and the shorter of the two plans is kept: each finds the
 better minimum on some sets.
 
