@@ -30,9 +30,10 @@ set, each candidate's segments planned by ruckig directly; the best one re-check
 every segment at 2 kHz): Table 5 and 20 random sets of 4, 6 and 10 waypoints (fixed seed), the
 ratio of the two durations, the planning time and segment plans per plan, and the plan's
 certificate (its lower bound); and the best known, which also counts a wider search
-(``wider_search``: the planner itself with other grids, more starts and more of them
-finished). ``--quick``: 5 sets a size and a smaller search (about a minute);
-the default run takes about 10 minutes. ``--fastest-only``: only this comparison.
+(``wider_search``: the planner itself with other grids, more starts and more of them finished).
+``--restarts N``: the plans with ``fastest_plan(..., restarts=N)``. ``--quick``: 5 sets a size and
+a smaller search (about a minute); the default run takes about 10 minutes. ``--fastest-only``: only
+this comparison.
 """
 
 from __future__ import annotations
@@ -349,15 +350,16 @@ def wider_search(w: np.ndarray, limits) -> float:  # type: ignore[no-untyped-def
     return best
 
 
-def global_search_section(robot: dhkin.Robot, quick: bool) -> None:
+def global_search_section(robot: dhkin.Robot, quick: bool, restarts: int = 0) -> None:
     limits = robot.limits()
     n = robot.n
     sets_per_size = 5 if quick else 20
     budget = {4: 6_000, 6: 4_000, 10: 2_500} if quick else {4: 30_000, 6: 20_000, 10: 8_000}
-    print("\nfastest_plan against an independent global search (differential evolution over the "
-          "via states, ruckig segments, best candidate sampled at 2 kHz)")  # fmt: skip
+    print(f"\nfastest_plan (restarts={restarts}) against an independent global search "
+          "(differential evolution over the via states, ruckig segments, best candidate sampled "
+          "at 2 kHz)")  # fmt: skip
     w5 = np.radians(TABLE5_DEG)
-    plan = fastest_plan(w5, limits)
+    plan = fastest_plan(w5, limits, restarts=restarts)
     ref, _, _, ok = independent_search(w5, limits, budget[4] * 2)
     print(f"  Table 5: fastest_plan {plan.duration:.4f} s ({plan.planning_time * 1e3:.0f} ms, "
           f"{plan.evaluations} segment plans, {plan.joint_evaluations} joint plans); "
@@ -380,7 +382,7 @@ def global_search_section(robot: dhkin.Robot, quick: bool) -> None:
             w = np.clip(rng.uniform(0.6 * lo + 0.4 * hi - 0.5, 0.4 * lo + 0.6 * hi + 0.5,
                                     size=(k, n)), lo, hi)  # fmt: skip
             started = time.perf_counter()
-            plan = fastest_plan(w, limits)
+            plan = fastest_plan(w, limits, restarts=restarts)
             ms.append((time.perf_counter() - started) * 1e3)
             assert check(plan.trajectory, limits).ok
             assert plan.lower_bound <= plan.duration <= plan.stop_duration * (1 + 1e-12)
@@ -411,7 +413,9 @@ if __name__ == "__main__":
     parser.add_argument("--quick", action="store_true", help="fewer sets, a smaller search")
     parser.add_argument("--fastest-only", action="store_true",
                         help="only fastest_plan against the independent search")  # fmt: skip
+    parser.add_argument("--restarts", type=int, default=0,
+                        help="fastest_plan's restarts in that comparison (default 0)")  # fmt: skip
     args = parser.parse_args()
     if not args.fastest_only:
         main()
-    global_search_section(dhkin.load("m710ic50_paper"), args.quick)
+    global_search_section(dhkin.load("m710ic50_paper"), args.quick, args.restarts)

@@ -383,7 +383,10 @@ def test_bad_input_is_refused_with_a_message(waypoints, limits, match: str) -> N
 
 @pytest.mark.parametrize(("kwargs", "match"), [({"tol": 0.0}, "tol"), ({"tol": 2}, "tol"),
                                               ({"max_sweeps": -1}, "max_sweeps"),
-                                              ({"max_sweeps": 1.5}, "max_sweeps")])  # fmt: skip
+                                              ({"max_sweeps": 1.5}, "max_sweeps"),
+                                              ({"restarts": -1}, "restarts"),
+                                              ({"restarts": True}, "restarts"),
+                                              ({"restarts": 2.0}, "restarts")])  # fmt: skip
 def test_bad_search_settings_are_refused(kwargs: dict, match: str) -> None:  # type: ignore[type-arg]
     limits = JointLimits.create(1.0, 2.0, 3.0, n_joints=1)
     with pytest.raises(InvalidInputError, match=match):
@@ -512,3 +515,29 @@ def test_judging_by_the_joints_own_durations_changes_no_plan(
     np.testing.assert_array_equal(full.trajectory.breakpoints, quick.trajectory.breakpoints)
     np.testing.assert_array_equal(full.trajectory.coefficients, quick.trajectory.coefficients)
     assert full.evaluations > quick.evaluations
+
+
+def test_restarts_shorten_the_plan_or_keep_it(paper_limits: JointLimits) -> None:
+    """Perturbed restarts after the search keep a new plan only when its exactly checked
+    duration is shorter: never longer than without them, within every limit, still through
+    every waypoint, and the same plan again for the same input (their random steps are seeded).
+    On Table 5 they reach 1.8496 s, 0.06 % below the search alone (the benchmark's global
+    search finds 1.8496 s too)."""
+    w = np.radians(TABLE5_DEG)
+    alone = fastest_plan(w, paper_limits)
+    plan = fastest_plan(w, paper_limits, restarts=4)
+    assert plan.duration < alone.duration * (1 - 3e-4)
+    assert plan.lower_bound <= plan.duration
+    assert check(plan.trajectory, paper_limits).ok
+    ends = np.concatenate([[0.0], np.cumsum(plan.segment_durations)])
+    assert_boundary_and_continuity(plan.trajectory, w, ends)
+    again = fastest_plan(w, paper_limits, restarts=4)
+    np.testing.assert_array_equal(again.trajectory.coefficients, plan.trajectory.coefficients)
+    assert plan.evaluations > alone.evaluations
+    rng = np.random.default_rng(7)  # a set whose first restart ends longer: it is not kept
+    lo, hi = paper_limits.lower, paper_limits.upper
+    w = np.clip(rng.uniform(0.6 * lo + 0.4 * hi - 0.5, 0.4 * lo + 0.6 * hi + 0.5, size=(5, 6)),
+                lo, hi)  # fmt: skip
+    restarted = fastest_through(w, paper_limits, restarts=1)
+    assert restarted.duration <= fastest_plan(w, paper_limits).duration
+    assert check(restarted, paper_limits).ok

@@ -104,6 +104,8 @@ POLISH_STEP = 0.25
 """Step 5's first step, a fraction of the limits."""
 POLISH_TOL = 0.1
 """Step 5 goes on to steps of this fraction of ``tol``."""
+RESTART_STEP = 0.2
+"""A restart's normal step of every inner via's box coordinates (:func:`restart`)."""
 FINISHED = 2
 """How many of the best searched starts steps 4 and 5 finish; the shortest is the plan."""
 _AXES = np.array([[0, 0], [1, 0], [-1, 0], [0, 1], [0, -1]], dtype=float)
@@ -573,3 +575,23 @@ def search(engine: SegmentEngine, w: FloatArray, vmax: FloatArray, amax: FloatAr
         sweeps += _local(vias, POLISH_STEP, tol * POLISH_TOL, max_sweeps, single=True)
     V, A = vias.physical(vias.X)
     return SearchResult(V, A, start_duration, sweeps)
+
+
+def restart(engine: SegmentEngine, w: FloatArray, vmax: FloatArray, amax: FloatArray,
+            jmax: FloatArray, tol: float, max_sweeps: int, V: FloatArray, A: FloatArray,
+            rng: np.random.Generator) -> tuple[FloatArray, FloatArray]:  # fmt: skip
+    """A perturbed restart from the via states ``V``, ``A`` ``(k, n)`` [rad/s], [rad/s²]: every
+    inner via's box coordinates moved by a normal step of :data:`RESTART_STEP` (drawn from
+    ``rng``), then steps 2 to 5 from there (one grid, :data:`GRID_MANY`). Returns the via states
+    it ends in (their plan may be longer than the one it started from)."""
+    start = Vias(engine, w, vmax, amax, jmax, V, A)
+    X = start.X.copy()
+    X[1:-1] = np.clip(X[1:-1] + RESTART_STEP * rng.standard_normal(X[1:-1].shape), -1.0, 1.0)
+    vias = Vias(engine, w, vmax, amax, jmax, *start.physical(X))
+    if not np.isfinite(vias.T.sum()):
+        return V, A
+    _grid_steps(vias, max_sweeps, GRID_MANY)
+    _local(vias, FIRST_STEP, max(COARSE_STEP, tol), max_sweeps)
+    _finish(vias, tol, max_sweeps)
+    _local(vias, POLISH_STEP, tol * POLISH_TOL, max_sweeps, single=True)
+    return vias.physical(vias.X)

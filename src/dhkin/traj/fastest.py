@@ -63,10 +63,12 @@ from dhkin.tolerances import LIMIT_CHECK_RTOL
 from dhkin.traj._fastest_bound import lower_bound
 from dhkin.traj._fastest_engine import MERGE_TOL, SegmentEngine
 from dhkin.traj._fastest_pattern import PATTERN_MAX_WAYPOINTS, pattern_search
-from dhkin.traj._fastest_search import search
+from dhkin.traj._fastest_search import restart, search
 from dhkin.traj.polynomial import waypoints_array
 from dhkin.traj.trajectory import Trajectory
 
+RESTART_SEED = 0
+"""The seed of the restarts' random steps: the same input gives the same plan."""
 DEFAULT_TOL = 1e-2
 """The search stops when its steps are below this fraction of each joint's via states."""
 
@@ -200,6 +202,7 @@ def fastest_plan(
     limits: JointLimits,
     tol: float = DEFAULT_TOL,
     max_sweeps: int = 200,
+    restarts: int = 0,
 ) -> FastestPlan:
     """The shortest jerk-limited motion found through ``waypoints``, with its via states and a
     report of the search (see the module docstring for the method).
@@ -217,10 +220,16 @@ def fastest_plan(
             :mod:`dhkin.traj._fastest_search`).
         max_sweeps: the most sweeps over the vias of each of the search's steps, and apart the
             most chain rounds (0: the stop-at-vias plan).
+        restarts: after the search, this many perturbed restarts from the best plan so far
+            (every inner via's state moved at random, from a fixed seed, then searched again;
+            :func:`dhkin.traj._fastest_search.restart`), each kept if its checked plan is
+            shorter: a shorter plan on many sets, at the cost of about one more search each.
+            0 (the default): none.
 
     Raises:
         InvalidInputError: bad waypoints (a waypoint outside the range names its row and column)
-            or limits (a missing velocity, acceleration or jerk limit), ``tol`` or ``max_sweeps``.
+            or limits (a missing velocity, acceleration or jerk limit), ``tol``, ``max_sweeps``
+            or ``restarts``.
         PlanningError: the segment engine finds no motion for a segment (not expected for states
             within the limits).
     """
@@ -235,11 +244,13 @@ def fastest_plan(
     if isinstance(max_sweeps, bool) or not isinstance(max_sweeps, (int, np.integer)) \
             or max_sweeps < 0:  # fmt: skip
         raise InvalidInputError("max_sweeps", max_sweeps, "a whole number ≥ 0")
+    if isinstance(restarts, bool) or not isinstance(restarts, (int, np.integer)) or restarts < 0:
+        raise InvalidInputError("restarts", restarts, "a whole number ≥ 0")
     if np.all(w == w[0]):
         raise InvalidInputError("waypoints", waypoints, "waypoints that are not all the same")
     new = np.concatenate([[True], np.any(w[1:] != w[:-1], axis=1)])  # not a repeat
     if not np.all(new):  # plan the distinct points; a repeat shares its point's instant
-        plan = fastest_plan(w[new], limits, tol, max_sweeps)
+        plan = fastest_plan(w[new], limits, tol, max_sweeps, restarts)
         owner = np.cumsum(new) - 1  # the distinct point each waypoint is
         durations = np.zeros(k - 1)
         durations[new[1:]] = plan.segment_durations
@@ -276,6 +287,13 @@ def fastest_plan(
                                       int(max_sweeps))  # fmt: skip
         sweeps += more
         other = _repaired(engine, w, V2, A2, limits)
+        if other[0].duration < traj.duration - 1e-12:
+            traj, durations, V, A, repairs = other
+    rng = np.random.default_rng(RESTART_SEED)
+    for _ in range(restarts if k > 2 and max_sweeps > 0 else 0):
+        V2, A2 = restart(engine, w, vmax, amax, jmax, float(tol_value), int(max_sweeps), V, A,
+                         rng)  # fmt: skip
+        other = _repaired(engine, w, V2.copy(), A2.copy(), limits)
         if other[0].duration < traj.duration - 1e-12:
             traj, durations, V, A, repairs = other
     return FastestPlan(
@@ -356,11 +374,12 @@ def _failing_segments(traj: Trajectory, owner: FloatArray, limits: JointLimits) 
 
 
 def fastest_through(
-    waypoints: Any, limits: JointLimits, tol: float = DEFAULT_TOL, max_sweeps: int = 200
-) -> Trajectory:
+    waypoints: Any, limits: JointLimits, tol: float = DEFAULT_TOL, max_sweeps: int = 200,
+    restarts: int = 0,
+) -> Trajectory:  # fmt: skip
     """The shortest jerk-limited trajectory found through ``waypoints`` [rad] within ``limits``:
     at rest at both ends, through every waypoint (a repeated one passed once), continuous in
     position, velocity and acceleration, within every limit at every instant (checked exactly).
-    See :func:`fastest_plan` for the arguments (``tol``, ``max_sweeps``) and for the via states
-    and search report."""
-    return fastest_plan(waypoints, limits, tol, max_sweeps).trajectory
+    See :func:`fastest_plan` for the arguments (``tol``, ``max_sweeps``, ``restarts``) and for
+    the via states and search report."""
+    return fastest_plan(waypoints, limits, tol, max_sweeps, restarts).trajectory
