@@ -509,7 +509,7 @@ def test_judging_by_the_joints_own_durations_changes_no_plan(
                         lambda self, m, xs: any(self.try_via(m, x) for x in xs))  # fmt: skip
     step = search.via_step  # and every grid step's columns planned anew
     monkeypatch.setattr(search, "via_step", lambda *args, grid=None: step(*args))
-    monkeypatch.setattr(pattern, "_may_gain", lambda *args: True)
+    monkeypatch.setattr(pattern, "joint_may_gain", lambda *args: True)
     monkeypatch.setattr(pattern, "_vector_may_gain", lambda *args: True)
     full = fastest_plan(w, paper_limits)
     np.testing.assert_array_equal(full.trajectory.breakpoints, quick.trajectory.breakpoints)

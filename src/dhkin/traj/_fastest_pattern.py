@@ -21,13 +21,11 @@ structured search alone runs (its cost is linear in the number of waypoints, thi
 
 from __future__ import annotations
 
-from typing import Any
-
 import numpy as np
 
 from dhkin._validate import FloatArray
 from dhkin.traj._fastest_engine import SegmentEngine
-from dhkin.traj._fastest_search import SAFETY, heuristic_starts
+from dhkin.traj._fastest_search import SAFETY, heuristic_starts, joint_may_gain
 
 PATTERN_MAX_WAYPOINTS = 12
 """Up to this many waypoints the pattern search runs beside the structured one."""
@@ -45,22 +43,6 @@ def _project(v: FloatArray, a: FloatArray, vmax: FloatArray, amax: FloatArray,
     a = np.clip(a, -a_cap, a_cap)
     v_cap = (vmax - a * a / (2.0 * jmax)) * SAFETY
     return np.clip(v, -v_cap, v_cap), a
-
-
-def _may_gain(engine: SegmentEngine, j: int, w: list[list[float]], m: int, V: FloatArray,
-              A: FloatArray, D: list[list[float]], others: Any, before: float) -> bool:  # fmt: skip
-    """Whether joint ``j``'s new state at via ``m`` can shorten the two segments around it:
-    each lasts at least its slowest joint's own duration, the others' known (``D``), joint
-    ``j``'s planned alone. When not, the two segments need not be planned."""
-    v, a = float(V[m, j]), float(A[m, j])
-    rest_out = others(D[m], j)
-    d_in = engine.joint(j, w[m - 1][j], float(V[m - 1, j]), float(A[m - 1, j]), w[m][j], v, a)
-    low_in = max(others(D[m - 1], j), d_in)
-    if not low_in + rest_out < before - 1e-12:
-        return False
-    d_out = engine.joint(j, w[m][j], v, a, w[m + 1][j], float(V[m + 1, j]),
-                         float(A[m + 1, j]))  # fmt: skip
-    return bool(low_in + max(rest_out, d_out) < before - 1e-12)
 
 
 def _vector_may_gain(engine: SegmentEngine, w: FloatArray, m: int, V: FloatArray, A: FloatArray,
@@ -100,9 +82,6 @@ def pattern_search(engine: SegmentEngine, w: FloatArray, rest: FloatArray, vmax:
 
     def joints(T: float) -> list[float]:  # every joint's own duration in the last plan
         return list(engine.out.independent_min_durations) if np.isfinite(T) else [np.inf] * n
-
-    def others(d: list[float], j: int) -> float:  # the slowest joint but j
-        return max(d[:j] + d[j + 1 :]) if n > 1 else 0.0
 
     starts: list[FloatArray] = []  # the structured search's heuristic starts, each once
     for V0 in heuristic_starts(w, rest, vmax, amax, jmax)[:STARTS]:
@@ -148,8 +127,11 @@ def pattern_search(engine: SegmentEngine, w: FloatArray, rest: FloatArray, vmax:
                             if np.array_equal(V[m], vs_old) and np.array_equal(A[m], as_old):
                                 continue
                         before = T[m - 1] + T[m]
-                        if kind < 2 * n and not _may_gain(engine, j, w_lists, m, V, A, D,
-                                                          others, before):  # fmt: skip
+                        if kind < 2 * n and not joint_may_gain(
+                            engine, j, (w_lists[m - 1][j], w_lists[m][j], w_lists[m + 1][j]),
+                            (float(V[m - 1, j]), float(A[m - 1, j])), (v, a),
+                            (float(V[m + 1, j]), float(A[m + 1, j])), D[m - 1], D[m], before,
+                        ):  # fmt: skip
                             V[m, j], A[m, j] = v_old, a_old
                             continue
                         if kind >= 2 * n and not _vector_may_gain(engine, w, m, V, A, before):

@@ -127,6 +127,24 @@ class SearchResult:
     sweeps: int
 
 
+def _box(V: FloatArray, A: FloatArray, vmax: FloatArray, jmax: FloatArray,
+         a_cap: FloatArray) -> FloatArray:  # fmt: skip
+    """``(k, 2, n)`` the box coordinates (module) of via velocities and accelerations
+    ``(k, n)``, clipped into the box; ``a_cap`` the acceleration bound."""
+    u = np.clip(A / a_cap, -1.0, 1.0)
+    a = u * a_cap
+    r = np.clip(V / ((vmax - a * a / (2.0 * jmax)) * SAFETY), -1.0, 1.0)
+    return np.stack([r, u], axis=1)
+
+
+def _physical(X: FloatArray, vmax: FloatArray, jmax: FloatArray,
+              a_cap: FloatArray) -> tuple[FloatArray, FloatArray]:  # fmt: skip
+    """The velocities and accelerations of box coordinates ``(…, 2, n)``: :func:`_box`
+    undone."""
+    a = X[..., 1, :] * a_cap
+    return X[..., 0, :] * (vmax - a * a / (2.0 * jmax)) * SAFETY, a
+
+
 class Vias:
     """The via states in box coordinates, their segment plans, durations and every joint's own
     duration in each segment."""
@@ -139,10 +157,7 @@ class Vias:
         # √(2 j)·√v: 2·j·v overflows for limits near the float range
         self.a_cap = np.minimum(amax, np.sqrt(2.0 * jmax) * np.sqrt(vmax)) * SAFETY
         self.limits = (vmax.tolist(), amax.tolist(), jmax.tolist(), self.a_cap.tolist())
-        u = np.clip(A / self.a_cap, -1.0, 1.0)
-        a = u * self.a_cap
-        r = np.clip(V / ((vmax - a * a / (2.0 * jmax)) * SAFETY), -1.0, 1.0)
-        self.X = np.stack([r, u], axis=1)  # (k, 2, n)
+        self.X = _box(V, A, vmax, jmax, self.a_cap)  # (k, 2, n)
         self._never = [np.inf] * self.n
         self.rows: dict[tuple[object, ...], FloatArray] = {}
         self.L = self.states(self.X)
@@ -163,8 +178,7 @@ class Vias:
 
     def physical(self, X: FloatArray) -> tuple[FloatArray, FloatArray]:
         """Velocities and accelerations of box coordinates ``(…, 2, n)``."""
-        a = X[..., 1, :] * self.a_cap
-        return X[..., 0, :] * (self.vmax - a * a / (2.0 * self.jmax)) * SAFETY, a
+        return _physical(X, self.vmax, self.jmax, self.a_cap)
 
     def states(self, X: FloatArray) -> list[Lists]:
         v, a = self.physical(X)
@@ -269,20 +283,17 @@ class Vias:
         return any(self.try_via(m, xs[c]) for c in np.flatnonzero(bound < before - GAIN).tolist())
 
     def may_gain(self, m: int, j: int, x: FloatArray) -> bool:
-        """Whether state ``x`` ``(2, n)`` at via ``m``, which moves joint ``j`` alone, can
-        shorten the two segments around it: each lasts at least its slowest joint's own
-        duration, the others' known, joint ``j``'s planned alone (module)."""
-        before = self.T[m - 1] + self.T[m]
+        """:func:`joint_may_gain` of state ``x`` ``(2, n)`` at via ``m``, which moves joint
+        ``j`` alone."""
         vmax, _, jmax, a_cap = self.limits
         a = float(x[1, j]) * a_cap[j]  # as :meth:`state` computes it
         v = float(x[0, j]) * (vmax[j] - a * a / (2.0 * jmax[j])) * SAFETY
-        d_in, d_out = self.D[m - 1].tolist(), self.D[m].tolist()
-        e, w, j_in, j_out = self.engine, self.w, self.L[m - 1], self.L[m + 1]
-        d_in[j] = e.joint(j, w[m - 1][j], j_in[0][j], j_in[1][j], w[m][j], v, a)
-        if not max(d_in) + max(d_out[:j] + d_out[j + 1 :] or [0.0]) < before - GAIN:
-            return False
-        d_out[j] = e.joint(j, w[m][j], v, a, w[m + 1][j], j_out[0][j], j_out[1][j])
-        return bool(max(d_in) + max(d_out) < before - GAIN)
+        w, before, after = self.w, self.L[m - 1], self.L[m + 1]
+        return joint_may_gain(
+            self.engine, j, (w[m - 1][j], w[m][j], w[m + 1][j]), (before[0][j], before[1][j]),
+            (v, a), (after[0][j], after[1][j]), self.D[m - 1].tolist(), self.D[m].tolist(),
+            self.T[m - 1] + self.T[m],
+        )  # fmt: skip
 
     def try_via(self, m: int, x: FloatArray, clean: bool = False) -> bool:
         """Keep state ``x`` ``(2, n)`` at via ``m`` if its two segments get shorter (``clean``:
@@ -328,6 +339,25 @@ class Vias:
             if not np.array_equal(X[m], self.X[m]):
                 changed |= self.try_via(m, X[m].copy(), clean=True)
         return changed
+
+
+def joint_may_gain(engine: SegmentEngine, j: int, q: tuple[float, float, float],
+                   before: tuple[float, float], new: tuple[float, float],
+                   after: tuple[float, float], d_in: list[float], d_out: list[float],
+                   total: float) -> bool:  # fmt: skip
+    """Whether joint ``j``'s new state ``new`` ``(v, a)`` [rad/s, rad/s²] at a via can shorten
+    the two segments around it below ``total`` [s]: each segment lasts at least its slowest
+    joint's own duration, the other joints' known (``d_in``, ``d_out`` [s], every joint's own in
+    the two segments), joint ``j``'s planned alone from its state ``before`` at the previous
+    via and to its state ``after`` at the next; ``q`` its three positions [rad]. When not, the
+    two segments need not be planned whole."""
+    d_in = list(d_in)
+    d_in[j] = engine.joint(j, q[0], *before, q[1], *new)
+    rest_out = max(d_out[:j] + d_out[j + 1 :], default=0.0)
+    if not max(d_in) + rest_out < total - GAIN:
+        return False
+    d_j = engine.joint(j, q[1], *new, q[2], *after)
+    return bool(max(d_in) + max(rest_out, d_j) < total - GAIN)
 
 
 def _clean(T: float, joints: list[float]) -> bool:
@@ -584,10 +614,10 @@ def restart(engine: SegmentEngine, w: FloatArray, vmax: FloatArray, amax: FloatA
     inner via's box coordinates moved by a normal step of :data:`RESTART_STEP` (drawn from
     ``rng``), then steps 2 to 5 from there (one grid, :data:`GRID_MANY`). Returns the via states
     it ends in (their plan may be longer than the one it started from)."""
-    start = Vias(engine, w, vmax, amax, jmax, V, A)
-    X = start.X.copy()
+    a_cap = np.minimum(amax, np.sqrt(2.0 * jmax) * np.sqrt(vmax)) * SAFETY  # as Vias has it
+    X = _box(V, A, vmax, jmax, a_cap)
     X[1:-1] = np.clip(X[1:-1] + RESTART_STEP * rng.standard_normal(X[1:-1].shape), -1.0, 1.0)
-    vias = Vias(engine, w, vmax, amax, jmax, *start.physical(X))
+    vias = Vias(engine, w, vmax, amax, jmax, *_physical(X, vmax, jmax, a_cap))
     if not np.isfinite(vias.T.sum()):
         return V, A
     _grid_steps(vias, max_sweeps, GRID_MANY)
