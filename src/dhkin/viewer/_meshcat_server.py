@@ -40,6 +40,27 @@ def _watch_parent(parent_pid: int) -> None:
                 os._exit(0)
 
 
+def _skip_package_init(*packages: str) -> None:
+    """Make ``packages`` importable as bare packages whose ``__init__`` does not run.
+
+    The server needs meshcat's ``servers.zmqserver`` (tornado, ZeroMQ and its scene tree) only;
+    meshcat's own ``__init__`` imports the visualizer, numpy and IPython, about half of the
+    server's start-up (0.12 of 0.25 s here), none of which it uses."""
+    import importlib.util
+    import types
+
+    for name in packages:
+        if name in sys.modules:
+            continue
+        spec = importlib.util.find_spec(name)
+        if spec is None or spec.submodule_search_locations is None:
+            return  # not there: the import below says so
+        module = types.ModuleType(name)
+        module.__path__ = list(spec.submodule_search_locations)
+        module.__spec__ = spec
+        sys.modules[name] = module
+
+
 def main() -> None:
     """Start the bridge and serve until the parent is gone or the process is killed."""
     threading.Thread(target=_watch_parent, args=(os.getppid(),), daemon=True).start()
@@ -51,6 +72,7 @@ def main() -> None:
         return original(self, port, address=LOOPBACK, **kwargs)
 
     tornado.web.Application.listen = listen_on_loopback  # type: ignore[method-assign]
+    _skip_package_init("meshcat", "meshcat.servers")
     from meshcat.servers.zmqserver import ZMQWebSocketBridge
 
     bridge = ZMQWebSocketBridge(host=LOOPBACK)
