@@ -44,8 +44,52 @@ def _under(modules: list[str], prefixes: tuple[str, ...]) -> list[str]:
     return [m for m in modules if any(m == p or m.startswith(p + ".") for p in prefixes)]
 
 
-def test_every_module_has_its_layer() -> None:
-    g = graph()
+# One interpreter imports numpy and the dhkin package (neither loads anything the core checks
+# forbid), then forks a child per core module; each child imports its module and reports
+# ``sys.modules``: what a fresh interpreter would hold after that import, plus numpy's and the
+# package's own (which the checks allow, and which any forbidden import they made would show).
+_FORKED = """
+import importlib, json, os, sys
+import numpy, dhkin
+found = {}
+for name in json.loads(sys.argv[1]):
+    read, write = os.pipe()
+    pid = os.fork()
+    if pid == 0:
+        os.close(read)
+        try:
+            importlib.import_module(name)
+            data = json.dumps(sorted(sys.modules))
+        except BaseException as exc:
+            data = json.dumps({"error": repr(exc)})
+        with os.fdopen(write, "w") as out:
+            out.write(data)
+        os._exit(0)
+    os.close(write)
+    with os.fdopen(read) as got:
+        found[name] = json.loads(got.read())
+    os.waitpid(pid, 0)
+print(json.dumps(found))
+"""
+
+
+@pytest.fixture(scope="module")
+def core_loads() -> dict[str, list[str]]:
+    """What importing each core module loads (module names), one forked child each."""
+    env = {k: v for k, v in os.environ.items() if not k.startswith("DHKIN")}
+    result = subprocess.run([sys.executable, "-c", _FORKED, json.dumps(CORE)],
+                            capture_output=True, text=True, env=env, timeout=300)  # fmt: skip
+    assert result.returncode == 0, result.stderr[-2000:]
+    return json.loads(result.stdout.splitlines()[-1])
+
+
+@pytest.fixture(scope="module")
+def g() -> dict[str, Imports]:
+    """The import graph of the sources, read once for the checks below."""
+    return graph()
+
+
+def test_every_module_has_its_layer(g: dict[str, Imports]) -> None:
     assert {"dhkin", "dhkin.robot", "dhkin.ik.analytic", "dhkin.ik._native", "dhkin.cli"} <= set(g)
     assert unassigned(g) == []  # a new module needs its line in LAYERS
     assert stale(g) == []  # and LAYERS names no module that is gone
@@ -54,18 +98,16 @@ def test_every_module_has_its_layer() -> None:
     assert "dhkin.cli" in LAYERS[-1][1]
 
 
-def test_sources_have_no_upward_import() -> None:
+def test_sources_have_no_upward_import(g: dict[str, Imports]) -> None:
     # module-level and deferred (inside a function) imports alike
-    g = graph()
     assert upward(g) == []
 
 
-def test_sources_have_no_import_circle() -> None:
-    assert circles(graph()) == []
+def test_sources_have_no_import_circle(g: dict[str, Imports]) -> None:
+    assert circles(g) == []
 
 
-def test_the_graph_sees_deferred_imports_and_circles() -> None:
-    g = graph()
+def test_the_graph_sees_deferred_imports_and_circles(g: dict[str, Imports]) -> None:
     assert "dhkin.ik.analytic" in g["dhkin._robot_ik"].deferred
     assert "dhkin.traj.cartesian_speed" in g["dhkin.traj.cartesian"].deferred
     assert "dhkin.ik._native" in g["dhkin.ik.analytic"].top  # a compiled module, from its package
@@ -76,8 +118,9 @@ def test_the_graph_sees_deferred_imports_and_circles() -> None:
 
 
 @pytest.mark.parametrize("module", CORE)
-def test_core_module_loads_no_upper_layer(module: str) -> None:
-    modules = _loaded(f"import {module}")
+def test_core_module_loads_no_upper_layer(module: str, core_loads: dict[str, list[str]]) -> None:
+    modules = core_loads[module]
+    assert isinstance(modules, list), modules  # else the import failed: its error
     assert module in modules
     assert _under(modules, UPPER + VENDOR) == []
     assert _under(modules, UPPER_THIRD_PARTY) == []
