@@ -19,7 +19,14 @@ import dhkin
 from dhkin.errors import InvalidInputError
 from dhkin.limits import POSITION_TOL, JointLimits
 from dhkin.paper import TABLE5_DEG
-from dhkin.traj import Trajectory, check, fastest_plan, fastest_through, stop_at_vias
+from dhkin.traj import (
+    FastestPlan,
+    Trajectory,
+    check,
+    fastest_plan,
+    fastest_through,
+    stop_at_vias,
+)
 from dhkin.traj.compare import compare_methods
 from dhkin.traj.timing import time_optimal_353
 
@@ -302,18 +309,27 @@ def test_the_range_check_of_a_segment_agrees_with_dense_sampling(paper_limits: J
     assert outside >= 10 and inside >= 10
 
 
+_SWEEP = np.radians([[0.0] * 6, [10.0] * 6, [20.0] * 6, [30.0] * 6, [40.0] * 6])
+
+
+@pytest.fixture(scope="module")
+def sweep_plan(paper_limits: JointLimits) -> FastestPlan:
+    """The fastest plan through the five distinct points of a straight sweep, planned once for
+    every case below."""
+    return fastest_plan(_SWEEP, paper_limits)
+
+
 @pytest.mark.parametrize("where", ["middle", "start", "end", "three times"])
 def test_a_repeated_waypoint_is_passed_once_not_stopped_at(
-    where: str, paper_limits: JointLimits
+    where: str, paper_limits: JointLimits, sweep_plan: FastestPlan
 ) -> None:
     """Two equal consecutive waypoints are one point passed once: the plan is the one without
     the repeat. It used to stop there (on a straight sweep: 1.079 s instead of 0.783 s), as if
     the zero-length segment between them had to be travelled from rest to rest."""
-    distinct = np.radians([[0.0] * 6, [10.0] * 6, [20.0] * 6, [30.0] * 6, [40.0] * 6])
     at = {"middle": [2], "start": [0], "end": [4], "three times": [2, 2]}[where]
-    w = np.insert(distinct, at, distinct[at], axis=0)
+    w = np.insert(_SWEEP, at, _SWEEP[at], axis=0)
     plan = fastest_plan(w, paper_limits)
-    once = fastest_plan(distinct, paper_limits)
+    once = sweep_plan
     np.testing.assert_array_equal(plan.trajectory.breakpoints, once.trajectory.breakpoints)
     np.testing.assert_array_equal(plan.trajectory.coefficients, once.trajectory.coefficients)
     repeats = [i for i in range(1, len(w)) if np.array_equal(w[i], w[i - 1])]

@@ -210,7 +210,7 @@ def test_workspace_command_local_and_on_the_cluster(tmp_path, client) -> None:
                      if "time" not in line and "wrote" not in line]  # fmt: skip
     for folder in ("a", "b"):
         assert (tmp_path / folder / "workspace.png").stat().st_size > 20_000
-    bad = run("--out", str(tmp_path / "c"), "--scheduler", "tcp://127.0.0.1:1", "--timeout", "2")
+    bad = run("--out", str(tmp_path / "c"), "--scheduler", "tcp://127.0.0.1:1", "--timeout", "0.5")
     assert bad.returncode == 2 and "--scheduler: got 'tcp://127.0.0.1:1'" in bad.stderr
 
 
