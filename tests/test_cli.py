@@ -178,6 +178,37 @@ def test_plan_writes_metrics_plots_and_csv(tmp_path: Path) -> None:
     assert png[:8] == b"\x89PNG\r\n\x1a\n" and len(png) > 20_000
     header = (tmp_path / "out" / "cubic.csv").read_text().splitlines()[0]
     assert "J2 velocity [deg/s]" in header
+    # --no-plots: the same files but the figures, byte for byte, and says so
+    bare = run("plan", "--out", str(tmp_path / "bare"), "--rate", "50", "--no-plots")
+    assert bare.returncode == 0, bare.stderr
+    kept = {p.name for p in (tmp_path / "bare").iterdir()}
+    assert kept == {name for name in files if not name.endswith(".png")}
+    assert {name for name in files if name.endswith(".png")} != set()
+    for name in kept:
+        assert (tmp_path / "bare" / name).read_bytes() == (tmp_path / "out" / name).read_bytes()
+    assert (
+        f"wrote {len(kept)} files" in bare.stdout and f"wrote {len(files)} files" in result.stdout
+    )
+    assert bare.stdout.split("\nwrote")[0] == result.stdout.split("\nwrote")[0]  # same report
+
+
+def test_plots_are_a_yes_or_no(tmp_path: Path) -> None:
+    from dhkin.plots import write_comparison
+    from dhkin.traj.compare import compare_methods
+
+    m710 = dhkin.load("m710ic50_paper")
+    result = compare_methods(np.radians([[0.0] * 6, [10.0] * 6]), [1.0], m710.limits(),
+                             ("cubic",), fastest=False, time_optimal=False)  # fmt: skip
+    (tmp_path / "o").mkdir()
+    written = write_comparison(result, tmp_path / "o", 1, plots=False)
+    assert sorted(p.name for p in written) == ["cubic.csv", "cubic.json", "cubic_at_limits.csv",
+                                              "cubic_at_limits.json"]  # fmt: skip
+    (tmp_path / "p").mkdir()
+    with pytest.raises(dhkin.InvalidInputError, match="plots: got 1, expected True or False"):
+        write_comparison(result, tmp_path / "p", 1, plots=1)  # type: ignore[arg-type]
+    with pytest.raises(dhkin.InvalidInputError, match="all_joints: got True"):
+        write_comparison(result, tmp_path / "p", 1, all_joints=True, plots=False)
+    assert list((tmp_path / "p").iterdir()) == []  # refused before any file
 
 
 def test_plan_from_a_file_and_bad_files(tmp_path: Path) -> None:
@@ -276,7 +307,7 @@ def test_plan_reports_a_position_range_violation(tmp_path: Path, m710: dhkin.Rob
            [0, 90, 0, 0, 90, 0]]  # fmt: skip
     path = tmp_path / "w.csv"
     path.write_text("\n".join(",".join(str(v) for v in row) for row in deg) + "\n")
-    result = run("plan", "--waypoints", str(path), "--durations", "4", "4", "4",
+    result = run("plan", "--no-plots", "--waypoints", str(path), "--durations", "4", "4", "4",
                  "--out", str(tmp_path / "o"), "--rate", "20")  # fmt: skip
     assert result.returncode == 0, result.stderr
     out = result.stdout
@@ -305,7 +336,7 @@ def test_plan_parses_every_row_as_numbers(
     bom = "\ufeff"  # a UTF-8 byte-order mark, as spreadsheet programs write it
     path.write_text(bom + "J1,J2,J3,J4,J5,J6\n" + "\n".join(rows) + "\n", encoding="utf-8")
     result = run("plan", "--waypoints", str(path), "--method", "cubic", "--durations", "1",
-                 "--out", str(tmp_path / "o"), "--rate", "10")  # fmt: skip
+                 "--out", str(tmp_path / "o"), "--rate", "10", "--no-plots")  # fmt: skip
     assert result.returncode == 0, result.stderr
     assert "5 waypoints, durations 1, 1, 1, 1 s" in result.stdout
     csv = (tmp_path / "o" / "cubic.csv").read_text().splitlines()
@@ -321,19 +352,22 @@ def test_plan_parses_every_row_as_numbers(
         ("0,90,0,0,90,0\n0,,0,0,90,0\n", "line 2, column 2: got ''"),
     ]
     path.write_bytes(b"\xff\xfe0,90\n")
-    result = run("plan", "--waypoints", str(path), "--out", str(tmp_path / "o"))
+    result = run("plan", "--no-plots", "--waypoints", str(path), "--out", str(tmp_path / "o"))
     assert result.returncode == 2 and "UTF-8" in result.stderr
     assert "Traceback" not in result.stderr
     for text, message in bad:  # in-process: each fails before planning, with one message
         path.write_text(text)
-        assert main(["plan", "--waypoints", str(path), "--out", str(tmp_path / "o")]) == 2
+        assert (
+            main(["plan", "--no-plots", "--waypoints", str(path), "--out", str(tmp_path / "o")])
+            == 2
+        )
         err = capsys.readouterr().err
         assert re.search(message, err), (text, err)
 
 
 def test_plan_one_duration_for_every_segment(tmp_path: Path) -> None:
     result = run("plan", "--durations", "2", "--method", "quintic", "--out", str(tmp_path / "o"),
-                 "--rate", "10")  # fmt: skip
+                 "--rate", "10", "--no-plots")  # fmt: skip
     assert result.returncode == 0, result.stderr
     assert "4 waypoints, durations 2, 2, 2 s" in result.stdout
 
@@ -349,7 +383,9 @@ def test_plan_for_a_table_without_rate_limits(
     )
     table = tmp_path / "norates.toml"
     table.write_text(text)
-    code = main(["plan", "--robot", str(table), "--out", str(tmp_path / "o"), "--rate", "10"])
+    code = main(
+        ["plan", "--no-plots", "--robot", str(table), "--out", str(tmp_path / "o"), "--rate", "10"]
+    )
     out = capsys.readouterr().out
     assert code == 0, out
     assert "hybrid_353: within limits" in out  # the range is still checked

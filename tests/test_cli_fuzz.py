@@ -174,6 +174,11 @@ def _cases() -> list[tuple[str, list[str], set[int]]]:
         ),
         ("plan method unknown", ["plan", "--method", "spline", "--out", "{dir}/p"], {B}),
         (
+            "plan no plots, all joints",
+            ["plan", "--no-plots", "--all-joints", "--out", "{dir}/p"],
+            {B},
+        ),
+        (
             "plan waypoints missing",
             ["plan", "--waypoints", "{dir}/none.csv", "--out", "{dir}/p"],
             {B},

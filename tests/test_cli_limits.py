@@ -58,7 +58,7 @@ def test_the_default_plan_says_why_fastest_is_left_out(
     tmp_path: Path, three: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
     status, out, err = _run(capsys, "plan", "--robot", "ur5", "--waypoints", str(three),
-                            "--rate", "10", "--out", str(tmp_path / "o"))  # fmt: skip
+                            "--rate", "10", "--out", str(tmp_path / "o"), "--no-plots")  # fmt: skip
     assert status == 0, err
     assert "  fastest: not planned: it needs velocity, acceleration and jerk limits" in out
     assert "  time_optimal_353: not planned: the 3-5-3 needs exactly 4 waypoints" in out
@@ -72,7 +72,7 @@ def test_limits_given_in_degrees_bind_the_time_scaled_plan(
 ) -> None:
     """A 50 deg/s^2 acceleration limit for every joint, and speeds and jerks too high to bind:
     the time-scaled cubic, read back from its JSON and sampled here, peaks at 50 deg/s^2."""
-    status, out, err = _run(capsys, "plan", "--method", "cubic", "--velocity", "1000",
+    status, out, err = _run(capsys, "plan", "--no-plots", "--method", "cubic", "--velocity", "1000",
                             "--acceleration", "50", "--jerk", "1e6", "--rate", "10",
                             "--out", str(tmp_path / "o"))  # fmt: skip
     assert status == 0, err
@@ -94,7 +94,7 @@ def test_limits_given_in_degrees_bind_the_time_scaled_plan(
 
 
 def test_one_limit_per_joint(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    args = ["plan", "--method", "cubic", "--rate", "10", "--out", str(tmp_path / "o")]
+    args = ["plan", "--no-plots", "--method", "cubic", "--rate", "10", "--out", str(tmp_path / "o")]
     status, out, err = _run(capsys, *args, "--acceleration", "10", "20", "30", "40", "50", "60")
     assert status == 0, err
     assert "acceleration: given on the command line" in out
@@ -130,12 +130,13 @@ def test_a_limit_missing_for_one_joint_is_named(
         np.isnan(dhkin.load(table).dh.acceleration).tolist() == [False, False, True] + [False] * 3
     )
     status, _, err = _run(capsys, "plan", "--robot", str(table), "--method", "fastest",
-                          "--out", str(tmp_path / "o"))  # fmt: skip
+                          "--out", str(tmp_path / "o"), "--no-plots")  # fmt: skip
     assert status == cli.EXIT_BAD_INPUT
     assert "mine gives no acceleration limit for J3: give them with --acceleration A" in err
     status, out, err = _run(
         capsys,
         "plan",
+        "--no-plots",
         "--robot",
         str(table),
         "--method",

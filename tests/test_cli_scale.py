@@ -110,7 +110,7 @@ def test_all_leaves_out_what_is_over_its_cap_and_says_why(
 ) -> None:  # fmt: skip
     monkeypatch.setitem(cli.SECONDS_PER_WAYPOINT, "fastest", 6.0)  # a cap of 10
     path, _ = _waypoints(tmp_path, m710, 12)
-    status = cli.main(["plan", "--waypoints", str(path), "--rate", "5",
+    status = cli.main(["plan", "--no-plots", "--waypoints", str(path), "--rate", "5",
                        "--out", str(tmp_path / "o")])  # fmt: skip
     out = capsys.readouterr().out
     assert status == 0

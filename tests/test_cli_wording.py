@@ -79,7 +79,16 @@ def test_353_needs_exactly_four_waypoints(tmp_path: Path) -> None:
 def test_limit_violations_are_in_degrees_like_the_table(tmp_path: Path) -> None:
     """The printed J5 acceleration peak of a fast cubic, against dense sampling of the same
     cubic segments built by hand (at rest at each waypoint: a0, a2 = 3Δ/T², a3 = −2Δ/T³)."""
-    result = run("plan", "--method", "cubic", "--durations", "0.5", "--out", str(tmp_path / "o"))
+    result = run(
+        "plan",
+        "--no-plots",
+        "--method",
+        "cubic",
+        "--durations",
+        "0.5",
+        "--out",
+        str(tmp_path / "o"),
+    )
     assert result.returncode == 0, result.stderr
     block = result.stdout.split("cubic: EXCEEDS:")[1].split("\n\n")[0]
     lines = [line.strip() for line in block.strip().splitlines()]
@@ -130,7 +139,16 @@ def test_limit_sources_say_what_the_table_gives(tmp_path: Path) -> None:
     from dhkin.cli._limits import _source_word
 
     given = _table(tmp_path, keep_limits=True, keep_source=False)
-    result = run("plan", "--robot", str(given), "--method", "cubic", "--out", str(tmp_path / "o"))
+    result = run(
+        "plan",
+        "--no-plots",
+        "--robot",
+        str(given),
+        "--method",
+        "cubic",
+        "--out",
+        str(tmp_path / "o"),
+    )
     assert result.returncode == 0, result.stderr
     assert "acceleration: given, jerk: given)" in result.stdout
     for keep_limits, keep_source, word in ((False, False, "not given"), (True, True, "assumed")):

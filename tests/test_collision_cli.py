@@ -22,7 +22,16 @@ CELL = M710_DIR / "cell.toml"
 def test_plan_reports_collisions_beside_limits(tmp_path: Path) -> None:
     """Every plan gets a line: the 2 s plans are free (with their clearance), the time-optimal
     3-5-3 dips link 6 into the floor, as the API says."""
-    out = run("plan", "--robot", PAPER_ROBOT, "--scene", str(CELL), "--out", str(tmp_path / "p"))
+    out = run(
+        "plan",
+        "--no-plots",
+        "--robot",
+        PAPER_ROBOT,
+        "--scene",
+        str(CELL),
+        "--out",
+        str(tmp_path / "p"),
+    )
     assert out.returncode == 0, out.stderr
     text = out.stdout
     assert "collisions (self and floor, table, fixture, lamp, fence_post" in text

@@ -62,7 +62,7 @@ def test_the_table5_program_dhkin_writes_holds_and_plays_where_its_positions_are
 ) -> None:
     # the program holds the waypoints at the plan's durations, whatever the method: one is enough
     plan = run_cli("plan", "--method", "cubic", "--ls", str(tmp_path / "t5.ls"), "--out",
-                   str(tmp_path / "p"))  # fmt: skip
+                   str(tmp_path / "p"), "--no-plots")  # fmt: skip
     assert plan.returncode == 0, plan.stderr
     page = tmp_path / "t5.html"
     result = run_cli("check-ls", str(tmp_path / "t5.ls"), "--html", str(page))

@@ -88,7 +88,9 @@ def check_columns(header: list[str], rows: np.ndarray, name: str,
 
 def test_plan_csv_has_the_controller_s_columns_after_the_joints(tmp_path: Path) -> None:
     out = tmp_path / "o"
-    result = run_cli("plan", "--method", "hybrid_353", "--rate", "50", "--out", str(out))
+    result = run_cli(
+        "plan", "--no-plots", "--method", "hybrid_353", "--rate", "50", "--out", str(out)
+    )
     assert result.returncode == 0, result.stderr
     for file in ("hybrid_353.csv", "hybrid_353_at_limits.csv"):
         header, rows = _read(out / file)
@@ -124,8 +126,9 @@ def test_a_robot_without_fanuc_conventions_keeps_the_joint_columns_only(tmp_path
     traj = hybrid_353(np.zeros((4, 6)) + np.arange(4)[:, None] * 0.1, [1.0, 1.0, 1.0])
     header, _ = _read(traj.to_csv(tmp_path / "u.csv", 10, robot=ur5))
     assert len(header) == 25 and not any("ctrl" in h for h in header)
-    result = run_cli("plan", "--robot", "ur5", "--method", "cubic", "--velocity", "90",
-                     "--waypoints", "table5", "--out", str(tmp_path / "p"))  # fmt: skip
+    result = run_cli("plan", "--no-plots", "--robot", "ur5", "--method", "cubic",
+                     "--velocity", "90", "--waypoints", "table5", "--out",
+                     str(tmp_path / "p"))  # fmt: skip
     assert result.returncode == 0, result.stderr
     header, _ = _read(tmp_path / "p" / "cubic.csv")
     assert len(header) == 25

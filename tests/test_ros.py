@@ -245,7 +245,7 @@ def test_plan_with_ros_and_several_methods_is_refused_before_planning(tmp_path: 
 
 def test_plan_fastest_writes_its_plan_at_the_limits(tmp_path: Path) -> None:
     path = tmp_path / "fast.yaml"
-    result = run_cli("plan", "--method", "fastest", "--ros", str(path), "--out",
+    result = run_cli("plan", "--no-plots", "--method", "fastest", "--ros", str(path), "--out",
                      str(tmp_path / "o"))  # fmt: skip
     assert result.returncode == 0, result.stderr
     traj = Trajectory.from_dict(json.loads((tmp_path / "o" / "fastest_at_limits.json")

@@ -352,7 +352,8 @@ def plot_reachability(centers: Any, fraction: Any, voxel: float, title: str = ""
 
 
 def write_comparison(result: Comparison, out: str | Path, joint: int, rate: float = 100.0,
-                     all_joints: bool = False, robot: Any = None) -> list[Path]:  # fmt: skip
+                     all_joints: bool = False, robot: Any = None, *,
+                     plots: bool = True) -> list[Path]:  # fmt: skip
     """The files of ``result``, a :func:`~dhkin.traj.compare.compare_methods` result, written to
     ``out``.
 
@@ -365,18 +366,26 @@ def write_comparison(result: Comparison, out: str | Path, joint: int, rate: floa
     planned method, the position of every joint on its own panel (:func:`plot_joints`). Every
     file is written atomically; :func:`comparison_writers` writes them one at a time. The
     ``robot`` whose joints were planned, when it has FANUC controller conventions, adds the
-    controller's columns to the CSV files (:meth:`~dhkin.traj.Trajectory.to_csv`).
+    controller's columns to the CSV files (:meth:`~dhkin.traj.Trajectory.to_csv`). Without
+    ``plots``, only the CSV and JSON files are written (no figure is drawn).
     """
-    return [write() for write in comparison_writers(result, out, joint, rate, all_joints, robot)]
+    writers = comparison_writers(result, out, joint, rate, all_joints, robot, plots=plots)
+    return [write() for write in writers]
 
 
 def comparison_writers(result: Comparison, out: str | Path, joint: int, rate: float = 100.0,
-                       all_joints: bool = False,
-                       robot: Any = None) -> list[Callable[[], Path]]:  # fmt: skip
+                       all_joints: bool = False, robot: Any = None, *,
+                       plots: bool = True) -> list[Callable[[], Path]]:  # fmt: skip
     """The files :func:`write_comparison` writes of ``result`` to ``out`` (joint ``joint``,
-    CSV at ``rate`` [Hz], ``all_joints`` and ``robot`` as there), one call each: calling one
-    writes its file atomically and returns its path, so that a caller can report each one as
-    it is written."""
+    CSV at ``rate`` [Hz], ``all_joints``, ``robot`` and ``plots`` as there), one call each:
+    calling one writes its file atomically and returns its path, so that a caller can report
+    each one as it is written."""
+    if not isinstance(plots, bool):
+        raise InvalidInputError("plots", plots, "True or False")
+    if all_joints and not plots:
+        raise InvalidInputError(
+            "all_joints", all_joints, "False when plots is False (it is a plot)"
+        )
     out = Path(out)
     k = joint + 1
     jobs: list[Callable[[], Path]] = []
@@ -384,8 +393,9 @@ def comparison_writers(result: Comparison, out: str | Path, joint: int, rate: fl
         jobs.append(functools.partial(traj.to_csv, out / f"{name}.csv", rate=rate, unit="deg",
                                       robot=robot))  # fmt: skip
         jobs.append(functools.partial(traj.to_json, out / f"{name}.json"))
-        jobs.append(functools.partial(_save, plot_joint, out / f"{name}_J{k}.png", traj, joint,
-                                      limits=result.limits))  # fmt: skip
+        if plots:
+            jobs.append(functools.partial(_save, plot_joint, out / f"{name}_J{k}.png", traj,
+                                          joint, limits=result.limits))  # fmt: skip
         if all_joints:
             jobs.append(functools.partial(_save, plot_joints, out / f"{name}_joints.png", traj,
                                           0, limits=result.limits))  # fmt: skip
@@ -393,10 +403,10 @@ def comparison_writers(result: Comparison, out: str | Path, joint: int, rate: fl
         jobs.append(functools.partial(traj.to_csv, out / f"{name}_at_limits.csv", rate=rate,
                                       unit="deg", robot=robot))  # fmt: skip
         jobs.append(functools.partial(traj.to_json, out / f"{name}_at_limits.json"))
-    if result.planned:
+    if result.planned and plots:
         jobs.append(functools.partial(_save, plot_comparison, out / f"comparison_J{k}.png",
                                       list(result.planned.values()), joint))  # fmt: skip
-    if result.scaled:  # empty when every plan leaves the joint range
+    if result.scaled and plots:  # empty when every plan leaves the joint range
         jobs.append(functools.partial(_save, plot_comparison,
                                       out / f"comparison_at_limits_J{k}.png",
                                       list(result.scaled.values()), joint,

@@ -245,10 +245,16 @@ def _plan_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--rate", type=float, default=100.0, help="CSV sample rate [Hz] (default: %(default)s)"
     )
-    p.add_argument(
+    figures = p.add_mutually_exclusive_group()
+    figures.add_argument(
         "--all-joints",
         action="store_true",
         help="also plot every joint's position, one panel each (<method>_joints.png)",
+    )
+    figures.add_argument(
+        "--no-plots",
+        action="store_true",
+        help="write the CSV and JSON files only, no figure (quicker, for scripted runs)",
     )
     p.add_argument("--out", default="dhkin-plan", help="output folder (default: %(default)s)")
     p.add_argument("--ros", metavar="FILE",

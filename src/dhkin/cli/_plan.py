@@ -159,7 +159,8 @@ def _cmd_plan(args: argparse.Namespace) -> int:
                              progress=_Bar("planning"))  # fmt: skip
     _check_sampling(max((t.duration for t in result.scaled.values()), default=0.0), args.rate,
                     robot.n)  # fmt: skip
-    writers = comparison_writers(result, out, joint, args.rate, args.all_joints, robot)
+    writers = comparison_writers(result, out, joint, args.rate, args.all_joints, robot,
+                                 plots=not args.no_plots)  # fmt: skip
     bar, written = _Bar("writing "), []
     for write in writers:
         written.append(write())
