@@ -4,8 +4,6 @@ conditions (not against its own outputs)."""
 from __future__ import annotations
 
 import itertools
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -16,6 +14,7 @@ from ruckig import InputParameter, Result, Ruckig, RuckigError
 from ruckig import Trajectory as RuckigTrajectory
 
 import dhkin
+from conftest import run_cli
 from dhkin.errors import InvalidInputError
 from dhkin.limits import POSITION_TOL, JointLimits
 from dhkin.paper import TABLE5_DEG
@@ -411,10 +410,7 @@ def test_bad_search_settings_are_refused(kwargs: dict, match: str) -> None:  # t
 
 def test_cli_plan_method_fastest(tmp_path: Path) -> None:
     out = tmp_path / "plan"
-    result = subprocess.run(
-        [sys.executable, "-m", "dhkin.cli", "plan", "--method", "fastest", "--out", str(out)],
-        capture_output=True, text=True, timeout=120,
-    )  # fmt: skip
+    result = run_cli("plan", "--method", "fastest", "--out", str(out))
     assert result.returncode == 0, result.stderr
     row = next(line for line in result.stdout.splitlines() if line.startswith("fastest "))
     assert 1.8 < float(row.split()[1]) < 1.9

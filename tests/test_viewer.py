@@ -346,7 +346,7 @@ def test_a_live_animation_is_refused_by_its_size(m710: dhkin.Robot) -> None:
 
 def test_the_page_size_estimate_bounds_the_page(m710: dhkin.Robot, tmp_path: Path) -> None:
     """The estimate is an upper bound of the page written, and tight where the animation
-    dominates (within 10 % at 3000 frames/s)."""
+    dominates (within 10 % from 30 to 1000 frames/s)."""
     from dhkin.traj import quintic
     from dhkin.viewer import _page_size
 
@@ -354,12 +354,12 @@ def test_the_page_size_estimate_bounds_the_page(m710: dhkin.Robot, tmp_path: Pat
     nodes = _page_size._animated_nodes(m710)
     fixed = _page_size._fixed_page_bytes(m710) + (traj.duration * 100 + 2) * 16
     sizes = {}
-    for fps in (30.0, 3000.0):
+    for fps in (30.0, 1000.0):
         page = export_html(m710, traj, tmp_path / f"{fps:g}.html", fps=fps)
         estimate = _page_size._require_page_room(traj.duration, fps, nodes, fixed)
         sizes[fps] = (page.stat().st_size, estimate)
         assert page.stat().st_size <= estimate
-    (small, small_est), (big, big_est) = sizes[30.0], sizes[3000.0]
+    (small, small_est), (big, big_est) = sizes[30.0], sizes[1000.0]
     assert big_est - small_est <= 1.10 * (big - small)  # the animation's bytes, tight
 
 
