@@ -37,6 +37,22 @@ def test_there_are_five_notebooks() -> None:
     assert [p.stem.split("_")[0] for p in NOTEBOOKS] == ["1", "2", "3", "4", "5"]
 
 
+def test_the_notebook_commands_are_installed() -> None:
+    """What ``pip install ".[notebooks]"`` brings: the commands of the README's instructions
+    (``jupyter lab``, and ``jupyter nbconvert`` and ``jupytext`` of the guide), in the venv."""
+    bin_dir = Path(sys.executable).parent
+    missing = [name for name in ("jupyter", "jupyter-lab", "jupyter-nbconvert", "jupytext")
+               if not (bin_dir / name).exists()]  # fmt: skip
+    if missing:
+        if os.environ.get("CI") == "true":
+            pytest.fail(f"CI=true but {missing} are missing: .ci/run installs the notebooks extra")
+        pytest.skip(f"{missing} not installed (pip install -e '.[notebooks]')")
+    result = subprocess.run([str(bin_dir / "jupyter"), "lab", "--version"], capture_output=True,
+                            text=True, timeout=120)  # fmt: skip
+    assert result.returncode == 0, result.stderr
+    assert re.fullmatch(r"4\.\d+\.\d+\s*", result.stdout), result.stdout
+
+
 def _plots(source: str) -> bool:
     """The cell's last statement is a figure (its value is displayed)."""
     lines = [x for x in source.strip().splitlines() if x.strip() and not x.startswith("#")]

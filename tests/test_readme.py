@@ -116,22 +116,6 @@ def test_the_shell_instructions_install_extras_that_exist() -> None:
     assert test_line in (ROOT / ".ci" / "run").read_text()
 
 
-def test_the_notebook_commands_are_installed() -> None:
-    """What ``pip install ".[notebooks]"`` brings: the commands of the README's instructions
-    (``jupyter lab``, and ``jupyter nbconvert`` and ``jupytext`` of the guide), in the venv."""
-    bin_dir = Path(sys.executable).parent
-    missing = [name for name in ("jupyter", "jupyter-lab", "jupyter-nbconvert", "jupytext")
-               if not (bin_dir / name).exists()]  # fmt: skip
-    if missing:
-        if os.environ.get("CI") == "true":
-            pytest.fail(f"CI=true but {missing} are missing: .ci/run installs the notebooks extra")
-        pytest.skip(f"{missing} not installed (pip install -e '.[notebooks]')")
-    result = subprocess.run([str(bin_dir / "jupyter"), "lab", "--version"], capture_output=True,
-                            text=True, timeout=120)  # fmt: skip
-    assert result.returncode == 0, result.stderr
-    assert re.fullmatch(r"4\.\d+\.\d+\s*", result.stdout), result.stdout
-
-
 def _pip_installs() -> list[tuple[str, str]]:
     """``(file, command)`` for every ``pip install`` the README, the docs and the package's
     messages tell a user to run."""
