@@ -509,15 +509,16 @@ def test_judging_by_the_joints_own_durations_changes_no_plan(
     plan is the same, bit for bit."""
     import dhkin.traj._fastest_pattern as pattern
     import dhkin.traj._fastest_search as search
+    from dhkin.traj._fastest_vias import Vias
 
     rng = np.random.default_rng(seed)
     lo, hi = paper_limits.lower, paper_limits.upper
     w = np.clip(rng.uniform(0.6 * lo + 0.4 * hi - 0.5, 0.4 * lo + 0.6 * hi + 0.5, size=(k, 6)),
                 lo, hi)  # fmt: skip
     quick = fastest_plan(w, paper_limits)
-    monkeypatch.setattr(search.Vias, "relevant", lambda self, m: np.ones(self.n, dtype=bool))
-    monkeypatch.setattr(search.Vias, "may_gain", lambda self, m, j, x: True)
-    monkeypatch.setattr(search.Vias, "try_first",
+    monkeypatch.setattr(Vias, "relevant", lambda self, m: np.ones(self.n, dtype=bool))
+    monkeypatch.setattr(Vias, "may_gain", lambda self, m, j, x: True)
+    monkeypatch.setattr(Vias, "try_first",
                         lambda self, m, xs: any(self.try_via(m, x) for x in xs))  # fmt: skip
     step = search.via_step  # and every grid step's columns planned anew
     monkeypatch.setattr(search, "via_step", lambda *args, grid=None: step(*args))

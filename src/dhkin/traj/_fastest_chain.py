@@ -21,7 +21,7 @@ from dhkin._validate import FloatArray
 
 
 class Vias(Protocol):
-    """What a chain round needs of the search's via states (:class:`dhkin.traj._fastest_search.
+    """What a chain round needs of the search's via states (:class:`dhkin.traj._fastest_vias.
     Vias`): their count ``k``, the joints ``n``, box coordinates ``X`` ``(k, 2, n)``, the
     velocities and accelerations of box coordinates, every joint's own durations in a segment
     for every pair of candidate states, and keeping new states if they shorten the plan."""

@@ -25,7 +25,8 @@ import numpy as np
 
 from dhkin._validate import FloatArray
 from dhkin.traj._fastest_engine import SegmentEngine
-from dhkin.traj._fastest_search import SAFETY, heuristic_starts, joint_may_gain
+from dhkin.traj._fastest_search import heuristic_starts
+from dhkin.traj._fastest_vias import SAFETY, joint_may_gain
 
 PATTERN_MAX_WAYPOINTS = 12
 """Up to this many waypoints the pattern search runs beside the structured one."""

@@ -1,0 +1,264 @@
+"""The via states of the fastest plan's search (:mod:`dhkin.traj._fastest_search`) and the
+segment plans between them.
+
+A search holds every inner via's state in box coordinates (per joint ``r``, ``u`` in
+``[−1, 1]``: velocity and acceleration as fractions of what the joint can both arrive and leave
+with), each segment's synchronised duration and every joint's own shortest duration in each
+segment (:class:`Vias`). A candidate state is judged first by the joints' own durations
+(:meth:`Vias.around`, :func:`joint_may_gain`), which bound the segment's from below, and planned
+whole only when it can still shorten the plan (:meth:`Vias.try_via`).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from dhkin._validate import FloatArray
+from dhkin.traj._fastest_chain import GAIN
+from dhkin.traj._fastest_engine import SegmentEngine
+
+SAFETY = 1.0 - 1e-9
+"""Via states stay this fraction inside their feasible set."""
+RELEVANT = 0.8
+"""A via step plans a joint for every candidate at first only where its own duration is at
+least this fraction of the slowest joint's in one of the via's two segments."""
+Lists = tuple[list[float], list[float]]
+"""A via state as plain floats: its velocities [rad/s] and accelerations [rad/s²]."""
+
+
+def _box(V: FloatArray, A: FloatArray, vmax: FloatArray, jmax: FloatArray,
+         a_cap: FloatArray) -> FloatArray:  # fmt: skip
+    """``(k, 2, n)`` the box coordinates (module) of via velocities and accelerations
+    ``(k, n)``, clipped into the box; ``a_cap`` the acceleration bound."""
+    u = np.clip(A / a_cap, -1.0, 1.0)
+    a = u * a_cap
+    r = np.clip(V / ((vmax - a * a / (2.0 * jmax)) * SAFETY), -1.0, 1.0)
+    return np.stack([r, u], axis=1)
+
+
+def _physical(X: FloatArray, vmax: FloatArray, jmax: FloatArray,
+              a_cap: FloatArray) -> tuple[FloatArray, FloatArray]:  # fmt: skip
+    """The velocities and accelerations of box coordinates ``(…, 2, n)``: :func:`_box`
+    undone."""
+    a = X[..., 1, :] * a_cap
+    return X[..., 0, :] * (vmax - a * a / (2.0 * jmax)) * SAFETY, a
+
+
+class Vias:
+    """The via states in box coordinates, their segment plans, durations and every joint's own
+    duration in each segment."""
+
+    def __init__(self, engine: SegmentEngine, w: FloatArray, vmax: FloatArray, amax: FloatArray,
+                 jmax: FloatArray, V: FloatArray, A: FloatArray) -> None:  # fmt: skip
+        self.engine, self.W, self.w = engine, w, w.tolist()
+        self.k, self.n = w.shape
+        self.vmax, self.amax, self.jmax = vmax, amax, jmax
+        # √(2 j)·√v: 2·j·v overflows for limits near the float range
+        self.a_cap = np.minimum(amax, np.sqrt(2.0 * jmax) * np.sqrt(vmax)) * SAFETY
+        self.limits = (vmax.tolist(), amax.tolist(), jmax.tolist(), self.a_cap.tolist())
+        self.X = _box(V, A, vmax, jmax, self.a_cap)  # (k, 2, n)
+        self._never = [np.inf] * self.n
+        self.rows: dict[tuple[object, ...], FloatArray] = {}
+        self.L = self.states(self.X)
+        self.T = np.empty(self.k - 1)
+        self.D = np.empty((self.k - 1, self.n))
+        for i in range(self.k - 1):
+            self.T[i], self.D[i] = self.seg(i, self.L[i], self.L[i + 1])
+            if engine.leaves_range(self.w[i], self.w[i + 1]):
+                self.T[i] = np.inf  # not a start to search from
+
+    def copy(self) -> Vias:
+        """An independent copy of the states and their plans."""
+        other = object.__new__(Vias)
+        other.__dict__.update(self.__dict__)
+        other.X, other.L = self.X.copy(), list(self.L)
+        other.T, other.D = self.T.copy(), self.D.copy()
+        return other
+
+    def physical(self, X: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """Velocities and accelerations of box coordinates ``(…, 2, n)``."""
+        return _physical(X, self.vmax, self.jmax, self.a_cap)
+
+    def states(self, X: FloatArray) -> list[Lists]:
+        v, a = self.physical(X)
+        return list(zip(v.tolist(), a.tolist(), strict=True))
+
+    def state(self, x: FloatArray) -> Lists:
+        """:meth:`states` of one via's box coordinates ``(2, n)`` (plain floats: the search's
+        innermost step)."""
+        r, u = x.tolist()
+        vmax, _, jmax, a_cap = self.limits
+        a = [ui * c for ui, c in zip(u, a_cap, strict=True)]
+        v = [ri * (vm - ai * ai / (2.0 * jm)) * SAFETY
+             for ri, ai, vm, jm in zip(r, a, vmax, jmax, strict=True)]  # fmt: skip
+        return v, a
+
+    def seg(self, i: int, s0: Lists, s1: Lists) -> tuple[float, list[float]]:
+        """Duration [s] of segment ``i`` between two states, and each joint's own."""
+        e = self.engine
+        T = e.plan_lists(self.w[i], s0[0], s0[1], self.w[i + 1], s1[0], s1[1])
+        if not np.isfinite(T):
+            return T, self._never
+        return T, e.out.independent_min_durations  # a list: the array is seldom needed
+
+    def table(self, i: int, v0: FloatArray, a0: FloatArray, v1: FloatArray,
+              a1: FloatArray) -> FloatArray:  # fmt: skip
+        """``(A, B, n)`` [s] every joint's own duration in segment ``i`` from each of ``A``
+        states ``(v0, a0)`` to each of ``B`` states ``(v1, a1)`` (each ``(·, n)``), in one
+        engine call."""
+        A, B, n = len(v0), len(v1), self.n
+        J = np.tile(np.arange(n), A * B)
+        d = self.engine.joints(
+            J, self.W[i][J], np.repeat(v0, B, axis=0).ravel(), np.repeat(a0, B, axis=0).ravel(),
+            self.W[i + 1][J], np.tile(v1, (A, 1)).ravel(), np.tile(a1, (A, 1)).ravel(),
+        )  # fmt: skip
+        return d.reshape(A, B, n)
+
+    def around(self, m: int, V: FloatArray, A: FloatArray, js: np.ndarray, t_in: FloatArray,
+               t_out: FloatArray, grid: tuple[int, int] | None = None) -> None:  # fmt: skip
+        """Joints ``js``' own durations [s] in the segments before and after via ``m`` for the
+        candidate states ``(V, A)`` ``(C − 1, n)``, into rows 1… of ``t_in``, ``t_out``.
+
+        For the candidates of a ``grid`` step, a joint's column depends only on that joint's
+        state at the neighbouring via, which seldom changes between two visits (a joint keeps
+        its state where it fits): each column is remembered (:attr:`rows`, shared by every
+        start's search), and only new ones are planned."""
+        c = len(V)
+        need = []  # (joint, 0 before / 1 after)
+        for j in js.tolist():
+            for side, (nb, into) in enumerate(((self.L[m - 1], t_in), (self.L[m + 1], t_out))):
+                row = None if grid is None else self.rows.get(
+                    (grid, m, side, j, nb[0][j], nb[1][j]))  # fmt: skip
+                if row is None:
+                    need.append((j, side))
+                else:
+                    into[1:, j] = row
+        if not need:
+            return
+        W, (v_in, a_in), (v_out, a_out) = self.W, self.L[m - 1], self.L[m + 1]
+        need.sort(key=lambda js: js[1])  # the segment before first
+        ins = [j for j, side in need if side == 0]
+        outs = [j for j, side in need if side == 1]
+        J_in, J_out = (
+            np.repeat(np.array(ins, dtype=int), c),
+            np.repeat(np.array(outs, dtype=int), c),
+        )
+        v_i, a_i = V[:, ins].T.ravel(), A[:, ins].T.ravel()
+        v_o, a_o = V[:, outs].T.ravel(), A[:, outs].T.ravel()
+        d = self.engine.joints(
+            np.concatenate([J_in, J_out]),
+            np.concatenate([W[m - 1][J_in], W[m][J_out]]),
+            np.concatenate([np.take(v_in, J_in), v_o]),
+            np.concatenate([np.take(a_in, J_in), a_o]),
+            np.concatenate([W[m][J_in], W[m + 1][J_out]]),
+            np.concatenate([v_i, np.take(v_out, J_out)]),
+            np.concatenate([a_i, np.take(a_out, J_out)]),
+        ).reshape(len(need), c)
+        for (j, side), row in zip(need, d, strict=True):
+            nb, into = (self.L[m - 1], t_in) if side == 0 else (self.L[m + 1], t_out)
+            into[1:, j] = row
+            if grid is not None:
+                self.rows[(grid, m, side, j, nb[0][j], nb[1][j])] = row
+
+    def relevant(self, m: int) -> np.ndarray:
+        """``(n,)`` the joints near the slowest one (:data:`RELEVANT` of its own duration) in
+        one of the two segments around via ``m``."""
+        d_in, d_out = self.D[m - 1], self.D[m]
+        return np.asarray((d_in >= RELEVANT * d_in.max()) | (d_out >= RELEVANT * d_out.max()))
+
+    def try_first(self, m: int, xs: list[FloatArray]) -> bool:
+        """Keep the first of the states ``xs`` (each ``(2, n)``) at via ``m`` that shortens its
+        two segments (:meth:`try_via`). A candidate whose slowest joints' own durations (planned
+        in one engine call) already leave no gain is not planned whole."""
+        if not xs:
+            return False
+        X = np.stack(xs)
+        V, A = self.physical(X)
+        t_in, t_out = np.empty((len(xs) + 1, self.n)), np.empty((len(xs) + 1, self.n))
+        js = np.flatnonzero(self.relevant(m))  # the bound of these joints alone is one too
+        self.around(m, V, A, js, t_in, t_out)
+        bound = t_in[1:, js].max(axis=1) + t_out[1:, js].max(axis=1)
+        before = self.T[m - 1] + self.T[m]
+        return any(self.try_via(m, xs[c]) for c in np.flatnonzero(bound < before - GAIN).tolist())
+
+    def may_gain(self, m: int, j: int, x: FloatArray) -> bool:
+        """:func:`joint_may_gain` of state ``x`` ``(2, n)`` at via ``m``, which moves joint
+        ``j`` alone."""
+        vmax, _, jmax, a_cap = self.limits
+        a = float(x[1, j]) * a_cap[j]  # as :meth:`state` computes it
+        v = float(x[0, j]) * (vmax[j] - a * a / (2.0 * jmax[j])) * SAFETY
+        w, before, after = self.w, self.L[m - 1], self.L[m + 1]
+        return joint_may_gain(
+            self.engine, j, (w[m - 1][j], w[m][j], w[m + 1][j]), (before[0][j], before[1][j]),
+            (v, a), (after[0][j], after[1][j]), self.D[m - 1].tolist(), self.D[m].tolist(),
+            self.T[m - 1] + self.T[m],
+        )  # fmt: skip
+
+    def try_via(self, m: int, x: FloatArray, clean: bool = False) -> bool:
+        """Keep state ``x`` ``(2, n)`` at via ``m`` if its two segments get shorter (``clean``:
+        and each lasts its slowest joint's own duration)."""
+        s = self.state(x)
+        before = self.T[m - 1] + self.T[m]
+        t1, d1 = self.seg(m - 1, self.L[m - 1], s)
+        if not t1 < before - GAIN or (clean and not _clean(t1, d1)):
+            return False
+        t2, d2 = self.seg(m, s, self.L[m + 1])
+        if not (t1 + t2 < before - GAIN and (not clean or _clean(t2, d2))):
+            return False
+        if self.engine.range is not None:  # both segments inside the range (the exact check's)
+            if self.engine.leaves_range(self.w[m], self.w[m + 1]):
+                return False
+            self.seg(m - 1, self.L[m - 1], s)
+            if self.engine.leaves_range(self.w[m - 1], self.w[m]):
+                return False
+        self.X[m], self.L[m] = x, s
+        self.T[m - 1], self.T[m], self.D[m - 1], self.D[m] = t1, t2, d1, d2
+        return True
+
+    def take(self, X: FloatArray) -> bool:
+        """Keep the states ``X`` of a chain round if the whole plan gets shorter and cleanly;
+        else its changed vias one at a time."""
+        L = self.states(X)
+        same = [np.array_equal(X[m], self.X[m]) for m in range(self.k)]
+        planned = []
+        for i in range(self.k - 1):
+            if same[i] and same[i + 1]:  # planned and checked before
+                planned.append((float(self.T[i]), self.D[i].tolist()))
+                continue
+            planned.append(self.seg(i, L[i], L[i + 1]))
+            if self.engine.leaves_range(self.w[i], self.w[i + 1]):
+                planned[-1] = (np.inf, planned[-1][1])
+        T = np.array([p[0] for p in planned])
+        if T.sum() < self.T.sum() - GAIN and all(_clean(*p) for p in planned):
+            self.X, self.L, self.T = X, L, T
+            self.D = np.array([p[1] for p in planned])
+            return True
+        changed = False
+        for m in range(1, self.k - 1):
+            if not np.array_equal(X[m], self.X[m]):
+                changed |= self.try_via(m, X[m].copy(), clean=True)
+        return changed
+
+
+def joint_may_gain(engine: SegmentEngine, j: int, q: tuple[float, float, float],
+                   before: tuple[float, float], new: tuple[float, float],
+                   after: tuple[float, float], d_in: list[float], d_out: list[float],
+                   total: float) -> bool:  # fmt: skip
+    """Whether joint ``j``'s new state ``new`` ``(v, a)`` [rad/s, rad/s²] at a via can shorten
+    the two segments around it below ``total`` [s]: each segment lasts at least its slowest
+    joint's own duration, the other joints' known (``d_in``, ``d_out`` [s], every joint's own in
+    the two segments), joint ``j``'s planned alone from its state ``before`` at the previous
+    via and to its state ``after`` at the next; ``q`` its three positions [rad]. When not, the
+    two segments need not be planned whole."""
+    d_in = list(d_in)
+    d_in[j] = engine.joint(j, q[0], *before, q[1], *new)
+    rest_out = max(d_out[:j] + d_out[j + 1 :], default=0.0)
+    if not max(d_in) + rest_out < total - GAIN:
+        return False
+    d_j = engine.joint(j, q[1], *new, q[2], *after)
+    return bool(max(d_in) + max(rest_out, d_j) < total - GAIN)
+
+
+def _clean(T: float, joints: list[float]) -> bool:
+    """The segment lasts its slowest joint's own duration (no joint forced it longer)."""
+    return max(joints) * (1.0 + 1e-9) + 1e-12 >= T
