@@ -38,7 +38,7 @@ LAYERS: tuple[tuple[str, tuple[str, ...]], ...] = (
     ("ik", ("dhkin.ik", "dhkin.ik._native", "dhkin.ik.results", "dhkin.ik.base",
             "dhkin.ik.analytic", "dhkin.ik.numeric",
             "dhkin.ik.classify", "dhkin.ik._axes_family", "dhkin.ik.parallel", "dhkin.ik._loop",
-            "dhkin.ik._resultant",
+            "dhkin.ik._resultant", "dhkin.ik._general_readings",
             "dhkin.ik.general", "dhkin.ik.family")),
     ("robot", ("dhkin._robot_reports", "dhkin._robot_model", "dhkin._robot_frames",
                "dhkin._robot_kinematics", "dhkin._robot_limits", "dhkin._robot_axes",

@@ -374,7 +374,7 @@ def test_a_pose_left_to_its_first_reading_loses_no_row(
     merged: on random poses, on poses of joints at multiples of 90° (continua of solutions on
     the special arms) and on poses 1e-7 rad from those (the numpy code's decision; the
     compiled kernel's is checked against it below)."""
-    from dhkin.ik import general
+    from dhkin.ik import _general_readings as readings
 
     _numpy_only(monkeypatch)
     _, robot = arm
@@ -398,7 +398,7 @@ def test_a_pose_left_to_its_first_reading_loses_no_row(
     for T in poses[:24]:
         ik._solve_pose(T, None)
     assert len(calls) <= 26  # most random poses are solved by their first reading alone
-    monkeypatch.setattr(general, "_CONDITIONED", np.inf)  # never complete: both, always
+    monkeypatch.setattr(readings, "_CONDITIONED", np.inf)  # never complete: both, always
     both = [ik._solve_pose(T, None)[0] for T in poses]
     for a, b in zip(alone, both):
         np.testing.assert_array_equal(a, b)

@@ -17,6 +17,7 @@ import pytest
 
 import dhkin
 from dhkin.dh import DHTable, table_from_arrays
+from dhkin.ik import _general_readings as readings
 from dhkin.ik import _native as K
 from dhkin.ik import general
 from dhkin.ik.general import GeneralIK
@@ -97,7 +98,7 @@ def test_the_kernel_s_rows_are_numpy_s(arm: tuple[DHTable, dhkin.Robot]) -> None
         assert np.all(bound <= sigma * (1 + 1e-9)) and np.all(sigma <= math.sqrt(6) * bound)
         if placed is None:
             continue
-        assert np.all(bound > general._CONDITIONED)  # alone only away from singular rows
+        assert np.all(bound > readings._CONDITIONED)  # alone only away from singular rows
         variants = ik._all_variants(rows)  # numpy's placement of the kernel's rows
         assert all(v is not None and len(v) == 1 for v in variants)
         np.testing.assert_array_equal(placed, np.vstack(variants))
@@ -143,7 +144,7 @@ def test_a_first_reading_that_is_not_complete_is_merged_with_the_next(
             poses.append(T)
             firsts.append(first)
         with monkeypatch.context() as m:
-            m.setattr(general, "_CONDITIONED", np.inf)  # numpy: both readings, always
+            m.setattr(readings, "_CONDITIONED", np.inf)  # numpy: both readings, always
             expected = [_numpy_rows(ik, T) for T in poses]
         for T, first, rows in zip(poses, firsts, expected):
             fast = ik._merged(T, first[0], first[1])
@@ -180,7 +181,7 @@ def test_a_first_reading_near_a_singular_row_loses_none(
         poses.append(T)
         alone.append(first[0])
     assert len(poses) >= 5
-    monkeypatch.setattr(general, "_CONDITIONED", np.inf)  # never complete: both, always
+    monkeypatch.setattr(readings, "_CONDITIONED", np.inf)  # never complete: both, always
     for T, rows in zip(poses, alone):
         assert _same_rows(rows, _numpy_rows(ik, T))
         found = numeric_search(table, T, starts=100)

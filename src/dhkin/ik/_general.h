@@ -42,11 +42,11 @@
 #define GN_MAX 16         /* rows at most: the degree of the problem */
 #define GN_SAMPLES 25     /* determinant samples: a trigonometric polynomial of degree ≤ 12 */
 #define GN_DEGREE 8       /* its true degree */
-#define GN_STEPS 4        /* Gauss–Newton steps of a candidate (general.py's _STEPS) */
+#define GN_STEPS 4        /* Gauss–Newton steps of a candidate (_general_readings.py's _STEPS) */
 #define GN_GIVE_UP 1e-3   /* a candidate this far from the pose is no solution (_GIVE_UP) */
 #define GN_POSITION_TOL 1e-9 /* tolerances.POSITION_TOL */
 #define GN_DUPLICATE_TOL 1e-9 /* tolerances.DUPLICATE_TOL */
-#define GN_CONDITIONED 1e-5  /* general.py's _CONDITIONED */
+#define GN_CONDITIONED 1e-5  /* _general_readings.py's _CONDITIONED */
 /* a row's singular-value bound below this: the pose is at a singular configuration, where the
  * solutions may form a continuum and the numpy code decides which of its points are rows */
 #define GN_SINGULAR_SV 1e-5
@@ -1183,7 +1183,8 @@ static int gn_real_roots(const gn_eqs *E, const double a[13], const double b[13]
  * (−π, π], sorted) and sv[n] (a lower bound of the smallest singular value of each row's scaled
  * Jacobian, gn_sv_bound), when every candidate of the reading is certain and a row; *complete
  * says whether the reading is also complete on its own (an even number of rows, each bound
- * above GN_CONDITIONED: away from singular configurations), as general.py's _collect decides.
+ * above GN_CONDITIONED: away from singular configurations), as _general_readings.py's _collect
+ * decides.
  * Minus the reason (GN_Q_RANK ...) when its candidates are not certain. */
 static int gn_solve(const double C[7][16], double scale, const int joints[6], bool backwards,
                     const double X[16], double rows[GN_MAX][6], double sv[GN_MAX],
