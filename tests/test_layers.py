@@ -263,3 +263,12 @@ def test_version_is_the_one_in_pyproject() -> None:
     assert out.returncode == 0, out.stderr[-2000:]
     version_text, file = out.stdout.split()
     assert version_text == expected and file.startswith(str(ROOT / "src"))
+
+
+def test_no_module_is_over_500_lines() -> None:
+    """One concept per module: a Python module that grows past 500 lines holds more than one
+    (the C kernels are measured by their own structure, not by this)."""
+    sizes = {str(p.relative_to(ROOT)): len(p.read_text().splitlines())
+             for p in sorted((ROOT / "src" / "dhkin").rglob("*.py"))}  # fmt: skip
+    assert len(sizes) > 50
+    assert {name: n for name, n in sizes.items() if n > 500} == {}

@@ -1,9 +1,12 @@
 """Framing: where the camera stands to see a set of points whole, from the front right and
-above."""
+above, and the points of a robot framed (the corners of its visuals' bounding boxes)."""
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
+import pinocchio as pin
 
 from dhkin._validate import FloatArray
 from dhkin.viewer._shapes import _CUBE_CORNERS
@@ -70,3 +73,31 @@ def camera_pose(P: FloatArray) -> tuple[FloatArray, FloatArray]:
     camera = right * x + up * y + back * b
     target = camera - back * (b - float(depth.min() + depth.max()) / 2)
     return camera, target
+
+
+def visual_corners(robot: Any, visual: Any, data: Any, geometries: list[FloatArray],
+                   q: FloatArray, joints: int | None = None) -> FloatArray:  # fmt: skip
+    """Corners ``(8k, 3)`` [m] of the bounding boxes of the visual geometries of ``robot`` (its
+    Pinocchio ``visual`` model, the poses ``geometries`` of its objects at ``q`` [rad], base
+    frame) in the world frame; with ``joints``, only of the geometries on the base and the first
+    ``joints`` joints. A robot with no visual of a bounded box gives its joint origins (from
+    ``data``, Pinocchio data of its model)."""
+    corners = []
+    for obj, M in zip(visual.geometryObjects, geometries):
+        if joints is not None and obj.parentJoint > joints:
+            continue
+        geometry = obj.geometry
+        geometry.computeLocalAABB()
+        lo, hi = np.asarray(geometry.aabb_local.min_), np.asarray(geometry.aabb_local.max_)
+        if not (np.all(np.isfinite(lo)) and np.all(np.isfinite(hi))):
+            continue
+        scale = np.asarray(obj.meshScale, dtype=float).ravel()
+        local = (lo + _CUBE_CORNERS * (hi - lo)) * scale
+        corners.append(local @ M[:3, :3].T + M[:3, 3])
+    if not corners:  # no visual with a bounded box: the joint origins
+        pin.forwardKinematics(robot.model, data, q)
+        P = np.array([M.translation for M in data.oMi])
+    else:
+        P = np.concatenate(corners)
+    T = robot.T_world_base  # the model's placements are in the base frame
+    return P @ T[:3, :3].T + T[:3, 3]

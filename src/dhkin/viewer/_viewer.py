@@ -23,7 +23,7 @@ from dhkin.errors import DhkinError, InvalidInputError, MeshError
 from dhkin.robot import Robot
 from dhkin.traj.trajectory import Trajectory
 from dhkin.viewer._assets import _checked_meshes, _CheckedVisualizer
-from dhkin.viewer._camera import CAMERA_FOV_DEG, camera_pose
+from dhkin.viewer._camera import CAMERA_FOV_DEG, camera_pose, visual_corners
 from dhkin.viewer._connection import (
     ROOT,
     _closed_error,
@@ -37,7 +37,6 @@ from dhkin.viewer._page_size import _TRACE_RATE, _animated_nodes, _require_page_
 from dhkin.viewer._server import _release, start_server
 from dhkin.viewer._shapes import (
     _CONTACT_COLOR,
-    _CUBE_CORNERS,
     _GRID_COLOR,
     _OBSTACLE_COLOR,
     _box_corners,
@@ -368,29 +367,9 @@ class Viewer:
         self._page["/Axes"].set_transform(meshcat.transformations.translation_matrix(-self._target))
 
     def _visual_corners(self, q: FloatArray, joints: int | None = None) -> FloatArray:
-        """Corners ``(8k, 3)`` [m] of the visual geometries' bounding boxes at ``q``, in the world
-        frame; with ``joints``, only of the geometries on the base and the first ``joints``
-        joints."""
+        """:func:`~dhkin.viewer._camera.visual_corners` of the robot at ``q`` [rad]."""
         geometries, _ = self._placements(q)
-        corners = []
-        for obj, M in zip(self._visual.geometryObjects, geometries):
-            if joints is not None and obj.parentJoint > joints:
-                continue
-            geometry = obj.geometry
-            geometry.computeLocalAABB()
-            lo, hi = np.asarray(geometry.aabb_local.min_), np.asarray(geometry.aabb_local.max_)
-            if not (np.all(np.isfinite(lo)) and np.all(np.isfinite(hi))):
-                continue
-            scale = np.asarray(obj.meshScale, dtype=float).ravel()
-            local = (lo + _CUBE_CORNERS * (hi - lo)) * scale
-            corners.append(local @ M[:3, :3].T + M[:3, 3])
-        if not corners:  # no visual with a bounded box: the joint origins
-            pin.forwardKinematics(self.robot.model, self._data, q)
-            P = np.array([M.translation for M in self._data.oMi])
-        else:
-            P = np.concatenate(corners)
-        T = self.robot.T_world_base  # the model's placements are in the base frame
-        return P @ T[:3, :3].T + T[:3, 3]
+        return visual_corners(self.robot, self._visual, self._data, geometries, q, joints)
 
     def _put_grid_on_the_floor(self) -> None:
         """meshcat's grid (at z = 0 of the page) to the plane the robot stands on; for a base
