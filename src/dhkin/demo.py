@@ -76,10 +76,8 @@ def run_demo(out: str | Path = "dhkin-demo", live: bool = False, hold: float = 0
         playback_speed: [unitless] with ``live``, the plan is streamed at this multiple of real
             time (2: twice as fast), finite and > 0.
     """
-    from dhkin.plots import write_comparison
     from dhkin.traj.compare import compare_methods
     from dhkin.traj.metrics import comparison_table
-    from dhkin.viewer import Viewer, export_html
 
     if not isinstance(live, bool):
         raise InvalidInputError("live", live, "True or False")
@@ -150,8 +148,11 @@ def run_demo(out: str | Path = "dhkin-demo", live: bool = False, hold: float = 0
         for k, p in paths.items()
     }
 
-    # 4. files
+    # 4. files (matplotlib and meshcat imported here, 0.9 s: the first lines come without them)
     def write() -> list[Path]:
+        from dhkin.plots import write_comparison
+        from dhkin.viewer import export_html
+
         files = write_comparison(result, out, joint=1)
         files.append(export_html(robot, result.scaled["time_optimal_353"], out / "playback.html",
                                  scene=scene))  # fmt: skip
@@ -187,6 +188,8 @@ def run_demo(out: str | Path = "dhkin-demo", live: bool = False, hold: float = 0
     print(f"  wrote {len(files)} files to {out}/ (open {out / 'playback.html'} in a browser)")
 
     if live:
+        from dhkin.viewer import Viewer
+
         best = result.scaled["time_optimal_353"]
         viewer = Viewer(robot)
         try:
