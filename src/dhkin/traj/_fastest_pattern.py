@@ -26,7 +26,7 @@ import numpy as np
 from dhkin._validate import FloatArray
 from dhkin.traj._fastest_engine import SegmentEngine
 from dhkin.traj._fastest_search import heuristic_starts
-from dhkin.traj._fastest_vias import SAFETY, joint_may_gain
+from dhkin.traj._fastest_vias import SAFETY, accel_cap, joint_may_gain
 
 PATTERN_MAX_WAYPOINTS = 12
 """Up to this many waypoints the pattern search runs beside the structured one."""
@@ -40,7 +40,7 @@ COARSE_TOL = 0.06
 def _project(v: FloatArray, a: FloatArray, vmax: FloatArray, amax: FloatArray,
              jmax: FloatArray) -> tuple[FloatArray, FloatArray]:  # fmt: skip
     """The nearest via state in ``|a| ≤ a_max``, ``|v| + a²/(2 j) ≤ v_max`` (a first, then v)."""
-    a_cap = np.minimum(amax, np.sqrt(2.0 * jmax) * np.sqrt(vmax)) * SAFETY
+    a_cap = accel_cap(vmax, amax, jmax)
     a = np.clip(a, -a_cap, a_cap)
     v_cap = (vmax - a * a / (2.0 * jmax)) * SAFETY
     return np.clip(v, -v_cap, v_cap), a
@@ -89,7 +89,7 @@ def pattern_search(engine: SegmentEngine, w: FloatArray, rest: FloatArray, vmax:
         if not any(np.array_equal(V0, s) for s in starts):
             starts.append(V0)
     vmax_l, amax_l, jmax_l = vmax.tolist(), amax.tolist(), jmax.tolist()
-    a_cap = (np.minimum(amax, np.sqrt(2.0 * jmax) * np.sqrt(vmax)) * SAFETY).tolist()
+    a_cap = accel_cap(vmax, amax, jmax).tolist()
 
     def search(V: FloatArray, A: FloatArray, tol: float) -> tuple[float, int]:
         T = np.empty(k - 1)

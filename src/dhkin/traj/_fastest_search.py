@@ -65,7 +65,7 @@ import numpy as np
 from dhkin._validate import FloatArray
 from dhkin.traj._fastest_chain import GAIN, chain_round
 from dhkin.traj._fastest_engine import SegmentEngine
-from dhkin.traj._fastest_vias import SAFETY, Vias, _box, _physical
+from dhkin.traj._fastest_vias import SAFETY, Vias, _box, _physical, accel_cap
 
 GRID = (9, 5)
 """The grid of step 2 over each joint's box: velocity fractions by acceleration fractions."""
@@ -83,8 +83,7 @@ MANY = 12
 """Beyond this many waypoints, only :data:`STARTS_MANY` starts are searched and only the best
 one is finished: their plans differ less there, and the cost stays linear at a smaller factor."""
 STARTS_MANY = 2
-GRID_STEPS = True
-MERGE_GRID: tuple[int, int] | None = (5, 3)
+MERGE_GRID = (5, 3)
 """The grid of the first chain round, over every start's via states and this grid at once."""
 MERGE_GRID_MANY = (3, 1)
 """:data:`MERGE_GRID` beyond :data:`MANY` waypoints."""
@@ -105,8 +104,6 @@ RESTART_STEP = 0.2
 FINISHED = 2
 """How many of the best searched starts steps 4 and 5 finish; the shortest is the plan."""
 _AXES = np.array([[0, 0], [1, 0], [-1, 0], [0, 1], [0, -1]], dtype=float)
-_SQUARE = np.array([[0, 0], [1, 0], [-1, 0], [0, 1], [0, -1], [1, 1], [1, -1], [-1, 1], [-1, -1]],
-                   dtype=float)  # fmt: skip
 CHAIN_PATTERN = _AXES
 """Step 4's candidates around each via state, in steps."""
 
@@ -330,22 +327,21 @@ def search(engine: SegmentEngine, w: FloatArray, vmax: FloatArray, amax: FloatAr
     start_duration = float(starts[0].T.sum())
     sweeps = 0
     many = k > MANY
-    if MERGE_GRID is not None:  # the best start is finite: the rest start always is
-        grid = _grid(MERGE_GRID_MANY if many else MERGE_GRID, w.shape[1])
-        cands = [starts[0].X[0][None]]
-        for m in range(1, k - 1):
-            own = np.stack([v.X[m] for v in starts if np.isfinite(v.T.sum())])
-            cands.append(np.concatenate([own, grid]))
-        cands.append(starts[0].X[-1][None])
-        chain_round(starts[0], cands)
-        sweeps += 1
+    # the best start is finite (the rest start always is): merged with the others
+    grid = _grid(MERGE_GRID_MANY if many else MERGE_GRID, w.shape[1])
+    cands = [starts[0].X[0][None]]
+    for m in range(1, k - 1):
+        own = np.stack([v.X[m] for v in starts if np.isfinite(v.T.sum())])
+        cands.append(np.concatenate([own, grid]))
+    cands.append(starts[0].X[-1][None])
+    chain_round(starts[0], cands)
+    sweeps += 1
     searched: list[Vias] = []
     gridded: list[float] = []  # each searched start's duration after its grid steps
     chosen = [v for v in starts if np.isfinite(v.T.sum())][: STARTS_MANY if many else STARTS]
     for vias, shape in [(v.copy() if g else v, shape) for v in chosen
                         for g, shape in enumerate(GRIDS_MANY if many else GRIDS)]:  # fmt: skip
-        if GRID_STEPS:
-            sweeps += _grid_steps(vias, max_sweeps, shape)
+        sweeps += _grid_steps(vias, max_sweeps, shape)
         if any(abs(vias.T.sum() - other) < 1e-9 for other in gridded):
             continue  # the grid led it where another start went (the same durations)
         gridded.append(float(vias.T.sum()))
@@ -371,7 +367,7 @@ def restart(engine: SegmentEngine, w: FloatArray, vmax: FloatArray, amax: FloatA
     inner via's box coordinates moved by a normal step of :data:`RESTART_STEP` (drawn from
     ``rng``), then steps 2 to 5 from there (one grid, :data:`GRID_MANY`). Returns the via states
     it ends in (their plan may be longer than the one it started from)."""
-    a_cap = np.minimum(amax, np.sqrt(2.0 * jmax) * np.sqrt(vmax)) * SAFETY  # as Vias has it
+    a_cap = accel_cap(vmax, amax, jmax)
     X = _box(V, A, vmax, jmax, a_cap)
     X[1:-1] = np.clip(X[1:-1] + RESTART_STEP * rng.standard_normal(X[1:-1].shape), -1.0, 1.0)
     vias = Vias(engine, w, vmax, amax, jmax, *_physical(X, vmax, jmax, a_cap))

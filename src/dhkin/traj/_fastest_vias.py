@@ -36,6 +36,13 @@ def _box(V: FloatArray, A: FloatArray, vmax: FloatArray, jmax: FloatArray,
     return np.stack([r, u], axis=1)
 
 
+def accel_cap(vmax: FloatArray, amax: FloatArray, jmax: FloatArray) -> FloatArray:
+    """``(n,)`` [rad/s²] the largest via acceleration of each joint, ``min(a_max, √(2 j v_max))``
+    a little inside (:data:`SAFETY`): beyond it no velocity is feasible."""
+    # √(2 j)·√v: 2·j·v overflows for limits near the float range
+    return np.minimum(amax, np.sqrt(2.0 * jmax) * np.sqrt(vmax)) * SAFETY
+
+
 def _physical(X: FloatArray, vmax: FloatArray, jmax: FloatArray,
               a_cap: FloatArray) -> tuple[FloatArray, FloatArray]:  # fmt: skip
     """The velocities and accelerations of box coordinates ``(…, 2, n)``: :func:`_box`
@@ -53,8 +60,7 @@ class Vias:
         self.engine, self.W, self.w = engine, w, w.tolist()
         self.k, self.n = w.shape
         self.vmax, self.amax, self.jmax = vmax, amax, jmax
-        # √(2 j)·√v: 2·j·v overflows for limits near the float range
-        self.a_cap = np.minimum(amax, np.sqrt(2.0 * jmax) * np.sqrt(vmax)) * SAFETY
+        self.a_cap = accel_cap(vmax, amax, jmax)
         self.limits = (vmax.tolist(), amax.tolist(), jmax.tolist(), self.a_cap.tolist())
         self.X = _box(V, A, vmax, jmax, self.a_cap)  # (k, 2, n)
         self._never = [np.inf] * self.n
