@@ -192,11 +192,10 @@ def test_plan_writes_metrics_plots_and_csv(tmp_path: Path) -> None:
     assert bare.stdout.split("\nwrote")[0] == result.stdout.split("\nwrote")[0]  # same report
 
 
-def test_plots_are_a_yes_or_no(tmp_path: Path) -> None:
+def test_plots_are_a_yes_or_no(tmp_path: Path, m710: dhkin.Robot) -> None:
     from dhkin.plots import write_comparison
     from dhkin.traj.compare import compare_methods
 
-    m710 = dhkin.load("m710ic50_paper")
     result = compare_methods(np.radians([[0.0] * 6, [10.0] * 6]), [1.0], m710.limits(),
                              ("cubic",), fastest=False, time_optimal=False)  # fmt: skip
     (tmp_path / "o").mkdir()
