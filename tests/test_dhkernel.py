@@ -8,6 +8,7 @@ on random tables and joint vectors (inside and far outside the limits).
 
 from __future__ import annotations
 
+import copy
 import math
 import tracemalloc
 
@@ -50,6 +51,24 @@ def test_fk_and_jacobian_equal_pinocchio_frames(seed: int, convention: str) -> N
         assert_pose_close(P[k], T_ref[:3, 3])
         assert_pose_close(J_robot[k], J_ref)
         assert_pose_close(robot.jacobian(q), J_ref)
+        # the axes the Jacobian's columns are built from: directions its angular rows, points o
+        # with u × (p_tip - o) its linear rows
+        u, o = table._chain.axes(q)
+        assert_pose_close(u.T, J_ref[3:])
+        assert_pose_close(np.cross(u, T_ref[:3, 3] - o).T, J_ref[:3])
+
+
+@pytest.mark.parametrize("convention", ["standard", "modified"])
+def test_the_compiled_axes_are_the_numpy_products(convention: str) -> None:
+    """The compiled ``axes`` and the NumPy fallback a build without the kernels takes."""
+    table = random_table(5, convention)
+    chain = table._chain
+    assert chain._single is not None
+    fallback = copy.copy(chain)
+    fallback._single = None
+    for q in random_joints(table, 50, 9):
+        for a, b in zip(chain.axes(q), fallback.axes(q), strict=True):
+            np.testing.assert_allclose(a, b, rtol=0, atol=1e-14)
 
 
 def test_the_m710_tip_equals_its_pinocchio_model(m710: dhkin.Robot) -> None:

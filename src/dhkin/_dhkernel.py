@@ -257,6 +257,17 @@ class DHChain:
             return self._batch("jacobian", q, Q, tail, argument, "Jacobians (6×n)")
         return self._one("jacobian", q, Q, tail, argument)
 
+    def axes(self, q: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """The joint axes at the checked joint vector ``q`` ``(n,)`` [rad], in the base frame:
+        unit directions ``(n, 3)`` and points ``(n, 3)`` [m], each the origin of the frame its
+        joint turns (the columns :meth:`jacobian` is built from)."""
+        single = self._single
+        if single is not None:
+            axes = single.axes(q)  # as fk
+            if axes is not None:
+                return axes[0], axes[1]
+        return _dhproduct.joint_axes(self.P, self.modified, q + self.P[:, _dhproduct.OFFSET])
+
     def links(self, theta: FloatArray) -> FloatArray:
         """Each link's own transform ``T_{i-1,i}`` ``(..., n, 4, 4)`` at the joint angles
         ``theta`` ``(..., n)`` [rad] *including* the offsets (finite, checked by the caller)."""

@@ -273,6 +273,23 @@ static PyObject *Chain_jacobian(Chain *self, PyObject *const *args, Py_ssize_t n
     return out;
 }
 
+/* The joint axes at q, world axes: a (2, n, 3) array, each joint's unit axis (row 0) and the
+ * origin of the frame it turns (row 1), as the Jacobian's columns are built from them. */
+static PyObject *Chain_axes(Chain *self, PyObject *const *args, Py_ssize_t nargs) {
+    if (!one_argument(nargs, "axes")) return NULL;
+    Joints q;
+    if (!accept(self, args[0], &q)) Py_RETURN_NONE;
+    Py_ssize_t n = self->n;
+    npy_intp dims[3] = {2, n, 3};
+    PyObject *out = PyArray_SimpleNew(3, dims, NPY_DOUBLE);
+    if (out == NULL) return NULL;
+    double *u = (double *)PyArray_DATA((PyArrayObject *)out), *o = u + 3 * n;
+    Frame F;
+    start(self, &F);
+    for (Py_ssize_t i = 0; i < n; i++) next_link(self, &q, i, &F, &u[3 * i], &o[3 * i]);
+    return out;
+}
+
 /* A (4, 4) transform argument into F; None leaves *given at 0. Returns 0 on error. */
 static int read_transform(PyObject *obj, const char *name, Frame *F, int *given) {
     *given = 0;
@@ -346,6 +363,10 @@ static PyMethodDef Chain_methods[] = {
     {"jacobian", (PyCFunction)(void (*)(void))Chain_jacobian, METH_FASTCALL,
      "jacobian(q) -> (6, n): rows 0-2 the TCP's linear velocity [m/s], rows 3-5 the angular "
      "velocity [rad/s], world axes, per unit joint speed; None as for fk."},
+    {"axes", (PyCFunction)(void (*)(void))Chain_axes, METH_FASTCALL,
+     "axes(q) -> (2, n, 3): each joint's unit axis (row 0) and a point of it [m] (row 1, the "
+     "origin of the frame it turns), world axes, at the joint vector q (n,) [rad]; None as for "
+     "fk."},
     {NULL, NULL, 0, NULL},
 };
 

@@ -2,7 +2,7 @@
 singularities at a configuration (:meth:`~dhkin.robot.Robot.singularities`).
 
 The tip of a robot with a D-H table (its ``flange``) turns about the table's axes
-(:func:`dhkin._dhproduct.joint_axes`; the model was checked against the table, so they are
+(:meth:`dhkin._dhkernel.DHChain.axes`; the model was checked against the table, so they are
 Pinocchio's to rounding), and its Jacobian is the table's; other robots and frames ask Pinocchio.
 """
 
@@ -12,7 +12,6 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from dhkin import _dhproduct
 from dhkin._axes import axes_world, wrist_centre
 from dhkin._robot_kinematics import frame_jacobian
 from dhkin._robot_reports import SINGULARITY_KINDS, ArmStructure, SingularityReport
@@ -38,8 +37,7 @@ def joint_axes(robot: Robot, q: FloatArray) -> tuple[FloatArray, FloatArray]:
     """
     dh = robot.dh
     if dh is not None and robot.tip_frame == FLANGE_FRAME:
-        P = dh._parameters
-        u, o = _dhproduct.joint_axes(P, dh.convention == "modified", q + P[:, _dhproduct.OFFSET])
+        u, o = dh._chain.axes(q)
         return u, o - np.sum(o * u, axis=1, keepdims=True) * u
     return axes_world(robot.model, robot.data, q)
 
@@ -82,6 +80,10 @@ def _jacobian(robot: Robot, q: FloatArray, frame: str | None) -> FloatArray:
     return frame_jacobian(robot.model, robot.data, q, robot._frame_id(frame))
 
 
+_NEXT = [1, 2, 0]  # (a × b)_i = a_{i+1} b_{i+2} - a_{i+2} b_{i+1}
+_PREV = [2, 0, 1]
+
+
 def _measures(robot: Robot, q: FloatArray) -> dict[str, float] | None:
     """The wrist, elbow and shoulder measures of a spherical-wrist arm with J2 ∥ J3 at the
     checked ``q`` [rad] (:class:`SingularityReport`), or ``None`` for other robots."""
@@ -90,8 +92,11 @@ def _measures(robot: Robot, q: FloatArray) -> dict[str, float] | None:
         return None
     u, p = joint_axes(robot, q)
     wc = wrist_centre(u, p)
-    # u4 × u6, the normal of the plane of the J2 and J3 axes, u1 × u2: one call
-    wrist, n_arm, n_sh = np.cross([u[3], u[1], u[0]], [u[5], p[2] - p[1], u[1]])
+    # u4 × u6, the normal of the plane of the J2 and J3 axes, u1 × u2, as rows at once (the
+    # cross product by its index cycles: a few µs where np.cross of lists takes a hundred)
+    A = u[[3, 1, 0]]
+    B = np.stack((u[5], p[2] - p[1], u[1]))
+    wrist, n_arm, n_sh = A[:, _NEXT] * B[:, _PREV] - A[:, _PREV] * B[:, _NEXT]
     measures = {"wrist": float(np.linalg.norm(wrist))}
     n_arm /= np.linalg.norm(n_arm)
     measures["elbow"] = float(abs(n_arm @ (wc - p[1])))
