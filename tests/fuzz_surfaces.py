@@ -10,8 +10,9 @@ The surfaces: the closed-form IK (``ik_all``, ``ik``, ``ik_solutions``, ``ik_bat
 IK of a D-H FANUC and of UR5 at poses from 1e-300 m to 1.7e308 m, with NaN and infinity and
 non-rotations; Cartesian moves (``cartesian_line``, ``cartesian_move``) at hostile speeds,
 durations, rates and blends; a trajectory's sample grids; the planners at hostile limits;
-collision checks at hostile thread counts and resolutions; Monte-Carlo workspace counts; and
-``solve_dls``'s parameters. The pools are fixed: a run is reproducible and its figures comparable.
+collision checks at hostile thread counts and resolutions; Monte-Carlo workspace counts;
+``solve_dls``'s parameters; a TP program's speed, blend and frame numbers and a figure's
+indices. The pools are fixed: a run is reproducible and its figures comparable.
 """
 
 from __future__ import annotations
@@ -29,7 +30,7 @@ from typing import Any
 import numpy as np
 
 import dhkin
-from dhkin.collision import Box, Scene
+from dhkin.collision import Box, Scene, robot_geometry
 from dhkin.errors import DhkinError
 from dhkin.ik.numeric import solve_dls
 from dhkin.limits import JointLimits
@@ -239,6 +240,35 @@ def fuzz_workspace(t: Tally, robot: dhkin.Robot) -> None:
         t.call(f"reachability_map voxel={v}", anything, workspace.reachability_map, robot, v, 4)
 
 
+def fuzz_programs(t: Tally, robot: dhkin.Robot) -> None:
+    """A TP program's numbers (the speed, blend, approach and frame numbers) and a figure's joint
+    and derivative indices: every hostile value is refused with a typed error or written."""
+    import tempfile
+
+    from dhkin import plots
+    from dhkin.fanuc import write_ls
+
+    home = robot.configuration("home")
+    Q = np.stack([home, home + np.array([0.3, 0, 0, 0, 0, 0])])
+    others = ["0.1", [0.1], 1j, np.float32(0.1), np.int64(2), np.bool_(True)]
+    with tempfile.TemporaryDirectory() as folder:
+        path = Path(folder) / "fuzz.ls"
+        for v in [*NUMBERS, *SIZES, *others]:
+            t.call(f"write_ls speed={v!r}", anything, write_ls, path, robot, Q, motion="linear",
+                   speed=v)  # fmt: skip
+            t.call(f"write_ls blend={v!r}", anything, write_ls, path, robot, Q, motion="linear",
+                   speed=0.1, blend=v)  # fmt: skip
+            for key in ("approach", "utool", "uframe", "cnt"):
+                t.call(f"write_ls {key}={v!r}", anything, write_ls, path, robot, Q,
+                       durations=[1.0], **{key: v})  # fmt: skip
+    traj = cubic_through(Q, 1.0)
+    for n in [*SIZES, *others]:
+        t.call(f"plot_joint joint={n!r}", anything, plots.plot_joint, traj, n)
+        t.call(f"plot_joints order={n!r}", anything, plots.plot_joints, traj, n)
+    for v in [*NUMBERS, *others]:
+        t.call(f"robot_geometry padding={v!r}", anything, robot_geometry, robot, v)
+
+
 def fuzz_solve_dls(t: Tally, robot: dhkin.Robot) -> None:
     model = robot.model
     fid = model.getFrameId(robot.tip_frame)
@@ -264,6 +294,7 @@ def main() -> int:
     fuzz_collision(tally, m710)
     fuzz_workspace(tally, m710)
     fuzz_solve_dls(tally, m710)
+    fuzz_programs(tally, m710)
     print(json.dumps(tally.summary(time.perf_counter() - start)))
     return 0
 

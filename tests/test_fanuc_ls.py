@@ -278,6 +278,53 @@ def test_a_bad_program_name_is_refused(
     assert res.returncode != 0 and "--ls" in res.stderr and not (tmp_path / "p").exists()
 
 
+@pytest.mark.parametrize(
+    ("argument", "value", "why"),
+    [
+        ("speed", "0.25", "a string is not a number"),
+        ("speed", True, "booleans are not numbers here"),
+        ("speed", [0.25], "shape is (1,)"),
+        ("speed", 1e308, "from 0.0005 to 10 m/s"),
+        ("blend", "0", "a string is not a number"),
+        ("blend", True, "booleans are not numbers here"),
+        ("approach", True, "booleans are not numbers here"),
+        ("approach", 0.5, "1…100"),
+        ("utool", 2.0, "a float, not a whole number"),
+        ("cnt", np.bool_(True), "booleans are not numbers here"),
+    ],
+)
+def test_a_programs_numbers_are_real_numbers_in_range(
+    tmp_path: Path, m710: dhkin.Robot, argument: str, value: Any, why: str
+) -> None:
+    """Each number a program is written with passes the package's one number check: strings,
+    booleans and arrays are refused with the argument named, not turned into ``True`` mm/s or a
+    TypeError."""
+    home = m710.configuration("home")
+    q = np.stack([home, home + np.array([0.2, 0, 0, 0, 0, 0])])
+    kwargs: dict[str, Any] = (
+        {"motion": "linear", "speed": 0.25} if argument in ("speed", "blend") else
+        {"durations": [1.0]}
+    )  # fmt: skip
+    kwargs[argument] = value
+    path = tmp_path / "p.ls"
+    with pytest.raises(InvalidInputError, match=re.escape(why)) as info:
+        fanuc.write_ls(path, m710, q, **kwargs)
+    assert info.value.argument == argument and not path.exists()
+
+
+def test_numpy_numbers_are_written_as_the_numbers_they_hold(
+    tmp_path: Path, m710: dhkin.Robot
+) -> None:
+    """A NumPy integer frame number and a NumPy float speed, read back by the regex reader."""
+    home = m710.configuration("home")
+    q = np.stack([home, home + np.array([0.2, 0, 0, 0, 0, 0])])
+    path = tmp_path / "p.ls"
+    fanuc.write_ls(path, m710, q, motion="linear", speed=np.float32(0.25), utool=np.int64(3))
+    text = path.read_text()
+    assert all(entry["UT"] == 3 for entry in _regex_positions(text).values())
+    assert [m[2] for m in _regex_motions(text)][1:] == ["250mm/sec"]
+
+
 def test_a_robot_without_fanuc_conventions_is_refused(tmp_path: Path) -> None:
     ur5 = dhkin.load("ur5")
     with pytest.raises(UnsupportedRobotError):

@@ -59,8 +59,8 @@ import pinocchio as pin
 
 from dhkin._collision_capsules import dh_shapes
 from dhkin._meshes import UrdfGeometry
-from dhkin._validate import FloatArray
-from dhkin.errors import InvalidInputError, MeshError, UnsupportedKind, UnsupportedRobotError
+from dhkin._validate import FloatArray, real_number
+from dhkin.errors import MeshError, UnsupportedKind, UnsupportedRobotError
 from dhkin.geometry import axes_from_jacobian
 
 if TYPE_CHECKING:
@@ -75,6 +75,13 @@ _EXCLUSION_SEED = 0
 # a collision mesh thinner than this, relative to its size (the smallest over the largest
 # singular value of its centred vertices), is refused as flat
 FLAT_MESH_RTOL = 1e-6
+MAX_PADDING = 10.0  # [m]: a margin beyond any arm's reach, where the shapes' sizes stay finite
+
+
+def padding_margin(value: Any) -> float:
+    """``value`` as a safety margin [m]: a finite real number from 0 to :data:`MAX_PADDING`."""
+    expected = f"a finite margin from 0 to {MAX_PADDING:g} [m]"
+    return real_number(value, "padding", expected, minimum=0.0, maximum=MAX_PADDING)
 
 LinkPair = tuple[str, str]
 
@@ -378,9 +385,8 @@ def robot_geometry(
         MeshError: a collision mesh of the URDF is outside the robot's asset folders, missing,
             not a mesh, or cannot be loaded or made convex (the file and the reason are named).
     """
-    if not (isinstance(padding, (int, float)) and np.isfinite(padding) and padding >= 0):
-        raise InvalidInputError("padding", padding, "a finite margin >= 0 [m]")
-    urdf = _urdf_shapes(robot, float(padding))
+    padding = padding_margin(padding)
+    urdf = _urdf_shapes(robot, padding)
     radius = float("nan")
     if urdf is not None:
         geom, links = urdf

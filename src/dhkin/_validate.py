@@ -112,6 +112,28 @@ def real_number(
     return x
 
 
+def whole_number(
+    value: Any,
+    argument: str,
+    expected: str,
+    minimum: int | None = None,
+    maximum: int | None = None,
+) -> int:
+    """``value`` as an ``int``: the one check of a count, an index or a number chosen from a
+    range. A Python or NumPy integer passes; a bool, a float (even ``1.0``), a string or an
+    array is refused, as is a value below ``minimum`` or above ``maximum``. Every message names
+    ``argument``, the value and ``expected``."""
+    if isinstance(value, (bool, np.bool_)):
+        raise InvalidInputError(argument, value, expected, _KIND_DETAIL["b"])
+    if not isinstance(value, (int, np.integer)):
+        detail = f"a {type(value).__name__}, not a whole number"
+        raise InvalidInputError(argument, value, expected, detail)
+    number = int(value)
+    if (minimum is not None and number < minimum) or (maximum is not None and number > maximum):
+        raise InvalidInputError(argument, value, expected)
+    return number
+
+
 def joint_vector(q: Any, n: int, argument: str = "q", batch: bool = True) -> FloatArray:
     """``q`` as ``(n,)`` or, if ``batch``, ``(N, n)`` finite floats [rad or m]."""
     if type(q) is np.ndarray and q.dtype is _FLOAT64 and q.shape == (n,):

@@ -16,7 +16,7 @@ from typing import Any
 
 import numpy as np
 
-from dhkin._validate import FloatArray
+from dhkin._validate import FloatArray, whole_number
 from dhkin._validate import as_float_array as real_array  # the package's one real-array check
 from dhkin.errors import InvalidInputError
 from dhkin.tolerances import LIMIT_CHECK_RTOL
@@ -66,11 +66,7 @@ def _vector(value: Any, n: int | None, argument: str, expected: str) -> FloatArr
 def _joint_count(values: Mapping[str, Any], n_joints: int | None) -> int | None:
     """The joint count: ``n_joints`` if given, else the length of the first vector given."""
     if n_joints is not None:
-        if isinstance(n_joints, bool) or not isinstance(n_joints, (int, np.integer)):
-            raise InvalidInputError("n_joints", n_joints, "a whole number of joints ≥ 1")
-        if n_joints < 1:
-            raise InvalidInputError("n_joints", n_joints, "a whole number of joints ≥ 1")
-        return int(n_joints)
+        return whole_number(n_joints, "n_joints", "a whole number of joints ≥ 1", minimum=1)
     for name, value in values.items():
         if value is None:
             continue

@@ -19,6 +19,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 from dhkin._atomic import atomic_write_bytes
+from dhkin._validate import whole_number
 from dhkin.errors import InvalidInputError
 from dhkin.limits import JointLimits, joint_label
 from dhkin.traj.compare import Comparison
@@ -151,8 +152,8 @@ def save_png(fig: Figure, path: str | Path, dpi: int = 110) -> Path:
 
 
 def _check_joint(traj: Trajectory, joint: int) -> None:
-    if not isinstance(joint, (int, np.integer)) or not 0 <= joint < traj.n_joints:
-        raise InvalidInputError("joint", joint, f"a joint index 0…{traj.n_joints - 1}")
+    n = traj.n_joints
+    whole_number(joint, "joint", f"a joint index 0…{n - 1}", minimum=0, maximum=n - 1)
 
 
 def _legend(ax: Any) -> None:
@@ -241,8 +242,7 @@ def plot_joints(
     legend in the first panel; ``rate`` [Hz] is the sampling of the curves (at most
     :data:`MAX_CURVE_SAMPLES` samples each).
     """
-    if not isinstance(order, (int, np.integer)) or isinstance(order, bool) or not 0 <= order <= 3:
-        raise InvalidInputError("order", order, "0 (position), 1, 2 or 3 (jerk)")
+    whole_number(order, "order", "0 (position), 1, 2 or 3 (jerk)", minimum=0, maximum=3)
     _check_limits(traj, limits)
     s = _curve(traj, rate)
     n = traj.n_joints

@@ -24,7 +24,7 @@ from typing import Any
 import numpy as np
 
 from dhkin import _memory
-from dhkin._validate import FloatArray, positive_scalar
+from dhkin._validate import FloatArray, positive_scalar, whole_number
 from dhkin.dh import DHTable, link_transform
 from dhkin.errors import InvalidInputError, UnsupportedKind, UnsupportedRobotError
 from dhkin.robot import Robot
@@ -86,15 +86,11 @@ TASK_BYTES = 1024  # one chunk's task and SeedSequence, held until the run ends 
 
 
 def _count(n: Any) -> int:
-    if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or not 1 <= n <= MAX_SAMPLES:
-        raise InvalidInputError("n", n, "a whole number of samples, 1 … 2**62")
-    return int(n)
+    return whole_number(n, "n", "a whole number of samples, 1 … 2**62", 1, MAX_SAMPLES)
 
 
 def _seed(seed: Any) -> int:
-    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
-        raise InvalidInputError("seed", seed, "a whole number ≥ 0 (the random stream)")
-    return int(seed)
+    return whole_number(seed, "seed", "a whole number ≥ 0 (the random stream)", minimum=0)
 
 
 def _chunks(n: int, seed: Any) -> list[tuple[int, int, np.random.SeedSequence]]:

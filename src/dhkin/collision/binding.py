@@ -15,9 +15,8 @@ import numpy as np
 import pinocchio as pin
 
 from dhkin._collision_geometry import RobotGeometry, cold_start, geometry_data, robot_geometry
-from dhkin._validate import FloatArray
+from dhkin._validate import FloatArray, whole_number
 from dhkin.collision.reports import CollisionReport, Contact
-from dhkin.errors import InvalidInputError
 
 if TYPE_CHECKING:
     from dhkin.collision.scene import Scene
@@ -241,14 +240,13 @@ def usable_cores() -> int:
 
 def _thread_count(threads: Any) -> int:
     cores = usable_cores()
-    whole = isinstance(threads, (int, np.integer)) and not isinstance(threads, (bool, np.bool_))
-    if not whole or not 1 <= threads <= cores:
-        raise InvalidInputError(
-            "threads",
-            threads,
-            f"a whole number of threads from 1 to {cores} (the cores this process may use)",
-        )
-    return int(threads)
+    return whole_number(
+        threads,
+        "threads",
+        f"a whole number of threads from 1 to {cores} (the cores this process may use)",
+        minimum=1,
+        maximum=cores,
+    )
 
 
 def _geometry(robot: Robot, padding: float) -> RobotGeometry:

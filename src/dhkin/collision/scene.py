@@ -11,6 +11,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import pinocchio as pin
 
+from dhkin._collision_geometry import padding_margin
 from dhkin._toml import parse
 from dhkin._validate import (
     FloatArray,
@@ -18,7 +19,6 @@ from dhkin._validate import (
     joint_vector,
     positive_scalar,
     read_text_file,
-    real_number,
 )
 from dhkin.collision.binding import _Bound, _geometry, _thread_count
 from dhkin.collision.obstacles import Obstacle, _readonly, _require_robot
@@ -69,7 +69,7 @@ class Scene:
                 )
             seen.add(o.name)
         self._obstacles = items
-        self._padding = real_number(padding, "padding", "a finite margin >= 0 [m]", minimum=0.0)
+        self._padding = padding_margin(padding)
         self._bound: weakref.WeakKeyDictionary[Robot, _Bound] = weakref.WeakKeyDictionary()
         self._lock = threading.Lock()
 

@@ -8,7 +8,6 @@ docs/guide/fanuc.md (speeds, ``CNT``, frames) and in :func:`write_ls`.
 
 from __future__ import annotations
 
-import math
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -17,7 +16,7 @@ from typing import Any
 import numpy as np
 
 from dhkin._atomic import atomic_write_text
-from dhkin._validate import FloatArray, as_float_array, transform
+from dhkin._validate import FloatArray, as_float_array, real_number, transform, whole_number
 from dhkin.errors import InvalidInputError
 from dhkin.fanuc._convention import (
     config_string,
@@ -37,6 +36,8 @@ DECIMALS = 3
 TIME_STEP = 0.01
 """[s] The resolution of a segment's time (``2.35sec``)."""
 MOTIONS = ("joint", "linear")
+MAX_TCP_SPEED = 10.0
+"""[m/s] The fastest TCP speed written: beyond any arm's, a whole number of mm/s (``L`` lines)."""
 
 
 @dataclass(frozen=True)
@@ -184,7 +185,7 @@ def write_ls(
         motion: ``"joint"`` (J lines, needs ``durations``) or ``"linear"`` (L lines, needs
             ``speed``).
         durations: ``(k - 1,)`` segment durations [s] (``"joint"``), each ≥ :data:`TIME_STEP`.
-        speed: the TCP speed [m/s] (``"linear"``), at least 0.5 mm/s.
+        speed: the TCP speed [m/s] (``"linear"``), 0.5 mm/s to :data:`MAX_TCP_SPEED`.
         blend: the corner blend radius [m] (``"linear"``), ≥ 0.
         cnt: the ``CNT`` of a joint plan's vias, 0…100.
         utool: the ``UT`` (tool frame number) written, 1…10.
@@ -212,10 +213,8 @@ def write_ls(
         raise InvalidInputError("q", q, f"(k, {robot.n}) finite joint vectors [rad], k >= 2")
     for arg, value, lo, hi in (("utool", utool, 1, 10), ("uframe", uframe, 0, 9),
                                ("cnt", cnt, 0, 100)):  # fmt: skip
-        if not (isinstance(value, int) and not isinstance(value, bool) and lo <= value <= hi):
-            raise InvalidInputError(arg, value, f"a whole number {lo}…{hi}")
-    if not (isinstance(approach, int | float) and 1 <= approach <= 100):
-        raise InvalidInputError("approach", approach, "a joint speed 1…100 [%]")
+        whole_number(value, arg, f"a whole number {lo}…{hi}", lo, hi)
+    approach = real_number(approach, "approach", "a joint speed 1…100 [%]", 1.0, maximum=100.0)
     T_uf = np.eye(4)
     if uframe != 0:
         if T_world_uframe is None:
@@ -247,10 +246,9 @@ def write_ls(
             pos += _joint_block(i + 1, uframe, utool, deg[i])
         Q_back = from_controller(robot, np.radians(deg))
     else:
-        if speed is None or not (math.isfinite(speed) and speed >= 0.0005):
-            raise InvalidInputError("speed", speed, "a TCP speed >= 0.0005 m/s (0.5 mm/s)")
-        if not (math.isfinite(blend) and blend >= 0):
-            raise InvalidInputError("blend", blend, "a blend radius >= 0 [m]")
+        speed = real_number(speed, "speed", "a TCP speed from 0.0005 to 10 m/s",
+                            0.0005, maximum=MAX_TCP_SPEED)  # fmt: skip
+        blend = real_number(blend, "blend", "a blend radius >= 0 [m]", minimum=0.0)
         mm_s = max(1, round(speed * 1000.0))
         vias = _corner_cnt(tcp[:, :3, 3], blend)
         for i in range(1, len(Q)):

@@ -56,7 +56,7 @@ from typing import Any
 
 import numpy as np
 
-from dhkin._validate import FloatArray, as_float_array
+from dhkin._validate import FloatArray, as_float_array, whole_number
 from dhkin.errors import InvalidInputError, PlanningError
 from dhkin.limits import POSITION_TOL, JointLimits
 from dhkin.tolerances import LIMIT_CHECK_RTOL
@@ -241,11 +241,8 @@ def fastest_plan(
     tol_value = as_float_array(tol, "tol", "a fraction in (0, 1)")
     if tol_value.ndim != 0 or not 0 < tol_value < 1:
         raise InvalidInputError("tol", tol, "a fraction in (0, 1)")
-    if isinstance(max_sweeps, bool) or not isinstance(max_sweeps, (int, np.integer)) \
-            or max_sweeps < 0:  # fmt: skip
-        raise InvalidInputError("max_sweeps", max_sweeps, "a whole number ≥ 0")
-    if isinstance(restarts, bool) or not isinstance(restarts, (int, np.integer)) or restarts < 0:
-        raise InvalidInputError("restarts", restarts, "a whole number ≥ 0")
+    whole_number(max_sweeps, "max_sweeps", "a whole number ≥ 0", minimum=0)
+    whole_number(restarts, "restarts", "a whole number ≥ 0", minimum=0)
     if np.all(w == w[0]):
         raise InvalidInputError("waypoints", waypoints, "waypoints that are not all the same")
     new = np.concatenate([[True], np.any(w[1:] != w[:-1], axis=1)])  # not a repeat

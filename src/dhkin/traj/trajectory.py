@@ -25,7 +25,13 @@ import numpy as np
 
 from dhkin import _memory
 from dhkin._atomic import atomic_write_text
-from dhkin._validate import FloatArray, as_float_array, positive_scalar, require_finite
+from dhkin._validate import (
+    FloatArray,
+    as_float_array,
+    positive_scalar,
+    require_finite,
+    whole_number,
+)
 from dhkin.errors import InvalidInputError
 from dhkin.limits import ORDER_NAMES as ORDER_NAMES
 from dhkin.limits import ORDER_UNITS as ORDER_UNITS
@@ -68,11 +74,7 @@ def grid_size(count: float, what: str, argument: str, value: Any, fits: str,
 def derivative_order(order: Any) -> int:
     """``order`` as 0 (position), 1 (velocity), 2 (acceleration) or 3 (jerk); a whole number of
     type ``int`` only (``1.0`` and ``True`` are refused)."""
-    if isinstance(order, (bool, np.bool_)) or not isinstance(order, (int, np.integer)):
-        raise InvalidInputError("order", order, "0, 1, 2 or 3 (an int)")
-    if order not in (0, 1, 2, 3):
-        raise InvalidInputError("order", order, "0, 1, 2 or 3 (an int)")
-    return int(order)
+    return whole_number(order, "order", "0, 1, 2 or 3 (an int)", minimum=0, maximum=3)
 
 
 @dataclass(frozen=True)
