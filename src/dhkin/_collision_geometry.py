@@ -83,6 +83,7 @@ def padding_margin(value: Any) -> float:
     expected = f"a finite margin from 0 to {MAX_PADDING:g} [m]"
     return real_number(value, "padding", expected, minimum=0.0, maximum=MAX_PADDING)
 
+
 LinkPair = tuple[str, str]
 
 
