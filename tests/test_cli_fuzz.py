@@ -399,3 +399,32 @@ def test_a_full_disk_leaves_no_file(
     assert status == cli.EXIT_IO
     assert err == f"dhkin: I/O error: No space left on device: {out}\n"
     assert os.listdir(tmp_path) == []
+
+
+@pytest.mark.parametrize(
+    ("args", "argument", "text", "expected"),
+    [
+        (["plan"], "--rate", "nan", "a finite sample rate > 0 [Hz]"),
+        (["move", "--to", "1300", "0", "700"], "--rate", "0", "a finite sample rate > 0 [Hz]"),
+        (["move", "--to", "1300", "0", "700"], "--speed", "-inf", "a finite number > 0"),
+        (["move", "--to", "1300", "0", "700"], "--angular-speed", "0", "a finite number > 0"),
+        (["move", "--to", "1300", "0", "700"], "--blend", "-1", "a finite number >= 0"),
+        (["plan", "--scene", "s.toml"], "--resolution", "0", "a finite distance > 0 [mm]"),
+        (["check-ls", "p.ls"], "--resolution", "inf", "a finite distance > 0 [mm]"),
+        (["workspace", "--scheduler", "tcp://x:1"], "--timeout", "-1", "a finite time > 0 [s]"),
+        (["demo", "--live"], "--hold", "-0.5", "a finite time ≥ 0 [s]"),
+        (["demo", "--live"], "--playback-speed", "word", "a finite factor > 0 (1: real time)"),
+        (["urdf", "t.toml"], "--link-radius", "1e400", "a finite radius > 0 [m]"),
+    ],
+)  # fmt: skip
+def test_a_number_out_of_range_is_refused_by_the_parser(
+    args: list[str], argument: str, text: str, expected: str,
+    capsys: pytest.CaptureFixture[str], tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
+) -> None:  # fmt: skip
+    """Each ranged number is checked by its argparse ``type=`` before anything is read or planned:
+    one line naming the argument, the text as given and what was expected, status 2."""
+    monkeypatch.chdir(tmp_path)
+    assert cli.main([*args, f"{argument}={text}"]) == 2
+    err = capsys.readouterr().err
+    assert err == f"dhkin: error: argument {argument}: got {text!r}, expected {expected}\n"
+    assert list(tmp_path.iterdir()) == []

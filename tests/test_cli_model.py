@@ -28,7 +28,9 @@ def test_urdf_refuses_a_bad_link_radius(tmp_path: Path, radius: str) -> None:
     result = run("urdf", str(M710_DIR / "dh.toml"), "-o", str(out),
                  f"--link-radius={radius}")  # fmt: skip
     assert result.returncode == 2
-    assert result.stderr.startswith(f"dhkin: error: --link-radius: got {float(radius)!r}")
+    assert result.stderr.startswith(
+        f"dhkin: error: argument --link-radius: got {radius!r}, expected a finite radius > 0 [m]"
+    )
     assert len(result.stderr.splitlines()) == 1 and not out.exists()
 
 

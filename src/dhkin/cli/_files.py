@@ -4,7 +4,6 @@ limit, refused in one line naming the argument."""
 from __future__ import annotations
 
 import errno
-import math
 import os
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -109,15 +108,6 @@ def _check_paths(args: argparse.Namespace) -> None:
     waypoints = getattr(args, "waypoints", None)
     if waypoints is not None and waypoints != "table5":
         _input_file(waypoints, "--waypoints")
-    hold = getattr(args, "hold", None)
-    if hold is not None and not (math.isfinite(hold) and hold >= 0):
-        raise InvalidInputError("--hold", hold, "a finite time ≥ 0 [s]")
-    playback = getattr(args, "playback_speed", None)
-    if playback is not None and not (math.isfinite(playback) and playback > 0):
-        raise InvalidInputError("--playback-speed", playback, "a finite factor > 0 (1: real time)")
-    radius = getattr(args, "link_radius", None)
-    if radius is not None and not (math.isfinite(radius) and radius > 0):
-        raise InvalidInputError("--link-radius", radius, "a finite radius > 0 [m]")
     ros = getattr(args, "ros", None)
     if ros is not None and (Path(ros).is_dir() or not Path(ros).parent.is_dir()):
         why = "a folder" if Path(ros).is_dir() else f"no folder {Path(ros).parent}"

@@ -37,13 +37,6 @@ def _cmd_move(args: argparse.Namespace) -> int:
             q0 = fanuc.from_controller(robot, q0)
     else:
         q0 = robot.configuration(args.start_config)
-    if not (math.isfinite(args.rate) and args.rate > 0):
-        raise InvalidInputError("--rate", args.rate, "a finite sample rate > 0 [Hz]")
-    for name in ("speed", "angular_speed", "blend"):
-        value = getattr(args, name)
-        if not (math.isfinite(value) and value >= 0) or (name != "blend" and value == 0):
-            raise InvalidInputError(f"--{name.replace('_', '-')}", value, "a finite number > 0"
-                                    if name != "blend" else "a finite number >= 0")  # fmt: skip
     _check_ls(args.ls, robot)
     T0 = robot.fk(q0)
     poses = np.repeat(T0[None], len(args.to), axis=0)

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import math
 import os
 import sys
 from collections.abc import Callable, Sequence
@@ -91,12 +92,34 @@ def _add_frame_arguments(p: argparse.ArgumentParser, controller: bool) -> None:
                        "poses in its world frame as X Y Z W P R; prints both views")  # fmt: skip
 
 
+def _number(expected: str, minimum: float, strict: bool) -> Callable[[str], float]:
+    """An argparse ``type=``: a finite number ``> minimum`` (``strict``) or ``>= minimum``; any
+    other text is argparse's one-line error (exit 2) naming the argument, the text and
+    ``expected``."""
+
+    def number(text: str) -> float:
+        try:
+            value = float(text)
+        except ValueError:
+            value = math.nan
+        if not (math.isfinite(value) and (value > minimum if strict else value >= minimum)):
+            raise argparse.ArgumentTypeError(f"got {text!r}, expected {expected}")
+        return value
+
+    return number
+
+
+_RATE = _number("a finite sample rate > 0 [Hz]", 0.0, strict=True)
+_POSITIVE = _number("a finite number > 0", 0.0, strict=True)
+
+
 def _add_scene_arguments(p: argparse.ArgumentParser, what: str) -> None:
     """``--scene`` / ``--resolution``: the obstacles to check ``what`` against (``plan``,
     ``check-ls``)."""
     p.add_argument("--scene", help="a scene file (.toml: floor, boxes, spheres, cylinders [m]) "
                    f"to check {what} against, self-collision included")  # fmt: skip
-    p.add_argument("--resolution", type=float, default=5.0,
+    p.add_argument("--resolution", type=_number("a finite distance > 0 [mm]", 0.0, strict=True),
+                   default=5.0,
                    help="with --scene: the most any robot point moves between two checked "
                    "instants [mm] (default: %(default)s)")  # fmt: skip
 
@@ -165,7 +188,7 @@ def _demo_arguments(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument(
         "--hold",
-        type=float,
+        type=_number("a finite time ≥ 0 [s]", 0.0, strict=False),
         default=None,
         metavar="SECONDS",
         help="with --live, close the viewer this long after streaming instead of waiting for "
@@ -173,7 +196,7 @@ def _demo_arguments(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument(
         "--playback-speed",
-        type=float,
+        type=_number("a finite factor > 0 (1: real time)", 0.0, strict=True),
         default=1.0,
         metavar="FACTOR",
         help="with --live, stream the plan at this multiple of real time (2: twice as fast) "
@@ -198,7 +221,8 @@ def _workspace_arguments(p: argparse.ArgumentParser) -> None:
         "--orientations", type=int, default=32, help="orientations per voxel (default: %(default)s)"
     )
     p.add_argument("--scheduler", help="address of a dask scheduler (tcp://host:port)")
-    p.add_argument("--timeout", type=float, default=10.0,
+    p.add_argument("--timeout", type=_number("a finite time > 0 [s]", 0.0, strict=True),
+                   default=10.0,
                    help="scheduler connect timeout [s] (default: %(default)s)")  # fmt: skip
     p.add_argument("--out", default="dhkin-workspace", help="output folder (default: %(default)s)")
 
@@ -243,7 +267,7 @@ def _plan_arguments(p: argparse.ArgumentParser) -> None:
         help="joint to plot and tabulate (1-based) (default: %(default)s)",
     )
     p.add_argument(
-        "--rate", type=float, default=100.0, help="CSV sample rate [Hz] (default: %(default)s)"
+        "--rate", type=_RATE, default=100.0, help="CSV sample rate [Hz] (default: %(default)s)"
     )
     figures = p.add_mutually_exclusive_group()
     figures.add_argument(
@@ -294,23 +318,26 @@ def _move_arguments(p: argparse.ArgumentParser) -> None:
         "orientation kept)",
     )
     p.add_argument(
-        "--speed", type=float, default=500.0, help="linear tip speed [mm/s] (default: %(default)s)"
+        "--speed",
+        type=_POSITIVE,
+        default=500.0,
+        help="linear tip speed [mm/s] (default: %(default)s)",
     )
     p.add_argument(
         "--angular-speed",
-        type=float,
+        type=_POSITIVE,
         default=180.0,
         help="angular speed [deg/s, rad/s with --rad] (default: %(default)s)",
     )
     p.add_argument(
         "--blend",
-        type=float,
+        type=_number("a finite number >= 0", 0.0, strict=False),
         default=0.0,
         help="corner blend radius [mm] (0: stop) (default: %(default)s)",
     )
     p.add_argument("--rad", action="store_true", help="angles are in radians")
     p.add_argument(
-        "--rate", type=float, default=100.0, help="CSV sample rate [Hz] (default: %(default)s)"
+        "--rate", type=_RATE, default=100.0, help="CSV sample rate [Hz] (default: %(default)s)"
     )
     p.add_argument("--out", default="dhkin-move", help="output folder (default: %(default)s)")
     p.add_argument("--ls", metavar="FILE", help="also write the move as a FANUC TP program "
@@ -338,7 +365,7 @@ def _urdf_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("-o", "--output", type=Path, help="output file (default: standard output)")
     p.add_argument(
         "--link-radius",
-        type=float,
+        type=_number("a finite radius > 0 [m]", 0.0, strict=True),
         default=None,
         help="radius of the visual link cylinders [m] (default: from the robot's size)",
     )

@@ -3,7 +3,6 @@
 
 from __future__ import annotations
 
-import math
 from typing import TYPE_CHECKING, Any
 
 from dhkin.cli._files import _output_folder, _read_waypoints, _write_ros
@@ -20,12 +19,10 @@ if TYPE_CHECKING:
 
 
 def _check_sampling(longest: float, rate: float, n_joints: int) -> None:
-    """Refuse ``--rate`` before sampling: finite and > 0, and the CSV of a trajectory of
-    ``longest`` [s] fits in memory."""
+    """Refuse ``--rate`` (finite and > 0, argparse's check) before sampling if the CSV of a
+    trajectory of ``longest`` [s] does not fit in memory."""
     from dhkin import _memory
 
-    if not (math.isfinite(rate) and rate > 0):
-        raise InvalidInputError("--rate", rate, "a finite sample rate > 0 [Hz]")
     samples = longest * rate + 2
     # per sample: 1 + 4n columns as floats, their repr strings and the CSV text
     what = f"{samples:.3g} CSV rows of the longest trajectory ({longest:.3g} s)"
@@ -127,8 +124,6 @@ def _cmd_plan(args: argparse.Namespace) -> int:
         durations = args.durations
     d = durations_array(durations, len(w) - 1)
     _check_ls(args.ls, robot)
-    if not (math.isfinite(args.rate) and args.rate > 0):
-        raise InvalidInputError("--rate", args.rate, "a finite sample rate > 0 [Hz]")
     named = [m for m in PLAN_METHODS if m in args.method]
     wanted = PLAN_METHODS if "all" in args.method else tuple(named)
     skipped, chosen = [], []
@@ -208,13 +203,10 @@ def _cmd_plan(args: argparse.Namespace) -> int:
 
 
 def _read_scene(scene_file: str, resolution_mm: float) -> Any:
-    """The scene of ``--scene``, read before any planning (and ``--resolution`` checked)."""
-    import math
-
+    """The scene of ``--scene`` (``resolution_mm``, argparse's finite > 0), read before any
+    planning."""
     from dhkin.collision import Scene
 
-    if not (math.isfinite(resolution_mm) and resolution_mm > 0):
-        raise InvalidInputError("--resolution", resolution_mm, "a finite distance > 0 [mm]")
     return Scene.from_toml(scene_file)
 
 

@@ -3,7 +3,6 @@ on a dask scheduler."""
 
 from __future__ import annotations
 
-import math
 from typing import TYPE_CHECKING, Any
 
 from dhkin.cli._files import _output_folder
@@ -17,8 +16,6 @@ if TYPE_CHECKING:
 def _client(address: str, timeout: float) -> Any:
     """A ``dask.distributed`` client of the scheduler at ``address`` (tcp://host:port)."""
     expected = "the address of a running dask scheduler (tcp://host:port)"
-    if not (math.isfinite(timeout) and timeout > 0):
-        raise InvalidInputError("--timeout", timeout, "a finite time > 0 [s]")
     try:
         from distributed import Client
         from distributed.comm import parse_address
