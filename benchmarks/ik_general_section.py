@@ -1,7 +1,7 @@
 """The general 6R solver's part of bench_ik.py: every solution of arms outside the two families.
 
 For three random D-H tables (seeds 1, 2, 3: a, d uniform in ±0.5 m, α and offsets uniform), the
-Kinova Jaco² 6-DOF (60° wrist) and the FANUC CRX-10iA (the tables of tests/test_ik_general.py),
+Kinova Jaco² 6-DOF (60° wrist) and the FANUC CRX-10iA (the tables of tests/general_arms.py),
 on the flange poses of random joint vectors (seed 11):
 
 * ``GeneralIK.all`` per pose, median and mean of the poses: every real solution (the compiled
@@ -36,7 +36,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 
 
 def _tables() -> dict:
-    from test_ik_general import TABLES  # the arms the tests check
+    from general_arms import TABLES  # the arms the tests check
 
     return {name: make() for name, make in TABLES.items()}
 

@@ -210,7 +210,7 @@ def general_kernel_calls() -> None:
     every reading, and malformed arguments."""
     from dhkin.ik.general import GeneralIK
     from dhkin.registry import from_table
-    from test_ik_general import LIMITS, SIXTEEN_A, SIXTEEN_ALPHA, SIXTEEN_D, SIXTEEN_Q, TABLES
+    from general_arms import LIMITS, SIXTEEN_A, SIXTEEN_ALPHA, SIXTEEN_D, SIXTEEN_Q, TABLES
 
     arms = [from_table(TABLES[name]()) for name in ("random1", "crx")]
     arms.append(from_table(

@@ -23,95 +23,27 @@ from dhkin.ik._loop import Chain, Formulation
 from dhkin.ik.general import GeneralIK, GeneralIKSolutions
 from dhkin.ik.results import UNCLASSIFIED_SINGULAR, flag_names
 from dhkin.registry import from_table
-
-REACH_TOL = 1e-9  # [m, unitless] every row's FK equals the pose entry-wise to this
-SAME = 1e-6  # [rad] two solutions closer than this (wrapped) are one
-PI = math.pi
-LIMITS = ([-PI] * 6, [PI] * 6)  # one 2π variant per solution
-
-
-def _wrap(q: np.ndarray) -> np.ndarray:
-    return np.angle(np.exp(1j * np.asarray(q)))
-
-
-def _random_table(seed: int) -> DHTable:
-    rng = np.random.default_rng(seed)
-    return table_from_arrays(
-        f"random{seed}", rng.uniform(-PI, PI, 6), rng.uniform(-0.5, 0.5, 6),
-        rng.uniform(-0.5, 0.5, 6), *LIMITS, theta_offset=rng.uniform(-PI, PI, 6),
-    )  # fmt: skip
-
-
-def _jaco() -> DHTable:
-    """Kinova Jaco² 6-DOF with the curved (60°) wrist, classic D-H: Kinova's "Jaco² 6 DOF
-    advanced specification guide", DH parameters page (D1 = 0.2755, D2 = 0.4100, D3 = 0.2073,
-    D4 = D5 = 0.0741, D6 = 0.1600, e2 = 0.0098 [m], aa = 30°, α = (90°, 180°, 90°, 2aa, 2aa,
-    180°)). The guide's joint-angle offsets do not change the geometry and are left out."""
-    D1, D2, D3, D4, D5, D6, e2 = 0.2755, 0.4100, 0.2073, 0.0741, 0.0741, 0.1600, 0.0098
-    aa = math.radians(30.0)
-    k = math.sin(aa) / math.sin(2 * aa)
-    d4b, d5b, d6b = D3 + k * D4, k * D4 + k * D5, k * D5 + D6
-    return table_from_arrays(
-        "jaco2_6dof", [PI / 2, PI, PI / 2, 2 * aa, 2 * aa, PI], [0, D2, 0, 0, 0, 0],
-        [D1, 0, -e2, -d4b, -d5b, -d6b], *LIMITS,
-    )  # fmt: skip
-
-
-def _crx() -> DHTable:
-    """FANUC CRX-10iA, modified D-H of M. Abbes and G. Poisson, "Geometric approach for inverse
-    kinematics of the FANUC CRX collaborative robot", Robotics 13 (2024) 91, Table 2: a2 = 540,
-    r4 = −540, r5 = 150, r6 = −160 [mm], α = (0, −90°, 180°, −90°, 90°, −90°). FANUC publishes
-    no D-H table; this is the paper's, from the arm's drawings."""
-    return table_from_arrays(
-        "crx10ia", [0, -PI / 2, PI, -PI / 2, PI / 2, -PI / 2], [0, 0, 0.54, 0, 0, 0],
-        [0, 0, 0, -0.54, 0.15, -0.16], *LIMITS, convention="modified",
-    )  # fmt: skip
-
-
-TABLES = {
-    "random1": lambda: _random_table(1),
-    "random2": lambda: _random_table(2),
-    "random3": lambda: _random_table(3),
-    "jaco": _jaco,
-    "crx": _crx,
-}
-
-
-def _pose_error(F: np.ndarray, T: np.ndarray) -> np.ndarray:
-    """``(N, 12)``: the differences of position and rotation entries of ``T`` and the poses
-    ``F`` (zero only where they are equal; a rotation vector also vanishes at half a turn)."""
-    return (T[None, :3, :] - F[:, :3, :]).reshape(len(F), 12)
-
-
-def numeric_search(table: DHTable, T: np.ndarray, starts: int = 200, seed: int = 0) -> np.ndarray:
-    """The distinct solutions of ``T`` that damped least squares on the D-H product finds from
-    ``starts`` random starts (all at once; finite-difference Jacobian), wrapped to (−π, π]."""
-    rng = np.random.default_rng(seed)
-    q = rng.uniform(-PI, PI, size=(starts, 6))
-    h = 1e-7
-    for _ in range(150):
-        e = _pose_error(table.fk(q), T)
-        J = np.empty((starts, 12, 6))
-        for j in range(6):
-            dq = np.zeros(6)
-            dq[j] = h
-            J[:, :, j] = (e - _pose_error(table.fk(q + dq), T)) / h
-        lam = 1e-9 + (e**2).sum(axis=1)
-        A = np.einsum("nki,nkj->nij", J, J) + lam[:, None, None] * np.eye(6)
-        step = np.linalg.solve(A, np.einsum("nki,nk->ni", J, e)[..., None])[..., 0]
-        norm = np.linalg.norm(step, axis=1, keepdims=True)
-        q = q + step * np.minimum(1.0, 0.5 / np.maximum(norm, 1e-300))
-    F = table.fk(q)
-    ok = np.abs(F - T).reshape(starts, -1).max(axis=1) <= REACH_TOL
-    found: list[np.ndarray] = []
-    for r in _wrap(q[ok]):
-        if not any(np.abs(_wrap(r - s)).max() < SAME for s in found):
-            found.append(r)
-    return np.array(found).reshape(-1, 6)
-
-
-def _contains(rows: np.ndarray, q: np.ndarray) -> bool:
-    return bool(len(rows)) and float(np.abs(_wrap(rows - q)).max(axis=1).min()) < SAME
+from general_arms import (
+    LIMITS,
+    PI,
+    PUBLISHED_HAND,
+    PUBLISHED_Q,
+    REACH_TOL,
+    SAME,
+    SIXTEEN_A,
+    SIXTEEN_ALPHA,
+    SIXTEEN_D,
+    SIXTEEN_Q,
+    TABLES,
+    contains,
+    crx,
+    crx_elbow_singular,
+    jaco,
+    numeric_search,
+    published_example,
+    random_table,
+    wrap,
+)
 
 
 @pytest.fixture(scope="module", params=list(TABLES))
@@ -123,7 +55,7 @@ def arm(request: pytest.FixtureRequest) -> tuple[DHTable, dhkin.Robot]:
 def test_the_equations_hold_exactly_in_every_reading() -> None:
     """The coefficients read off by sampling give the 14 Raghavan–Roth equations exactly, at the
     solution and at arbitrary angles (both sides computed from the loop directly)."""
-    table = _random_table(7)
+    table = random_table(7)
     robot = from_table(table)
     g = GeneralIK.from_model(robot.model, "flange", *LIMITS).classification.geometry
     chain = Chain.from_axes(g.axes, g.points, g.T_base_tip0)
@@ -225,28 +157,18 @@ def test_every_solution_is_found(arm: tuple[DHTable, dhkin.Robot]) -> None:
         rows = robot.ik_all(T)
         counts.append(len(rows))
         assert 1 <= len(rows) <= 16
-        assert _contains(rows, q0), "the joint vector the pose was made from is missing"
+        assert contains(rows, q0), "the joint vector the pose was made from is missing"
         assert np.abs(table.fk(rows) - T).max() <= REACH_TOL
         assert pin_residual(robot, rows, T) <= REACH_TOL
         assert (
-            np.abs(_wrap(rows[:, None] - rows[None]))
+            np.abs(wrap(rows[:, None] - rows[None]))
             .max(axis=2)[~np.eye(len(rows), dtype=bool)]
             .min(initial=9)
             > SAME
         )
         for r in numeric_search(table, T):
-            assert _contains(rows, r), f"the numeric search found {r}, the closed form did not"
+            assert contains(rows, r), f"the numeric search found {r}, the closed form did not"
     assert max(counts) >= 4  # these arms have poses with several solutions
-
-
-# A pose with 16 real solutions, the most a 6R arm has. Constructed: random arms and poses
-# sampled with this solver gave one with 12, and a random walk on its D-H parameters and joint
-# vector, keeping a step whenever the count did not fall, reached 16; the values rounded to
-# 3 decimals keep 16. The numeric search below confirms them independently (16 distinct).
-SIXTEEN_ALPHA = [-2.406, -1.555, 2.061, 1.807, -2.894, 0.039]  # [rad]
-SIXTEEN_A = [0.436, -0.178, -0.725, -0.247, 0.882, 0.492]  # [m]
-SIXTEEN_D = [-0.764, 0.955, 0.091, -0.181, -0.623, -0.493]  # [m]
-SIXTEEN_Q = [-1.027, 0.005, -2.563, -2.319, 2.936, 2.736]  # [rad]
 
 
 def test_a_pose_with_sixteen_real_solutions() -> None:
@@ -258,48 +180,7 @@ def test_a_pose_with_sixteen_real_solutions() -> None:
     assert pin_residual(robot, sol.q, T) <= REACH_TOL
     found = numeric_search(table, T, starts=600)
     assert len(found) == 16
-    assert all(_contains(sol.q, r) for r in found)
-
-
-# The published pose with 16 real solutions: D. Manocha and J. F. Canny, "Efficient inverse
-# kinematics for general 6R manipulators", IEEE Trans. Robotics and Automation 10(5), 648-657,
-# 1994, section V: the arm of their Table I (problem 6 of Wampler and Morgan 1991, a variation
-# of Manseur and Doty's 1989 arm; standard D-H), the hand pose printed in the text (to four
-# decimals) and the 16 solutions of their Table III (to 0.01 deg).
-PUBLISHED_ALPHA = [90.0, 1.0, 90.0, 1.0, 90.0, 1.0]  # [deg]
-PUBLISHED_A = [0.3, 1.0, 0.0, 1.5, 0.0, 0.0]
-PUBLISHED_D = [0.0, 0.0, 0.2, 0.0, 0.0, 0.0]
-PUBLISHED_HAND = [[-0.7601, -0.6416, 0.1022, -1.1401], [0.1333, 0.0, 0.9910, 0.0],
-                  [-0.6359, 0.7669, 0.0855, 0.0], [0.0, 0.0, 0.0, 1.0]]  # fmt: skip
-PUBLISHED_Q = [  # [deg] Table III
-    [-96.28, -6.27, 179.96, 38.48, 52.55, -39.40],
-    [-120.78, 172.33, -179.07, 31.33, -146.71, 142.82],
-    [88.67, -176.72, -176.72, -63.24, 157.19, 140.43],
-    [113.84, 5.30, -177.74, -55.92, -62.98, -43.37],
-    [-178.12, 108.19, -147.73, -5.69, -164.67, 179.58],
-    [168.32, -103.89, 146.60, -17.24, -171.87, 98.16],
-    [-12.94, -105.09, -114.97, 3.02, 7.41, -79.42],
-    [2.51, 108.07, 112.04, -10.52, 0.00, -0.10],
-    [2.51, 108.07, -67.95, -169.47, 179.99, 179.89],
-    [-12.94, -105.09, 65.02, 176.97, 172.58, 100.57],
-    [168.32, -103.89, -33.39, -162.75, -8.12, -81.83],
-    [-178.12, 108.19, 32.26, -174.30, -15.32, -0.41],
-    [88.67, -176.72, 3.27, -116.75, 22.80, -39.56],
-    [-96.28, -6.27, -0.03, 141.51, 127.44, 140.59],
-    [-120.78, 172.33, 0.92, 148.66, -33.28, -37.17],
-    [113.84, 5.30, 2.25, -124.07, -117.01, 136.62],
-]
-
-
-def published_example() -> tuple[DHTable, np.ndarray]:
-    """Manocha and Canny's arm and its hand pose as printed, the rotation made orthonormal (by
-    the nearest rotation, a change of 8.5e-5)."""
-    alpha = np.radians(PUBLISHED_ALPHA)
-    table = table_from_arrays("manocha_canny", alpha, PUBLISHED_A, PUBLISHED_D, *LIMITS)
-    T = np.array(PUBLISHED_HAND)
-    U, _, Vt = np.linalg.svd(T[:3, :3])
-    T[:3, :3] = U @ Vt
-    return table, T
+    assert all(contains(sol.q, r) for r in found)
 
 
 def test_the_published_pose_with_sixteen_real_solutions() -> None:
@@ -314,10 +195,10 @@ def test_the_published_pose_with_sixteen_real_solutions() -> None:
     sol = robot.ik_solutions(T)
     assert sol.n_branches == 16 and len(sol) == 16
     assert pin_residual(robot, sol.q, T) <= REACH_TOL
-    d = np.degrees(np.abs(_wrap(sol.q[:, None, :] - np.radians(PUBLISHED_Q)[None])).max(axis=2))
+    d = np.degrees(np.abs(wrap(sol.q[:, None, :] - np.radians(PUBLISHED_Q)[None])).max(axis=2))
     assert d.min(axis=0).max() < 0.03 and d.min(axis=1).max() < 0.03
     found = numeric_search(table, T, starts=600)
-    assert len(found) == 16 and all(_contains(sol.q, r) for r in found)
+    assert len(found) == 16 and all(contains(sol.q, r) for r in found)
 
 
 CRX_FILE = """\
@@ -337,24 +218,24 @@ home = [10, 20, -30, 40, 50, 60]
         [(0, 0, 0), (-90, 0, 0), (180, 540, 0), (-90, 0, -540), (90, 0, 150), (-90, 0, -160)],
         start=1,
     )
-)  # the CRX-10iA of _crx(), as a user writes its robot file (mm, degrees)
+)  # the CRX-10iA of crx(), as a user writes its robot file (mm, degrees)
 
 
 def test_the_ik_command_solves_a_general_arm_from_its_robot_file(tmp_path: Path) -> None:
     """``dhkin ik --robot crx.toml --config home``: every printed row, read back from its
-    4 decimals of degrees, reaches the pose by the D-H product of _crx(); the rows are the
+    4 decimals of degrees, reaches the pose by the D-H product of crx(); the rows are the
     numeric search's solutions, the count is said as solutions of a 6R arm, not of 8 branches."""
     (tmp_path / "crx.toml").write_text(CRX_FILE)
     result = run_cli("ik", "--robot", str(tmp_path / "crx.toml"), "--config", "home")
     assert result.returncode == 0, result.stderr
-    table = _crx()
+    table = crx()
     T = table.fk(np.radians([10, 20, -30, 40, 50, 60]))
     rows = np.radians([[float(x) for x in line.split()[3:9]]
                        for line in result.stdout.splitlines()
                        if re.match(r"^\s+\d+\s+solution \d+\s", line)])  # fmt: skip
     found = numeric_search(table, T)
     assert len(rows) == len(found) >= 4
-    assert all(_contains(rows, r) for r in found)  # read at 4 decimals: SAME is 1e-6 rad
+    assert all(contains(rows, r) for r in found)  # read at 4 decimals: SAME is 1e-6 rad
     assert np.abs(table.fk(rows) - T).max() <= 1e-5  # 5e-5 deg per joint, 1.3 m of arm
     assert (f"{len(rows)} solution(s) within the joint limits ({len(rows)} real solution(s) "
             "reach the pose, limits aside; a 6R arm has at most 16)") in result.stdout  # fmt: skip
@@ -412,7 +293,7 @@ def test_an_eigenvalue_problem_lapack_does_not_converge_on_is_not_a_crash(
     failing on every reading and nearby pose is a typed error, never an empty answer."""
     from dhkin.ik import _resultant
 
-    table = _crx()
+    table = crx()
     robot = from_table(table)
     ik = robot.ik_solver
     assert isinstance(ik, GeneralIK)
@@ -432,7 +313,7 @@ def test_an_eigenvalue_problem_lapack_does_not_converge_on_is_not_a_crash(
     rows = ik._solve_pose(T, None)[0]
     assert len(calls) > 1 and len(rows) == len(expected)
     np.testing.assert_allclose(rows, expected, atol=1e-9)
-    assert _contains(rows, q)
+    assert contains(rows, q)
     # failing everywhere (every reading, every nearby pose): a typed error, not "no solution"
     monkeypatch.setattr(_resultant, "_DGGEV", lambda *a, **k: (*dggev(*a, **k)[:-1], 4))
     with pytest.raises(UnreachableError) as caught:
@@ -444,7 +325,7 @@ def test_an_eigenvalue_problem_lapack_does_not_converge_on_is_not_a_crash(
 def test_the_robot_api_keeps_the_contract() -> None:
     """ik_all, ik_solutions, ik and ik_batch on a general arm: 2π variants in the limits,
     branch names, the nearest row, the batch's slots, the typed failures."""
-    table = _jaco()
+    table = jaco()
     wide = table_from_arrays(
         "jaco_wide", table.alpha, table.a, table.d, [-2 * PI] * 6, [2 * PI] * 6
     )
@@ -481,7 +362,7 @@ def test_the_robot_api_keeps_the_contract() -> None:
 
 
 def test_limits_filter_the_rows() -> None:
-    table = _crx()
+    table = crx()
     q0 = np.array([0.4, 0.3, -0.5, 1.0, 0.8, -0.2])
     boxed = table_from_arrays(
         "crx_boxed", table.alpha, table.a, table.d, q0 - 0.1, q0 + 0.1, convention="modified"
@@ -496,46 +377,18 @@ def test_limits_filter_the_rows() -> None:
     assert info.value.reason is UnreachableReason.OUTSIDE_LIMITS
 
 
-def crx_elbow_singular(ik: GeneralIK) -> np.ndarray:
-    """A joint vector [rad] of the CRX stretched out: J2 ∥ J3 with the forearm along the upper
-    arm, a rank drop, found by scanning q3 and refined."""
-    q = np.array([0.2, 0.4, 0.0, 0.3, 0.6, 0.1])
-    grid = np.linspace(-PI, PI, 3601)
-    sigma = []
-    for q3 in grid:
-        q[2] = q3
-        _, J = ik.chain.jacobian(q)
-        sigma.append(np.linalg.svd(J, compute_uv=False)[-1])
-    q[2] = grid[int(np.argmin(sigma))]
-    q[2] = _refine_singular(ik, q)
-    return q
-
-
 def test_a_singular_row_is_flagged() -> None:
     """The CRX stretched out (J3 at its elbow singularity): the row is flagged."""
-    table = _crx()
+    table = crx()
     robot = from_table(table)
     ik = robot.ik_solver
     assert isinstance(ik, GeneralIK)
     q = crx_elbow_singular(ik)
     sol = robot.ik_solutions(robot.fk(q), q_seed=q)
-    assert _contains(np.asarray(sol.q), q)
-    row = int(np.abs(_wrap(sol.q - q)).max(axis=1).argmin())
+    assert contains(np.asarray(sol.q), q)
+    row = int(np.abs(wrap(sol.q - q)).max(axis=1).argmin())
     assert sol.flags[row] & UNCLASSIFIED_SINGULAR
     assert "unclassified_singular" in flag_names(int(sol.flags[row]))
-
-
-def _refine_singular(ik: GeneralIK, q: np.ndarray) -> float:
-    """q3 [rad] minimising the Jacobian's smallest singular value near ``q[2]`` (golden
-    section)."""
-    from scipy.optimize import minimize_scalar
-
-    def sigma(q3: float) -> float:
-        r = q.copy()
-        r[2] = q3
-        return float(np.linalg.svd(ik.chain.jacobian(r)[1], compute_uv=False)[-1])
-
-    return float(minimize_scalar(sigma, bracket=(q[2] - 0.01, q[2] + 0.01), tol=1e-12).x)
 
 
 def test_chains_that_are_not_6r_keep_the_numeric_advice() -> None:
@@ -544,7 +397,7 @@ def test_chains_that_are_not_6r_keep_the_numeric_advice() -> None:
 
 
 def test_bad_construction_is_refused_with_typed_errors() -> None:
-    table = _jaco()
+    table = jaco()
     five = table_from_arrays("five", table.alpha[:5], table.a[:5], table.d[:5], [-1] * 5, [1] * 5)
     with pytest.raises(dhkin.UnsupportedRobotError, match="6 revolute joints; the table has 5"):
         GeneralIK.from_table(five)
@@ -574,12 +427,12 @@ def test_named_angles_are_solved(name: str) -> None:
         sigma = np.linalg.svd(robot.jacobian(q0), compute_uv=False)[-1]
         if sigma > 1e-6:
             rows = robot.ik_all(T)
-            assert _contains(rows, q0), q0
+            assert contains(rows, q0), q0
             assert np.abs(table.fk(rows) - T).max() <= REACH_TOL
         else:
             sol = robot.ik_solutions(T, q_seed=q0)
-            assert _contains(np.asarray(sol.q), q0), q0
-            row = int(np.abs(_wrap(sol.q - q0)).max(axis=1).argmin())
+            assert contains(np.asarray(sol.q), q0), q0
+            row = int(np.abs(wrap(sol.q - q0)).max(axis=1).argmin())
             assert sol.flags[row] & UNCLASSIFIED_SINGULAR
 
 
@@ -589,7 +442,7 @@ def test_a_batch_along_a_path_keeps_each_slot_on_one_solution() -> None:
     planner follows it."""
     from dhkin.traj.cartesian import cartesian_line, line_poses
 
-    table = _crx()
+    table = crx()
     robot = from_table(table)
     q0 = np.array([0.4, 0.3, -0.5, 1.0, 0.8, -0.2])
     T0 = robot.fk(q0)
@@ -599,7 +452,7 @@ def test_a_batch_along_a_path_keeps_each_slot_on_one_solution() -> None:
     batch = robot.ik_batch(poses, q_seed=q0)
     np.testing.assert_allclose(batch.q[0, 0], q0, atol=1e-9)
     both = batch.valid[1:] & batch.valid[:-1]
-    jumps = np.abs(_wrap(batch.q[1:] - batch.q[:-1])).max(axis=2)[both]
+    jumps = np.abs(wrap(batch.q[1:] - batch.q[:-1])).max(axis=2)[both]
     assert jumps.max() < 0.05
     path = cartesian_line(robot, q0, T1, 1.0)
     assert np.abs(table.fk(path.q[-1]) - T1).max() <= REACH_TOL

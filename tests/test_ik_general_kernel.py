@@ -24,18 +24,18 @@ from dhkin.ik.general import GeneralIK
 from dhkin.ik.results import UNCLASSIFIED_SINGULAR
 from dhkin.registry import from_table
 from dhkin.tolerances import DUPLICATE_TOL
-from test_ik_general import (
+from general_arms import (
     LIMITS,
     SIXTEEN_A,
     SIXTEEN_ALPHA,
     SIXTEEN_D,
     SIXTEEN_Q,
     TABLES,
-    _crx,
-    _wrap,
+    crx,
     crx_elbow_singular,
     numeric_search,
     published_example,
+    wrap,
 )
 
 PI = math.pi
@@ -62,7 +62,7 @@ def _same_rows(a: np.ndarray, b: np.ndarray) -> bool:
         return False
     if not len(a):
         return True
-    d = np.abs(_wrap(a[:, None, :] - b[None, :, :])).max(axis=2)
+    d = np.abs(wrap(a[:, None, :] - b[None, :, :])).max(axis=2)
     return bool(d.min(axis=1).max() <= SAME_ROW and d.min(axis=0).max() <= SAME_ROW)
 
 
@@ -93,7 +93,7 @@ def test_the_kernel_s_rows_are_numpy_s(arm: tuple[DHTable, dhkin.Robot]) -> None
         assert alone or placed is None  # merged rows are placed by numpy
         expected = _numpy_rows(ik, T)
         assert _same_rows(rows, expected)
-        assert np.abs(_wrap(rows - q)).max(axis=1).min() < 1e-9  # the pose's own joints
+        assert np.abs(wrap(rows - q)).max(axis=1).min() < 1e-9  # the pose's own joints
         sigma = ik._smallest_sv(rows)
         assert np.all(bound <= sigma * (1 + 1e-9)) and np.all(sigma <= math.sqrt(6) * bound)
         if placed is None:
@@ -188,7 +188,7 @@ def test_a_first_reading_near_a_singular_row_loses_none(
         assert len(found)  # the pose's own joint vector, at least
         # its rows near a singular configuration stop where a pose error of 1e-9 lets them:
         # up to 1e-4 rad from the solution there
-        assert all(np.abs(_wrap(rows - r)).max(axis=1).min() < 1e-4 for r in found)
+        assert all(np.abs(wrap(rows - r)).max(axis=1).min() < 1e-4 for r in found)
 
 
 def test_solutions_that_share_the_eliminated_angle_are_split() -> None:
@@ -207,7 +207,7 @@ def test_solutions_that_share_the_eliminated_angle_are_split() -> None:
         T = np.ascontiguousarray(table.fk(qs[k]))
         pen = _resultant.pencil(second_alone.transforms(ik.chain.loop(T)))
         theta2 = np.array([c[0] for c in _resultant.candidates(pen)[0]])
-        shared = np.abs(_wrap(theta2[:, None] - theta2[None, :])) < 1e-7
+        shared = np.abs(wrap(theta2[:, None] - theta2[None, :])) < 1e-7
         assert shared.sum() == 2 * len(theta2), k  # each shares θ2 with exactly one other
         second = K.general_rows(*ik._kernel_args[1], T)
         assert isinstance(second, tuple) and len(second[0]) == len(theta2), (k, second)
@@ -248,13 +248,13 @@ def test_a_pose_with_sixteen_real_solutions_is_the_kernel_s() -> None:
         assert isinstance(out, tuple), (form.label(), out)
         rows = out[0]
         assert len(rows) == 16
-        assert all(np.abs(_wrap(rows - r)).max(axis=1).min() < 1e-6 for r in found)
+        assert all(np.abs(wrap(rows - r)).max(axis=1).min() < 1e-6 for r in found)
 
 
 def test_a_singular_pose_is_left_to_numpy_and_flagged() -> None:
     """The CRX stretched out at its elbow singularity: the kernel does not vouch for it (a row
     near a singular configuration), numpy solves it, and the row is flagged."""
-    table = _crx()
+    table = crx()
     robot = from_table(table)
     ik = robot.ik_solver
     assert isinstance(ik, GeneralIK)
@@ -262,8 +262,8 @@ def test_a_singular_pose_is_left_to_numpy_and_flagged() -> None:
     T = robot.fk(q)
     assert ik._compiled(T) in REASONS
     sol = robot.ik_solutions(T, q_seed=q)
-    row = int(np.abs(_wrap(sol.q - q)).max(axis=1).argmin())
-    assert np.abs(_wrap(sol.q[row] - q)).max() < 1e-6
+    row = int(np.abs(wrap(sol.q - q)).max(axis=1).argmin())
+    assert np.abs(wrap(sol.q[row] - q)).max() < 1e-6
     assert sol.flags[row] & UNCLASSIFIED_SINGULAR
 
 
@@ -339,7 +339,7 @@ def test_a_batch_is_the_poses_solved_one_by_one() -> None:
     for i, T in enumerate(Ts):
         alone, _ = ik._solve_pose(T, None)
         assert _same_rows(batch.q[i][batch.valid[i]], alone)
-    assert np.abs(_wrap(batch.q[:, 0] - path)).max() < 1e-9  # the seed's slot follows it
+    assert np.abs(wrap(batch.q[:, 0] - path)).max() < 1e-9  # the seed's slot follows it
     args = ik._kernel_args[0][:4]
     outs = []
     for threads in (1, 0):
@@ -379,7 +379,7 @@ def _reference_slots(previous: np.ndarray, rows: np.ndarray) -> list[int]:
     ``previous`` (NaN: empty; wrapped max-joint distance), nearest pairs first; the free slots
     in order for the rest."""
     pairs = sorted(
-        (float(np.abs(_wrap(r - p)).max()), i * 16 + b)
+        (float(np.abs(wrap(r - p)).max()), i * 16 + b)
         for i, r in enumerate(rows)
         for b, p in enumerate(previous)
         if not np.isnan(p).any()
@@ -431,7 +431,7 @@ def test_the_batch_s_slots_and_variants_follow_the_rule() -> None:
             ]
             assert in_limits[i, b] == all(len(o) for o in ok)
             if in_limits[i, b]:
-                nearest = [o[np.argmin(np.abs(o - _wrap(r[k, j])))] for j, o in enumerate(ok)]
+                nearest = [o[np.argmin(np.abs(o - wrap(r[k, j])))] for j, o in enumerate(ok)]
                 np.testing.assert_allclose(Q[i, b], np.clip(nearest, lower, upper), atol=1e-12)
             else:
                 np.testing.assert_array_equal(Q[i, b], r[k])

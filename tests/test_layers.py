@@ -6,6 +6,7 @@ really loads (not what the sources say); tests/import_graph.py reads the same fr
 
 from __future__ import annotations
 
+import ast
 import json
 import os
 import subprocess
@@ -272,3 +273,21 @@ def test_no_module_is_over_500_lines() -> None:
              for p in sorted((ROOT / "src" / "dhkin").rglob("*.py"))}  # fmt: skip
     assert len(sizes) > 50
     assert {name: n for name, n in sizes.items() if n > 500} == {}
+
+
+def test_no_test_module_imports_another() -> None:
+    """What tests share lives in a helper module (``conftest``, ``reference``, ``general_arms``
+    …), never in another test module: importing one runs its module-level setup twice and ties
+    a file's tests to another's names."""
+    found = {}
+    for path in sorted((ROOT / "tests").glob("*.py")):
+        for node in ast.walk(ast.parse(path.read_text())):
+            names = []
+            if isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
+                names = [node.module]
+            elif isinstance(node, ast.Import):
+                names = [alias.name for alias in node.names]
+            if any(name.split(".")[0].startswith("test_") for name in names):
+                found.setdefault(path.name, []).extend(names)
+    assert len(list((ROOT / "tests").glob("test_*.py"))) > 50
+    assert found == {}
