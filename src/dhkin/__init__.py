@@ -78,6 +78,12 @@ results are read-only       limits, configurations, ``Trajectory`` breakpoints a
 tolerances                  every threshold that decides a result is a named, documented
                             constant of :mod:`dhkin.tolerances` (unit and reason); arguments
                             that take a tolerance default to it.
+numbers                     a real-number argument is a Python or NumPy real (``True``,
+                            complex numbers and strings are refused); a count, index or frame
+                            number is an ``int`` or NumPy integer (not ``True``, not ``2.0``);
+                            each is checked against its range before any work, the one
+                            :class:`InvalidInputError` naming the argument, the value and the
+                            range. On the command line argparse checks each ranged number.
 ==========================  ===================================================================
 """
 

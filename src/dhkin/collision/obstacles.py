@@ -7,14 +7,13 @@ stands on (:func:`standing_height`), placed for each robot it is checked with.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
 import coal
 import numpy as np
 
-from dhkin._validate import FloatArray, as_float_array, positive_scalar, transform
+from dhkin._validate import FloatArray, as_float_array, positive_scalar, real_number, transform
 from dhkin.errors import InvalidInputError
 from dhkin.tolerances import ROTATION_ATOL
 
@@ -174,13 +173,11 @@ class Floor(Obstacle):
             object.__setattr__(self, "height", None)
             return
         expected = "a finite height [m] (world frame), or None for the plane the robot stands on"
-        h = as_float_array(height, "height", expected)
-        if h.shape != () or not math.isfinite(float(h)):
-            raise InvalidInputError("height", height, expected)
+        h = real_number(height, "height", expected)
         T = np.eye(4)
-        T[2, 3] = float(h)
+        T[2, 3] = h
         object.__setattr__(self, "T_world_obstacle", _readonly(T))
-        object.__setattr__(self, "height", float(h))
+        object.__setattr__(self, "height", h)
 
     def __getattr__(self, name: str) -> Any:  # only for what the instance lacks
         if name == "T_world_obstacle":

@@ -11,7 +11,7 @@ from typing import Any
 
 import numpy as np
 
-from dhkin._validate import FloatArray, as_float_array
+from dhkin._validate import FloatArray, real_number
 from dhkin.errors import InvalidInputError
 from dhkin.limits import JointLimits, LimitCheck, Peak
 from dhkin.tolerances import LIMIT_CHECK_RTOL, POLYNOMIAL_RELATIVE_EPS
@@ -186,9 +186,7 @@ def check(traj: Trajectory, limits: JointLimits, tol: float = LIMIT_CHECK_RTOL) 
         raise InvalidInputError("traj", type(traj).__name__, "a Trajectory")
     if not isinstance(limits, JointLimits):
         raise InvalidInputError("limits", type(limits).__name__, "a JointLimits")
-    tol_value = as_float_array(tol, "tol", "a finite tolerance ≥ 0 (relative)")
-    if tol_value.ndim != 0 or not np.isfinite(tol_value) or tol_value < 0:
-        raise InvalidInputError("tol", tol, "a finite tolerance ≥ 0 (relative)")
+    tol_value = real_number(tol, "tol", "a finite tolerance ≥ 0 (relative)", minimum=0.0)
     if limits.n_joints != traj.n_joints:
         raise InvalidInputError(
             "limits", f"{limits.n_joints} joints", f"limits for {traj.n_joints} joints"
@@ -202,4 +200,4 @@ def check(traj: Trajectory, limits: JointLimits, tol: float = LIMIT_CHECK_RTOL) 
     if not found:
         raise InvalidInputError("limits", limits, "at least one limit for the check")
     worst = max(found, key=lambda p: p.ratio)
-    return LimitCheck(tuple(found), worst, float(tol_value))
+    return LimitCheck(tuple(found), worst, tol_value)
