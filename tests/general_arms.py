@@ -13,8 +13,6 @@ import numpy as np
 from dhkin.dh import DHTable, table_from_arrays
 from dhkin.ik.general import GeneralIK
 
-PI = math.pi
-
 REACH_TOL = 1e-9  # [m, unitless] every row's FK equals the pose entry-wise to this
 SAME = 1e-6  # [rad] two solutions closer than this (wrapped) are one
 PI = math.pi

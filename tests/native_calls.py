@@ -301,6 +301,7 @@ def dh_kernel_calls() -> None:
         ):
             call(chain.fk, q)
             call(chain.jacobian, q)
+            call(chain.axes, q)
     call(D.Chain, misaligned(P), False)  # converted: the chain keeps its own copy
     call(D.available_cores)
 

@@ -414,7 +414,8 @@ def test_a_full_disk_leaves_no_file(
         (["workspace", "--scheduler", "tcp://x:1"], "--timeout", "-1", "a finite time > 0 [s]"),
         (["demo", "--live"], "--hold", "-0.5", "a finite time ≥ 0 [s]"),
         (["demo", "--live"], "--playback-speed", "word", "a finite factor > 0 (1: real time)"),
-        (["urdf", "t.toml"], "--link-radius", "1e400", "a finite radius > 0 [m]"),
+        (["urdf", "t.toml"], "--link-radius", "1e400", "a finite radius >= 1e-06 [m]"),
+        (["urdf", "t.toml"], "--link-radius", "1e-9", "a finite radius >= 1e-06 [m]"),
     ],
 )  # fmt: skip
 def test_a_number_out_of_range_is_refused_by_the_parser(

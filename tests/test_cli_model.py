@@ -29,7 +29,8 @@ def test_urdf_refuses_a_bad_link_radius(tmp_path: Path, radius: str) -> None:
                  f"--link-radius={radius}")  # fmt: skip
     assert result.returncode == 2
     assert result.stderr.startswith(
-        f"dhkin: error: argument --link-radius: got {radius!r}, expected a finite radius > 0 [m]"
+        f"dhkin: error: argument --link-radius: got {radius!r}, "
+        "expected a finite radius >= 1e-06 [m]"
     )
     assert len(result.stderr.splitlines()) == 1 and not out.exists()
 

@@ -325,6 +325,22 @@ def test_numpy_numbers_are_written_as_the_numbers_they_hold(
     assert [m[2] for m in _regex_motions(text)][1:] == ["250mm/sec"]
 
 
+def test_move_refuses_a_speed_its_program_cannot_hold_before_planning(tmp_path: Path) -> None:
+    """``dhkin move --ls`` at more than the fastest speed an L line is written with: refused
+    before the move is planned, in the option's own unit, nothing written."""
+    out, ls = tmp_path / "m", tmp_path / "fast.ls"
+    res = run_cli("move", "--to", "1300", "0", "700", "--speed", "12000", "--ls", str(ls),
+                  "--out", str(out))  # fmt: skip
+    assert res.returncode == 2 and res.stdout == ""
+    assert res.stderr == (
+        "dhkin: error: --speed: got 12000.0, expected with --ls, a TCP speed up to 10000 mm/s\n"
+    )
+    assert not out.exists() and not ls.exists()
+    # without --ls the speed is the planner's to reach or refuse (the joints' limits decide)
+    res = run_cli("move", "--to", "1300", "0", "700", "--speed", "12000", "--out", str(out))
+    assert res.returncode == 0, res.stderr
+
+
 def test_a_robot_without_fanuc_conventions_is_refused(tmp_path: Path) -> None:
     ur5 = dhkin.load("ur5")
     with pytest.raises(UnsupportedRobotError):

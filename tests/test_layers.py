@@ -279,15 +279,23 @@ def test_no_test_module_imports_another() -> None:
     """What tests share lives in a helper module (``conftest``, ``reference``, ``general_arms``
     …), never in another test module: importing one runs its module-level setup twice and ties
     a file's tests to another's names."""
+
+    def is_test_module(name: str) -> bool:
+        parts = name.split(".")
+        return parts[0].startswith("test_") or (parts[0] == "tests" and len(parts) > 1
+                                                and parts[1].startswith("test_"))  # fmt: skip
+
     found = {}
     for path in sorted((ROOT / "tests").glob("*.py")):
         for node in ast.walk(ast.parse(path.read_text())):
             names = []
-            if isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
-                names = [node.module]
+            if isinstance(node, ast.ImportFrom):  # relative ones too: "from .test_x import y"
+                names = [node.module or ""] + [alias.name for alias in node.names]
             elif isinstance(node, ast.Import):
                 names = [alias.name for alias in node.names]
-            if any(name.split(".")[0].startswith("test_") for name in names):
+            elif isinstance(node, ast.Call) and getattr(node.func, "attr", "") == "import_module":
+                names = [a.value for a in node.args if isinstance(a, ast.Constant)]
+            if any(isinstance(name, str) and is_test_module(name) for name in names):
                 found.setdefault(path.name, []).extend(names)
     assert len(list((ROOT / "tests").glob("test_*.py"))) > 50
     assert found == {}

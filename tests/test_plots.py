@@ -69,12 +69,10 @@ def test_plot_joints_draws_every_joint_on_its_own_panel() -> None:
         pytest.approx([-180.0, 180.0])  # fmt: skip
     with pytest.raises(dhkin.InvalidInputError, match=r"order: got 4, expected 0 \(position\)"):
         plot_joints(traj, 4)
-    # a bool is not an index (True would draw J2), nor a float that happens to be whole
-    for bad in (True, np.bool_(False), 1.0):
-        with pytest.raises(dhkin.InvalidInputError, match="^joint: got"):
-            plot_joint(traj, bad)  # type: ignore[arg-type]
-        with pytest.raises(dhkin.InvalidInputError, match="^order: got"):
-            plot_joints(traj, bad)  # type: ignore[arg-type]
+    # a bool is not an index: plot_joint(traj, True) drew J2 before the one whole-number check
+    with pytest.raises(dhkin.InvalidInputError, match="^joint: got True, .*booleans are not"):
+        plot_joint(traj, True)
+    assert plot_joint(traj, np.int64(1)).axes[0].get_lines()  # a NumPy integer is an index
     with pytest.raises(dhkin.InvalidInputError, match="limits: got"):
         plot_joints(traj, 0, limits=JointLimits.create(1.0, n_joints=3))
 

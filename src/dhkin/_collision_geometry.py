@@ -374,7 +374,7 @@ def robot_geometry(
 
     Args:
         robot: a robot with a D-H table, or with ``<collision>`` elements in its URDF.
-        padding: safety margin added to every shape [m], ≥ 0.
+        padding: safety margin added to every shape [m], from 0 to :data:`MAX_PADDING` (10 m).
         link_radius: the base radius ``r`` [m] of the D-H shapes, as given to
             :func:`~dhkin.urdf.table_to_urdf` for the robot's visuals (the same rule,
             :func:`~dhkin.urdf.link_radii`, sizes both); default that function's. Unused for
@@ -393,7 +393,7 @@ def robot_geometry(
         geom, links = urdf
         source = "urdf <collision>"
     elif robot.dh is not None:
-        geom, links, radius = dh_shapes(robot, float(padding), link_radius)
+        geom, links, radius = dh_shapes(robot, padding, link_radius)
         source = "D-H capsules"
     else:
         raise UnsupportedRobotError(
@@ -427,7 +427,7 @@ def robot_geometry(
         moving=tuple(_moving(robot, geom, samples)),
         source=source,
         radius=radius,
-        padding=float(padding),
+        padding=padding,
         checked=checked,
         excluded=MappingProxyType(excluded),
         object_pairs=object_pairs,

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import errno
 import math
+import numbers
 import os
 import stat
 from pathlib import Path
@@ -120,12 +121,12 @@ def whole_number(
     maximum: int | None = None,
 ) -> int:
     """``value`` as an ``int``: the one check of a count, an index or a number chosen from a
-    range. A Python or NumPy integer passes; a bool, a float (even ``1.0``), a string or an
-    array is refused, as is a value below ``minimum`` or above ``maximum``. Every message names
-    ``argument``, the value and ``expected``."""
+    range. A Python or NumPy integer (any :class:`numbers.Integral`) passes; a bool, a float
+    (even ``1.0``), a string or an array is refused, as is a value below ``minimum`` or above
+    ``maximum``. Every message names ``argument``, the value and ``expected``."""
     if isinstance(value, (bool, np.bool_)):
         raise InvalidInputError(argument, value, expected, _KIND_DETAIL["b"])
-    if not isinstance(value, (int, np.integer)):
+    if not isinstance(value, numbers.Integral):
         detail = f"a {type(value).__name__}, not a whole number"
         raise InvalidInputError(argument, value, expected, detail)
     number = int(value)

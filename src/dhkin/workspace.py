@@ -363,10 +363,7 @@ POSES_PER_TASK = 8192  # poses per IK batch task (256 voxels of 32 orientations)
 
 
 def _orientation_count(n_orientations: Any) -> int:
-    if isinstance(n_orientations, bool) or not isinstance(n_orientations, (int, np.integer)) \
-            or n_orientations < 1:  # fmt: skip
-        raise InvalidInputError("n_orientations", n_orientations, "a whole number ≥ 1")
-    n = int(n_orientations)
+    n = whole_number(n_orientations, "n_orientations", "a whole number ≥ 1", minimum=1)
     _memory.require(float(n) * 9 * _memory.FLOAT * 4, "n_orientations", n, f"{n} orientations")
     return n
 

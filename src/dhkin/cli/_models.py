@@ -7,23 +7,14 @@ import math
 import sys
 from typing import TYPE_CHECKING
 
-from dhkin.errors import InvalidInputError
-
 if TYPE_CHECKING:
     import argparse
 
 
 def _cmd_urdf(args: argparse.Namespace) -> int:
-    import numpy as np
-
     from dhkin.dh import load_table
-    from dhkin.urdf import MIN_LINK_RADIUS, table_to_urdf, write_urdf
+    from dhkin.urdf import table_to_urdf, write_urdf
 
-    radius = args.link_radius
-    if radius is not None and not (np.isfinite(radius) and radius >= MIN_LINK_RADIUS):
-        raise InvalidInputError(
-            "--link-radius", radius, f"a finite radius >= {MIN_LINK_RADIUS:g} [m]"
-        )  # before anything is read or written
     table = load_table(args.table)
     if args.output is None:
         sys.stdout.write(table_to_urdf(table, args.link_radius))

@@ -109,6 +109,15 @@ def _number(expected: str, minimum: float, strict: bool) -> Callable[[str], floa
     return number
 
 
+def _link_radius(text: str) -> float:
+    """``--link-radius``: the URDF writer's rule (finite, at least ``dhkin.urdf.MIN_LINK_RADIUS``),
+    read from there when the option is given (the writer is loaded then anyway)."""
+    from dhkin.urdf import MIN_LINK_RADIUS
+
+    rule = _number(f"a finite radius >= {MIN_LINK_RADIUS:g} [m]", MIN_LINK_RADIUS, strict=False)
+    return rule(text)
+
+
 _RATE = _number("a finite sample rate > 0 [Hz]", 0.0, strict=True)
 _POSITIVE = _number("a finite number > 0", 0.0, strict=True)
 
@@ -365,7 +374,7 @@ def _urdf_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("-o", "--output", type=Path, help="output file (default: standard output)")
     p.add_argument(
         "--link-radius",
-        type=_number("a finite radius > 0 [m]", 0.0, strict=True),
+        type=_link_radius,
         default=None,
         help="radius of the visual link cylinders [m] (default: from the robot's size)",
     )

@@ -47,7 +47,7 @@ class Scene:
     Args:
         obstacles: :class:`Floor`, :class:`Box`, :class:`Sphere`, :class:`Cylinder` objects
             (names unique).
-        padding: safety margin added to the robot's shapes [m] (default 0).
+        padding: safety margin added to the robot's shapes [m], from 0 to 10 m (default 0).
 
     A scene is immutable and may be shared by threads. The first check of a robot builds its
     shapes and the pair list (about 0.1 s for a 6-axis arm, 0.2 s from meshes), kept while the

@@ -211,9 +211,9 @@ def write_ls(
     Q = as_float_array(q, "q", "(k, n) joint vectors [rad]")
     if Q.ndim != 2 or Q.shape[1] != robot.n or len(Q) < 2 or not np.isfinite(Q).all():
         raise InvalidInputError("q", q, f"(k, {robot.n}) finite joint vectors [rad], k >= 2")
-    for arg, value, lo, hi in (("utool", utool, 1, 10), ("uframe", uframe, 0, 9),
-                               ("cnt", cnt, 0, 100)):  # fmt: skip
-        whole_number(value, arg, f"a whole number {lo}…{hi}", lo, hi)
+    utool = whole_number(utool, "utool", "a whole number 1…10", 1, 10)
+    uframe = whole_number(uframe, "uframe", "a whole number 0…9", 0, 9)
+    cnt = whole_number(cnt, "cnt", "a whole number 0…100", 0, 100)
     approach = real_number(approach, "approach", "a joint speed 1…100 [%]", 1.0, maximum=100.0)
     T_uf = np.eye(4)
     if uframe != 0:

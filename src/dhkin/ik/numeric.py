@@ -9,7 +9,6 @@ after every step. When it stalls it restarts from seeded random configurations i
 from __future__ import annotations
 
 import math
-import numbers
 from dataclasses import dataclass
 from typing import Any
 
@@ -17,7 +16,7 @@ import numpy as np
 import pinocchio as pin
 
 from dhkin import _memory
-from dhkin._validate import FloatArray, positive_scalar, real_number
+from dhkin._validate import FloatArray, positive_scalar, real_number, whole_number
 from dhkin.errors import InvalidInputError
 from dhkin.tolerances import NUMERIC_DAMPING, NUMERIC_POSITION_TOL, NUMERIC_ROTATION_TOL
 
@@ -36,10 +35,8 @@ _MAX_COUNT = 10**7  # iterations or restarts beyond this are a typo, not a reque
 
 
 def _count(value: Any, name: str, minimum: int) -> int:
-    ok = isinstance(value, numbers.Integral) and not isinstance(value, (bool, np.bool_))
-    if not ok or not minimum <= int(value) <= _MAX_COUNT:
-        raise InvalidInputError(name, value, f"an integer from {minimum} to {_MAX_COUNT}")
-    return int(value)
+    return whole_number(value, name, f"an integer from {minimum} to {_MAX_COUNT}", minimum,
+                        _MAX_COUNT)  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -124,8 +121,7 @@ def solve_dls(
     max_iterations = _count(max_iterations, "max_iterations", 1)
     restarts = _count(restarts, "restarts", 0)
     stall_iterations = _count(stall_iterations, "stall_iterations", 1)
-    if not isinstance(seed, numbers.Integral) or isinstance(seed, (bool, np.bool_)) or seed < 0:
-        raise InvalidInputError("seed", seed, "an integer >= 0")
+    seed = whole_number(seed, "seed", "an integer >= 0", minimum=0)
     data = _memory.model_data(model)
     lower, upper = model.lowerPositionLimit, model.upperPositionLimit
     oMdes = pin.SE3(T_target[:3, :3].copy(), T_target[:3, 3].copy())

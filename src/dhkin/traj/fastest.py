@@ -56,7 +56,7 @@ from typing import Any
 
 import numpy as np
 
-from dhkin._validate import FloatArray, as_float_array, whole_number
+from dhkin._validate import FloatArray, real_number, whole_number
 from dhkin.errors import InvalidInputError, PlanningError
 from dhkin.limits import POSITION_TOL, JointLimits
 from dhkin.tolerances import LIMIT_CHECK_RTOL
@@ -238,8 +238,8 @@ def fastest_plan(
     k, n = w.shape
     vmax, amax, jmax = _limits_of(limits, n)
     _within_range(w, limits)
-    tol_value = as_float_array(tol, "tol", "a fraction in (0, 1)")
-    if tol_value.ndim != 0 or not 0 < tol_value < 1:
+    tol_value = real_number(tol, "tol", "a fraction in (0, 1)", 0.0, strict=True, maximum=1.0)
+    if tol_value == 1.0:  # the range is open at both ends
         raise InvalidInputError("tol", tol, "a fraction in (0, 1)")
     whole_number(max_sweeps, "max_sweeps", "a whole number ≥ 0", minimum=0)
     whole_number(restarts, "restarts", "a whole number ≥ 0", minimum=0)
