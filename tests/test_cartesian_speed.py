@@ -13,7 +13,7 @@ import pytest
 
 import dhkin
 from conftest import run_cli
-from dhkin.errors import InvalidInputError
+from dhkin.errors import InvalidInputError, MissingLimitError
 from dhkin.limits import JointLimits
 from dhkin.traj import Trajectory, check
 from dhkin.traj._cartesian_report import AT_LIMIT, NEAR_SINGULAR_TOL
@@ -251,6 +251,34 @@ def test_cartesian_line_speed_arguments(m710: dhkin.Robot) -> None:
         cartesian_move(m710, q0, np.zeros((2, 2, 4, 4)), 0.5)
     with pytest.raises(InvalidInputError, match="poses"):
         cartesian_move(m710, q0, m710.fk(q0), 0.5)  # the start pose itself: nothing to move
+
+
+def test_a_urdf_robot_s_timed_line_takes_the_limits_it_lacks(ur5: dhkin.Robot) -> None:
+    """UR5's URDF gives no acceleration limit: ``cartesian_line(..., speed=)`` names ``limits``,
+    and with ``limits=`` the line is timed under them, within every one and on the line."""
+    q0 = np.radians([0.0, -90.0, 90.0, -90.0, -90.0, 0.0])
+    T1 = ur5.fk(q0).copy()
+    T1[:3, 3] += [0.1, 0.0, 0.0]
+    with pytest.raises(
+        MissingLimitError,
+        match="^a timed Cartesian move needs velocity and "
+        "acceleration limits, and ur5 gives no acceleration limit for J1 ",
+    ) as info:
+        cartesian_line(ur5, q0, T1, speed=0.25)
+    assert info.value.argument == "limits" and list(info.value.missing) == ["acceleration"]
+    assert "limits=dhkin.limits.JointLimits" in str(info.value)
+    given = ur5.limits()
+    limits = JointLimits.create(given.velocity, 4.0, 40.0, given.lower, given.upper)
+    move = cartesian_line(ur5, q0, T1, speed=0.25, limits=limits)
+    assert check(move.trajectory, limits).ok
+    traj = move.trajectory
+    T_end = ur5.fk(traj.evaluate(traj.duration))  # forward kinematics of what was planned
+    np.testing.assert_allclose(T_end, T1, atol=1e-9)
+    _, T = tip_samples(ur5, move)
+    p = T[:, :3, 3] - ur5.fk(q0)[:3, 3]
+    assert np.abs(p[:, 1:]).max() < 1e-6  # on the x line
+    with pytest.raises(InvalidInputError, match="^limits: got"):
+        cartesian_line(ur5, q0, T1, 2.0, limits=limits)
 
 
 def test_a_tip_acceleration_limit_holds_along_the_path(m710: dhkin.Robot, line) -> None:  # type: ignore[no-untyped-def]

@@ -27,7 +27,7 @@ import pinocchio as pin
 from dhkin import _memory
 from dhkin._validate import FloatArray, positive_scalar, transform
 from dhkin.errors import InvalidInputError, SingularPathError, UnreachableError, UnreachableReason
-from dhkin.limits import POSITION_TOL, joint_label
+from dhkin.limits import POSITION_TOL, JointLimits, joint_label
 from dhkin.tolerances import SINGULARITY_TOL, TIME_TOL
 from dhkin.traj.cartesian_path import DENSE as DENSE
 from dhkin.traj.cartesian_path import MIN_SAMPLES as MIN_SAMPLES
@@ -102,6 +102,7 @@ def cartesian_line(
     *,
     speed: float | None = None,
     angular_speed: float | None = None,
+    limits: JointLimits | None = None,
 ) -> CartesianPath:
     """The flange from its pose at ``q_seed`` straight to ``T_end`` in ``duration`` [s], or at
     a commanded tip ``speed`` [m/s].
@@ -124,13 +125,19 @@ def cartesian_line(
             :meth:`Robot.singularities`: |sin| between J4 and J6 axes, distances in [m]).
         speed: commanded linear speed of the tip [m/s], instead of ``duration``.
         angular_speed: commanded angular speed of the tip [rad/s] (with ``speed``).
+        limits: the joint limits the timed line keeps (with ``speed``; default
+            ``robot.limits()``, which a URDF robot without acceleration limits needs).
 
     Raises:
         UnreachableError: the line leaves the workspace or the joint limits (``reason`` says which
             and the message says where).
         SingularPathError: it passes within ``singular_tol`` of a singularity.
-        InvalidInputError: neither ``duration`` nor ``speed`` is given, or both are.
+        InvalidInputError: neither ``duration`` nor ``speed`` is given, or both are; ``limits``
+            without ``speed``.
     """
+    if speed is None and limits is not None:
+        raise InvalidInputError("limits", limits, "no limits without a speed (a line of a given "
+                                "duration is timed by its duration alone)")  # fmt: skip
     if speed is not None or angular_speed is not None:
         if duration is not None:
             raise InvalidInputError("duration", duration, "no duration when a speed is given")
@@ -140,7 +147,7 @@ def cartesian_line(
 
         angular = np.pi if angular_speed is None else angular_speed
         T_end = transform(T_end, "T_end")  # the caller's name for it, not cartesian_move's
-        return cartesian_move(robot, q_seed, T_end, speed, angular,
+        return cartesian_move(robot, q_seed, T_end, speed, angular, limits=limits,
                               samples_per_second=samples_per_second,
                               singular_tol=singular_tol)  # fmt: skip
     if duration is None:

@@ -53,11 +53,12 @@ from dhkin._validate import (
 )
 from dhkin.errors import (
     InvalidInputError,
+    MissingLimitError,
     SingularPathError,
     UnreachableError,
     UnreachableReason,
 )
-from dhkin.limits import JointLimits
+from dhkin.limits import JointLimits, joint_label
 from dhkin.tolerances import SINGULARITY_TOL
 from dhkin.traj._cartesian_geometry import blended_pieces, poses_at
 from dhkin.traj._cartesian_report import (
@@ -231,8 +232,12 @@ def cartesian_move(
     limits = robot.limits() if limits is None else limits
     if not isinstance(limits, JointLimits) or limits.n_joints != robot.n:
         raise InvalidInputError("limits", limits, f"a JointLimits for {robot.n} joints")
-    if limits.velocity is None or limits.acceleration is None:
-        raise InvalidInputError("limits", limits, "velocity and acceleration limits")
+    if limits.velocity is None or limits.acceleration is None:  # a URDF gives no acceleration
+        lacking = [name for name in ("velocity", "acceleration") if getattr(limits, name) is None]
+        every = tuple(joint_label(j, robot.joint_names[j]) for j in range(robot.n))
+        raise MissingLimitError(robot.name, dict.fromkeys(lacking, every), "a timed Cartesian "
+                                "move", "pass limits=dhkin.limits.JointLimits(...) that has them",
+                                "limits", ("velocity", "acceleration"))  # fmt: skip
     fastest, fastest_angular = _tip_speed_bounds(robot, limits.velocity)
     speed, angular_speed = min(asked, fastest), min(asked_angular, fastest_angular)
     s_acc = 1e6 if tcp_acceleration is None else _tcp_acceleration(tcp_acceleration) / speed
