@@ -17,8 +17,8 @@ from dhkin.errors import InvalidInputError
 from dhkin.robot import Robot
 
 # [bytes] the largest page export_html writes, and the largest animation a viewer sends. The
-# animation is one base64 string in the page, at most 132 bytes per moving node and frame (126
-# measured; the M-710iC/50 moves 17 nodes: 30 000 frames in 64 MiB, 1000 s at 30 frames/s);
+# animation is one base64 string in the page, at most 132 bytes per moving node and frame (127
+# measured; the M-710iC/50 moves 15 nodes: 33 000 frames in 64 MiB, over 1000 s at 30 frames/s);
 # building it takes ~2 ms a frame and ~8 bytes of memory per byte of page (export_html: all in
 # this process; a live viewer's server holds a copy of the animation besides).
 MAX_PAGE_BYTES = 64 * 2**20
