@@ -319,23 +319,34 @@ def test_numpy_numbers_are_written_as_the_numbers_they_hold(
     home = m710.configuration("home")
     q = np.stack([home, home + np.array([0.2, 0, 0, 0, 0, 0])])
     path = tmp_path / "p.ls"
-    fanuc.write_ls(path, m710, q, motion="linear", speed=np.float32(0.25), utool=np.int64(3))
+    out = fanuc.write_ls(path, m710, q, motion="linear", speed=np.float32(0.25),
+                         utool=np.int64(3))  # fmt: skip
     text = path.read_text()
     assert all(entry["UT"] == 3 for entry in _regex_positions(text).values())
     assert [m[2] for m in _regex_motions(text)][1:] == ["250mm/sec"]
+    assert out.speed_error == 0.25 - float(np.float32(0.25))  # float32's 0.25 is exact: 0
+    # whole mm/s: a speed that rounds is reported, as written less given
+    out = fanuc.write_ls(path, m710, q, motion="linear", speed=0.0006)
+    assert [m[2] for m in _regex_motions(path.read_text())][1:] == ["1mm/sec"]
+    assert out.speed_error == pytest.approx(0.0004, abs=1e-15)
+    res = run_cli("move", "--to", "1166", "0", "1400", "--speed", "0.6", "--ls", str(path),
+                  "--out", str(tmp_path / "m"), "--rate", "1")  # fmt: skip
+    assert res.returncode == 0 and "speed 1 mm/s for the 0.6 planned" in res.stdout
 
 
 def test_move_refuses_a_speed_its_program_cannot_hold_before_planning(tmp_path: Path) -> None:
     """``dhkin move --ls`` at more than the fastest speed an L line is written with: refused
     before the move is planned, in the option's own unit, nothing written."""
     out, ls = tmp_path / "m", tmp_path / "fast.ls"
-    res = run_cli("move", "--to", "1300", "0", "700", "--speed", "12000", "--ls", str(ls),
-                  "--out", str(out))  # fmt: skip
-    assert res.returncode == 2 and res.stdout == ""
-    assert res.stderr == (
-        "dhkin: error: --speed: got 12000.0, expected with --ls, a TCP speed up to 10000 mm/s\n"
-    )
-    assert not out.exists() and not ls.exists()
+    for speed in ("12000", "0.4"):  # [mm/s] above and below what an L line holds
+        res = run_cli("move", "--to", "1300", "0", "700", "--speed", speed, "--ls", str(ls),
+                      "--out", str(out))  # fmt: skip
+        assert res.returncode == 2 and res.stdout == ""
+        assert res.stderr == (
+            f"dhkin: error: --speed: got {float(speed)!r}, expected with --ls, a TCP speed from "
+            "0.5 to 10000 mm/s\n"
+        )
+        assert not out.exists() and not ls.exists()
     # without --ls the speed is the planner's to reach or refuse (the joints' limits decide)
     res = run_cli("move", "--to", "1300", "0", "700", "--speed", "12000", "--out", str(out))
     assert res.returncode == 0, res.stderr

@@ -33,6 +33,9 @@ def _write_ls(spec: str, robot: Any, q: Any, **options: Any) -> None:
     timing = (
         f", times within {out.time_error:.3g} s" if options.get("durations") is not None else ""
     )
+    if abs(out.speed_error) > 1e-9:  # whole mm/s: 0.6 mm/s is written 1
+        given = 1000.0 * options["speed"]
+        timing += f", speed {given + 1000.0 * out.speed_error:.0f} mm/s for the {given:g} planned"
     print(f"wrote TP program {out.program.name} to {out.path} ({len(out.program.positions)} "
           f"positions{cnt}); rounded to 0.001: joints within {math.degrees(out.joint_error):.2g} "
           f"deg, TCP within {1000 * out.tcp_error:.2g} mm{timing}")  # fmt: skip

@@ -38,12 +38,13 @@ def _cmd_move(args: argparse.Namespace) -> int:
     else:
         q0 = robot.configuration(args.start_config)
     _check_ls(args.ls, robot)
-    if args.ls is not None:  # the program's L lines hold at most this speed: refused before work
-        from dhkin.fanuc._ls_write import MAX_TCP_SPEED
+    if args.ls is not None:  # the speeds a program's L lines hold: refused before any work
+        from dhkin.fanuc._ls_write import MAX_TCP_SPEED, MIN_TCP_SPEED
 
-        if args.speed > 1000.0 * MAX_TCP_SPEED:
-            raise InvalidInputError("--speed", args.speed, "with --ls, a TCP speed up to "
-                                    f"{1000.0 * MAX_TCP_SPEED:g} mm/s")  # fmt: skip
+        if not 1000.0 * MIN_TCP_SPEED <= args.speed <= 1000.0 * MAX_TCP_SPEED:
+            raise InvalidInputError("--speed", args.speed, "with --ls, a TCP speed from "
+                                    f"{1000.0 * MIN_TCP_SPEED:g} to {1000.0 * MAX_TCP_SPEED:g} "
+                                    "mm/s")  # fmt: skip
     T0 = robot.fk(q0)
     poses = np.repeat(T0[None], len(args.to), axis=0)
     poses[:, :3, 3] = np.array(args.to, dtype=float) / 1000.0  # the start's orientation kept

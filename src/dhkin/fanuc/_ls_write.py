@@ -36,6 +36,8 @@ DECIMALS = 3
 TIME_STEP = 0.01
 """[s] The resolution of a segment's time (``2.35sec``)."""
 MOTIONS = ("joint", "linear")
+MIN_TCP_SPEED = 0.0005
+"""[m/s] The slowest TCP speed written (``L`` lines hold whole mm/s: 0.5 mm/s is written 1)."""
 MAX_TCP_SPEED = 10.0
 """[m/s] The fastest TCP speed written: beyond any arm's, a whole number of mm/s (``L`` lines)."""
 
@@ -54,6 +56,8 @@ class LsWritten:
         time_error: [s] the largest difference between a segment's duration and its written
             ``sec`` (0 for a linear move).
         cnt: the ``CNT`` value of each via, in order (empty when every corner is ``FINE``).
+        speed_error: [m/s] the written ``mm/sec`` (whole mm/s) less the TCP speed given (a
+            linear move; 0 for a joint plan): 0.6 mm/s is written 1, +0.4 mm/s.
     """
 
     path: Path
@@ -62,6 +66,7 @@ class LsWritten:
     tcp_error: float
     time_error: float
     cnt: tuple[int, ...]
+    speed_error: float = 0.0
 
 
 def _name_of(path: Path, spec: Any) -> str:
@@ -229,7 +234,7 @@ def write_ls(
           f"J P[1] {approach:g}% FINE"]  # fmt: skip
     pos: list[str] = []
     vias: list[int] = []
-    time_error = 0.0
+    time_error = speed_error = 0.0
     if motion == "joint":
         d = as_float_array(durations, "durations", f"{len(Q) - 1} segment durations [s]")
         if d.shape != (len(Q) - 1,) or not (np.isfinite(d).all() and (d >= TIME_STEP).all()):
@@ -247,9 +252,10 @@ def write_ls(
         Q_back = from_controller(robot, np.radians(deg))
     else:
         speed = real_number(speed, "speed", "a TCP speed from 0.0005 to 10 m/s",
-                            0.0005, maximum=MAX_TCP_SPEED)  # fmt: skip
+                            MIN_TCP_SPEED, maximum=MAX_TCP_SPEED)  # fmt: skip
         blend = real_number(blend, "blend", "a blend radius >= 0 [m]", minimum=0.0)
         mm_s = max(1, round(speed * 1000.0))
+        speed_error = mm_s / 1000.0 - speed
         vias = _corner_cnt(tcp[:, :3, 3], blend)
         for i in range(1, len(Q)):
             end = "FINE" if i == len(Q) - 1 or vias[i - 1] == 0 else f"CNT{vias[i - 1]}"
@@ -269,4 +275,4 @@ def write_ls(
                       "/POS", *pos, "/END", ""])  # fmt: skip
     atomic_write_text(path, text)
     program = parse_ls(text, str(path))
-    return LsWritten(path, program, joint_error, tcp_error, time_error, tuple(vias))
+    return LsWritten(path, program, joint_error, tcp_error, time_error, tuple(vias), speed_error)
