@@ -253,6 +253,28 @@ def test_cartesian_line_speed_arguments(m710: dhkin.Robot) -> None:
         cartesian_move(m710, q0, m710.fk(q0), 0.5)  # the start pose itself: nothing to move
 
 
+def test_a_looser_acceleration_limit_gives_no_longer_move(m710: dhkin.Robot) -> None:
+    """The jerk window is chosen from the joints' speeds, not set to ``a_max / j_max``: with
+    the window tied to the limit, 50 times the acceleration made a 0.2 m/s line 2.8 times as
+    long (2.781 s → 7.675 s). Each move passes the exact check of the limits it was timed
+    with; a higher limit costs at most the granularity of the windows tried (0.1 %)."""
+    given = m710.limits()
+    q0 = m710.configuration("home")
+    line = m710.fk(q0)[None].copy()
+    line[0, :3, 3] = [1.2, 0.0, 0.9]
+    corners = np.repeat(m710.fk(q0)[None], 3, axis=0)
+    corners[:, :3, 3] = [[1.3, 0.0, 1.0], [1.3, 0.3, 1.0], [1.0, 0.3, 1.2]]
+    for poses, speed, blend in ((line, 0.2, 0.0), (corners, 0.5, 0.05)):
+        durations = []
+        for scale in (1.0, 2.0, 50.0):
+            limits = JointLimits.create(given.velocity, given.acceleration * scale, given.jerk,
+                                        given.lower, given.upper)  # fmt: skip
+            move = cartesian_move(m710, q0, poses, speed, blend=blend, limits=limits)
+            assert check(move.trajectory, limits).ok
+            durations.append(move.trajectory.duration)
+        assert max(durations[1:]) <= durations[0] * 1.001, durations
+
+
 def test_a_urdf_robot_s_timed_line_takes_the_limits_it_lacks(ur5: dhkin.Robot) -> None:
     """UR5's URDF gives no acceleration limit: ``cartesian_line(..., speed=)`` names ``limits``,
     and with ``limits=`` the line is timed under them, within every one and on the line."""

@@ -9,6 +9,7 @@ law does (:func:`fit_move`).
 
 from __future__ import annotations
 
+import math
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -54,6 +55,53 @@ def toppra_sd(ss: FloatArray, q: FloatArray, vlim: FloatArray, alim: FloatArray,
     if sd is None or not np.all(np.isfinite(sd)):
         raise PlanningError("toppra found no time parameterisation of the path")
     return np.maximum(np.asarray(sd, dtype=float), 0.0)
+
+
+def jerk_window(groups: list[FloatArray], offsets: Any, q_grid: FloatArray, dq_ds: FloatArray,
+                vlim: FloatArray, alim: FloatArray, jerk: FloatArray | None, s_acc: float,
+                cap: FloatArray) -> list[tuple[FloatArray, float]]:  # fmt: skip
+    """The joint acceleration limits toppra plans with and the time law's jerk window ``w`` [s]:
+    the full window first, then a shorter one where toppra's durations say it is faster.
+
+    A window ``w`` keeps joint j's jerk within ``j_j`` where its acceleration stays within
+    ``j_j w``, and it adds ``w`` to every stop-to-stop part. Such a part lasts ``T(w) + w``,
+    where ``T(w)`` is toppra's duration under ``min(a_j, j_j w)``. The longest window,
+    ``max(a / j)``, lets the joints use their whole acceleration. A joint that never needs it
+    is faster with a shorter one. One joint moving at ``v`` is fastest at ``w = √(v / j)``, its
+    S-curve's ``a = √(v j)``; holding to ``max(a / j)`` made a higher acceleration limit give a
+    longer move.
+
+    Three windows are tried: the full one; ``max_j √(v_j / j_j)`` from the joints' peak speeds
+    ``v_j`` at the full one; and their geometric mean. The full one is returned first, then the
+    other with the shortest total if it beats the full one. The caller times the move with each
+    and keeps the shorter: the exact check of a timed move may slow a shorter window down more.
+    Without a jerk limit there is no window."""
+    full = 0.95 * alim
+    if jerk is None:
+        return [(full, 0.0)]
+
+    def total(w: float) -> tuple[float, FloatArray, FloatArray]:
+        a = 0.95 * np.minimum(alim, jerk * w)
+        sd_all = np.zeros(len(q_grid))
+        duration = 0.0
+        for g, grid in enumerate(groups):
+            part = slice(int(offsets[g]), int(offsets[g + 1]) + 1)
+            sd_all[part] = toppra_sd(grid, q_grid[part], vlim, a, s_acc, cap[part])
+            duration += TimeLaw(grid, sd_all[part], w).duration
+        return duration, a, sd_all
+
+    w_full = float(np.max(alim / jerk))
+    first, _, sd = total(w_full)
+    found = [(full, w_full)]
+    v_peak = np.abs(dq_ds * sd[:, None]).max(axis=0)  # [rad/s] each joint's, at the full window
+    w_speed = float(np.max(np.sqrt(v_peak / jerk)))
+    if w_speed < 0.9 * w_full:
+        best = first
+        for w in (w_speed, math.sqrt(w_speed * w_full)):
+            duration, a, _ = total(w)
+            if duration < best:
+                best, found[1:] = duration, [(a, w)]
+    return found
 
 
 class TimeLaw:

@@ -73,6 +73,7 @@ from dhkin.traj._cartesian_timing import (
     timed_samples,
     toppra_sd,
 )
+from dhkin.traj._cartesian_timing import jerk_window as jerk_window_of
 from dhkin.traj.cartesian_path import follow_branch, sample_intervals, start_of
 from dhkin.traj.limits import check
 from dhkin.traj.timing import scale_to_limits
@@ -315,63 +316,79 @@ def cartesian_move(
 
     vlim = limits.velocity.copy()
     alim = limits.acceleration.copy()
-    jerk_window = 0.0 if limits.jerk is None else float(np.max(limits.acceleration / limits.jerk))
-    vlim_toppra, alim_toppra, window = 0.98 * vlim, 0.95 * alim, jerk_window
-    cap = np.ones(len(ss))  # the path speed allowed, as a fraction of the commanded one
     path_q = CubicSpline(ss, q_grid)  # q(s), for the terms of the joint jerk
-    for _ in range(_MAX_PASSES):
-        laws = []
-        sd_all = np.zeros(len(ss))
-        for g, grid in enumerate(groups):
-            part = slice(int(offsets[g]), int(offsets[g + 1]) + 1)
-            sd = toppra_sd(grid, q_grid[part], vlim_toppra, alim_toppra, s_acc, cap[part])
-            sd_all[part] = sd
-            laws.append(TimeLaw(grid, sd, window))
-        timing = Timing(laws)
-        t, s_t, spans = timed_samples(laws, rate, rate_given)
-        timed_poses, _ = poses_at(pieces, starts, s_t)
-        timed_poses[0] = T_start
-        q = _solve(robot, timed_poses, q0, branch, s_t / S, singular_tol)
-        q[0] = q0
-        traj = fit_move(robot, laws, t, q, spans, ends)
-        result = check(traj, limits)
-        if result.ok:
-            break
-        for peak in result.violations:
-            if peak.order == 1:
-                vlim_toppra[peak.index] /= peak.ratio * 1.02
-            elif peak.order == 2:
-                alim_toppra[peak.index] /= peak.ratio * 1.02
-            elif peak.order == 3:
-                # the joint jerk is q_sss ṡ³ + 3 q_ss ṡ s̈ + q_s s⃛: where the path's own terms
-                # dominate, cap the path speed around there (they grow as ṡ³); where the time
-                # law's s⃛ does (a start or stop ramp), smooth the time law more
-                t_peak = peak.time
-                assert t_peak is not None  # a trajectory's peak has its time
-                s0, sd1, sd2, sd3 = (float(timing(t_peak, k)[0]) for k in range(4))
-                j = peak.index
-                d1, d2, d3 = (float(path_q.derivative(k)(s0)[j]) for k in (1, 2, 3))
-                geometric = abs(d3 * sd1**3 + 3 * d2 * sd1 * sd2)
-                if geometric >= abs(d1 * sd3):  # slow the profile down within ±window/2
-                    total = float(timing.offsets[-1])
-                    around = t_peak + np.array([-0.5, 0.5]) * jerk_window
-                    lo, hi = timing(np.clip(around, 0.0, total))
-                    near = (ss >= lo) & (ss <= hi)
-                    cap[near] = np.minimum(cap[near], sd_all[near] * 0.97 / peak.ratio ** (1 / 3))
-                else:
-                    window = max(window, jerk_window) * min(peak.ratio, 2.0) * 1.05
-    factor = 1.0
-    if not result.ok:
-        if result.range_violations:  # pragma: no cover - the IK samples are within the range
-            raise UnreachableError(
-                UnreachableReason.OUTSIDE_LIMITS, f"the timed move leaves the range: {result}"
-            )
-        scaled = scale_to_limits(traj, limits)
-        factor = scaled.factor
-        traj = Trajectory.trusted(scaled.trajectory.breakpoints, scaled.trajectory.coefficients,
-                                  "cartesian_move", robot.joint_names)  # fmt: skip
-        t = t * factor
-        timing = Timing(laws, factor)
+    dq_ds = path_q.derivative(1)(ss)
+
+    def timed(alim_toppra: FloatArray, jerk_window: float) -> tuple[Any, ...]:
+        """The move timed with these acceleration limits and jerk window: passes that
+        lower the limits where the exact check finds a peak, then a uniform slow-down."""
+        vlim_toppra = 0.98 * vlim
+        cap = np.ones(len(ss))  # the path speed allowed, a fraction of the commanded one
+        window = jerk_window
+        for _ in range(_MAX_PASSES):
+            laws = []
+            sd_all = np.zeros(len(ss))
+            for g, grid in enumerate(groups):
+                part = slice(int(offsets[g]), int(offsets[g + 1]) + 1)
+                sd = toppra_sd(grid, q_grid[part], vlim_toppra, alim_toppra, s_acc, cap[part])
+                sd_all[part] = sd
+                laws.append(TimeLaw(grid, sd, window))
+            timing = Timing(laws)
+            t, s_t, spans = timed_samples(laws, rate, rate_given)
+            timed_poses, _ = poses_at(pieces, starts, s_t)
+            timed_poses[0] = T_start
+            q = _solve(robot, timed_poses, q0, branch, s_t / S, singular_tol)
+            q[0] = q0
+            traj = fit_move(robot, laws, t, q, spans, ends)
+            result = check(traj, limits)
+            if result.ok:
+                break
+            for peak in result.violations:
+                if peak.order == 1:
+                    vlim_toppra[peak.index] /= peak.ratio * 1.02
+                elif peak.order == 2:
+                    alim_toppra[peak.index] /= peak.ratio * 1.02
+                elif peak.order == 3:
+                    # the joint jerk is q_sss ṡ³ + 3 q_ss ṡ s̈ + q_s s⃛: where the path's own terms
+                    # dominate, cap the path speed around there (they grow as ṡ³); where the time
+                    # law's s⃛ does (a start or stop ramp), smooth the time law more
+                    t_peak = peak.time
+                    assert t_peak is not None  # a trajectory's peak has its time
+                    s0, sd1, sd2, sd3 = (float(timing(t_peak, k)[0]) for k in range(4))
+                    j = peak.index
+                    d1, d2, d3 = (float(path_q.derivative(k)(s0)[j]) for k in (1, 2, 3))
+                    geometric = abs(d3 * sd1**3 + 3 * d2 * sd1 * sd2)
+                    if geometric >= abs(d1 * sd3):  # slow the profile down within ±window/2
+                        total = float(timing.offsets[-1])
+                        around = t_peak + np.array([-0.5, 0.5]) * jerk_window
+                        lo, hi = timing(np.clip(around, 0.0, total))
+                        near = (ss >= lo) & (ss <= hi)
+                        slower = sd_all[near] * 0.97 / peak.ratio ** (1 / 3)
+                        cap[near] = np.minimum(cap[near], slower)
+                    else:
+                        window = max(window, jerk_window) * min(peak.ratio, 2.0) * 1.05
+        factor = 1.0
+        if not result.ok:
+            if result.range_violations:  # pragma: no cover - the IK samples are within the range
+                raise UnreachableError(
+                    UnreachableReason.OUTSIDE_LIMITS, f"the timed move leaves the range: {result}"
+                )
+            scaled = scale_to_limits(traj, limits)
+            factor = scaled.factor
+            traj = Trajectory.trusted(scaled.trajectory.breakpoints, scaled.trajectory.coefficients,
+                                      "cartesian_move", robot.joint_names)  # fmt: skip
+            t = t * factor
+            timing = Timing(laws, factor)
+        return traj, t, q, timed_poses, s_t, factor, timing
+
+    candidates = jerk_window_of(groups, offsets, q_grid, dq_ds, 0.98 * vlim, alim,
+                                limits.jerk, s_acc, np.ones(len(ss)))  # fmt: skip
+    best = timed(*candidates[0])
+    for other in candidates[1:]:  # kept only if the whole timed move is shorter
+        tried = timed(*other)
+        if tried[0].duration < best[0].duration:
+            best = tried
+    traj, t, q, timed_poses, s_t, factor, timing = best
     name = robot.ik_solver.branch_name(q[0], branch)
     return report_move(robot, traj, t, q, timed_poses, s_t, S, pieces, starts, limits, name,
                        asked, asked_angular, blend, corner, factor, s_acc, timing)  # fmt: skip
