@@ -168,8 +168,9 @@ def test_the_reported_rounding_error_is_the_measured_one(
     # J3 carries the rounding of J2 and J3 (J2/J3 interaction): at most two half units
     assert 0 < math.degrees(out.joint_error) <= 2 * HALF_UNIT
     assert 0 < out.tcp_error < 1e-4  # [m] below 0.1 mm on a 2 m arm at 0.001°
-    assert out.time_error == pytest.approx(0.004, abs=1e-9)  # 1.234 s written 1.23sec
-    assert [m.speed_text for m in out.program.motions[1:]] == ["1.23sec", "2.00sec", "3.33sec"]
+    # rounded up, never shorter than planned: 1.234 s is written 1.24sec, 3.3333 s 3.34sec
+    assert out.time_error == pytest.approx(0.0067, abs=1e-9)
+    assert [m.speed_text for m in out.program.motions[1:]] == ["1.24sec", "2.00sec", "3.34sec"]
 
 
 # ------------------------------------------------------------------ a Cartesian move with a blend
@@ -350,6 +351,35 @@ def test_move_refuses_a_speed_its_program_cannot_hold_before_planning(tmp_path: 
     # without --ls the speed is the planner's to reach or refuse (the joints' limits decide)
     res = run_cli("move", "--to", "1300", "0", "700", "--speed", "12000", "--out", str(out))
     assert res.returncode == 0, res.stderr
+
+
+def test_a_program_of_the_time_optimal_plan_has_its_times(tmp_path: Path,
+                                                          paper: dhkin.Robot) -> None:  # fmt: skip
+    """``dhkin plan --method time_optimal_353 --ls``: the J lines carry that plan's times at the
+    waypoints (rounded up to 0.01 s), not ``--durations``, which the plan ignores. Checked by
+    the regex reader against the plan computed here and by ``check-ls``, whose own model of
+    each line holds them; the fastest plan, which passes its vias moving, writes the given
+    durations and says why."""
+    from dhkin.traj import time_optimal_353
+
+    ls = tmp_path / "to.ls"
+    res = run_cli("plan", "--method", "time_optimal_353", "--durations", "1", "--ls", str(ls),
+                  "--no-plots", "--out", str(tmp_path / "p"))  # fmt: skip
+    assert res.returncode == 0, res.stderr
+    w = np.radians(TABLE5_DEG)
+    plan = time_optimal_353(w, paper.limits())
+    q = plan.evaluate(plan.breakpoints)
+    at = [float(plan.breakpoints[np.abs(q - p).max(axis=1).argmin()]) for p in w]
+    want = [f"{math.ceil(round(d / 0.01, 6)) * 0.01:.2f}sec" for d in np.diff(at)]
+    assert [m[2] for m in _regex_motions(ls.read_text())][1:] == want
+    assert "the time_optimal_353 plan's times at the waypoints" in res.stdout
+    check = run_cli("check-ls", str(ls), "--robot", "m710ic50_paper")
+    assert check.returncode == 0 and "every position, motion and limit holds" in check.stdout
+    res = run_cli("plan", "--method", "fastest", "--ls", str(tmp_path / "f.ls"), "--no-plots",
+                  "--out", str(tmp_path / "f"))  # fmt: skip
+    assert res.returncode == 0, res.stderr
+    assert "the given durations (--durations); a J line's time cannot carry" in res.stdout
+    assert [m[2] for m in _regex_motions((tmp_path / "f.ls").read_text())][1:] == ["2.00sec"] * 3
 
 
 def test_a_robot_without_fanuc_conventions_is_refused(tmp_path: Path) -> None:

@@ -297,8 +297,8 @@ def _plan_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--ls",
         metavar="FILE",
-        help="also write the waypoints at the plan's "
-        "durations as a FANUC TP program (J P[i] <t>sec CNT100; FANUC robots)",
+        help="also write the waypoints as a FANUC TP program (J P[i] <t>sec CNT100; FANUC "
+        "robots), at --durations, or at the plan's times with --method time_optimal_353 alone",
     )
     _add_limit_arguments(p)
 

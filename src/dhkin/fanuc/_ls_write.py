@@ -167,8 +167,9 @@ def write_ls(
 
     ``P[1]`` is the start, reached by ``J P[1] <approach>% FINE`` (the approach is no part of
     the plan: mind it). Then, for ``motion="joint"``, ``J P[i] <t>sec CNT<cnt>`` through the
-    vias and ``FINE`` at the goal, ``t`` each segment's duration (to :data:`TIME_STEP`): the
-    controller then gives each segment the plan's time, its own planner the profile. For
+    vias and ``FINE`` at the goal, ``t`` each segment's duration (rounded up to
+    :data:`TIME_STEP`): the controller then gives each segment the plan's time, its own
+    planner the profile. For
     ``motion="linear"``, ``L P[i] <v>mm/sec CNT<n>`` (``v`` the speed in whole mm/s) with ``n``
     from the blend radius (:func:`_corner_cnt`: 100 where dhkin's blend takes all the room a
     corner has, half the shorter adjacent segment; ``FINE`` without a blend) and ``FINE`` at
@@ -240,7 +241,8 @@ def write_ls(
         if d.shape != (len(Q) - 1,) or not (np.isfinite(d).all() and (d >= TIME_STEP).all()):
             raise InvalidInputError("durations", durations, f"{len(Q) - 1} segment durations "
                                     f">= {TIME_STEP:g} s")  # fmt: skip
-        written = np.round(d / TIME_STEP) * TIME_STEP
+        # up to the step: a segment written shorter than planned could exceed the plan's limits
+        written = np.ceil(d / TIME_STEP - 1e-9) * TIME_STEP
         time_error = float(np.abs(written - d).max())
         vias = [cnt] * (len(Q) - 2)
         for i in range(1, len(Q)):
