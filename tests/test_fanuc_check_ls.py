@@ -237,3 +237,34 @@ def test_bad_arguments_are_refused_before_anything_is_solved(
     given = {"m710": m710, "ur5": dhkin.load("ur5")}.get(robot, robot)  # type: ignore[call-overload]
     with pytest.raises(error, match=match):
         program.check(given, **options)
+
+
+def test_a_blended_tool_move_that_move_writes_holds_in_check_ls(tmp_path: Path) -> None:
+    """``dhkin move --blend --tool … --ls`` then ``check-ls`` of that program with the same
+    tool: the program holds (status 0). A whole-move slow-down set by a joint's jerk at the
+    blended corners is reported with that limit and joint, not blamed on the speed limits; the
+    limit it names is the one the slowed move reaches (its exact peak, at 1.0)."""
+    from dhkin.traj import cartesian_move, check
+
+    tool = ["--tool", "10", "20", "200", "5", "-10", "15"]
+    to = ["--to", "1500", "0", "435", "--to", "1500", "300", "435", "--to", "1200", "300", "600"]
+    ls = tmp_path / "blend.ls"
+    start = ["--start", "0", "0", "0", "0", "-90", "0"]
+    res = run_cli("move", "--controller", *start, *to, "--blend", "50", *tool, "--ls", str(ls),
+                  "--out", str(tmp_path / "m"))  # fmt: skip
+    assert res.returncode == EXIT_OK, res.stderr
+    assert "uniform (jerk of J1)" in res.stdout
+    checked = run_cli("check-ls", str(ls), *tool)
+    assert checked.returncode == EXIT_OK, checked.stdout
+    assert "every position, motion and limit holds" in checked.stdout
+    # the same move in Python: the slow-down's limit is the slowed move's binding one
+    robot = dhkin.load("m710ic50").with_tool(fanuc.xyzwpr_to_pose([10, 20, 200, 5, -10, 15]))
+    cell = fanuc.in_controller_world(robot)
+    q0 = fanuc.from_controller(robot, np.radians([0, 0, 0, 0, -90, 0]))
+    poses = np.repeat(cell.fk(q0)[None], 3, axis=0)
+    poses[:, :3, 3] = np.array([[1500, 0, 435], [1500, 300, 435], [1200, 300, 600]]) / 1000
+    move = cartesian_move(cell, q0, poses, 0.5, blend=0.05)  # TCP poses, the world frame
+    uniform = [sd for sd in move.slowdowns if sd.cause == "uniform"]
+    assert len(uniform) == 1 and uniform[0].limit == "jerk" and uniform[0].joint == 0
+    worst = check(move.trajectory, robot.limits()).worst
+    assert (worst.order, worst.index) == (3, 0) and worst.ratio == pytest.approx(1.0, abs=1e-3)

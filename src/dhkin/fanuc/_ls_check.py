@@ -54,10 +54,11 @@ QUINTIC_PEAK = 15.0 / 8.0
 LIMITING_CAUSES = ("velocity", "acceleration", "jerk", "uniform")
 """The causes of a slow-down (:class:`~dhkin.traj.SlowDown`) that are the joint limits: the
 others (starting, stopping at a corner, the TCP's own acceleration) are the motion itself."""
-FAILING_CAUSES = ("velocity", "uniform")
+FAILING_CAUSES = ("velocity",)
 """The slow-downs that make a line fail: a joint's speed limit holds the TCP below the speed the
-line asks for (or the whole move had to be slowed). A joint's acceleration or jerk limit slowing
-the TCP through a blended corner is what any controller does there: reported, not a failure."""
+line asks for, there or (``"uniform"`` with its ``limit`` ``"velocity"``) over the whole move. A
+joint's acceleration or jerk limit slowing the TCP through a blended corner is what any
+controller does there: reported, not a failure."""
 _LINEAR_UNITS = {"mm/sec": 1e-3, "cm/min": 1e-2 / 60.0, "inch/min": 0.0254 / 60.0}  # → m/s
 
 
@@ -267,7 +268,8 @@ def _linear_run(robot: Robot, run: list[TPMotion], q0: FloatArray, targets: list
     checks = []
     q_end = move.trajectory.evaluate(duration)
     arrived = configuration(robot, q_end)
-    failing = [sd for sd in slow if sd.cause in FAILING_CAUSES]
+    failing = [sd for sd in slow if sd.cause in FAILING_CAUSES
+               or (sd.cause == "uniform" and sd.limit in (*FAILING_CAUSES, ""))]  # fmt: skip
     for i, (m, t) in enumerate(zip(run, texts)):
         problem = ""
         if i == 0 and failing:

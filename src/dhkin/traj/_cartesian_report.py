@@ -48,6 +48,8 @@ class SlowDown:
             slow-down).
         joint: the index (0-based) of the limiting joint, or ``None``.
         singularity: the singularity the joint velocity is near (``"wrist"``, …), or ``""``.
+        limit: for ``"uniform"``, the limit of ``joint`` that set it (``"velocity"``,
+            ``"acceleration"`` or ``"jerk"``: the one the slowed move reaches); else ``""``.
     """
 
     t_start: float
@@ -58,9 +60,12 @@ class SlowDown:
     cause: str
     joint: int | None = None
     singularity: str = ""
+    limit: str = ""
 
     def __str__(self) -> str:
         who = f" of {joint_label(self.joint)}" if self.joint is not None else ""
+        if self.limit:
+            who = f" ({self.limit}{who})"
         near = f" near the {self.singularity} singularity" if self.singularity else ""
         return (
             f"t = {self.t_start:.3f}…{self.t_end:.3f} s ({100 * self.s_start:.1f}…"
@@ -145,18 +150,23 @@ def slowdowns_of(robot: Robot, traj: Trajectory, t: FloatArray, q: FloatArray,
                  factor: float, s_acc: float) -> tuple[SlowDown, ...]:  # fmt: skip
     """The intervals where ``ratio < SLOW_FRACTION``, each with its cause."""
     assert limits.velocity is not None and limits.acceleration is not None
-    if factor > 1.0 + 1e-9:
-        return (SlowDown(0.0, float(t[-1]), 0.0, 1.0, float(ratio.max()), "uniform"),)
     qd = traj.evaluate(t, 1)
     vel = np.abs(qd) / limits.velocity  # how close each joint is to its speed limit
     acc = np.abs(traj.evaluate(t, 2)) / limits.acceleration
     jerk = np.abs(traj.evaluate(t, 3)) / limits.jerk if limits.jerk is not None else None
+    names = ("velocity", "acceleration", "jerk")
+    if factor > 1.0 + 1e-9:  # the limit the uniformly slowed move reaches is the one that set it
+        usage = [vel.max(axis=0), acc.max(axis=0)] + ([jerk.max(axis=0)] if jerk is not None
+                                                      else [])  # fmt: skip
+        order = int(np.argmax([u.max() for u in usage]))
+        j = int(np.argmax(usage[order]))
+        return (SlowDown(0.0, float(t[-1]), 0.0, 1.0, float(ratio.max()), "uniform", j, "",
+                         names[order]),)  # fmt: skip
     cruising = np.flatnonzero(ratio >= SLOW_FRACTION)
     peak = int(np.argmax(ratio))
     first = int(cruising[0]) if len(cruising) else peak + 1  # no cruise: up to the peak, start
     last = int(cruising[-1]) if len(cruising) else peak
     labels: list[tuple[str, int | None, str]] = []
-    names = ("velocity", "acceleration", "jerk")
     for i in range(len(t)):
         if ratio[i] >= SLOW_FRACTION:
             labels.append(("", None, ""))
