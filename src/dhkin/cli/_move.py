@@ -45,6 +45,10 @@ def _cmd_move(args: argparse.Namespace) -> int:
             raise InvalidInputError("--speed", args.speed, "with --ls, a TCP speed from "
                                     f"{1000.0 * MIN_TCP_SPEED:g} to {1000.0 * MAX_TCP_SPEED:g} "
                                     "mm/s")  # fmt: skip
+    for k in range(1, len(args.to)):  # a repeated point is a line of no length, no corner
+        if args.to[k] == args.to[k - 1]:
+            raise InvalidInputError("--to", args.to, "points each other than the one before",
+                                    f"point {k + 1} repeats point {k}")  # fmt: skip
     T0 = robot.fk(q0)
     poses = np.repeat(T0[None], len(args.to), axis=0)
     poses[:, :3, 3] = np.array(args.to, dtype=float) / 1000.0  # the start's orientation kept

@@ -49,6 +49,9 @@ if TYPE_CHECKING:
     from dhkin.robot import Robot
     from dhkin.traj import LimitCheck, SlowDown, Trajectory
 
+ZERO_MOVE_TOL = 1e-9
+"""[m, unitless] A linear line whose TCP pose is within this of the one before it (entry by
+entry) does not move: it is passed at once, not modelled as a move."""
 QUINTIC_PEAK = 15.0 / 8.0
 """A quintic rest-to-rest motion's peak speed over its mean speed."""
 LIMITING_CAUSES = ("velocity", "acceleration", "jerk", "uniform")
@@ -235,6 +238,30 @@ def _blend_of(points: FloatArray, cnts: list[int]) -> float:
 def _linear_run(robot: Robot, run: list[TPMotion], q0: FloatArray, targets: list[FloatArray],
                 configs: list[str | None],
                 limits: JointLimits) -> tuple[Trajectory | None, list[MotionCheck]]:  # fmt: skip
+    """The run's lines checked as one move, each line to where the TCP already is (no motion:
+    a controller passes it at once) left out of the move and reported ok."""
+    here = robot.fk(q0)
+    moving = []
+    for k, q in enumerate(targets):
+        T = robot.fk(q)
+        if np.abs(T - here).max() > ZERO_MOVE_TOL:
+            moving.append(k)
+            here = T
+    if len(moving) == len(run):
+        return _linear_moves(robot, run, q0, targets, configs, limits)
+    checks = {k: MotionCheck(m.line, _motion_text(m), 0.0) for k, m in enumerate(run)}
+    traj = None
+    if moving:
+        traj, moved = _linear_moves(robot, [run[k] for k in moving], q0,
+                                    [targets[k] for k in moving], [configs[k] for k in moving],
+                                    limits)  # fmt: skip
+        checks.update(zip(moving, moved))
+    return traj, [checks[k] for k in range(len(run))]
+
+
+def _linear_moves(robot: Robot, run: list[TPMotion], q0: FloatArray, targets: list[FloatArray],
+                  configs: list[str | None],
+                  limits: JointLimits) -> tuple[Trajectory | None, list[MotionCheck]]:  # fmt: skip
     from dhkin.fanuc._convention import configuration, parse_config
     from dhkin.traj import cartesian_move
 
