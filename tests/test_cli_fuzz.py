@@ -429,3 +429,31 @@ def test_a_number_out_of_range_is_refused_by_the_parser(
     err = capsys.readouterr().err
     assert err == f"dhkin: error: argument {argument}: got {text!r}, expected {expected}\n"
     assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["fk", "0", "0", "0", "0", "-90", "0", "--utool", "nope"],
+         "dhkin: error: --utool: got 'nope', expected a tool name (none defined)"),
+        (["check-ls", "nope.ls"],
+         "dhkin: error: program: got 'nope.ls', expected a TP program (.ls) (no such file)"),
+        (["plan", "--ls", "/nonexistent/x.ls", "--no-plots", "--out", "p"],
+         "dhkin: error: --ls: got '/nonexistent/x.ls', expected a file in an existing folder "
+         "(no folder /nonexistent)"),
+        (["check-ls", "p.ls", "--html", "/nonexistent/x.html"],
+         "dhkin: error: --html: got '/nonexistent/x.html', expected a file in an existing folder "
+         "(no folder /nonexistent)"),
+    ],
+)  # fmt: skip
+def test_a_message_names_the_option_as_typed(
+    args: list[str], message: str, capsys: pytest.CaptureFixture[str], tmp_path: Path,
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:  # fmt: skip
+    """The option, not the Python argument behind it (``T_flange_tcp``, ``path``), and before
+    any planning: nothing is written."""
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "p.ls").write_text("/PROG  P\n/MN\n/POS\n/END\n")
+    assert cli.main(args) == 2
+    assert capsys.readouterr().err == message + "\n"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["p.ls"]

@@ -70,7 +70,10 @@ def _framed_robot(args: argparse.Namespace, robot: Any) -> tuple[Any, bool]:
     if args.utool is not None and tool is not None:
         raise InvalidInputError("--utool", args.utool, "either --utool or --tool, not both")
     if args.utool is not None:
-        robot = robot.with_tool(args.utool)
+        try:
+            robot = robot.with_tool(args.utool)
+        except InvalidInputError as exc:  # named as the command line spells it
+            raise InvalidInputError("--utool", args.utool, exc.expected, exc.detail) from exc
     if tool is not None:
         robot = robot.with_tool(tool)
     if getattr(args, "controller", False):

@@ -17,7 +17,7 @@ def _cmd_check_ls(args: argparse.Namespace) -> int:
 
     from dhkin.cli._plan import _read_scene
     from dhkin.fanuc import read_ls
-    from dhkin.fanuc._ls_check import FAILING_CAUSES
+    from dhkin.fanuc._ls_check import fails
     from dhkin.registry import load
 
     program = read_ls(args.program)
@@ -43,7 +43,7 @@ def _cmd_check_ls(args: argparse.Namespace) -> int:
     for m in report.motions:
         print(f"  {m}" + (f"  ({m.duration:.3f} s)" if m.ok and m.duration > 0 else ""))
         for sd in m.slowdowns:
-            if sd.cause not in FAILING_CAUSES:
+            if not fails(sd):
                 print(f"      slower (not a failure: {sd.cause} through the motion): {sd}")
     if report.trajectory is not None:
         print(f"the whole program: {report.trajectory.duration:.3f} s, joint limits "

@@ -108,10 +108,16 @@ def _check_paths(args: argparse.Namespace) -> None:
     waypoints = getattr(args, "waypoints", None)
     if waypoints is not None and waypoints != "table5":
         _input_file(waypoints, "--waypoints")
-    ros = getattr(args, "ros", None)
-    if ros is not None and (Path(ros).is_dir() or not Path(ros).parent.is_dir()):
-        why = "a folder" if Path(ros).is_dir() else f"no folder {Path(ros).parent}"
-        raise InvalidInputError("--ros", ros, "a file in an existing folder", why)
+    for option in ("ros", "ls", "html"):  # output files: a name in a folder that is there
+        spec = getattr(args, option, None)
+        if spec is not None and (Path(spec).is_dir() or not Path(spec).parent.is_dir()):
+            why = "a folder" if Path(spec).is_dir() else f"no folder {Path(spec).parent}"
+            raise InvalidInputError(f"--{option}", spec, "a file in an existing folder", why)
+    program = getattr(args, "program", None)
+    if program is not None:
+        _input_file(program, "program")
+        if not Path(program).exists():
+            raise InvalidInputError("program", program, "a TP program (.ls)", "no such file")
     out = getattr(args, "out", None)
     if out is not None:
         expected = "a folder (or a path where one can be made)"

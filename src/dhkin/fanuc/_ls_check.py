@@ -49,6 +49,15 @@ if TYPE_CHECKING:
     from dhkin.robot import Robot
     from dhkin.traj import LimitCheck, SlowDown, Trajectory
 
+
+def fails(slowdown: SlowDown) -> bool:
+    """Whether a slow-down fails its line: one of :data:`FAILING_CAUSES`, or a uniform one that
+    such a limit set (or whose limit is unknown)."""
+    if slowdown.cause == "uniform":
+        return slowdown.limit in (*FAILING_CAUSES, "")
+    return slowdown.cause in FAILING_CAUSES
+
+
 ZERO_MOVE_TOL = 1e-9
 """[m, unitless] A linear line whose TCP pose is within this of the one before it (entry by
 entry) does not move: it is passed at once, not modelled as a move."""
@@ -295,8 +304,7 @@ def _linear_moves(robot: Robot, run: list[TPMotion], q0: FloatArray, targets: li
     checks = []
     q_end = move.trajectory.evaluate(duration)
     arrived = configuration(robot, q_end)
-    failing = [sd for sd in slow if sd.cause in FAILING_CAUSES
-               or (sd.cause == "uniform" and sd.limit in (*FAILING_CAUSES, ""))]  # fmt: skip
+    failing = [sd for sd in slow if fails(sd)]
     for i, (m, t) in enumerate(zip(run, texts)):
         problem = ""
         if i == 0 and failing:
