@@ -389,3 +389,20 @@ def test_plan_for_a_table_without_rate_limits(
     assert code == 0, out
     assert "hybrid_353: within limits" in out  # the range is still checked
     assert "none: the robot gives no velocity, acceleration or jerk limit" in out
+
+
+@pytest.mark.parametrize(
+    "args",
+    [
+        ("fk", "90", "0", "0", "0", "-90", "0"),
+        ("fk", "--controller", "90", "0", "0", "0", "-90", "0"),
+        ("ik", "--from-q", "90", "0", "0", "0", "-90", "0"),
+        ("ik", "--controller", "--from-q", "90", "0", "0", "0", "-90", "0"),
+    ],
+)
+def test_no_rounding_residue_is_printed_as_minus_zero(args: tuple[str, ...]) -> None:
+    # J1 = 90 deg puts residue of about 1e-17 in x, the rotation and the pitch: they print as 0
+    result = run(*args)
+    assert result.returncode == 0, result.stderr
+    numbers = re.findall(r"-?\d+\.\d+", result.stdout)
+    assert numbers and not [v for v in numbers if float(v) == 0.0 and v.startswith("-")]

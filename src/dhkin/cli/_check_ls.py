@@ -76,8 +76,12 @@ def _cmd_check_ls(args: argparse.Namespace) -> int:
 def _deg(q_ctrl: object) -> str:
     import numpy as np
 
-    return "  ".join(f"{v:.3f}" for v in np.degrees(np.asarray(q_ctrl, dtype=float)))
+    from dhkin.cli._text import _tidy
+
+    return "  ".join(f"{v:.3f}" for v in _tidy(np.degrees(np.asarray(q_ctrl, dtype=float))))
 
 
 def _xyzwpr(fanuc: object, T: object) -> str:
-    return " ".join(f"{v:.3f}" for v in fanuc.pose_to_xyzwpr(T))  # type: ignore[attr-defined]
+    from dhkin.cli._text import _tidy
+
+    return " ".join(f"{v:.3f}" for v in _tidy(fanuc.pose_to_xyzwpr(T)))  # type: ignore[attr-defined]

@@ -5,7 +5,7 @@ from __future__ import annotations
 from typing import TYPE_CHECKING, Any
 
 from dhkin.cli._args import _angles, _fanuc_or_none, _framed_robot, _robot_and_q
-from dhkin.cli._text import _tool_line, _xyzwpr_line
+from dhkin.cli._text import _degrees_text, _tidy, _tool_line, _xyzwpr_line
 from dhkin.errors import InvalidInputError
 
 if TYPE_CHECKING:
@@ -66,18 +66,18 @@ def _cmd_fk(args: argparse.Namespace) -> int:
     print(f"{robot.title} ({robot.name}): frame {frame!r} in {where}")
     if framed:
         print(_tool_line(robot))
-    print("q [deg]: " + "  ".join(f"{v:.4f}" for v in np.degrees(q)))
+    print("q [deg]: " + _degrees_text(q))
     if q_ctrl is not None:
-        print("controller J1..J6 [deg]: " + "  ".join(f"{v:.4f}" for v in np.degrees(q_ctrl)))
+        print("controller J1..J6 [deg]: " + _degrees_text(q_ctrl))
         print(f"configuration: {config}")
     if args.controller:
         print(_xyzwpr_line(T))
     print(f"{pose_name} (rotation, translation [m]):")
-    for row in T:
+    for row in _tidy(T):
         print("  " + "  ".join(f"{v: .6f}" for v in row))
-    x, y, z = T[:3, 3] * 1000.0
+    x, y, z = _tidy(T[:3, 3] * 1000.0)
     print(f"position [mm]: x {x:.3f}  y {y:.3f}  z {z:.3f}")
-    r, p, w = np.degrees(rpy)
+    r, p, w = _tidy(np.degrees(rpy))
     print(
         f"orientation [deg], R = Rz(yaw)·Ry(pitch)·Rx(roll): roll {r:.4f}  pitch {p:.4f}"
         f"  yaw {w:.4f}"
@@ -199,8 +199,8 @@ def _cmd_ik(args: argparse.Namespace) -> int:
 
         print(json.dumps(out, indent=2, allow_nan=False))
         return 0 if len(rows) else 1
-    x, y, z = T[:3, 3] * 1000.0
-    r, p, w = np.degrees(rpy_from_rotation(T[:3, :3]))
+    x, y, z = _tidy(T[:3, 3] * 1000.0)
+    r, p, w = _tidy(np.degrees(rpy_from_rotation(T[:3, :3])))
     what = "TCP pose in the controller's world frame" if args.controller else (
         "TCP pose in the world frame" if framed else f"{robot.tip_frame} pose")  # fmt: skip
     print(f"{robot.title} ({robot.name}): target {what}")
