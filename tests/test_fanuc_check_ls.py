@@ -271,7 +271,7 @@ def test_a_blended_tool_move_that_move_writes_holds_in_check_ls(tmp_path: Path) 
 
 
 def test_a_line_to_where_the_tcp_already_is_passes_at_once(tmp_path: Path) -> None:
-    """A hand-written program with an ``L`` line to the position it is at (P[3] = P[2]) inside
+    """A hand-written program with an ``L`` line to the position it is at (P[2] = P[1]) inside
     a blended run: that line is no motion and holds (0 s); the run's other lines are modelled
     as a move without it, whose length is the one real line's (400 mm at 500 mm/s: at least
     0.8 s)."""
@@ -285,6 +285,17 @@ def test_a_line_to_where_the_tcp_already_is_passes_at_once(tmp_path: Path) -> No
     report = fanuc.read_ls(path).check(dhkin.load("m710ic50"))
     assert [m.ok for m in report.motions] == [True, True, True]
     assert report.motions[1].duration == 0.0 and report.motions[2].duration >= 0.8
+    # the same position in another configuration (the wrist flipped) is no such line: a
+    # linear move cannot change the configuration, and check-ls says so
+    text = _ls("FLIP", [(1, "N U T, 0, 0, 0", a), (2, "N U T, 0, 0, 0", b),
+                        (3, "F U T, 0, 0, 0", b)],
+               ["J P[1] 100% FINE", "L P[2] 500mm/sec CNT50", "L P[3] 500mm/sec FINE"])  # fmt: skip
+    path = _write(tmp_path, "FLIP", text)
+    result = run_cli("check-ls", str(path))
+    assert result.returncode == EXIT_CHECK_FAILED, result.stdout + result.stderr
+    report = fanuc.read_ls(path).check(dhkin.load("m710ic50"))
+    said = report.motions[2].problem
+    assert not report.ok and "arrives in configuration 'N U T, 0, 0, 0'" in said
     # dhkin move refuses a repeated point instead of writing such a line
     res = run_cli("move", "--to", "1200", "0", "1300", "--to", "1200", "0", "1300",
                   "--out", str(tmp_path / "m"))  # fmt: skip

@@ -41,6 +41,7 @@ import numpy as np
 
 from dhkin._validate import FloatArray
 from dhkin.errors import DhkinError, InvalidInputError
+from dhkin.tolerances import DUPLICATE_TOL
 
 if TYPE_CHECKING:
     from dhkin.collision import PathCollisionReport, Scene
@@ -58,9 +59,6 @@ def fails(slowdown: SlowDown) -> bool:
     return slowdown.cause in FAILING_CAUSES
 
 
-ZERO_MOVE_TOL = 1e-9
-"""[m, unitless] A linear line whose TCP pose is within this of the one before it (entry by
-entry) does not move: it is passed at once, not modelled as a move."""
 QUINTIC_PEAK = 15.0 / 8.0
 """A quintic rest-to-rest motion's peak speed over its mean speed."""
 LIMITING_CAUSES = ("velocity", "acceleration", "jerk", "uniform")
@@ -247,15 +245,17 @@ def _blend_of(points: FloatArray, cnts: list[int]) -> float:
 def _linear_run(robot: Robot, run: list[TPMotion], q0: FloatArray, targets: list[FloatArray],
                 configs: list[str | None],
                 limits: JointLimits) -> tuple[Trajectory | None, list[MotionCheck]]:  # fmt: skip
-    """The run's lines checked as one move, each line to where the TCP already is (no motion:
-    a controller passes it at once) left out of the move and reported ok."""
-    here = robot.fk(q0)
+    """The run's lines checked as one move, each line to where the arm already is (its joint
+    target within :data:`~dhkin.tolerances.DUPLICATE_TOL` of the one before: the same pose in
+    the same configuration, no motion, which a controller passes at once) left out of the move
+    and reported ok. A line to the same pose in another configuration stays in the move, whose
+    checks refuse it."""
+    here = q0
     moving = []
     for k, q in enumerate(targets):
-        T = robot.fk(q)
-        if np.abs(T - here).max() > ZERO_MOVE_TOL:
+        if np.abs(q - here).max() > DUPLICATE_TOL:
             moving.append(k)
-            here = T
+            here = q
     if len(moving) == len(run):
         return _linear_moves(robot, run, q0, targets, configs, limits)
     checks = {k: MotionCheck(m.line, _motion_text(m), 0.0) for k, m in enumerate(run)}
