@@ -370,3 +370,21 @@ def test_cli_move_moves_the_tcp_of_the_given_tool(tmp_path: Path) -> None:
     line = p[-1] - p[0]
     off = p - p[0] - np.outer((p - p[0]) @ line / (line @ line), line)
     assert np.abs(off).max() < 1e-6  # [m] the TCP moved straight
+
+
+def test_a_line_s_timing_arguments_are_refused_by_the_one_missing_or_extra(
+    m710: dhkin.Robot,
+) -> None:
+    """``limits`` belongs to the timed line: without ``speed`` the error names what is wrong,
+    the missing ``speed`` (with ``angular_speed``) or the extra ``limits`` (with ``duration``)."""
+    q0 = m710.configuration("check")
+    T1 = m710.fk(q0).copy()
+    T1[:3, 3] += [0.0, 0.1, 0.0]
+    limits = m710.limits()
+    cases = [({"angular_speed": 1.0, "limits": limits}, "speed"),
+             ({"duration": 1.0, "limits": limits}, "limits"),
+             ({"speed": 0.2, "duration": 1.0}, "duration")]  # fmt: skip
+    for kwargs, argument in cases:
+        with pytest.raises(InvalidInputError) as info:
+            cartesian_line(m710, q0, T1, **kwargs)
+        assert info.value.argument == argument, (kwargs, str(info.value))

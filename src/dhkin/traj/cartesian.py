@@ -135,9 +135,6 @@ def cartesian_line(
         InvalidInputError: neither ``duration`` nor ``speed`` is given, or both are; ``limits``
             without ``speed``.
     """
-    if speed is None and limits is not None:
-        raise InvalidInputError("limits", limits, "no limits without a speed (a line of a given "
-                                "duration is timed by its duration alone)")  # fmt: skip
     if speed is not None or angular_speed is not None:
         if duration is not None:
             raise InvalidInputError("duration", duration, "no duration when a speed is given")
@@ -150,6 +147,9 @@ def cartesian_line(
         return cartesian_move(robot, q_seed, T_end, speed, angular, limits=limits,
                               samples_per_second=samples_per_second,
                               singular_tol=singular_tol)  # fmt: skip
+    if limits is not None:
+        raise InvalidInputError("limits", limits, "no limits without a speed (a line of a given "
+                                "duration is timed by its duration alone)")  # fmt: skip
     if duration is None:
         raise InvalidInputError(
             "duration", None, "a value: cartesian_line(robot, q_seed, T_end, duration)"
