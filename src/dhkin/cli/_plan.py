@@ -191,7 +191,8 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     if args.ls is not None:  # the time-optimal 3-5-3 alone: its times at the waypoints
         ls_durations, source = d, "the given durations (--durations)"
         if chosen == ["time_optimal_353"] and "time_optimal_353" in result.scaled:
-            ls_durations = _waypoint_durations(result.scaled["time_optimal_353"], w)
+            # one piece per segment (a time-scaled 3-5-3): its breakpoints are the waypoints'
+            ls_durations = np.diff(result.scaled["time_optimal_353"].breakpoints)
             source = "the time_optimal_353 plan's times at the waypoints"
         elif chosen == ["fastest"]:  # its vias are passed moving: no J line says that
             source += ("; a J line's time cannot carry the fastest plan, which passes its vias "
@@ -208,22 +209,6 @@ def _cmd_plan(args: argparse.Namespace) -> int:
                      " (at the given durations)" if result.planned_checks[name].ok else
                      " (at the given durations: it EXCEEDS the limits, see above)"))  # fmt: skip
     return 0
-
-
-def _waypoint_durations(traj: Any, w: np.ndarray) -> np.ndarray:
-    """The segment durations [s] of a plan through the waypoints ``w``: the planners pass each
-    waypoint at a breakpoint (to 1e-9 rad), found in order."""
-    import numpy as np
-
-    b = traj.breakpoints
-    q = traj.evaluate(b)
-    times, k = [0.0], 0
-    for target in w[1:]:
-        error = np.abs(q[k + 1 :] - target).max(axis=1)
-        k += 1 + int(np.argmax(error <= 1e-9))
-        assert error.min() <= 1e-9, "a plan passes every waypoint at a breakpoint"
-        times.append(float(b[k]))
-    return np.diff(times)
 
 
 def _read_scene(scene_file: str, resolution_mm: float) -> Any:
