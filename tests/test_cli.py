@@ -396,12 +396,13 @@ def test_plan_for_a_table_without_rate_limits(
     [
         ("fk", "90", "0", "0", "0", "-90", "0"),
         ("fk", "--controller", "90", "0", "0", "0", "-90", "0"),
-        ("ik", "--from-q", "90", "0", "0", "0", "-90", "0"),
-        ("ik", "--controller", "--from-q", "90", "0", "0", "0", "-90", "0"),
+        ("ik", "--from-q", "0", "0", "0", "0", "-90", "0"),
+        ("ik", "--from-q", "-90", "0", "0", "0", "-90", "0"),
     ],
 )
 def test_no_rounding_residue_is_printed_as_minus_zero(args: tuple[str, ...]) -> None:
-    # J1 = 90 deg puts residue of about 1e-17 in x, the rotation and the pitch: they print as 0
+    # J1 = ±90 deg puts residue of about 1e-17 in x, the rotation and the pitch, and J5 = -90
+    # deg in y and the yaw: each printed "-0.000" (check-ls: its test file)
     result = run(*args)
     assert result.returncode == 0, result.stderr
     numbers = re.findall(r"-?\d+\.\d+", result.stdout)

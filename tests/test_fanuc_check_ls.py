@@ -11,6 +11,7 @@ J1 axis (``v / r``, by hand); the smallest time any profile within the speed lim
 from __future__ import annotations
 
 import math
+import re
 from pathlib import Path
 
 import numpy as np
@@ -301,3 +302,15 @@ def test_a_line_to_where_the_tcp_already_is_passes_at_once(tmp_path: Path) -> No
                   "--out", str(tmp_path / "m"))  # fmt: skip
     assert res.returncode == 2 and "point 2 repeats point 1" in res.stderr
     assert not (tmp_path / "m").exists()
+
+
+def test_check_ls_prints_no_rounding_residue_as_minus_zero(tmp_path: Path) -> None:
+    """The default tool's W P R (the identity's pitch came out as -0.0) and the controller
+    angles of a position on the x axis print as 0."""
+    text = _ls("MZ", [(1, "N U T, 0, 0, 0", (1166, 0, 865, 180, 0, 0)),
+                      (2, "N U T, 0, 0, 0", (1166, 200, 865, 180, 0, 0))],
+               ["J P[1] 100% FINE", "L P[2] 500mm/sec FINE"])  # fmt: skip
+    result = run_cli("check-ls", str(_write(tmp_path, "MZ", text)))
+    assert result.returncode == EXIT_OK, result.stdout + result.stderr
+    numbers = re.findall(r"-?\d+\.\d+", result.stdout)
+    assert numbers and not [v for v in numbers if float(v) == 0.0 and v.startswith("-")]
