@@ -40,6 +40,7 @@ MIN_TCP_SPEED = 0.0005
 """[m/s] The slowest TCP speed written (``L`` lines hold whole mm/s: 0.5 mm/s is written 1)."""
 MAX_TCP_SPEED = 10.0
 """[m/s] The fastest TCP speed written: beyond any arm's, a whole number of mm/s (``L`` lines)."""
+_SPEED_RANGE = f"a TCP speed from {MIN_TCP_SPEED} to {MAX_TCP_SPEED:g} m/s"
 
 
 @dataclass(frozen=True)
@@ -253,8 +254,7 @@ def write_ls(
             pos += _joint_block(i + 1, uframe, utool, deg[i])
         Q_back = from_controller(robot, np.radians(deg))
     else:
-        speed = real_number(speed, "speed", "a TCP speed from 0.0005 to 10 m/s",
-                            MIN_TCP_SPEED, maximum=MAX_TCP_SPEED)  # fmt: skip
+        speed = real_number(speed, "speed", _SPEED_RANGE, MIN_TCP_SPEED, maximum=MAX_TCP_SPEED)
         blend = real_number(blend, "blend", "a blend radius >= 0 [m]", minimum=0.0)
         mm_s = max(1, round(speed * 1000.0))
         speed_error = mm_s / 1000.0 - speed
