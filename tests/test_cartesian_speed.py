@@ -388,3 +388,23 @@ def test_a_line_s_timing_arguments_are_refused_by_the_one_missing_or_extra(
         with pytest.raises(InvalidInputError) as info:
             cartesian_line(m710, q0, T1, **kwargs)
         assert info.value.argument == argument, (kwargs, str(info.value))
+
+
+def test_a_repeated_pose_keeps_the_blend_of_the_corner_it_sits_on(m710: dhkin.Robot) -> None:
+    """``poses`` A, A, B: the repeated A is no corner (a line of no length), so the corner at A
+    is blended as for A, B; its entry in ``corner_deviation`` is 0 and the corner's own the
+    same. Before, both corners around it were taken as stops and the blend dropped."""
+    q0 = m710.configuration("check")
+    A = m710.fk(q0).copy()
+    A[:3, 3] += [0.0, 0.3, 0.0]
+    B = A.copy()
+    B[:3, 3] += [-0.2, 0.0, 0.0]
+    once = cartesian_move(m710, q0, np.stack([A, B]), 0.5, blend=0.05)
+    twice = cartesian_move(m710, q0, np.stack([A, A, B]), 0.5, blend=0.05)
+    assert once.corner_deviation is not None and once.corner_deviation[0] > 0.01
+    assert twice.corner_deviation is not None
+    np.testing.assert_array_equal(twice.corner_deviation, [once.corner_deviation[0], 0.0])
+    assert twice.trajectory.duration == once.trajectory.duration
+    t = np.linspace(0.0, once.trajectory.duration, 101)
+    np.testing.assert_array_equal(twice.trajectory.evaluate(t), once.trajectory.evaluate(t))
+    assert check(twice.trajectory, m710.limits()).ok

@@ -63,10 +63,33 @@ def hermite(piece: Piece, u: FloatArray) -> FloatArray:
             + h5[:, None] * piece.p1)  # fmt: skip
 
 
+def _distinct(points: FloatArray, rotations: FloatArray) -> np.ndarray:
+    """``(m + 1,)`` bool: which poses differ from the last one kept before them (the first is
+    kept)."""
+    keep = np.ones(len(points), dtype=bool)
+    last = 0
+    for i in range(1, len(points)):
+        moved = float(np.linalg.norm(points[i] - points[last])) > DEGENERATE_TOL
+        turned = float(np.linalg.norm(pin.log3(rotations[last].T @ rotations[i]))) > DEGENERATE_TOL
+        keep[i] = moved or turned
+        if keep[i]:
+            last = i
+    return keep
+
+
 def blended_pieces(points: FloatArray, rotations: FloatArray, blend: float, speed: float,
                    angular_speed: float) -> tuple[list[Piece], FloatArray]:  # fmt: skip
     """The path's pieces and, per inner corner, its distance from the blended path [m] (0 where
-    the tip stops at the corner)."""
+    the tip stops at the corner). A pose that repeats the one before it (within
+    :data:`~dhkin.tolerances.DEGENERATE_TOL`) is no corner: it is dropped first, so the corners
+    around it are blended as if it were not there (its own entry: 0)."""
+    keep = _distinct(points, rotations)
+    if not keep.all():
+        pieces, kept = blended_pieces(points[keep], rotations[keep], blend, speed, angular_speed)
+        corner = np.zeros(max(len(points) - 2, 0))
+        inner = np.flatnonzero(keep)[1:-1]  # the kept inner points, by their index in points
+        corner[inner - 1] = kept
+        return pieces, corner
     m = len(points) - 1
     d = np.diff(points, axis=0)
     lengths = np.linalg.norm(d, axis=1)
@@ -92,8 +115,6 @@ def blended_pieces(points: FloatArray, rotations: FloatArray, blend: float, spee
     corner = np.zeros(max(m - 1, 0))
     group = 0
     for i in range(m):
-        if lengths[i] == 0 and not np.any(w_seg[i]):
-            continue  # a repeated pose
         start, end = radius[i], lengths[i] - radius[i + 1]
         pa, Ra = at(i, start)
         pb, Rb = at(i, end)
