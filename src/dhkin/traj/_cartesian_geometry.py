@@ -85,11 +85,11 @@ def blended_pieces(points: FloatArray, rotations: FloatArray, blend: float, spee
     around it are blended as if it were not there (its own entry: 0)."""
     keep = _distinct(points, rotations)
     if not keep.all():
-        pieces, kept = blended_pieces(points[keep], rotations[keep], blend, speed, angular_speed)
+        found, kept = blended_pieces(points[keep], rotations[keep], blend, speed, angular_speed)
         corner = np.zeros(max(len(points) - 2, 0))
         inner = np.flatnonzero(keep)[1:-1]  # the kept inner points, by their index in points
         corner[inner - 1] = kept
-        return pieces, corner
+        return found, corner
     m = len(points) - 1
     d = np.diff(points, axis=0)
     lengths = np.linalg.norm(d, axis=1)
