@@ -59,9 +59,11 @@ def toppra_sd(ss: FloatArray, q: FloatArray, vlim: FloatArray, alim: FloatArray,
 
 def jerk_window(groups: list[FloatArray], offsets: Any, q_grid: FloatArray, dq_ds: FloatArray,
                 vlim: FloatArray, alim: FloatArray, jerk: FloatArray | None, s_acc: float,
-                cap: FloatArray) -> list[tuple[FloatArray, float]]:  # fmt: skip
-    """The joint acceleration limits toppra plans with and the time law's jerk window ``w`` [s]:
-    the full window first, then a shorter one where toppra's durations say it is faster.
+                ) -> list[tuple[FloatArray, float, FloatArray | None]]:  # fmt: skip
+    """The joint acceleration limits toppra plans with, the time law's jerk window ``w`` [s]
+    and toppra's path speeds ``ṡ`` under them (the timed move's first pass: ``vlim`` and the
+    commanded path speed, the grid ``q_grid``; None without a jerk limit): the full window
+    first, then a shorter one where toppra's durations say it is faster.
 
     A window ``w`` keeps joint j's jerk within ``j_j`` where its acceleration stays within
     ``j_j w``, and it adds ``w`` to every stop-to-stop part. Such a part lasts ``T(w) + w``,
@@ -78,7 +80,7 @@ def jerk_window(groups: list[FloatArray], offsets: Any, q_grid: FloatArray, dq_d
     Without a jerk limit there is no window."""
     full = 0.95 * alim
     if jerk is None:
-        return [(full, 0.0)]
+        return [(full, 0.0, None)]
 
     def total(w: float) -> tuple[float, FloatArray, FloatArray]:
         a = 0.95 * np.minimum(alim, jerk * w)
@@ -86,21 +88,21 @@ def jerk_window(groups: list[FloatArray], offsets: Any, q_grid: FloatArray, dq_d
         duration = 0.0
         for g, grid in enumerate(groups):
             part = slice(int(offsets[g]), int(offsets[g + 1]) + 1)
-            sd_all[part] = toppra_sd(grid, q_grid[part], vlim, a, s_acc, cap[part])
+            sd_all[part] = toppra_sd(grid, q_grid[part], vlim, a, s_acc, np.ones(len(grid)))
             duration += TimeLaw(grid, sd_all[part], w).duration
         return duration, a, sd_all
 
     w_full = float(np.max(alim / jerk))
     first, _, sd = total(w_full)
-    found = [(full, w_full)]
+    found: list[tuple[FloatArray, float, FloatArray | None]] = [(full, w_full, sd)]
     v_peak = np.abs(dq_ds * sd[:, None]).max(axis=0)  # [rad/s] each joint's, at the full window
     w_speed = float(np.max(np.sqrt(v_peak / jerk)))
     if w_speed < 0.9 * w_full:
         best = first
         for w in (w_speed, math.sqrt(w_speed * w_full)):
-            duration, a, _ = total(w)
+            duration, a, sd_w = total(w)
             if duration < best:
-                best, found[1:] = duration, [(a, w)]
+                best, found[1:] = duration, [(a, w, sd_w)]
     return found
 
 

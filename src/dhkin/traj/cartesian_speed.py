@@ -87,6 +87,9 @@ if TYPE_CHECKING:
 MAX_GRID_STEP = 0.01
 """[rad] the path grid is refined until no joint moves more than this between grid points."""
 _MAX_PASSES = 10
+VELOCITY_MARGIN = 0.98
+"""The fraction of each joint's velocity limit toppra plans with (the fitted move's peaks lie
+a little above toppra's grid values)."""
 DEFAULT_DENSITY = 100.0
 """[Hz] The default path grid density of :func:`cartesian_move` (``samples_per_second``)."""
 SLOWEST_TCP_ACCELERATION = 1e-6
@@ -319,18 +322,23 @@ def cartesian_move(
     path_q = CubicSpline(ss, q_grid)  # q(s), for the terms of the joint jerk
     dq_ds = path_q.derivative(1)(ss)
 
-    def timed(alim_toppra: FloatArray, jerk_window: float) -> tuple[Any, ...]:
-        """The move timed with these acceleration limits and jerk window: passes that
-        lower the limits where the exact check finds a peak, then a uniform slow-down."""
-        vlim_toppra = 0.98 * vlim
+    def timed(alim_toppra: FloatArray, jerk_window: float,
+              sd_first: FloatArray | None) -> tuple[Any, ...]:  # fmt: skip
+        """The move timed with these acceleration limits and jerk window (``sd_first``: toppra's
+        path speeds of the first pass, if known): passes that lower the limits where the exact
+        check finds a peak, then a uniform slow-down."""
+        vlim_toppra = VELOCITY_MARGIN * vlim
         cap = np.ones(len(ss))  # the path speed allowed, a fraction of the commanded one
         window = jerk_window
-        for _ in range(_MAX_PASSES):
+        for n_pass in range(_MAX_PASSES):
             laws = []
             sd_all = np.zeros(len(ss))
             for g, grid in enumerate(groups):
                 part = slice(int(offsets[g]), int(offsets[g + 1]) + 1)
-                sd = toppra_sd(grid, q_grid[part], vlim_toppra, alim_toppra, s_acc, cap[part])
+                if n_pass == 0 and sd_first is not None:  # toppra's, for these very limits
+                    sd = sd_first[part].copy()
+                else:
+                    sd = toppra_sd(grid, q_grid[part], vlim_toppra, alim_toppra, s_acc, cap[part])
                 sd_all[part] = sd
                 laws.append(TimeLaw(grid, sd, window))
             timing = Timing(laws)
@@ -381,8 +389,8 @@ def cartesian_move(
             timing = Timing(laws, factor)
         return traj, t, q, timed_poses, s_t, factor, timing
 
-    candidates = jerk_window_of(groups, offsets, q_grid, dq_ds, 0.98 * vlim, alim,
-                                limits.jerk, s_acc, np.ones(len(ss)))  # fmt: skip
+    candidates = jerk_window_of(groups, offsets, q_grid, dq_ds, VELOCITY_MARGIN * vlim, alim,
+                                limits.jerk, s_acc)  # fmt: skip
     best = timed(*candidates[0])
     for other in candidates[1:]:  # kept only if the whole timed move is shorter
         tried = timed(*other)
