@@ -13,7 +13,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from dhkin._validate import FloatArray
-from dhkin.limits import JointLimits, joint_label
+from dhkin.limits import ORDER_NAMES, JointLimits, Peak, joint_label
 from dhkin.traj._cartesian_geometry import Piece, distance_to_path, poses_at, rotation_angle
 from dhkin.traj._cartesian_timing import Timing
 from dhkin.traj.cartesian_path import CartesianPath, largest_errors
@@ -115,7 +115,7 @@ def report_move(robot: Robot, traj: Trajectory, t: FloatArray, q: FloatArray,
                 poses: FloatArray, s_t: FloatArray, S: float, pieces: list[Piece],
                 starts: FloatArray, limits: JointLimits, branch: str, speed: float,
                 angular_speed: float, blend: float, corner: FloatArray, factor: float,
-                s_acc: float, timing: Timing) -> CartesianMove:  # fmt: skip
+                s_acc: float, timing: Timing, binding: Peak | None) -> CartesianMove:  # fmt: skip
     """The move with what is measured on it: the tip's speeds at the samples, its largest
     deviation from the path and orientation error (by forward kinematics), and the slow-downs."""
     qd = traj.evaluate(t, 1)
@@ -135,7 +135,7 @@ def report_move(robot: Robot, traj: Trajectory, t: FloatArray, q: FloatArray,
                                 rotation_angle(want[:, :3, :3], T_tip[:, :3, :3])])  # fmt: skip
 
     deviation, angle = largest_errors(traj, errors)
-    slow = slowdowns_of(robot, traj, t, q, s_t, S, ratio, limits, factor, s_acc)
+    slow = slowdowns_of(robot, traj, t, q, s_t, S, ratio, limits, binding, s_acc)
     return CartesianMove(
         trajectory=traj, t=t, q=q, T_base_flange=poses, branch=branch,
         max_deviation=float(deviation), speed=speed, angular_speed=angular_speed, blend=blend,
@@ -147,21 +147,19 @@ def report_move(robot: Robot, traj: Trajectory, t: FloatArray, q: FloatArray,
 
 def slowdowns_of(robot: Robot, traj: Trajectory, t: FloatArray, q: FloatArray,
                  s_t: FloatArray, S: float, ratio: FloatArray, limits: JointLimits,
-                 factor: float, s_acc: float) -> tuple[SlowDown, ...]:  # fmt: skip
-    """The intervals where ``ratio < SLOW_FRACTION``, each with its cause."""
+                 binding: Peak | None, s_acc: float) -> tuple[SlowDown, ...]:  # fmt: skip
+    """The intervals where ``ratio < SLOW_FRACTION``, each with its cause; with ``binding``
+    (the peak that set a uniform slow-down, on its limit after it) one uniform slow-down
+    naming that limit and joint."""
     assert limits.velocity is not None and limits.acceleration is not None
     qd = traj.evaluate(t, 1)
     vel = np.abs(qd) / limits.velocity  # how close each joint is to its speed limit
     acc = np.abs(traj.evaluate(t, 2)) / limits.acceleration
     jerk = np.abs(traj.evaluate(t, 3)) / limits.jerk if limits.jerk is not None else None
     names = ("velocity", "acceleration", "jerk")
-    if factor > 1.0 + 1e-9:  # the limit the uniformly slowed move reaches is the one that set it
-        usage = [vel.max(axis=0), acc.max(axis=0)] + ([jerk.max(axis=0)] if jerk is not None
-                                                      else [])  # fmt: skip
-        order = int(np.argmax([u.max() for u in usage]))
-        j = int(np.argmax(usage[order]))
-        return (SlowDown(0.0, float(t[-1]), 0.0, 1.0, float(ratio.max()), "uniform", j, "",
-                         names[order]),)  # fmt: skip
+    if binding is not None:
+        return (SlowDown(0.0, float(t[-1]), 0.0, 1.0, float(ratio.max()), "uniform",
+                         binding.index, "", ORDER_NAMES[binding.order]),)  # fmt: skip
     cruising = np.flatnonzero(ratio >= SLOW_FRACTION)
     peak = int(np.argmax(ratio))
     first = int(cruising[0]) if len(cruising) else peak + 1  # no cruise: up to the peak, start

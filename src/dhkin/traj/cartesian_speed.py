@@ -375,19 +375,19 @@ def cartesian_move(
                         cap[near] = np.minimum(cap[near], slower)
                     else:
                         window = max(window, jerk_window) * min(peak.ratio, 2.0) * 1.05
-        factor = 1.0
+        factor, binding = 1.0, None
         if not result.ok:
             if result.range_violations:  # pragma: no cover - the IK samples are within the range
                 raise UnreachableError(
                     UnreachableReason.OUTSIDE_LIMITS, f"the timed move leaves the range: {result}"
                 )
             scaled = scale_to_limits(traj, limits)
-            factor = scaled.factor
+            factor, binding = scaled.factor, scaled.binding
             traj = Trajectory.trusted(scaled.trajectory.breakpoints, scaled.trajectory.coefficients,
                                       "cartesian_move", robot.joint_names)  # fmt: skip
             t = t * factor
             timing = Timing(laws, factor)
-        return traj, t, q, timed_poses, s_t, factor, timing
+        return traj, t, q, timed_poses, s_t, factor, timing, binding
 
     candidates = jerk_window_of(groups, offsets, q_grid, dq_ds, VELOCITY_MARGIN * vlim, alim,
                                 limits.jerk, s_acc)  # fmt: skip
@@ -396,7 +396,8 @@ def cartesian_move(
         tried = timed(*other)
         if tried[0].duration < best[0].duration:
             best = tried
-    traj, t, q, timed_poses, s_t, factor, timing = best
+    traj, t, q, timed_poses, s_t, factor, timing, binding = best
     name = robot.ik_solver.branch_name(q[0], branch)
     return report_move(robot, traj, t, q, timed_poses, s_t, S, pieces, starts, limits, name,
-                       asked, asked_angular, blend, corner, factor, s_acc, timing)  # fmt: skip
+                       asked, asked_angular, blend, corner, factor, s_acc, timing,
+                       binding)  # fmt: skip
