@@ -44,6 +44,13 @@ feasible via state.
    whole via's velocity or acceleration vector scaled by ``1 ± h``, ``h`` from
    :data:`POLISH_STEP` (:data:`COARSE_STEP` beyond :data:`MANY` waypoints) per via down to
    ``tol ·`` :data:`POLISH_TOL`.
+6. from four waypoints on, pair steps (:mod:`dhkin.traj._fastest_pairs`) from the best start
+   of step 1 as it is: two neighbouring vias at once, exact over a grid of their states, first
+   over the whole box, then on finer grids around the current states; then steps 3 (from
+   :data:`COARSE_STEP`) and 5 from where they end. The shorter of this plan and step 5's is
+   the search's: on the benchmark's random sets of 4, 6 and 10 waypoints, steps 1 to 5 end
+   more than 0.2 % above the best plan known on a quarter to a half of the sets (by up to
+   0.8 %), the pair steps alone on about one set in twenty.
 
 A joint's own duration depends on its two states alone, so a candidate is first judged by
 the joints' own durations, planned together in one unsynchronised call (and, for a move of one
@@ -65,6 +72,7 @@ import numpy as np
 from dhkin._validate import FloatArray
 from dhkin.traj._fastest_chain import GAIN, chain_round
 from dhkin.traj._fastest_engine import SegmentEngine
+from dhkin.traj._fastest_pairs import box_grid, pair_levels
 from dhkin.traj._fastest_vias import SAFETY, Vias, _box, _physical, accel_cap
 
 GRID = (9, 5)
@@ -248,16 +256,10 @@ def _local(vias: Vias, first: float, last: float, budget: int, single: bool = Fa
     return sweeps
 
 
-def _grid(shape: tuple[int, int], n: int) -> FloatArray:
-    """``(C, 2, n)`` a grid over every joint's box: velocity fractions by acceleration ones."""
-    r, u = np.meshgrid(np.linspace(-1, 1, shape[0]), np.linspace(-1, 1, shape[1]), indexing="ij")
-    return np.repeat(np.stack([r.ravel(), u.ravel()], axis=1)[:, :, None], n, axis=2)
-
-
 def _grid_steps(vias: Vias, budget: int, shape: tuple[int, int]) -> int:
     """Step 2 (module): sweeps of grid steps until no via improves; returns the sweeps made."""
     k, n = vias.k, vias.n
-    grid = _grid(shape, n)
+    grid = box_grid(shape, n)
     active = np.zeros(k, dtype=bool)
     active[1:-1] = True
     sweeps = 0
@@ -325,10 +327,11 @@ def search(engine: SegmentEngine, w: FloatArray, vmax: FloatArray, amax: FloatAr
         v.rows = starts[0].rows  # one memory of grid steps' columns
     starts.sort(key=lambda v: float(v.T.sum()))  # stable: ties keep the fractions' order
     start_duration = float(starts[0].T.sum())
+    paired = starts[0].copy()  # step 6, from the best start as it is
     sweeps = 0
     many = k > MANY
     # the best start is finite (the rest start always is): merged with the others
-    grid = _grid(MERGE_GRID_MANY if many else MERGE_GRID, w.shape[1])
+    grid = box_grid(MERGE_GRID_MANY if many else MERGE_GRID, w.shape[1])
     cands = [starts[0].X[0][None]]
     for m in range(1, k - 1):
         own = np.stack([v.X[m] for v in starts if np.isfinite(v.T.sum())])
@@ -356,6 +359,12 @@ def search(engine: SegmentEngine, w: FloatArray, vmax: FloatArray, amax: FloatAr
         sweeps += _local(vias, COARSE_STEP, tol * POLISH_TOL, max_sweeps, single=True)
     else:
         sweeps += _local(vias, POLISH_STEP, tol * POLISH_TOL, max_sweeps, single=True)
+    if k >= 4:  # step 6: pair steps, then steps 3 and 5 from their minimum; the shorter kept
+        sweeps += pair_levels(paired, max_sweeps)
+        sweeps += _local(paired, COARSE_STEP, tol, max_sweeps)
+        sweeps += _local(paired, POLISH_STEP, tol * POLISH_TOL, max_sweeps, single=True)
+        if paired.T.sum() < vias.T.sum():
+            vias = paired
     V, A = vias.physical(vias.X)
     return SearchResult(V, A, start_duration, sweeps)
 

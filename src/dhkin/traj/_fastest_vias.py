@@ -221,6 +221,24 @@ class Vias:
         self.T[m - 1], self.T[m], self.D[m - 1], self.D[m] = t1, t2, d1, d2
         return True
 
+    def try_pair(self, m: int, x1: FloatArray, x2: FloatArray) -> bool:
+        """Keep states ``x1``, ``x2`` ``(2, n)`` at vias ``m``, ``m + 1`` if their three segments
+        get shorter and stay inside the position range."""
+        s1, s2 = self.state(x1), self.state(x2)
+        before = self.T[m - 1] + self.T[m] + self.T[m + 1]
+        planned, total = [], 0.0
+        for i, (a, b) in zip((m - 1, m, m + 1), ((self.L[m - 1], s1), (s1, s2),
+                                                 (s2, self.L[m + 2])), strict=True):  # fmt: skip
+            t, d = self.seg(i, a, b)
+            total += t
+            if not total < before - GAIN or self.engine.leaves_range(self.w[i], self.w[i + 1]):
+                return False
+            planned.append((t, d))
+        self.X[m], self.L[m], self.X[m + 1], self.L[m + 1] = x1, s1, x2, s2
+        for i, (t, d) in zip((m - 1, m, m + 1), planned, strict=True):
+            self.T[i], self.D[i] = t, d
+        return True
+
     def take(self, X: FloatArray) -> bool:
         """Keep the states ``X`` of a chain round if the whole plan gets shorter and cleanly;
         else its changed vias one at a time."""

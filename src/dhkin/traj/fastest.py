@@ -9,8 +9,9 @@ into such segments, each no shorter than ruckig's for its two boundary states, s
 motion is a search over the via velocities and accelerations, with one ruckig plan per segment as
 its exact inner solve (:mod:`dhkin.traj._fastest_search`: from heuristic starts, steps per via
 over a grid of via states and local steps, rounds over the whole chain of vias, exploiting that a
-segment lasts as long as its slowest joint's own shortest motion, and a last polish by moves of
-one joint at a time). Up to 12 waypoints a local pattern search from a heuristic start runs too
+segment lasts as long as its slowest joint's own shortest motion, steps over two neighbouring
+vias at once that are exact over a grid of their states, and a last polish by moves of one
+joint at a time). Up to 12 waypoints a local pattern search from a heuristic start runs too
 (:mod:`dhkin.traj._fastest_pattern`), and the shorter of the two plans is kept: each finds the
 better minimum on some sets.
 

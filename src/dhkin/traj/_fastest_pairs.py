@@ -1,0 +1,176 @@
+"""Steps over two neighbouring vias at once, exact over a grid of their states: the fastest plan's
+search out of the minima that steps over one via at a time stop in.
+
+Moving vias ``m`` and ``m + 1`` changes three segments: ``m − 1`` (from the fixed state at via
+``m − 1``), ``m`` (between the two) and ``m + 1`` (to the fixed state at ``m + 2``). Each
+segment lasts at least the longest of its joints' own shortest durations, and each joint's own
+duration depends on that joint's two boundary states alone. So with grids of ``C₁`` and ``C₂``
+states per joint at the two vias, every joint's own durations are tables: ``C₁`` values in the
+first segment, ``C₁ × C₂`` in the second, ``C₂`` in the third (one unsynchronised engine call
+each). The choice of a grid state per joint and via that minimises the sum of the three
+segments' longest own durations is then exact:
+
+* the first and last segments' durations ``θ₀``, ``θ₂`` can only be values of their tables;
+* for each joint, sorted by its own duration in the first segment (rows) and in the third
+  (columns), the running minimum of its second-segment table over rows and columns gives the
+  shortest second segment it allows under any ``(θ₀, θ₂)``; the largest of these over the
+  joints is ``θ₁``;
+* every pair ``(θ₀, θ₂)`` is scored at once, and each joint then takes the grid states that fit
+  under the chosen durations most tightly (a joint far below a segment's duration has to
+  stretch its motion, which it cannot always do).
+
+The choice is planned whole (synchronised) and kept only if the three segments get shorter and
+stay inside the position range (:meth:`~dhkin.traj._fastest_vias.Vias.try_pair`).
+
+:func:`pair_levels` sweeps these steps over the vias on a grid over each joint's whole box (its
+second-segment tables do not depend on the vias' current states and are computed once per
+pair), then on grids centred on the current states, each :data:`ZOOMS` times smaller.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from dhkin._validate import FloatArray
+from dhkin.traj._fastest_chain import GAIN
+from dhkin.traj._fastest_vias import Vias
+
+WHOLE_GRID = (9, 5)
+"""Velocity fractions by acceleration fractions of the first level's grid, over the whole box."""
+ZOOM_GRID = (5, 5)
+"""The grid of the later levels, centred on the current state (the centre is a grid point)."""
+ZOOMS = (0.25, 0.08, 0.03)
+"""The later levels' half-widths, in box coordinates."""
+TRIES = 3
+"""How many of the shortest choices a step plans whole before it gives up."""
+
+
+def box_grid(shape: tuple[int, int], n: int) -> FloatArray:
+    """``(C, 2, n)`` a grid over every joint's box: velocity fractions by acceleration ones."""
+    r, u = np.meshgrid(np.linspace(-1, 1, shape[0]), np.linspace(-1, 1, shape[1]), indexing="ij")
+    return np.repeat(np.stack([r.ravel(), u.ravel()], axis=1)[:, :, None], n, axis=2)
+
+
+def _zoomed(x: FloatArray, half: float, shape: tuple[int, int]) -> FloatArray:
+    """``(C, 2, n)`` a grid of half-width ``half`` centred on each joint's state ``x`` ``(2, n)``,
+    clipped into the box."""
+    return np.clip(x[None] + half * box_grid(shape, x.shape[1]), -1.0, 1.0)
+
+
+def _tables(vias: Vias, m: int, g1: FloatArray, g2: FloatArray,
+            middle: FloatArray | None) -> tuple[FloatArray, FloatArray, FloatArray]:  # fmt: skip
+    """Every joint's own durations [s] in the three segments around vias ``m``, ``m + 1`` for
+    the grid states ``g1``, ``g2`` ``(C, 2, n)``: ``(n, C₁)``, ``(n, C₁, C₂)`` (``middle`` if
+    given) and ``(n, C₂)``."""
+    e, n, W = vias.engine, vias.n, vias.W
+    c1, c2 = len(g1), len(g2)
+    V1, A1 = vias.physical(g1)
+    V2, A2 = vias.physical(g2)
+    (vp, ap), (vn, an) = (np.asarray(s) for s in vias.L[m - 1]), (
+        np.asarray(s) for s in vias.L[m + 2])  # fmt: skip
+    J1, J2 = np.repeat(np.arange(n), c1), np.repeat(np.arange(n), c2)
+    first = e.joints(J1, W[m - 1][J1], vp[J1], ap[J1], W[m][J1], V1.T.ravel(),
+                     A1.T.ravel()).reshape(n, c1)  # fmt: skip
+    last = e.joints(J2, W[m + 1][J2], V2.T.ravel(), A2.T.ravel(), W[m + 2][J2], vn[J2],
+                    an[J2]).reshape(n, c2)  # fmt: skip
+    if middle is None:
+        J = np.repeat(np.arange(n), c1 * c2)
+        middle = e.joints(
+            J, W[m][J], np.repeat(V1.T, c2, axis=1).ravel(), np.repeat(A1.T, c2, axis=1).ravel(),
+            W[m + 1][J], np.tile(V2.T, (1, c1)).ravel(), np.tile(A2.T, (1, c1)).ravel(),
+        ).reshape(n, c1, c2)  # fmt: skip
+    return first, middle, last
+
+
+def shortest_choices(first: FloatArray, middle: FloatArray, last: FloatArray,
+                     count: int) -> list[tuple[float, FloatArray, FloatArray]]:  # fmt: skip
+    """The ``count`` shortest sums of three segments' durations [s] that a choice of one row
+    ``a_j`` and one column ``b_j`` per joint ``j`` gives, each segment lasting its slowest
+    joint's: ``max_j first[j, a_j] + max_j middle[j, a_j, b_j] + max_j last[j, b_j]``, with the
+    choice ``(a, b)`` (each ``(n,)``) of each, shortest first (module; the tables ``(n, C₁)``,
+    ``(n, C₁, C₂)``, ``(n, C₂)`` [s], ``inf`` where a joint cannot move)."""
+    n = len(first)
+    o1, o2 = np.argsort(first, axis=1), np.argsort(last, axis=1)
+    s1, s2 = np.take_along_axis(first, o1, 1), np.take_along_axis(last, o2, 1)
+    running = np.empty_like(middle)
+    for j in range(n):
+        sorted_j = middle[j][o1[j]][:, o2[j]]
+        running[j] = np.minimum.accumulate(np.minimum.accumulate(sorted_j, axis=0), axis=1)
+    th0 = np.unique(s1[np.isfinite(s1)])
+    th2 = np.unique(s2[np.isfinite(s2)])
+    th0, th2 = th0[th0 >= s1[:, 0].max()], th2[th2 >= s2[:, 0].max()]  # every joint fits
+    if not len(th0) or not len(th2):
+        return []
+    rows = [np.searchsorted(s1[j], th0, side="right") - 1 for j in range(n)]
+    cols = [np.searchsorted(s2[j], th2, side="right") - 1 for j in range(n)]
+    th1 = np.max([running[j][rows[j][:, None], cols[j][None, :]] for j in range(n)], axis=0)
+    total = th0[:, None] + th2[None, :] + th1
+    out = []
+    for flat in np.argsort(total, axis=None, kind="stable")[:count].tolist():
+        i0, i2 = np.unravel_index(flat, total.shape)
+        if not np.isfinite(total[i0, i2]):
+            break
+        t0, t1, t2 = float(th0[i0]), float(th1[i0, i2]), float(th2[i2])
+        a, b = np.empty(n, dtype=int), np.empty(n, dtype=int)
+        for j in range(n):  # the tightest fit: the joint stretches its motion the least
+            fits = (first[j][:, None] <= t0) & (last[j][None, :] <= t2) & (middle[j] <= t1)
+            slack = np.maximum(
+                np.maximum((t0 - first[j])[:, None] / t0, (t2 - last[j])[None, :] / t2),
+                (t1 - middle[j]) / t1,
+            )
+            a[j], b[j] = np.unravel_index(int(np.argmin(np.where(fits, slack, np.inf))),
+                                          slack.shape)  # fmt: skip
+        out.append((float(total[i0, i2]), a, b))
+    return out
+
+
+def pair_step(vias: Vias, m: int, g1: FloatArray, g2: FloatArray,
+              middle: FloatArray | None = None) -> tuple[bool, FloatArray]:  # fmt: skip
+    """Vias ``m`` and ``m + 1`` moved together to their best grid states ``g1``, ``g2``
+    ``(C, 2, n)`` (module); True if the plan got shorter. Returns the second-segment table too
+    (``middle``, when given, is used instead of planning it)."""
+    first, middle, last = _tables(vias, m, g1, g2, middle)
+    before = float(vias.T[m - 1] + vias.T[m] + vias.T[m + 1])
+    columns = np.arange(vias.n)
+    for total, a, b in shortest_choices(first, middle, last, TRIES):
+        if not total < before - GAIN:
+            break
+        if vias.try_pair(m, g1[a, :, columns].T, g2[b, :, columns].T):
+            return True, middle
+    return False, middle
+
+
+def _sweeps(vias: Vias, shape: tuple[int, int], half: float | None, budget: int) -> int:
+    """Pair steps over the vias until none improves (``half`` None: over the whole box);
+    returns the sweeps made."""
+    k = vias.k
+    whole = box_grid(shape, vias.n) if half is None else None
+    middles: dict[int, FloatArray] = {}  # the whole box's: independent of the current states
+    active = np.zeros(k, dtype=bool)
+    active[1 : k - 2] = True  # the first via of each pair
+    sweeps = 0
+    while active.any() and sweeps < budget:
+        sweeps += 1
+        for m in map(int, np.flatnonzero(active)):
+            if whole is not None:
+                moved, middles[m] = pair_step(vias, m, whole, whole, middles.get(m))
+            else:
+                assert half is not None
+                g1, g2 = _zoomed(vias.X[m], half, shape), _zoomed(vias.X[m + 1], half, shape)
+                moved, _ = pair_step(vias, m, g1, g2)
+            if moved:  # the pairs that share a changed segment
+                active[max(m - 2, 1) : min(m + 3, k - 2)] = True
+            else:
+                active[m] = False
+    return sweeps
+
+
+def pair_levels(vias: Vias, budget: int) -> int:
+    """:func:`_sweeps` over the whole box, then on each of :data:`ZOOMS` (module); returns the
+    sweeps made. Nothing to do below four waypoints (no pair of inner vias)."""
+    if vias.k < 4:
+        return 0
+    sweeps = _sweeps(vias, WHOLE_GRID, None, budget)
+    for half in ZOOMS:
+        sweeps += _sweeps(vias, ZOOM_GRID, half, budget)
+    return sweeps
