@@ -99,3 +99,32 @@ def test_the_search_with_pair_steps_is_never_longer_than_without(
         assert a.duration <= b.duration
         assert check(a.trajectory, limits).ok
     assert any(a.duration < b.duration * (1 - 1e-3) for a, b in zip(with_pairs, without))
+
+
+def test_the_plan_keeps_the_shorter_of_the_search_s_plans_once_checked(
+    m710: dhkin.Robot, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """The search returns its other plan beside the shorter one (the exact check may shorten a
+    plan's vias): ``fastest_plan`` checks both and keeps the shorter. Here the search's answer
+    is swapped for rest at every via, its plan put aside as the other one, and the plan is
+    still the searched one."""
+    import dhkin.traj.fastest as fastest_module
+
+    limits = m710.limits()
+    rng = np.random.default_rng(3)
+    lo, hi = m710.lower, m710.upper
+    w = rng.uniform(0.6 * lo + 0.4 * hi, 0.4 * lo + 0.6 * hi, size=(5, m710.n))
+    monkeypatch.setattr(fastest_module, "PATTERN_MAX_WAYPOINTS", 0)  # the search's plans alone
+    plan = fastest_plan(w, limits)
+    real = fastest_module.search
+
+    def swapped(*args, **kwargs):  # type: ignore[no-untyped-def]
+        found = real(*args, **kwargs)
+        zero = np.zeros_like(found.velocity)
+        return search_module.SearchResult(zero, zero, found.start_duration, found.sweeps,
+                                          ((found.velocity, found.acceleration),))  # fmt: skip
+
+    monkeypatch.setattr(fastest_module, "search", swapped)
+    again = fastest_plan(w, limits)
+    assert again.duration < 0.9 * again.stop_duration
+    assert again.duration == plan.duration and check(again.trajectory, limits).ok

@@ -41,6 +41,9 @@ ZOOM_GRID = (5, 5)
 """The grid of the later levels, centred on the current state (the centre is a grid point)."""
 ZOOMS = (0.25, 0.08, 0.03)
 """The later levels' half-widths, in box coordinates."""
+
+LEVEL_SWEEPS = 3
+"""The most sweeps of each level (a level's later sweeps gain little)."""
 TRIES = 3
 """How many of the shortest choices a step plans whole before it gives up."""
 
@@ -158,8 +161,8 @@ def _sweeps(vias: Vias, shape: tuple[int, int], half: float | None, budget: int)
                 assert half is not None
                 g1, g2 = _zoomed(vias.X[m], half, shape), _zoomed(vias.X[m + 1], half, shape)
                 moved, _ = pair_step(vias, m, g1, g2)
-            if moved:  # the pairs that share a changed segment
-                active[max(m - 2, 1) : min(m + 3, k - 2)] = True
+            if moved:  # it and the pairs beside it
+                active[max(m - 1, 1) : min(m + 2, k - 2)] = True
             else:
                 active[m] = False
     return sweeps
@@ -170,6 +173,7 @@ def pair_levels(vias: Vias, budget: int) -> int:
     sweeps made. Nothing to do below four waypoints (no pair of inner vias)."""
     if vias.k < 4:
         return 0
+    budget = min(budget, LEVEL_SWEEPS)
     sweeps = _sweeps(vias, WHOLE_GRID, None, budget)
     for half in ZOOMS:
         sweeps += _sweeps(vias, ZOOM_GRID, half, budget)

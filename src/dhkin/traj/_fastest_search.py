@@ -44,13 +44,16 @@ feasible via state.
    whole via's velocity or acceleration vector scaled by ``1 ± h``, ``h`` from
    :data:`POLISH_STEP` (:data:`COARSE_STEP` beyond :data:`MANY` waypoints) per via down to
    ``tol ·`` :data:`POLISH_TOL`.
-6. from four waypoints on, pair steps (:mod:`dhkin.traj._fastest_pairs`) from the best start
-   of step 1 as it is: two neighbouring vias at once, exact over a grid of their states, first
-   over the whole box, then on finer grids around the current states; then steps 3 (from
-   :data:`COARSE_STEP`) and 5 from where they end. The shorter of this plan and step 5's is
-   the search's: on the benchmark's random sets of 4, 6 and 10 waypoints, steps 1 to 5 end
-   more than 0.2 % above the best plan known on a quarter to a half of the sets (by up to
-   0.8 %), the pair steps alone on about one set in twenty.
+6. from four to :data:`MANY` waypoints, pair steps (:mod:`dhkin.traj._fastest_pairs`) from
+   the best start of step 1 as it is: two neighbouring vias at once, exact over a grid of
+   their states, first over the whole box, then on finer grids around the current states;
+   then steps 3 (from :data:`COARSE_STEP`) and 5 from where they end. The shorter of this
+   plan and step 5's is the search's, the other is returned too (the exact check may shorten
+   a plan's vias: the caller keeps the shorter checked plan). On the benchmark's sets of 4 to 10
+   waypoints, steps 1 to 5 end more than 0.2 % above the best plan known on a quarter to a
+   half of the sets (by up to 0.8 %), the pair steps alone on about one set in twenty. Beyond
+   :data:`MANY` waypoints they cost twice the rest and found no shorter plan on random sets of
+   20 and 50 (0.15 % on one of 100).
 
 A joint's own duration depends on its two states alone, so a candidate is first judged by
 the joints' own durations, planned together in one unsynchronised call (and, for a move of one
@@ -119,12 +122,15 @@ CHAIN_PATTERN = _AXES
 @dataclass
 class SearchResult:
     """What :func:`search` found: the via states ``(k, n)`` [rad/s], [rad/s²], the best start's
-    duration before the search [s] and the number of sweeps and rounds."""
+    duration before the search [s], the number of sweeps and rounds, and the via states of the
+    other plan of step 6, longer as searched (the exact check may shorten the better one
+    more: the caller checks both)."""
 
     velocity: FloatArray
     acceleration: FloatArray
     start_duration: float
     sweeps: int
+    others: tuple[tuple[FloatArray, FloatArray], ...] = ()
 
 
 def via_step(vias: Vias, m: int, cands: FloatArray, tries: int = 3,
@@ -359,14 +365,16 @@ def search(engine: SegmentEngine, w: FloatArray, vmax: FloatArray, amax: FloatAr
         sweeps += _local(vias, COARSE_STEP, tol * POLISH_TOL, max_sweeps, single=True)
     else:
         sweeps += _local(vias, POLISH_STEP, tol * POLISH_TOL, max_sweeps, single=True)
-    if k >= 4:  # step 6: pair steps, then steps 3 and 5 from their minimum; the shorter kept
+    others = []
+    if 4 <= k <= MANY:  # step 6: pair steps, then steps 3 and 5 from them; the shorter first
         sweeps += pair_levels(paired, max_sweeps)
         sweeps += _local(paired, COARSE_STEP, tol, max_sweeps)
         sweeps += _local(paired, POLISH_STEP, tol * POLISH_TOL, max_sweeps, single=True)
         if paired.T.sum() < vias.T.sum():
-            vias = paired
+            vias, paired = paired, vias
+        others.append(paired.physical(paired.X))
     V, A = vias.physical(vias.X)
-    return SearchResult(V, A, start_duration, sweeps)
+    return SearchResult(V, A, start_duration, sweeps, tuple(others))
 
 
 def restart(engine: SegmentEngine, w: FloatArray, vmax: FloatArray, amax: FloatArray,

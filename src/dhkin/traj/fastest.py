@@ -280,6 +280,10 @@ def fastest_plan(
     traj, durations, V, A, repairs = _repaired(engine, w, found.velocity, found.acceleration,
                                                limits)  # fmt: skip
     sweeps = found.sweeps
+    for V2, A2 in found.others:  # longer as searched; kept if shorter once checked
+        other = _repaired(engine, w, V2, A2, limits)
+        if other[0].duration < traj.duration - 1e-12:
+            traj, durations, V, A, repairs = other
     if 3 <= k <= PATTERN_MAX_WAYPOINTS and max_sweeps > 0:  # the second opinion, kept if shorter
         V2, A2, more = pattern_search(engine, w, T, vmax, amax, jmax, float(tol_value),
                                       int(max_sweeps))  # fmt: skip
