@@ -42,12 +42,19 @@ def test_the_choice_over_two_grids_is_the_enumerated_optimum(seed: int) -> None:
         middle[rng.integers(n), rng.integers(c1), rng.integers(c2)] = np.inf
         first[rng.integers(n), rng.integers(c1)] = np.inf
     found = shortest_choices(first, middle, last, 5)
-    total, a, b = found[0]
+    total, a0, b0 = found[0]
     assert total == pytest.approx(_brute(first, middle, last), rel=1e-15)
-    # the choice it returns gives that sum, and the others are no shorter, in order
+    # each choice it returns gives at most its sum, the first exactly; the others are no
+    # shorter, in order, and no choice is listed twice
     j = np.arange(n)
-    assert first[j, a].max() + middle[j, a, b].max() + last[j, b].max() <= total * (1 + 1e-15)
+    for listed, a, b in found:
+        actual = first[j, a].max() + middle[j, a, b].max() + last[j, b].max()
+        assert actual <= listed * (1 + 1e-15)
+    exact = first[j, a0].max() + middle[j, a0, b0].max() + last[j, b0].max()
+    assert exact == pytest.approx(total, rel=1e-15)
     assert [t for t, _, _ in found] == sorted(t for t, _, _ in found)
+    keys = {(tuple(a), tuple(b)) for _, a, b in found}
+    assert len(keys) == len(found) > 1
 
 
 def _vias(w: np.ndarray, limits: dhkin.JointLimits) -> Vias:
@@ -82,23 +89,49 @@ def test_a_pair_step_shortens_the_plan_and_keeps_the_states_feasible(m710: dhkin
         assert planned == vias.T[i]
 
 
-def test_the_search_with_pair_steps_is_never_longer_than_without(
+def test_the_plan_is_the_shortest_of_the_search_s_plans_and_the_pair_steps_give_one(
     m710: dhkin.Robot, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    """On random sets of 4 to 7 waypoints the plan is no longer than the plan the search gives
-    without its pair steps, and it passes the exact check."""
+    """On random sets of 4 to 7 waypoints the search hands over two plans (the one-via search's
+    and the pair steps'); the plan is no longer than either once checked, and passes the exact
+    check; on some set the pair steps' plan is the shorter by more than 0.1 %."""
+    import dhkin.traj.fastest as fastest_module
+
     limits = m710.limits()
     rng = np.random.default_rng(11)
     lo, hi = m710.lower, m710.upper
     sets = [rng.uniform(0.6 * lo + 0.4 * hi, 0.4 * lo + 0.6 * hi, size=(k, m710.n))
             for k in (4, 5, 7)]  # fmt: skip
-    with_pairs = [fastest_plan(w, limits) for w in sets]
-    monkeypatch.setattr(search_module, "pair_levels", lambda vias, budget: 0)
-    without = [fastest_plan(w, limits) for w in sets]
-    for a, b in zip(with_pairs, without, strict=True):
-        assert a.duration <= b.duration
-        assert check(a.trajectory, limits).ok
-    assert any(a.duration < b.duration * (1 - 1e-3) for a, b in zip(with_pairs, without))
+    found: list[search_module.SearchResult] = []
+    paired: list[Vias] = []
+    real_search, real_levels = fastest_module.search, search_module.pair_levels
+
+    def kept(*args, **kwargs):  # type: ignore[no-untyped-def]
+        found.append(real_search(*args, **kwargs))
+        return found[-1]
+
+    def spied(vias: Vias, budget: int) -> int:
+        paired.append(vias)
+        return real_levels(vias, budget)
+
+    monkeypatch.setattr(fastest_module, "search", kept)
+    monkeypatch.setattr(search_module, "pair_levels", spied)
+    gained = False
+    for w in sets:
+        plan = fastest_plan(w, limits)
+        assert check(plan.trajectory, limits).ok
+        result, pairs = found[-1], paired[-1]
+        assert len(result.others) == 1  # from four to MANY waypoints
+        plans = ((result.velocity, result.acceleration), *result.others)
+        durations = [fastest_module._repaired(SegmentEngine(limits), w, V.copy(), A.copy(),
+                                              limits)[0].duration for V, A in plans]  # fmt: skip
+        assert plan.duration <= min(durations) + 1e-12
+        V_pairs = pairs.physical(pairs.X)[0]
+        which = [np.array_equal(V, V_pairs) for V, _ in plans]
+        assert sum(which) == 1  # one of the two is the pair steps' plan
+        pair_duration, one_via = durations[which.index(True)], durations[which.index(False)]
+        gained |= pair_duration < one_via * (1 - 1e-3)
+    assert gained
 
 
 def test_the_plan_keeps_the_shorter_of_the_search_s_plans_once_checked(

@@ -24,7 +24,8 @@ stay inside the position range (:meth:`~dhkin.traj._fastest_vias.Vias.try_pair`)
 
 :func:`pair_levels` sweeps these steps over the vias on a grid over each joint's whole box (its
 second-segment tables do not depend on the vias' current states and are computed once per
-pair), then on grids centred on the current states, each :data:`ZOOMS` times smaller.
+pair), then on grids centred on the current states, of the half-widths :data:`ZOOMS` (in box
+coordinates, where the whole box is ``[−1, 1]``).
 """
 
 from __future__ import annotations
@@ -45,7 +46,9 @@ ZOOMS = (0.25, 0.08, 0.03)
 LEVEL_SWEEPS = 3
 """The most sweeps of each level (a level's later sweeps gain little)."""
 TRIES = 3
-"""How many of the shortest choices a step plans whole before it gives up."""
+"""How many of the shortest choices a step plans whole before it gives up (fewer where they
+coincide)."""
+_TINY = float(np.finfo(float).tiny)
 
 
 def box_grid(shape: tuple[int, int], n: int) -> FloatArray:
@@ -87,11 +90,14 @@ def _tables(vias: Vias, m: int, g1: FloatArray, g2: FloatArray,
 
 def shortest_choices(first: FloatArray, middle: FloatArray, last: FloatArray,
                      count: int) -> list[tuple[float, FloatArray, FloatArray]]:  # fmt: skip
-    """The ``count`` shortest sums of three segments' durations [s] that a choice of one row
-    ``a_j`` and one column ``b_j`` per joint ``j`` gives, each segment lasting its slowest
-    joint's: ``max_j first[j, a_j] + max_j middle[j, a_j, b_j] + max_j last[j, b_j]``, with the
-    choice ``(a, b)`` (each ``(n,)``) of each, shortest first (module; the tables ``(n, C₁)``,
-    ``(n, C₁, C₂)``, ``(n, C₂)`` [s], ``inf`` where a joint cannot move)."""
+    """Choices of one row ``a_j`` and one column ``b_j`` per joint ``j`` (each ``(n,)``), with
+    the sum of three segments' durations [s] each allows, every segment lasting its slowest
+    joint's: ``max_j first[j, a_j] + max_j middle[j, a_j, b_j] + max_j last[j, b_j]``; shortest
+    first (module; the tables ``(n, C₁)``, ``(n, C₁, C₂)``, ``(n, C₂)`` [s], ``inf`` where a
+    joint cannot move). The first is the least sum over every choice (exact); the others are the
+    best choices under the next of the ``count`` pairs of first and last durations with the
+    shortest sums, each choice listed once (neighbouring pairs often give every joint the same
+    grid states; the sum given is the pair's, an upper bound of its choice's)."""
     n = len(first)
     o1, o2 = np.argsort(first, axis=1), np.argsort(last, axis=1)
     s1, s2 = np.take_along_axis(first, o1, 1), np.take_along_axis(last, o2, 1)
@@ -108,22 +114,27 @@ def shortest_choices(first: FloatArray, middle: FloatArray, last: FloatArray,
     cols = [np.searchsorted(s2[j], th2, side="right") - 1 for j in range(n)]
     th1 = np.max([running[j][rows[j][:, None], cols[j][None, :]] for j in range(n)], axis=0)
     total = th0[:, None] + th2[None, :] + th1
-    out = []
+    out: list[tuple[float, FloatArray, FloatArray]] = []
+    seen: set[bytes] = set()
     for flat in np.argsort(total, axis=None, kind="stable")[:count].tolist():
         i0, i2 = np.unravel_index(flat, total.shape)
         if not np.isfinite(total[i0, i2]):
             break
         t0, t1, t2 = float(th0[i0]), float(th1[i0, i2]), float(th2[i2])
+        d0, d1, d2 = (max(t, _TINY) for t in (t0, t1, t2))  # a segment of no time: no slack
         a, b = np.empty(n, dtype=int), np.empty(n, dtype=int)
         for j in range(n):  # the tightest fit: the joint stretches its motion the least
             fits = (first[j][:, None] <= t0) & (last[j][None, :] <= t2) & (middle[j] <= t1)
             slack = np.maximum(
-                np.maximum((t0 - first[j])[:, None] / t0, (t2 - last[j])[None, :] / t2),
-                (t1 - middle[j]) / t1,
+                np.maximum((t0 - first[j])[:, None] / d0, (t2 - last[j])[None, :] / d2),
+                (t1 - middle[j]) / d1,
             )
             a[j], b[j] = np.unravel_index(int(np.argmin(np.where(fits, slack, np.inf))),
                                           slack.shape)  # fmt: skip
-        out.append((float(total[i0, i2]), a, b))
+        key = a.tobytes() + b.tobytes()
+        if key not in seen:
+            seen.add(key)
+            out.append((float(total[i0, i2]), a, b))
     return out
 
 
