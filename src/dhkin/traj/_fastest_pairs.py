@@ -172,8 +172,8 @@ def _sweeps(vias: Vias, shape: tuple[int, int], half: float | None, budget: int)
                 assert half is not None
                 g1, g2 = _zoomed(vias.X[m], half, shape), _zoomed(vias.X[m + 1], half, shape)
                 moved, _ = pair_step(vias, m, g1, g2)
-            if moved:  # it and the pairs beside it
-                active[max(m - 1, 1) : min(m + 2, k - 2)] = True
+            if moved:  # the pairs that share a changed segment
+                active[max(m - 2, 1) : min(m + 3, k - 2)] = True
             else:
                 active[m] = False
     return sweeps
