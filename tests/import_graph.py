@@ -47,7 +47,7 @@ LAYERS: tuple[tuple[str, tuple[str, ...]], ...] = (
               "dhkin.traj.limits", "dhkin.traj._native353",
               "dhkin.traj.polynomial", "dhkin.traj._fastest_engine",
               "dhkin.traj._fastest_bound", "dhkin.traj._fastest_chain",
-              "dhkin.traj._fastest_vias", "dhkin.traj._fastest_pattern",
+              "dhkin.traj._fastest_vias",
               "dhkin.traj._fastest_pairs", "dhkin.traj._fastest_search",
               "dhkin.traj.fastest", "dhkin.traj.timing",
               "dhkin.traj.metrics", "dhkin.traj", "dhkin.traj.compare",

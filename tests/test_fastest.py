@@ -507,7 +507,6 @@ def test_judging_by_the_joints_own_durations_changes_no_plan(
     near the slowest, the others kept, and a grid step's columns are remembered. All only spare
     plans: with every joint planned, every candidate planned whole and nothing remembered, the
     plan is the same, bit for bit."""
-    import dhkin.traj._fastest_pattern as pattern
     import dhkin.traj._fastest_search as search
     from dhkin.traj._fastest_vias import Vias
 
@@ -522,8 +521,6 @@ def test_judging_by_the_joints_own_durations_changes_no_plan(
                         lambda self, m, xs: any(self.try_via(m, x) for x in xs))  # fmt: skip
     step = search.via_step  # and every grid step's columns planned anew
     monkeypatch.setattr(search, "via_step", lambda *args, grid=None: step(*args))
-    monkeypatch.setattr(pattern, "joint_may_gain", lambda *args: True)
-    monkeypatch.setattr(pattern, "_vector_may_gain", lambda *args: True)
     full = fastest_plan(w, paper_limits)
     np.testing.assert_array_equal(full.trajectory.breakpoints, quick.trajectory.breakpoints)
     np.testing.assert_array_equal(full.trajectory.coefficients, quick.trajectory.coefficients)

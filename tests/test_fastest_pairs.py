@@ -147,7 +147,6 @@ def test_the_plan_keeps_the_shorter_of_the_search_s_plans_once_checked(
     rng = np.random.default_rng(3)
     lo, hi = m710.lower, m710.upper
     w = rng.uniform(0.6 * lo + 0.4 * hi, 0.4 * lo + 0.6 * hi, size=(5, m710.n))
-    monkeypatch.setattr(fastest_module, "PATTERN_MAX_WAYPOINTS", 0)  # the search's plans alone
     plan = fastest_plan(w, limits)
     real = fastest_module.search
 

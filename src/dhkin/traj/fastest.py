@@ -11,9 +11,7 @@ its exact inner solve (:mod:`dhkin.traj._fastest_search`: from heuristic starts,
 over a grid of via states and local steps, rounds over the whole chain of vias, exploiting that a
 segment lasts as long as its slowest joint's own shortest motion, steps over two neighbouring
 vias at once that are exact over a grid of their states, and a last polish by moves of one
-joint at a time). Up to 12 waypoints a local pattern search from a heuristic start runs too
-(:mod:`dhkin.traj._fastest_pattern`), and the shorter of the two plans is kept: each finds the
-better minimum on some sets.
+joint at a time).
 
 Every via state is kept inside the set from which a jerk-limited motion can both arrive and leave
 within the limits: ``|a| ≤ a_max`` and ``|v| + a²/(2 j_max) ≤ v_max`` (a joint that passes at
@@ -63,7 +61,6 @@ from dhkin.limits import POSITION_TOL, JointLimits
 from dhkin.tolerances import LIMIT_CHECK_RTOL
 from dhkin.traj._fastest_bound import lower_bound
 from dhkin.traj._fastest_engine import MERGE_TOL, SegmentEngine
-from dhkin.traj._fastest_pattern import PATTERN_MAX_WAYPOINTS, pattern_search
 from dhkin.traj._fastest_search import restart, search
 from dhkin.traj.polynomial import waypoints_array
 from dhkin.traj.trajectory import Trajectory
@@ -281,13 +278,6 @@ def fastest_plan(
                                                limits)  # fmt: skip
     sweeps = found.sweeps
     for V2, A2 in found.others:  # longer as searched; kept if shorter once checked
-        other = _repaired(engine, w, V2, A2, limits)
-        if other[0].duration < traj.duration - 1e-12:
-            traj, durations, V, A, repairs = other
-    if 3 <= k <= PATTERN_MAX_WAYPOINTS and max_sweeps > 0:  # the second opinion, kept if shorter
-        V2, A2, more = pattern_search(engine, w, T, vmax, amax, jmax, float(tol_value),
-                                      int(max_sweeps))  # fmt: skip
-        sweeps += more
         other = _repaired(engine, w, V2, A2, limits)
         if other[0].duration < traj.duration - 1e-12:
             traj, durations, V, A, repairs = other
