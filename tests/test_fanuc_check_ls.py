@@ -22,6 +22,7 @@ from browser import FLOAT32, browser_page, flange_in_page, wait_for_robot
 from conftest import run_cli
 from dhkin import fanuc
 from dhkin.cli import EXIT_CHECK_FAILED, EXIT_OK
+from dhkin.fanuc._ls_check import ProgramCheck
 
 
 def _ls(name: str, positions: list[tuple[int, str, tuple[float, ...]]], motions: list[str]) -> str:
@@ -277,24 +278,23 @@ def test_a_line_to_where_the_tcp_already_is_passes_at_once(tmp_path: Path) -> No
     as a move without it, whose length is the one real line's (400 mm at 500 mm/s: at least
     0.8 s)."""
     a, b = (1166, 0, 865, 180, 0, 0), (1166, 400, 865, 180, 0, 0)
-    text = _ls("STILL", [(1, "N U T, 0, 0, 0", a), (2, "N U T, 0, 0, 0", a),
-                         (3, "N U T, 0, 0, 0", b)],
-               ["J P[1] 100% FINE", "L P[2] 500mm/sec CNT50", "L P[3] 500mm/sec FINE"])  # fmt: skip
-    path = _write(tmp_path, "STILL", text)
-    result = run_cli("check-ls", str(path))
-    assert result.returncode == EXIT_OK, result.stdout + result.stderr
-    report = fanuc.read_ls(path).check(dhkin.load("m710ic50"))
+    motions = ["J P[1] 100% FINE", "L P[2] 500mm/sec CNT50", "L P[3] 500mm/sec FINE"]
+
+    def check_both(name: str, positions: list, exit_code: int) -> ProgramCheck:
+        """The program checked by ``dhkin check-ls`` (its exit code) and by the API."""
+        path = _write(tmp_path, name, _ls(name, positions, motions))
+        result = run_cli("check-ls", str(path))
+        assert result.returncode == exit_code, result.stdout + result.stderr
+        return fanuc.read_ls(path).check(dhkin.load("m710ic50"))
+
+    n = "N U T, 0, 0, 0"
+    report = check_both("STILL", [(1, n, a), (2, n, a), (3, n, b)], EXIT_OK)
     assert [m.ok for m in report.motions] == [True, True, True]
     assert report.motions[1].duration == 0.0 and report.motions[2].duration >= 0.8
     # the same position in another configuration (the wrist flipped) is no such line: a
     # linear move cannot change the configuration, and check-ls says so
-    text = _ls("FLIP", [(1, "N U T, 0, 0, 0", a), (2, "N U T, 0, 0, 0", b),
-                        (3, "F U T, 0, 0, 0", b)],
-               ["J P[1] 100% FINE", "L P[2] 500mm/sec CNT50", "L P[3] 500mm/sec FINE"])  # fmt: skip
-    path = _write(tmp_path, "FLIP", text)
-    result = run_cli("check-ls", str(path))
-    assert result.returncode == EXIT_CHECK_FAILED, result.stdout + result.stderr
-    report = fanuc.read_ls(path).check(dhkin.load("m710ic50"))
+    report = check_both("FLIP", [(1, n, a), (2, n, b), (3, "F U T, 0, 0, 0", b)],
+                        EXIT_CHECK_FAILED)  # fmt: skip
     said = report.motions[2].problem
     assert not report.ok and "arrives in configuration 'N U T, 0, 0, 0'" in said
     # dhkin move refuses a repeated point instead of writing such a line
