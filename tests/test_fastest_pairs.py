@@ -121,7 +121,7 @@ def test_the_plan_is_the_shortest_of_the_search_s_plans_and_the_pair_steps_give_
         plan = fastest_plan(w, limits)
         assert check(plan.trajectory, limits).ok
         result, pairs = found[-1], paired[-1]
-        assert len(result.others) == 1  # from four to MANY waypoints
+        assert len(result.others) == 1  # the pair steps run from four to MANY waypoints
         plans = ((result.velocity, result.acceleration), *result.others)
         durations = [fastest_module._repaired(SegmentEngine(limits), w, V.copy(), A.copy(),
                                               limits)[0].duration for V, A in plans]  # fmt: skip
