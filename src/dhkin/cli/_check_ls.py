@@ -15,13 +15,13 @@ if TYPE_CHECKING:
 def _cmd_check_ls(args: argparse.Namespace) -> int:
     import math
 
-    from dhkin.cli._plan import _read_scene
+    from dhkin.cli._files import _read_scene
     from dhkin.fanuc import read_ls
     from dhkin.fanuc._ls_check import fails
     from dhkin.registry import load
 
     program = read_ls(args.program)
-    scene = _read_scene(args.scene, args.resolution) if args.scene is not None else None
+    scene = _read_scene(args.scene)
     robot, _ = _framed_robot(args, load(args.robot))
     fanuc = _fanuc_or_none(robot, required=True)
     limits, words = _joint_limits(args, robot)

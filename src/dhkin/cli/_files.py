@@ -133,6 +133,16 @@ def _output_folder(spec: str) -> Path:
     return out
 
 
+def _read_scene(spec: str | None) -> Any:
+    """The scene of ``--scene`` (``None`` without it), read before any robot or plan: the
+    collision layer is imported only then."""
+    if spec is None:
+        return None
+    from dhkin.collision import Scene
+
+    return Scene.from_toml(spec)
+
+
 def _read_waypoints(spec: str) -> np.ndarray:
     """Waypoints [deg] from ``table5`` or a CSV file.
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING, Any
 
-from dhkin.cli._files import _output_folder, _read_waypoints, _write_ros
+from dhkin.cli._files import _output_folder, _read_scene, _read_waypoints, _write_ros
 from dhkin.cli._limits import _joint_limits, _limit_words, _missing_limits
 from dhkin.cli._ls import _check_ls, _write_ls
 from dhkin.cli._plan_budget import PLAN_METHODS, PLAN_SECONDS, waypoint_cap
@@ -104,7 +104,7 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     from dhkin.traj.metrics import comparison_table
     from dhkin.traj.polynomial import durations_array
 
-    scene = None if args.scene is None else _read_scene(args.scene, args.resolution)
+    scene = _read_scene(args.scene)
     robot = load(args.robot)
     limits, words = _joint_limits(args, robot)
     w = np.radians(_read_waypoints(args.waypoints))
@@ -209,14 +209,6 @@ def _cmd_plan(args: argparse.Namespace) -> int:
                      " (at the given durations)" if result.planned_checks[name].ok else
                      " (at the given durations: it EXCEEDS the limits, see above)"))  # fmt: skip
     return 0
-
-
-def _read_scene(scene_file: str, resolution_mm: float) -> Any:
-    """The scene of ``--scene`` (``resolution_mm``, argparse's finite > 0), read before any
-    planning."""
-    from dhkin.collision import Scene
-
-    return Scene.from_toml(scene_file)
 
 
 def _report_collisions(robot: Any, scene: Any, resolution_mm: float, result: Any) -> None:
