@@ -333,7 +333,7 @@ def search(engine: SegmentEngine, w: FloatArray, vmax: FloatArray, amax: FloatAr
         v.rows = starts[0].rows  # one memory of grid steps' columns
     starts.sort(key=lambda v: float(v.T.sum()))  # stable: ties keep the fractions' order
     start_duration = float(starts[0].T.sum())
-    paired = starts[0].copy()  # step 6, from the best start as it is
+    paired = starts[0].copy() if 4 <= k <= MANY else None  # step 6, from the best start
     sweeps = 0
     many = k > MANY
     # the best start is finite (the rest start always is): merged with the others
@@ -366,7 +366,7 @@ def search(engine: SegmentEngine, w: FloatArray, vmax: FloatArray, amax: FloatAr
     else:
         sweeps += _local(vias, POLISH_STEP, tol * POLISH_TOL, max_sweeps, single=True)
     others = []
-    if 4 <= k <= MANY:  # step 6: pair steps, then steps 3 and 5 from them; the shorter first
+    if paired is not None:  # step 6: pair steps, then steps 3 and 5 from them; the shorter first
         sweeps += pair_levels(paired, max_sweeps)
         sweeps += _local(paired, COARSE_STEP, tol, max_sweeps)
         sweeps += _local(paired, POLISH_STEP, tol * POLISH_TOL, max_sweeps, single=True)
