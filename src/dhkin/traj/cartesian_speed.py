@@ -328,6 +328,7 @@ def cartesian_move(
         path speeds of the first pass, if known): passes that lower the limits where the exact
         check finds a peak, then a uniform slow-down."""
         vlim_toppra = VELOCITY_MARGIN * vlim
+        alim_toppra = alim_toppra.copy()  # lowered below: the caller's stays as given
         cap = np.ones(len(ss))  # the path speed allowed, a fraction of the commanded one
         window = jerk_window
         for n_pass in range(_MAX_PASSES):
