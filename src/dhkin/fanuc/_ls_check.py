@@ -51,14 +51,6 @@ if TYPE_CHECKING:
     from dhkin.traj import LimitCheck, SlowDown, Trajectory
 
 
-def fails(slowdown: SlowDown) -> bool:
-    """Whether a slow-down fails its line: one of :data:`FAILING_CAUSES`, or a uniform one that
-    such a limit set (or whose limit is unknown)."""
-    if slowdown.cause == "uniform":
-        return slowdown.limit in (*FAILING_CAUSES, "")
-    return slowdown.cause in FAILING_CAUSES
-
-
 QUINTIC_PEAK = 15.0 / 8.0
 """A quintic rest-to-rest motion's peak speed over its mean speed."""
 LIMITING_CAUSES = ("velocity", "acceleration", "jerk", "uniform")
@@ -70,6 +62,14 @@ line asks for, there or (``"uniform"`` with its ``limit`` ``"velocity"``) over t
 joint's acceleration or jerk limit slowing the TCP through a blended corner is what any
 controller does there: reported, not a failure."""
 _LINEAR_UNITS = {"mm/sec": 1e-3, "cm/min": 1e-2 / 60.0, "inch/min": 0.0254 / 60.0}  # → m/s
+
+
+def fails(slowdown: SlowDown) -> bool:
+    """Whether a slow-down fails its line: one of :data:`FAILING_CAUSES`, or a uniform one that
+    such a limit set (or whose limit is unknown)."""
+    if slowdown.cause == "uniform":
+        return slowdown.limit in (*FAILING_CAUSES, "")
+    return slowdown.cause in FAILING_CAUSES
 
 
 @dataclass(frozen=True)
