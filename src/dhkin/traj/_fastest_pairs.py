@@ -88,6 +88,12 @@ def _tables(vias: Vias, m: int, g1: FloatArray, g2: FloatArray,
     return first, middle, last
 
 
+def _below(s: FloatArray, th: FloatArray) -> np.ndarray:
+    """``(n, len(th))`` per row of the ascending ``s`` ``(n, C)``, the index of its last value
+    at most each of ``th`` (−1 where none is)."""
+    return np.stack([np.searchsorted(row, th, side="right") - 1 for row in s])
+
+
 def shortest_choices(first: FloatArray, middle: FloatArray, last: FloatArray,
                      count: int) -> list[tuple[float, FloatArray, FloatArray]]:  # fmt: skip
     """Choices of one row ``a_j`` and one column ``b_j`` per joint ``j`` (each ``(n,)``), with
@@ -101,36 +107,36 @@ def shortest_choices(first: FloatArray, middle: FloatArray, last: FloatArray,
     n = len(first)
     o1, o2 = np.argsort(first, axis=1), np.argsort(last, axis=1)
     s1, s2 = np.take_along_axis(first, o1, 1), np.take_along_axis(last, o2, 1)
-    running = np.empty_like(middle)
-    for j in range(n):
-        sorted_j = middle[j][o1[j]][:, o2[j]]
-        running[j] = np.minimum.accumulate(np.minimum.accumulate(sorted_j, axis=0), axis=1)
+    joint = np.arange(n)[:, None, None]
+    running = middle[joint, o1[:, :, None], o2[:, None, :]]  # rows and columns sorted
+    np.minimum.accumulate(running, axis=1, out=running)
+    np.minimum.accumulate(running, axis=2, out=running)
     th0 = np.unique(s1[np.isfinite(s1)])
     th2 = np.unique(s2[np.isfinite(s2)])
     th0, th2 = th0[th0 >= s1[:, 0].max()], th2[th2 >= s2[:, 0].max()]  # every joint fits
     if not len(th0) or not len(th2):
         return []
-    rows = [np.searchsorted(s1[j], th0, side="right") - 1 for j in range(n)]
-    cols = [np.searchsorted(s2[j], th2, side="right") - 1 for j in range(n)]
-    th1 = np.max([running[j][rows[j][:, None], cols[j][None, :]] for j in range(n)], axis=0)
+    rows = _below(s1, th0)
+    cols = _below(s2, th2)
+    th1 = running[joint, rows[:, :, None], cols[:, None, :]].max(axis=0)
     total = th0[:, None] + th2[None, :] + th1
     out: list[tuple[float, FloatArray, FloatArray]] = []
     seen: set[bytes] = set()
+    c2 = middle.shape[2]
     for flat in np.argsort(total, axis=None, kind="stable")[:count].tolist():
         i0, i2 = np.unravel_index(flat, total.shape)
         if not np.isfinite(total[i0, i2]):
             break
         t0, t1, t2 = float(th0[i0]), float(th1[i0, i2]), float(th2[i2])
         d0, d1, d2 = (max(t, _TINY) for t in (t0, t1, t2))  # a segment of no time: no slack
-        a, b = np.empty(n, dtype=int), np.empty(n, dtype=int)
-        for j in range(n):  # the tightest fit: the joint stretches its motion the least
-            fits = (first[j][:, None] <= t0) & (last[j][None, :] <= t2) & (middle[j] <= t1)
-            slack = np.maximum(
-                np.maximum((t0 - first[j])[:, None] / d0, (t2 - last[j])[None, :] / d2),
-                (t1 - middle[j]) / d1,
-            )
-            a[j], b[j] = np.unravel_index(int(np.argmin(np.where(fits, slack, np.inf))),
-                                          slack.shape)  # fmt: skip
+        # the tightest fit per joint: the joint stretches its motion the least
+        fits = (first[:, :, None] <= t0) & (last[:, None, :] <= t2) & (middle <= t1)
+        slack = np.maximum(
+            np.maximum((t0 - first)[:, :, None] / d0, (t2 - last)[:, None, :] / d2),
+            (t1 - middle) / d1,
+        )
+        best = np.where(fits, slack, np.inf).reshape(n, -1).argmin(axis=1)
+        a, b = best // c2, best % c2
         key = a.tobytes() + b.tobytes()
         if key not in seen:
             seen.add(key)
