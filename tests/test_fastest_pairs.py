@@ -76,7 +76,7 @@ def test_a_pair_step_shortens_the_plan_and_keeps_the_states_feasible(m710: dhkin
     vias = _vias(w, limits)
     before = vias.T.copy()
     grid = box_grid(WHOLE_GRID, m710.n)
-    moved, _ = pair_step(vias, 1, grid, grid)
+    moved = pair_step(vias, 1, grid, grid)
     assert moved and vias.T[:3].sum() < before[:3].sum() and vias.T[3] == before[3]
     V, A = vias.physical(vias.X)
     assert limits.acceleration is not None and limits.velocity is not None

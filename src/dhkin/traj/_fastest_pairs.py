@@ -63,25 +63,41 @@ def _zoomed(x: FloatArray, half: float, shape: tuple[int, int]) -> FloatArray:
     return np.clip(x[None] + half * box_grid(shape, x.shape[1]), -1.0, 1.0)
 
 
-def _tables(vias: Vias, m: int, g1: FloatArray, g2: FloatArray,
-            middle: FloatArray | None) -> tuple[FloatArray, FloatArray, FloatArray]:  # fmt: skip
+Memo = dict[tuple[object, ...], FloatArray]
+"""Tables of a level's pair steps, by what they depend on (:func:`_tables`)."""
+
+
+def _tables(vias: Vias, m: int, g1: FloatArray, g2: FloatArray, memo: Memo,
+            zoomed: bool) -> tuple[FloatArray, FloatArray, FloatArray]:  # fmt: skip
     """Every joint's own durations [s] in the three segments around vias ``m``, ``m + 1`` for
-    the grid states ``g1``, ``g2`` ``(C, 2, n)``: ``(n, C₁)``, ``(n, C₁, C₂)`` (``middle`` if
-    given) and ``(n, C₂)``."""
-    e, n, W = vias.engine, vias.n, vias.W
+    the grid states ``g1``, ``g2`` ``(C, 2, n)``: ``(n, C₁)``, ``(n, C₁, C₂)`` and ``(n, C₂)``.
+
+    Each table depends only on the states at the ends of its segment: the fixed via's and the
+    grid's, which is the same at every step over the whole box and, on a ``zoomed`` level, a
+    function of the via's state. So each is taken from ``memo`` when those states are the ones
+    it was planned for (a pair is stepped again when a neighbouring pair moved, which seldom
+    changes all three), and put there otherwise."""
+    e, n, W, X = vias.engine, vias.n, vias.W, vias.X
     c1, c2 = len(g1), len(g2)
     V1, A1 = vias.physical(g1)
     V2, A2 = vias.physical(g2)
-    (vp, ap), (vn, an) = (np.asarray(s) for s in vias.L[m - 1]), (
-        np.asarray(s) for s in vias.L[m + 2])  # fmt: skip
-    J1, J2 = np.repeat(np.arange(n), c1), np.repeat(np.arange(n), c2)
-    first = e.joints(J1, W[m - 1][J1], vp[J1], ap[J1], W[m][J1], V1.T.ravel(),
-                     A1.T.ravel()).reshape(n, c1)  # fmt: skip
-    last = e.joints(J2, W[m + 1][J2], V2.T.ravel(), A2.T.ravel(), W[m + 2][J2], vn[J2],
-                    an[J2]).reshape(n, c2)  # fmt: skip
+    here = (X[m].tobytes(), X[m + 1].tobytes()) if zoomed else ("", "")
+    keys = (("first", m, X[m - 1].tobytes(), here[0]), ("middle", m, *here),
+            ("last", m, here[1], X[m + 2].tobytes()))  # fmt: skip
+    first, middle, last = (memo.get(key) for key in keys)
+    if first is None:
+        vp, ap = (np.asarray(s) for s in vias.L[m - 1])
+        J1 = np.repeat(np.arange(n), c1)
+        first = memo[keys[0]] = e.joints(J1, W[m - 1][J1], vp[J1], ap[J1], W[m][J1],
+                                         V1.T.ravel(), A1.T.ravel()).reshape(n, c1)  # fmt: skip
+    if last is None:
+        vn, an = (np.asarray(s) for s in vias.L[m + 2])
+        J2 = np.repeat(np.arange(n), c2)
+        last = memo[keys[2]] = e.joints(J2, W[m + 1][J2], V2.T.ravel(), A2.T.ravel(),
+                                        W[m + 2][J2], vn[J2], an[J2]).reshape(n, c2)  # fmt: skip
     if middle is None:
         J = np.repeat(np.arange(n), c1 * c2)
-        middle = e.joints(
+        middle = memo[keys[1]] = e.joints(
             J, W[m][J], np.repeat(V1.T, c2, axis=1).ravel(), np.repeat(A1.T, c2, axis=1).ravel(),
             W[m + 1][J], np.tile(V2.T, (1, c1)).ravel(), np.tile(A2.T, (1, c1)).ravel(),
         ).reshape(n, c1, c2)  # fmt: skip
@@ -144,20 +160,20 @@ def shortest_choices(first: FloatArray, middle: FloatArray, last: FloatArray,
     return out
 
 
-def pair_step(vias: Vias, m: int, g1: FloatArray, g2: FloatArray,
-              middle: FloatArray | None = None) -> tuple[bool, FloatArray]:  # fmt: skip
+def pair_step(vias: Vias, m: int, g1: FloatArray, g2: FloatArray, memo: Memo | None = None,
+              zoomed: bool = True) -> bool:  # fmt: skip
     """Vias ``m`` and ``m + 1`` moved together to their best grid states ``g1``, ``g2``
-    ``(C, 2, n)`` (module); True if the plan got shorter. Returns the second-segment table too
-    (``middle``, when given, is used instead of planning it)."""
-    first, middle, last = _tables(vias, m, g1, g2, middle)
+    ``(C, 2, n)`` (module); True if the plan got shorter. ``memo``: the level's tables
+    (:func:`_tables`; ``zoomed`` False where the grids do not depend on the via states)."""
+    first, middle, last = _tables(vias, m, g1, g2, {} if memo is None else memo, zoomed)
     before = float(vias.T[m - 1] + vias.T[m] + vias.T[m + 1])
     columns = np.arange(vias.n)
     for total, a, b in shortest_choices(first, middle, last, TRIES):
         if not total < before - GAIN:
             break
         if vias.try_pair(m, g1[a, :, columns].T, g2[b, :, columns].T):
-            return True, middle
-    return False, middle
+            return True
+    return False
 
 
 def _sweeps(vias: Vias, shape: tuple[int, int], half: float | None, budget: int) -> int:
@@ -165,7 +181,7 @@ def _sweeps(vias: Vias, shape: tuple[int, int], half: float | None, budget: int)
     returns the sweeps made."""
     k = vias.k
     whole = box_grid(shape, vias.n) if half is None else None
-    middles: dict[int, FloatArray] = {}  # the whole box's: independent of the current states
+    memo: Memo = {}
     active = np.zeros(k, dtype=bool)
     active[1 : k - 2] = True  # the first via of each pair
     sweeps = 0
@@ -173,11 +189,11 @@ def _sweeps(vias: Vias, shape: tuple[int, int], half: float | None, budget: int)
         sweeps += 1
         for m in map(int, np.flatnonzero(active)):
             if whole is not None:
-                moved, middles[m] = pair_step(vias, m, whole, whole, middles.get(m))
+                moved = pair_step(vias, m, whole, whole, memo, zoomed=False)
             else:
                 assert half is not None
                 g1, g2 = _zoomed(vias.X[m], half, shape), _zoomed(vias.X[m + 1], half, shape)
-                moved, _ = pair_step(vias, m, g1, g2)
+                moved = pair_step(vias, m, g1, g2, memo)
             if moved:  # the pairs that share a changed segment
                 active[max(m - 2, 1) : min(m + 3, k - 2)] = True
             else:
