@@ -201,6 +201,11 @@ def _single(vias: Vias, m: int, h: float) -> bool:
     improved = False
     vmax, amax, jmax, a_cap = vias.limits
     for j in range(vias.n):
+        d_in, d_out = vias.D[m - 1].tolist(), vias.D[m].tolist()
+        others = max(d_in[:j] + d_in[j + 1 :], default=0.0) + max(
+            d_out[:j] + d_out[j + 1 :], default=0.0)  # fmt: skip
+        if not others < vias.T[m - 1] + vias.T[m] - GAIN:
+            continue  # the other joints alone set both segments: no move of this one gains
         r0, u0 = float(vias.X[m, 0, j]), float(vias.X[m, 1, j])
         a0 = u0 * a_cap[j]
         v0 = r0 * (vmax[j] - a0 * a0 / (2.0 * jmax[j])) * SAFETY
