@@ -333,8 +333,9 @@ WIDER = (
 
 def wider_search(w: np.ndarray, limits) -> float:  # type: ignore[no-untyped-def]
     """The shortest plan [s] of ``fastest_plan`` run again with each of :data:`WIDER`'s search
-    settings (other grids, more starts, more of them finished): not independent of the planner,
-    but the minima its own variants find, which the default settings should not miss by much."""
+    settings (other grids, more starts, more of them finished) and with four restarts: not
+    independent of the planner, but the minima its own variants find, which the default
+    settings should not miss by much."""
     import dhkin.traj._fastest_search as search
 
     best = np.inf
@@ -347,7 +348,7 @@ def wider_search(w: np.ndarray, limits) -> float:  # type: ignore[no-untyped-def
         finally:
             for name, value in saved.items():
                 setattr(search, name, value)
-    return best
+    return min(best, fastest_plan(w, limits, restarts=4).duration)
 
 
 def global_search_section(robot: dhkin.Robot, quick: bool, restarts: int = 0) -> None:
@@ -404,8 +405,9 @@ def global_search_section(robot: dhkin.Robot, quick: bool, restarts: int = 0) ->
               f"{statistics.median(search_s):9.1f}", flush=True)  # fmt: skip
     print("  (ratio < 1: fastest_plan shorter than the search; best known: the shortest of the "
           "plan, the search if it passes its check, and the wider search (fastest_plan with "
-          "other grids, more starts, more finished); within 0.2 %: sets whose plan is within "
-          "0.2 % of the best known; gap: duration / lower bound - 1, median)")  # fmt: skip
+          "other grids, more starts, more finished, four restarts); within 0.2 %: sets whose "
+          "plan is within 0.2 % of the best known; gap: duration / lower bound - 1, "
+          "median)")  # fmt: skip
 
 
 if __name__ == "__main__":
