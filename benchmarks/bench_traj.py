@@ -339,7 +339,10 @@ def wider_search(w: np.ndarray, limits) -> float:  # type: ignore[no-untyped-def
     import dhkin.traj._fastest_search as search
 
     best = np.inf
-    for settings in WIDER:
+    for wider in WIDER:
+        four = {f"{name}_FOUR": wider.get(name, getattr(search, name))
+                for name in ("STARTS", "GRIDS", "FINISHED")}  # fmt: skip
+        settings = {**wider, **four}  # at four waypoints as beyond
         saved = {name: getattr(search, name) for name in settings}
         try:
             for name, value in settings.items():

@@ -55,6 +55,14 @@ feasible via state.
    :data:`MANY` waypoints they cost twice the rest and found no shorter plan on random sets of
    20 and 50 (0.15 % on one of 100).
 
+At four waypoints (one pair of inner vias, which step 6's first level searches over the whole
+grid of both at once) steps 2 to 5 run on the best start alone (:data:`STARTS_FOUR`), on one
+grid (:data:`GRIDS_FOUR`), and only it is finished (:data:`FINISHED_FOUR`): on the benchmark's
+20 sets of four waypoints, 20 more of another seed and its two named sets of four, the plan
+stayed within 0.2 % of the best known on all 42, as with every start searched, in about three
+quarters of the time. Step 6 alone is not enough: it ends 0.5 % above the best known on
+Table 5.
+
 A joint's own duration depends on its two states alone, so a candidate is first judged by
 the joints' own durations, planned together in one unsynchronised call (and, for a move of one
 joint, that joint's alone, the others' known): only one that can shorten the plan is planned
@@ -94,6 +102,12 @@ MANY = 12
 """Beyond this many waypoints, only :data:`STARTS_MANY` starts are searched and only the best
 one is finished: their plans differ less there, and the cost stays linear at a smaller factor."""
 STARTS_MANY = 2
+STARTS_FOUR = 1
+"""How many starts steps 2 to 5 search at four waypoints (module)."""
+GRIDS_FOUR = (GRID,)
+""":data:`GRIDS` at four waypoints."""
+FINISHED_FOUR = 1
+""":data:`FINISHED` at four waypoints."""
 MERGE_GRID = (5, 3)
 """The grid of the first chain round, over every start's via states and this grid at once."""
 MERGE_GRID_MANY = (3, 1)
@@ -352,9 +366,12 @@ def search(engine: SegmentEngine, w: FloatArray, vmax: FloatArray, amax: FloatAr
     sweeps += 1
     searched: list[Vias] = []
     gridded: list[float] = []  # each searched start's duration after its grid steps
-    chosen = [v for v in starts if np.isfinite(v.T.sum())][: STARTS_MANY if many else STARTS]
+    four = k == 4
+    count = STARTS_MANY if many else STARTS_FOUR if four else STARTS
+    chosen = [v for v in starts if np.isfinite(v.T.sum())][:count]
+    grids = GRIDS_MANY if many else GRIDS_FOUR if four else GRIDS
     for vias, shape in [(v.copy() if g else v, shape) for v in chosen
-                        for g, shape in enumerate(GRIDS_MANY if many else GRIDS)]:  # fmt: skip
+                        for g, shape in enumerate(grids)]:  # fmt: skip
         sweeps += _grid_steps(vias, max_sweeps, shape)
         if any(abs(vias.T.sum() - other) < 1e-9 for other in gridded):
             continue  # the grid led it where another start went (the same durations)
@@ -362,7 +379,7 @@ def search(engine: SegmentEngine, w: FloatArray, vmax: FloatArray, amax: FloatAr
         searched.append(vias)
         sweeps += _local(vias, FIRST_STEP, max(COARSE_STEP, tol), max_sweeps)
     searched.sort(key=lambda v: float(v.T.sum()))
-    finished = searched[: 1 if many else FINISHED]
+    finished = searched[: 1 if many else FINISHED_FOUR if four else FINISHED]
     for vias in finished:
         sweeps += _finish(vias, tol, max_sweeps)
     vias = min(finished, key=lambda v: float(v.T.sum()))
