@@ -30,7 +30,8 @@ set, each candidate's segments planned by ruckig directly; the best one re-check
 every segment at 2 kHz): Table 5 and 20 random sets of 4, 6 and 10 waypoints (fixed seed), the
 ratio of the two durations, the planning time and segment plans per plan, and the plan's
 certificate (its lower bound); and the best known, which also counts a wider search
-(``wider_search``: the planner itself with other grids, more starts and more of them finished).
+(``wider_search``: the planner itself with other grids, more starts and more of them finished,
+and with four restarts). A random set's planning time is the least of three runs.
 ``--restarts N``: the plans with ``fastest_plan(..., restarts=N)``. ``--quick``: 5 sets a size and
 a smaller search (about a minute); the default run takes about 10 minutes. ``--fastest-only``: only
 this comparison.
@@ -385,9 +386,12 @@ def global_search_section(robot: dhkin.Robot, quick: bool, restarts: int = 0) ->
         for _ in range(sets_per_size):
             w = np.clip(rng.uniform(0.6 * lo + 0.4 * hi - 0.5, 0.4 * lo + 0.6 * hi + 0.5,
                                     size=(k, n)), lo, hi)  # fmt: skip
-            started = time.perf_counter()
-            plan = fastest_plan(w, limits, restarts=restarts)
-            ms.append((time.perf_counter() - started) * 1e3)
+            runs = []
+            for _ in range(3):  # the least of three runs: the same plan, the machine's noise
+                started = time.perf_counter()
+                plan = fastest_plan(w, limits, restarts=restarts)
+                runs.append((time.perf_counter() - started) * 1e3)
+            ms.append(min(runs))
             assert check(plan.trajectory, limits).ok
             assert plan.lower_bound <= plan.duration <= plan.stop_duration * (1 + 1e-12)
             started = time.perf_counter()
