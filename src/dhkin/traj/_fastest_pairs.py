@@ -104,6 +104,15 @@ def _tables(vias: Vias, m: int, g1: FloatArray, g2: FloatArray, memo: Memo,
     return first, middle, last
 
 
+def _smallest(x: FloatArray, count: int) -> np.ndarray:
+    """The indices of the ``count`` smallest of ``x``, smallest first, ties in index order:
+    ``np.argsort(x, kind="stable")[:count]`` without sorting all of ``x``."""
+    if count >= len(x):
+        return np.argsort(x, kind="stable")
+    top = np.flatnonzero(x <= np.partition(x, count - 1)[count - 1])  # index order
+    return top[np.argsort(x[top], kind="stable")][:count]
+
+
 def _below(s: FloatArray, th: FloatArray) -> np.ndarray:
     """``(n, len(th))`` per row of the ascending ``s`` ``(n, C)``, the index of its last value
     at most each of ``th`` (−1 where none is)."""
@@ -139,7 +148,7 @@ def shortest_choices(first: FloatArray, middle: FloatArray, last: FloatArray,
     out: list[tuple[float, FloatArray, FloatArray]] = []
     seen: set[bytes] = set()
     c2 = middle.shape[2]
-    for flat in np.argsort(total, axis=None, kind="stable")[:count].tolist():
+    for flat in _smallest(total.ravel(), count).tolist():
         i0, i2 = np.unravel_index(flat, total.shape)
         if not np.isfinite(total[i0, i2]):
             break
