@@ -73,5 +73,6 @@ setup(
         _extension("dhkin.ik._native", "src/dhkin/ik/_native.c"),
         _extension("dhkin._dhnative", "src/dhkin/_dhnative.c"),
         _extension("dhkin.traj._native353", "src/dhkin/traj/_native353.c"),
+        _extension("dhkin.traj._nativejerk", "src/dhkin/traj/_nativejerk.c"),
     ],
 )

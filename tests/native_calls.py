@@ -1,13 +1,14 @@
-"""Every entry point of the three compiled modules, on good, boundary and hostile input.
+"""Every entry point of the four compiled modules, on good, boundary and hostile input.
 
 Run as a script (``python tests/native_calls.py``) it calls the IK kernel (both families), the
-D-H product and the 3-5-3 kernels directly and through the public API: regular, singular and
-clamped poses, batches over several threads, poses with huge or tiny translations, joint ranges
-that give too many rows, constants out of their ranges, wrong and misaligned layouts, NaN and
-infinity. It asserts only what the kernels promise (no NaN in a returned row, the documented
-status or exception) and prints the modules it called and ``calls: N``. Its use is to run under
-AddressSanitizer and UndefinedBehaviorSanitizer (``tests/test_native_sanitizers.py``), which stop
-the process at the first invalid access or undefined operation.
+D-H product, the 3-5-3 kernels and the one-joint jerk-limited kernel directly and through the
+public API: regular, singular and clamped poses, batches over several threads, poses with huge or
+tiny translations, joint ranges that give too many rows, constants out of their ranges, wrong and
+misaligned layouts, NaN and infinity. It asserts only what the kernels promise (no NaN in a
+returned row, the documented status or exception) and prints the modules it called and
+``calls: N``. Its use is to run under AddressSanitizer and UndefinedBehaviorSanitizer
+(``tests/test_native_sanitizers.py``), which stop the process at the first invalid access or
+undefined operation.
 """
 
 from __future__ import annotations
@@ -27,6 +28,7 @@ from dhkin.ik import _native as K
 from dhkin.ik.analytic import AnalyticIK
 from dhkin.ik.parallel import ParallelIK
 from dhkin.traj import _native353 as N
+from dhkin.traj import _nativejerk as S
 
 DATA = Path(__file__).resolve().parent / "data" / "ur"
 H = math.pi / 2
@@ -334,12 +336,46 @@ def traj_kernel_calls() -> None:
     call(N.quintic_peaks, np.ones(5), 1.0, raises=TypeError)
 
 
+def jerk_kernel_calls() -> None:
+    rng = np.random.default_rng(0)
+    m = 64
+    V, A, J = rng.uniform(0.5, 3, m), rng.uniform(1, 10, m), rng.uniform(5, 60, m)
+    a = rng.uniform(-1, 1, (2, m)) * np.minimum(A, np.sqrt(2 * J * V)) * 0.99
+    v = rng.uniform(-1, 1, (2, m)) * (V - a * a / (2 * J)) * 0.99
+    p = rng.uniform(-2, 2, (2, m))
+    good = [p[0], v[0], a[0], p[1], v[1], a[1], V, A, J]
+    out = np.empty(m)
+    call(S.shortest_durations, *good, out)
+    assert not np.isnan(out).any()
+    for i, bad in ((0, np.nan), (1, 1e300), (2, -1e300), (3, np.inf), (6, 0.0), (7, -1.0),
+                   (8, np.inf), (6, 1e-300), (8, 1e300), (3, 1e300), (0, -1e-300)):  # fmt: skip
+        row = [x.copy() for x in good]
+        row[i][::3] = bad
+        call(S.shortest_durations, *row, out)
+    same = [p[0], v[0], a[0], p[0], v[0], a[0], V, A, J]  # the same state: rest or ruckig's
+    call(S.shortest_durations, *same, out)
+    tiny = [x * 1e-150 for x in good[:6]] + good[6:]
+    call(S.shortest_durations, *tiny, out)
+    empty = [np.empty(0) for _ in range(10)]
+    call(S.shortest_durations, *empty)
+    call(S.shortest_durations, *good[:8], misaligned(good[8]), out, raises=TypeError)
+    call(S.shortest_durations, *good[:8], good[8][:-1], out, raises=TypeError)
+    call(S.shortest_durations, *good, out[::2], raises=TypeError)
+    call(S.shortest_durations, *good, raises=TypeError)
+    for row in np.column_stack(good).tolist()[:8]:
+        call(S.shortest_duration, *row)
+    call(S.shortest_duration, *([np.nan] * 9))
+    call(S.shortest_duration, 1.0, raises=TypeError)
+    call(S.shortest_duration, *(["x"] * 9), raises=TypeError)
+
+
 def main() -> None:
     ik_kernel_calls()
     general_kernel_calls()
     dh_kernel_calls()
     traj_kernel_calls()
-    print("modules:", *(m.__file__ for m in (K, D, N)))
+    jerk_kernel_calls()
+    print("modules:", *(m.__file__ for m in (K, D, N, S)))
     print(f"calls: {CALLS[0]}")
 
 

@@ -464,9 +464,10 @@ def test_a_joint_planned_alone_has_the_duration_the_whole_segment_reports(
     paper_limits: JointLimits,
 ) -> None:
     """The search judges moves by each joint's own shortest duration, planned alone
-    (``joint``) or many joints of many candidates in one unsynchronised call (``joints``):
-    the numbers a synchronised ruckig plan of the whole segment reports for them, bit for bit,
-    on random via states (a planner of its own, built here)."""
+    (``joint``) or many joints of many candidates in one call (``joints``): by the compiled
+    kernel, the numbers a synchronised ruckig plan of the whole segment reports for them to
+    1e-9 (an implementation of its own); by the engine's ruckig path (the rows the kernel
+    leaves to it), bit for bit; on random via states (a planner of its own, built here)."""
     from dhkin.traj._fastest_engine import SegmentEngine
 
     engine = SegmentEngine(paper_limits)
@@ -488,14 +489,16 @@ def test_a_joint_planned_alone_has_the_duration_the_whole_segment_reports(
         whole = list(out.independent_min_durations)
         assert max(whole) <= out.duration
         for j in rng.permutation(6)[:3].tolist():  # a few joints of each, in any order
-            alone = engine.joint(j, q0[j], v0[j], a0[j], q1[j], v1[j], a1[j])
-            assert alone == whole[j]
-            rows.append((j, q0[j], v0[j], a0[j], q1[j], v1[j], a1[j]))
+            state = (q0[j], v0[j], a0[j], q1[j], v1[j], a1[j])
+            assert engine.joint(j, *state) == pytest.approx(whole[j], rel=1e-9)
+            assert engine._ruckig_joint(j, *state) == whole[j]
+            rows.append((j, *state))
             expected.append(whole[j])
     js, *columns = (np.array(c) for c in zip(*rows, strict=True))
     together = engine.joints(js.astype(int), *columns)
-    np.testing.assert_array_equal(together, expected)
-    assert engine.joint_count == 2 * len(rows)
+    np.testing.assert_allclose(together, expected, rtol=1e-9)
+    np.testing.assert_array_equal(engine._ruckig_joints(js.astype(int), *columns), expected)
+    assert engine.joint_count == 3 * len(rows)  # joint, joints and the ruckig batch count theirs
 
 
 @pytest.mark.parametrize(("seed", "k"), [(1, 4), (17, 6)])  # (17, 6) needs a kept joint planned

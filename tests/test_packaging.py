@@ -232,7 +232,7 @@ def test_an_unbuilt_source_tree_says_what_to_build(tmp_path: Path) -> None:
     z_one, z_batch, *missing = result.stdout.split()
     assert abs(float(z_one) - 2.3721) < 5e-4  # the paper's Table 2 (docs/paper.md#table-2)
     assert abs(float(z_batch) - float(z_one)) < 1e-12  # numpy's product and Pinocchio's
-    assert missing == ["dhkin.ik._native", "dhkin.traj._native353"]
+    assert missing == ["dhkin.ik._native", "dhkin.traj._nativejerk"]
     cli = subprocess.run([sys.executable, "-m", "dhkin.cli", "ik", "--robot", "m710ic50_paper",
                           "--config", "check"], capture_output=True, text=True, cwd=tmp_path,
                          env=env, timeout=120)  # fmt: skip

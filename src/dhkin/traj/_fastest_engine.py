@@ -5,7 +5,12 @@ durations it computes on the way, and the last segment as exact cubic pieces.
 A joint's own shortest duration depends on its two boundary states alone, so a move of one
 joint's via state is first judged by that joint's duration alone (:meth:`SegmentEngine.joint`,
 one degree of freedom: the same number the synchronised plan reports for it), the others'
-known; only a move that can shorten the plan is planned whole."""
+known; only a move that can shorten the plan is planned whole. Those single joints' durations,
+most of the search's work, come from the compiled kernel :mod:`dhkin.traj._nativejerk` (the
+time-optimal profile of one joint in closed form and quartic roots, for states inside the
+feasible set; ruckig's own number to 1e-9 on every state the tests draw), about twice as fast
+as ruckig's first step and without its per-call conversions; a state it does not cover is
+planned by ruckig."""
 
 from __future__ import annotations
 
@@ -14,7 +19,13 @@ from typing import Any
 import numpy as np
 
 from dhkin._validate import FloatArray
+from dhkin.errors import NotBuiltError
 from dhkin.limits import POSITION_TOL, JointLimits
+
+try:  # built at install
+    from dhkin.traj._nativejerk import shortest_duration, shortest_durations
+except ImportError as exc:  # a source tree used without building it
+    raise NotBuiltError("dhkin.traj._nativejerk") from exc
 
 MERGE_TOL = 1e-12
 """[s] phase boundaries of different joints closer than this are merged into one breakpoint."""
@@ -40,6 +51,7 @@ class SegmentEngine:
         self.inp.max_jerk = limits.jerk.tolist()
         self.vmax = limits.velocity
         self._amax, self._jmax = limits.acceleration, limits.jerk
+        self._limits = (self.vmax.tolist(), self._amax.tolist(), self._jmax.tolist())
         self.out = RuckigTrajectory(n)
         self.ok = (Result.Working, Result.Finished)
         self.count = 0
@@ -82,11 +94,19 @@ class SegmentEngine:
         """[s] joint ``j``'s own shortest duration from ``(q0, v0, a0)`` to ``(q1, v1, a1)``
         [rad, rad/s, rad/s²], the other joints ignored: a lower bound on any segment's duration
         with these states for joint ``j`` (``inf`` if ruckig finds none). Counted apart
-        (:attr:`joint_count`)."""
+        (:attr:`joint_count`). States inside the feasible set are solved by the compiled
+        kernel (:mod:`dhkin.traj._nativejerk`), any other by ruckig."""
+        self.joint_count += 1
+        vmax, amax, jmax = self._limits
+        d = shortest_duration(q0, v0, a0, q1, v1, a1, vmax[j], amax[j], jmax[j])
+        return d if d == d else self._ruckig_joint(j, q0, v0, a0, q1, v1, a1)  # NaN: ruckig
+
+    def _ruckig_joint(self, j: int, q0: float, v0: float, a0: float, q1: float, v1: float,
+                      a1: float) -> float:  # fmt: skip
+        """:meth:`joint` by ruckig."""
         otg, inp, out = self._joints[j]
         inp.current_position, inp.current_velocity, inp.current_acceleration = [q0], [v0], [a0]
         inp.target_position, inp.target_velocity, inp.target_acceleration = [q1], [v1], [a1]
-        self.joint_count += 1
         try:
             result = otg.calculate(inp, out)
         except self.refused:
@@ -96,11 +116,29 @@ class SegmentEngine:
     def joints(self, js: np.ndarray, q0: FloatArray, v0: FloatArray, a0: FloatArray,
                q1: FloatArray, v1: FloatArray, a1: FloatArray) -> FloatArray:  # fmt: skip
         """:meth:`joint` for many: ``(m,)`` [s] the own shortest duration of joint ``js[i]``
-        from ``(q0, v0, a0)[i]`` to ``(q1, v1, a1)[i]``, all in one unsynchronised ruckig call
-        (each a degree of freedom of its own; ruckig's first step alone)."""
+        from ``(q0, v0, a0)[i]`` to ``(q1, v1, a1)[i]``, in one call of the compiled kernel;
+        the rows it does not cover (a state outside the feasible set) in one unsynchronised
+        ruckig call (each a degree of freedom of its own; ruckig's first step alone)."""
         m = len(js)
         if m == 0:
             return np.empty(0)
+        self.joint_count += m
+        out = np.empty(m)
+        p0, u0, b0, p1, u1, b1 = (np.ascontiguousarray(x, dtype=float)
+                                  for x in (q0, v0, a0, q1, v1, a1))  # fmt: skip
+        shortest_durations(p0, u0, b0, p1, u1, b1, self.vmax[js], self._amax[js],
+                           self._jmax[js], out)  # fmt: skip
+        missed = np.flatnonzero(np.isnan(out))
+        if len(missed):
+            self.joint_count -= len(missed)  # counted again there
+            out[missed] = self._ruckig_joints(js[missed], p0[missed], u0[missed], b0[missed],
+                                              p1[missed], u1[missed], b1[missed])  # fmt: skip
+        return out
+
+    def _ruckig_joints(self, js: np.ndarray, q0: FloatArray, v0: FloatArray, a0: FloatArray,
+                       q1: FloatArray, v1: FloatArray, a1: FloatArray) -> FloatArray:  # fmt: skip
+        """:meth:`joints` by ruckig."""
+        m = len(js)
         self.joint_count += m
         if m not in self._batches:
             from ruckig import Synchronization
@@ -122,10 +160,10 @@ class SegmentEngine:
             result = None
         if result in self.ok:
             return np.array(out.independent_min_durations)
-        self.joint_count -= m  # one at a time: the ones ruckig plans
+        # one at a time: ruckig refused the batch for one of them
         rows = zip(js.tolist(), q0.tolist(), v0.tolist(), a0.tolist(), q1.tolist(), v1.tolist(),
                    a1.tolist(), strict=True)  # fmt: skip
-        return np.array([self.joint(*row) for row in rows])
+        return np.array([self._ruckig_joint(*row) for row in rows])
 
     def leaves_range(self, q0: list[float], q1: list[float]) -> bool:
         """Whether the last planned segment, from ``q0`` to ``q1`` [rad], leaves the position

@@ -1,0 +1,536 @@
+/* The shortest jerk-limited motion of one joint between two states: its duration alone.
+ *
+ * shortest_durations  for each row, the least time [s] in which one joint moves from
+ *                     (p0, v0, a0) to (p1, v1, a1) [rad, rad/s, rad/s²] with |v| ≤ V, |a| ≤ A,
+ *                     |j| ≤ J; NaN where a state is outside the set this kernel covers;
+ * shortest_duration   the same for one row, from Python floats.
+ *
+ * The fastest plan's search (dhkin.traj._fastest_search) judges candidate via states by every
+ * joint's own shortest duration; this is that number, the one ruckig reports as a degree of
+ * freedom's independent minimum duration, for the states the search uses: both inside the set
+ * from which the joint can both arrive and leave within its limits, |a| ≤ A and
+ * |v| + a²/(2J) ≤ V (no braking phase needed), and not the same moving state at both ends. Any
+ * other row gives NaN (the caller plans it with ruckig).
+ *
+ * The time-optimal motion between two such states is bang-bang in jerk with at most two jerk
+ * switches between the constraint arcs |a| = A and |v| = V. With s = ±1 the direction of the
+ * first jerk (s = −1 is the mirror image: every position, velocity and acceleration negated),
+ * every candidate is one of
+ *
+ *   cruise    +sJ to a peak (or the plateau +sA), −sJ to a = 0 at v = sV; cruise at sV; −sJ to a
+ *             trough (or −sA), +sJ to the end: each half in closed form, the cruise from the
+ *             position left over (it must not be negative);
+ *   no cruise +sJ to a peak x, −sJ to a trough y, +sJ to the end, with a plateau at x = sA or
+ *             y = −sA or both (the plateau durations from the velocity equation):
+ *             no plateau: the position condition, x eliminated with x² − y² = K (the velocity
+ *               equation), is a quartic in y;
+ *             a plateau at +sA: a quartic in y; at −sA: a quartic in x; both: a quadratic in
+ *               the second plateau's duration.
+ *
+ * Each real root inside its interval gives a profile; it is kept if its phases are not
+ * negative, it ends at the target state (within END_TOL), and its acceleration and velocity
+ * stay within the limits at every phase boundary and velocity extremum. The duration is the
+ * shortest kept profile's. tests/test_fastest_engine.py compares every row with ruckig's own
+ * minimum duration on random states.
+ *
+ * Plain IEEE 754 double arithmetic, no fused multiply-add. The loop runs with the GIL released.
+ */
+#define PY_SSIZE_T_CLEAN
+#include <Python.h>
+#define NPY_NO_DEPRECATED_API NPY_2_0_API_VERSION
+#include <numpy/arrayobject.h>
+
+#include <math.h>
+#include <stdbool.h>
+
+#include "../_cargs.h"
+
+#if defined(__clang__)
+#pragma STDC FP_CONTRACT OFF
+#endif
+
+#define END_TOL 1e-8       /* [rad, rad/s] a profile's end state within this of the target */
+#define ACC_END_TOL 1e-8   /* [rad/s²] its end acceleration within this */
+#define TIME_TOL 1e-12     /* [s] a phase this much negative is taken as empty */
+#define LIMIT_RTOL 1e-9    /* the limits are met within this fraction (and 1e-12 absolute) */
+#define NEWTON_STEPS 100
+#define MAX_DEGREE 4
+#define MAX_PHASES 7
+
+/* ------------------------------------------------------------------ polynomials */
+static inline double horner(const double *c, int deg, double x) {
+    double y = c[deg];
+    for (int k = deg - 1; k >= 0; k--)
+        y = y * x + c[k];
+    return y;
+}
+
+static inline double magnitude(const double *c, int deg, double x) {
+    /* the size of the terms at x: the scale of the rounding in horner */
+    double y = fabs(c[deg]), ax = fabs(x);
+    for (int k = deg - 1; k >= 0; k--)
+        y = y * ax + fabs(c[k]);
+    return y;
+}
+
+/* the root of c in [a, b], where c(a) = fa and c(b) have opposite signs: Newton's steps, a
+ * bisection wherever a step leaves the bracket */
+static double refine(const double *c, const double *d, int deg, double a, double b, double fa,
+                     double fb, double tol) {
+    double x = a - fa * (b - a) / (fb - fa); /* the secant's zero, inside the bracket */
+    if (!(x > a && x < b))
+        x = 0.5 * (a + b);
+    for (int it = 0; it < NEWTON_STEPS; it++) {
+        double f = horner(c, deg, x);
+        if (f == 0.0)
+            return x;
+        if ((f < 0) == (fa < 0)) {
+            a = x;
+            fa = f;
+        } else {
+            b = x;
+        }
+        double df = horner(d, deg - 1, x);
+        double next = df != 0.0 ? x - f / df : 0.5 * (a + b);
+        if (!(next > a && next < b))
+            next = 0.5 * (a + b);
+        double step = fabs(next - x);
+        x = next;
+        if (step <= tol || b - a <= tol)
+            break; /* a step below the tolerance: converged (quadratically, near a root) */
+    }
+    return x;
+}
+
+/* the real roots of c[0] + c[1] x + … + c[deg] x^deg in [lo, hi], ascending, and the points
+ * where it touches zero without changing sign (within rounding): their count */
+static int roots_in_tol(const double *c_in, int deg, double lo, double hi, double *out,
+                       double rtol) {
+    double c[MAX_DEGREE + 1];
+    for (int k = 0; k <= deg; k++)
+        c[k] = c_in[k];
+    while (deg > 0 && c[deg] == 0.0)
+        deg--;
+    if (deg <= 0 || !(lo <= hi))
+        return 0;
+    if (deg == 1) {
+        double r = -c[0] / c[1];
+        if (r >= lo && r <= hi) {
+            out[0] = r;
+            return 1;
+        }
+        return 0;
+    }
+    if (deg == 2) { /* the roots without cancellation, and the vertex where it touches zero */
+        double disc = c[1] * c[1] - 4 * c[2] * c[0];
+        double r[2];
+        int k = 0;
+        if (disc > 0) {
+            double h = -0.5 * (c[1] + copysign(sqrt(disc), c[1]));
+            r[0] = h / c[2];
+            r[1] = h != 0.0 ? c[0] / h : r[0];
+            if (r[0] > r[1]) {
+                double tmp = r[0];
+                r[0] = r[1];
+                r[1] = tmp;
+            }
+            k = 2;
+        } else if (disc >= -1e-13 * (c[1] * c[1] + fabs(4 * c[2] * c[0]))) {
+            r[0] = -c[1] / (2 * c[2]);
+            k = 1;
+        }
+        int n = 0;
+        for (int i = 0; i < k; i++)
+            if (r[i] >= lo && r[i] <= hi && (n == 0 || r[i] > out[n - 1]))
+                out[n++] = r[i];
+        return n;
+    }
+    double d[MAX_DEGREE];
+    for (int k = 1; k <= deg; k++)
+        d[k - 1] = k * c[k];
+    double pts[MAX_DEGREE + 2];
+    int np = 0;
+    pts[np++] = lo;
+    np += roots_in_tol(d, deg - 1, lo, hi, pts + np, 1e-9); /* brackets: roughly */
+    pts[np++] = hi;
+    int n = 0;
+    for (int i = 0; i < np; i++) {
+        double x = pts[i], f = horner(c, deg, x);
+        if (fabs(f) <= 1e-13 * magnitude(c, deg, x)) { /* a root at an end or a touch */
+            if (n == 0 || x > out[n - 1])
+                out[n++] = x;
+            continue;
+        }
+        if (i + 1 < np) {
+            double b = pts[i + 1], fb = horner(c, deg, b);
+            if (fabs(fb) > 1e-13 * magnitude(c, deg, b) && (f < 0) != (fb < 0)) {
+                double r = refine(c, d, deg, x, b, f, fb, rtol * (fabs(x) + fabs(b)) + 1e-300);
+                if (n == 0 || r > out[n - 1])
+                    out[n++] = r;
+            }
+        }
+    }
+    return n;
+}
+
+/* roots_in_tol to rounding */
+static inline int roots_in(const double *c, int deg, double lo, double hi, double *out) {
+    return roots_in_tol(c, deg, lo, hi, out, 1e-15);
+}
+
+/* ------------------------------------------------------------------ profiles */
+typedef struct {
+    double p0, v0, a0, p1, v1, a1, V, A, J;
+} problem_t;
+
+static inline void integrate(double *p, double *v, double *a, double j, double t) {
+    *p += t * (*v + t * (*a / 2 + t * j / 6));
+    *v += t * (*a + t * j / 2);
+    *a += j * t;
+}
+
+/* the duration of the phases (jerk js[i] for ts[i]) if they form a valid profile of q shorter
+ * than `best`, else INFINITY */
+static double profile(const problem_t *q, const double *js, const double *ts, int n,
+                      double best) {
+    double total = 0.0;
+    for (int i = 0; i < n; i++) {
+        if (!(ts[i] >= -TIME_TOL))
+            return INFINITY; /* negative, or NaN */
+        total += ts[i] > 0 ? ts[i] : 0.0;
+    }
+    if (!(total < best))
+        return INFINITY; /* no shorter: its validity does not matter */
+    double vlim = q->V * (1 + LIMIT_RTOL) + 1e-12, alim = q->A * (1 + LIMIT_RTOL) + 1e-12;
+    double p = q->p0, v = q->v0, a = q->a0;
+    for (int i = 0; i < n; i++) {
+        double t = ts[i], j = js[i];
+        if (t <= 0.0)
+            continue;
+        if (j != 0.0) { /* the velocity's extremum inside the phase */
+            double tau = -a / j;
+            if (tau > 0 && tau < t && fabs(v + tau * (a + tau * j / 2)) > vlim)
+                return INFINITY;
+        }
+        integrate(&p, &v, &a, j, t);
+        if (fabs(a) > alim || fabs(v) > vlim)
+            return INFINITY;
+    }
+    if (fabs(p - q->p1) > END_TOL || fabs(v - q->v1) > END_TOL || fabs(a - q->a1) > ACC_END_TOL)
+        return INFINITY;
+    return total;
+}
+
+/* +J, (plateau), −J from (v0, a0) to (vt, 0), vt reachable without overshoot: t[0..2] */
+static bool half(double v0, double a0, double vt, double A, double J, double *t) {
+    double dv = vt - v0, s = (2 * J * dv + a0 * a0) / 2;
+    if (!(s >= 0))
+        return false;
+    double peak = sqrt(s);
+    if (peak < a0 - 1e-12 * (1 + fabs(a0)))
+        return false;
+    if (peak <= A) {
+        t[0] = fmax((peak - a0) / J, 0.0);
+        t[1] = 0.0;
+        t[2] = peak / J;
+    } else {
+        t[0] = (A - a0) / J;
+        t[1] = (dv - (2 * A * A - a0 * a0) / (2 * J)) / A;
+        t[2] = A / J;
+    }
+    return true;
+}
+
+static double cruise(const problem_t *q, double best) {
+    double J = q->J, first[3], second[3];
+    if (!half(q->v0, q->a0, q->V, q->A, J, first) || !half(q->v1, -q->a1, q->V, q->A, J, second))
+        return INFINITY;
+    double js[7] = {J, 0, -J, 0, -J, 0, J};
+    double ts[7] = {first[0], first[1], first[2], 0, second[2], second[1], second[0]};
+    if (!(ts[0] + ts[1] + ts[2] + ts[4] + ts[5] + ts[6] < best))
+        return best; /* the halves alone are no shorter */
+    double p = q->p0, v = q->v0, a = q->a0; /* where the first half ends */
+    for (int i = 0; i < 3; i++)
+        integrate(&p, &v, &a, js[i], ts[i]);
+    double r = 0.0, w = q->V, b = 0.0; /* what the second half covers */
+    for (int i = 4; i < 7; i++)
+        integrate(&r, &w, &b, js[i], ts[i]);
+    ts[3] = (q->p1 - p - r) / q->V;
+    return fmin(best, profile(q, js, ts, 7, best));
+}
+
+/* [lo, hi] without the open interval (−r, r) (r ≤ 0: nothing removed): up to two intervals */
+static int outside(double lo, double hi, double r, double *ends) {
+    if (!(lo <= hi))
+        return 0;
+    if (!(r > 0)) {
+        ends[0] = lo;
+        ends[1] = hi;
+        return 1;
+    }
+    int n = 0;
+    if (lo <= -r) {
+        ends[2 * n] = lo;
+        ends[2 * n + 1] = fmin(hi, -r);
+        n++;
+    }
+    if (hi >= r) {
+        ends[2 * n] = fmax(lo, r);
+        ends[2 * n + 1] = hi;
+        n++;
+    }
+    return n;
+}
+
+/* no plateau: +J to x, −J to y, +J to a1, with x² − y² = K (the velocity equation); the end
+ * position a quartic in y once x is eliminated. T = (2 (x − y) + a1 − a0) / J decreases with y
+ * where x = +√(y² + K) and increases where x = −√(y² + K): each interval's least T is at one
+ * end, and an interval that cannot beat `best` is not searched. */
+static double peak_trough(const problem_t *q, double best) {
+    double p0 = q->p0, v0 = q->v0, a0 = q->a0, a1 = q->a1, A = q->A, J = q->J;
+    double dv = q->v1 - v0, dp = p0 - q->p1;
+    double K = (2 * J * dv + a0 * a0 - a1 * a1) / 2;
+    if (A * A - K < 0)
+        return best; /* |x| ≤ A needs y² ≤ A² − K */
+    double reach = sqrt(A * A - K), ends[4];
+    int parts = outside(fmax(-A, -reach), fmin(fmin(a1, A), reach), K < 0 ? sqrt(-K) : 0, ends);
+    double least[2];
+    bool any = false;
+    for (int part = 0; part < parts; part++) {
+        double lo = ends[2 * part], hi = ends[2 * part + 1];
+        double up = (2 * (sqrt(fmax(hi * hi + K, 0)) - hi) + a1 - a0) / J;
+        double down = K <= 0 ? (2 * (-sqrt(fmax(lo * lo + K, 0)) - lo) + a1 - a0) / J : INFINITY;
+        least[part] = fmin(up, down);
+        any |= least[part] < best;
+    }
+    if (!any)
+        return best;
+    double c0 = (6 * J * J * dp - 6 * J * a0 * v0 + 6 * J * a1 * v0 + 6 * K * a1 +
+                 2 * a0 * a0 * a0 - 3 * a0 * a0 * a1 + a1 * a1 * a1) / 6;
+    double c1 = a0 * a0 - 2 * J * v0 - 2 * K, d0 = 2 * J * v0 + K - a0 * a0;
+    /* P0(y) = c0 + c1 y − y³, P1(y) = d0 + y²: the position condition P0 + x P1 = 0, and
+     * R = P0² − (y² + K) P1² (its y⁶ and y⁵ terms cancel) */
+    double R[5] = {c0 * c0 - K * d0 * d0, 2 * c0 * c1, c1 * c1 - d0 * d0 - 2 * K * d0, -2 * c0,
+                   -(2 * c1 + 2 * d0 + K)};
+    double js[3] = {J, -J, J}, roots[MAX_DEGREE + 2];
+    for (int part = 0; part < parts; part++) {
+        double lo = ends[2 * part], hi = ends[2 * part + 1];
+        if (!(least[part] < best))
+            continue;
+        int n = roots_in(R, 4, lo, hi, roots);
+        for (int i = 0; i < n; i++) {
+            double y = roots[i], r = sqrt(fmax(y * y + K, 0));
+            for (int sign = 1; sign >= -1; sign -= 2) {
+                double x = sign * r;
+                double ts[3] = {(x - a0) / J, (x - y) / J, (a1 - y) / J};
+                best = fmin(best, profile(q, js, ts, 3, best));
+            }
+        }
+    }
+    return best;
+}
+
+/* a plateau at +A: +J to A, A for t2(y) ≥ 0, −J to y, +J to a1; a quartic in y. T(y) is a
+ * convex quadratic with its vertex at y = A: on each interval its least value is at the upper
+ * end. */
+static double top(const problem_t *q, double best) {
+    double p0 = q->p0, v0 = q->v0, a0 = q->a0, v1 = q->v1, a1 = q->a1, A = q->A, J = q->J;
+    double dv = v1 - v0, dp = p0 - q->p1;
+    double Y = (2 * A * A - a0 * a0 + a1 * a1 - 2 * J * dv) / 2; /* t2 ≥ 0: y² ≥ Y */
+    if (Y > A * A)
+        return best;
+    double ends[4];
+    int parts = outside(-A, fmin(a1, A), Y > 0 ? sqrt(Y) : 0, ends);
+    double least[2];
+    bool any = false;
+    for (int part = 0; part < parts; part++) {
+        double hi = ends[2 * part + 1];
+        least[part] = (A - a0) / J + (hi * hi - Y) / (J * A) + (A - hi) / J + (a1 - hi) / J;
+        any |= least[part] < best;
+    }
+    if (!any)
+        return best;
+    double C[5] = {(12 * A * A * J * dv + 24 * A * A * J * v0 - 6 * A * A * a0 * a0 -
+                    6 * A * A * a1 * a1 + 24 * A * J * J * dp - 24 * A * J * a0 * v0 +
+                    24 * A * J * a1 * dv + 24 * A * J * a1 * v0 + 8 * A * a0 * a0 * a0 -
+                    8 * A * a1 * a1 * a1 + 12 * J * J * dv * dv + 24 * J * J * dv * v0 +
+                    12 * J * a0 * a0 * v0 - 12 * J * a1 * a1 * dv - 12 * J * a1 * a1 * v0 -
+                    3 * a0 * a0 * a0 * a0 + 3 * a1 * a1 * a1 * a1) / 12,
+                   -2 * A * (2 * J * v1 - a1 * a1), A * A + 2 * J * v1 - a1 * a1, -2 * A, 1.0};
+    double js[4] = {J, 0, -J, J}, roots[MAX_DEGREE + 2];
+    for (int part = 0; part < parts; part++) {
+        double lo = ends[2 * part], hi = ends[2 * part + 1];
+        if (!(least[part] < best))
+            continue;
+        int n = roots_in(C, 4, lo, hi, roots);
+        for (int i = 0; i < n; i++) {
+            double y = roots[i];
+            double ts[4] = {(A - a0) / J, (y * y - Y) / (J * A), (A - y) / J, (a1 - y) / J};
+            best = fmin(best, profile(q, js, ts, 4, best));
+        }
+    }
+    return best;
+}
+
+/* a plateau at −A: +J to x, −J to −A, −A for t6(x) ≥ 0, +J to a1; a quartic in x. T(x) is a
+ * convex quadratic with its vertex at x = −A: least at each interval's lower end. */
+static double bottom(const problem_t *q, double best) {
+    double p0 = q->p0, v0 = q->v0, a0 = q->a0, a1 = q->a1, A = q->A, J = q->J;
+    double dv = q->v1 - v0, dp = p0 - q->p1;
+    double X = (2 * J * dv + a0 * a0 - a1 * a1 + 2 * A * A) / 2; /* t6 ≥ 0: x² ≥ X */
+    if (X > A * A)
+        return best;
+    double ends[4];
+    int parts = outside(fmax(a0, -A), A, X > 0 ? sqrt(X) : 0, ends);
+    double least[2];
+    bool any = false;
+    for (int part = 0; part < parts; part++) {
+        double lo = ends[2 * part];
+        least[part] = (lo - a0) / J + (lo + A) / J + (lo * lo - X) / (J * A) + (a1 + A) / J;
+        any |= least[part] < best;
+    }
+    if (!any)
+        return best;
+    double C[5] = {(12 * A * A * J * dv + 24 * A * A * J * v0 - 6 * A * A * a0 * a0 -
+                    6 * A * A * a1 * a1 + 24 * A * J * J * dp - 24 * A * J * a0 * v0 +
+                    24 * A * J * a1 * dv + 24 * A * J * a1 * v0 + 8 * A * a0 * a0 * a0 -
+                    8 * A * a1 * a1 * a1 - 12 * J * J * dv * dv - 24 * J * J * dv * v0 -
+                    12 * J * a0 * a0 * v0 + 12 * J * a1 * a1 * dv + 12 * J * a1 * a1 * v0 +
+                    3 * a0 * a0 * a0 * a0 - 3 * a1 * a1 * a1 * a1) / 12,
+                   2 * A * (2 * J * v0 - a0 * a0), A * A + 2 * J * v0 - a0 * a0, 2 * A, 1.0};
+    double js[4] = {J, -J, 0, J}, roots[MAX_DEGREE + 2];
+    for (int part = 0; part < parts; part++) {
+        double lo = ends[2 * part], hi = ends[2 * part + 1];
+        if (!(least[part] < best))
+            continue;
+        int n = roots_in(C, 4, lo, hi, roots);
+        for (int i = 0; i < n; i++) {
+            double x = roots[i];
+            double ts[4] = {(x - a0) / J, (x + A) / J, (x * x - X) / (J * A), (a1 + A) / J};
+            best = fmin(best, profile(q, js, ts, 4, best));
+        }
+    }
+    return best;
+}
+
+/* both plateaus: +J to A, A for t6 + delta, −J to −A, −A for t6, +J to a1; the end position a
+ * quadratic in t6 */
+static double both(const problem_t *q, double best) {
+    double p0 = q->p0, v0 = q->v0, a0 = q->a0, a1 = q->a1, A = q->A, J = q->J;
+    double delta = (q->v1 - v0 - (a1 * a1 - a0 * a0) / (2 * J)) / A;
+    double js[5] = {J, 0, -J, 0, J};
+    double ts[5] = {(A - a0) / J, delta, 2 * A / J, 0.0, (a1 + A) / J};
+    if (!(ts[0] + ts[2] + ts[4] + fabs(delta) < best))
+        return best; /* its least duration, both plateaus as short as they can be */
+    double f[3], roots[MAX_DEGREE + 2];
+    for (int k = 0; k < 3; k++) { /* the end position at t6 = 0, 1, 2 */
+        double p = p0, v = v0, a = a0;
+        ts[1] = k + delta;
+        ts[3] = k;
+        for (int i = 0; i < 5; i++)
+            integrate(&p, &v, &a, js[i], ts[i]);
+        f[k] = p - q->p1;
+    }
+    double c2 = (f[2] - 2 * f[1] + f[0]) / 2, Q[3] = {f[0], f[1] - f[0] - c2, c2};
+    double lo = fmax(0.0, -delta);
+    int n = roots_in(Q, 2, lo - 1e-9, lo + 1e6, roots);
+    for (int i = 0; i < n; i++) {
+        double t6 = fmax(roots[i], 0.0);
+        ts[1] = t6 + delta;
+        ts[3] = t6;
+        best = fmin(best, profile(q, js, ts, 5, best));
+    }
+    return best;
+}
+
+/* the shortest duration [s]; NaN outside the covered states or limits */
+static double shortest(double p0, double v0, double a0, double p1, double v1, double a1, double V,
+                       double A, double J) {
+    if (!(V > 0 && A > 0 && J > 0 && isfinite(V) && isfinite(A) && isfinite(J)))
+        return NAN;
+    double vtol = V * LIMIT_RTOL, atol = A * LIMIT_RTOL;
+    if (!(fabs(a0) <= A + atol && fabs(a1) <= A + atol &&
+          fabs(v0) + a0 * a0 / (2 * J) <= V + vtol && fabs(v1) + a1 * a1 / (2 * J) <= V + vtol &&
+          isfinite(p0) && isfinite(p1)))
+        return NAN;
+    /* the same state at both ends: no time at rest (the joint stays); moving, ruckig's number
+     * is the shortest motion away and back (the other joints of a segment take time), whose
+     * position condition is degenerate here (every coefficient of the quartic vanishes): NaN */
+    if (p0 == p1 && v0 == v1 && a0 == a1)
+        return v0 == 0.0 && a0 == 0.0 ? 0.0 : NAN;
+    /* the direction of the move first (its profiles are the likely shortest, and bound the
+     * other direction's) */
+    double s0 = p1 >= p0 ? 1.0 : -1.0;
+    problem_t q[2] = {{s0 * p0, s0 * v0, s0 * a0, s0 * p1, s0 * v1, s0 * a1, V, A, J},
+                      {-s0 * p0, -s0 * v0, -s0 * a0, -s0 * p1, -s0 * v1, -s0 * a1, V, A, J}};
+    double best = INFINITY;
+    for (int s = 0; s < 2; s++) /* the closed forms first: their duration bounds the rest */
+        best = both(&q[s], cruise(&q[s], best));
+    for (int s = 0; s < 2; s++)
+        best = peak_trough(&q[s], bottom(&q[s], top(&q[s], best)));
+    return isfinite(best) ? best : NAN;
+}
+
+/* ------------------------------------------------------------------ entry point */
+static PyObject *py_shortest_durations(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
+    static const char *names[10] = {"p0", "v0", "a0", "p1", "v1", "a1", "V", "A", "J", "out"};
+    if (nargs != 10) {
+        PyErr_Format(PyExc_TypeError, "shortest_durations takes 10 arrays, got %zd", nargs);
+        return NULL;
+    }
+    const double *in[9];
+    npy_intp m = -1;
+    for (int i = 0; i < 10; i++) {
+        npy_intp shape[1] = {m};
+        PyArrayObject *a =
+            dhkin_array_arg(args[i], "shortest_durations", names[i], NPY_FLOAT64, 1,
+                            i == 0 ? NULL : shape, i == 9);
+        if (a == NULL)
+            return NULL;
+        if (i == 0)
+            m = PyArray_DIM(a, 0);
+        if (i < 9)
+            in[i] = (const double *)PyArray_DATA(a);
+    }
+    double *out = (double *)PyArray_DATA((PyArrayObject *)args[9]);
+    Py_BEGIN_ALLOW_THREADS
+    for (npy_intp k = 0; k < m; k++)
+        out[k] = shortest(in[0][k], in[1][k], in[2][k], in[3][k], in[4][k], in[5][k], in[6][k],
+                          in[7][k], in[8][k]);
+    Py_END_ALLOW_THREADS
+    Py_RETURN_NONE;
+}
+
+static PyObject *py_shortest_duration(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
+    if (nargs != 9) {
+        PyErr_Format(PyExc_TypeError, "shortest_duration takes 9 numbers, got %zd", nargs);
+        return NULL;
+    }
+    double x[9];
+    for (int i = 0; i < 9; i++)
+        if (!dhkin_double_arg(args[i], &x[i]))
+            return NULL;
+    return PyFloat_FromDouble(shortest(x[0], x[1], x[2], x[3], x[4], x[5], x[6], x[7], x[8]));
+}
+
+static PyMethodDef methods[] = {
+    {"shortest_duration", (PyCFunction)(void (*)(void))py_shortest_duration, METH_FASTCALL,
+     "shortest_duration(p0, v0, a0, p1, v1, a1, V, A, J) -> float: shortest_durations for one\n"
+     "row (NaN where it gives NaN)."},
+    {"shortest_durations", (PyCFunction)(void (*)(void))py_shortest_durations, METH_FASTCALL,
+     "shortest_durations(p0, v0, a0, p1, v1, a1, V, A, J, out) -> None: out[k] [s] the least\n"
+     "time of a jerk-limited motion of one joint from row k's first state to its second within\n"
+     "its limits (all (m,) float64; out writable); NaN where a state is not inside\n"
+     "|a| <= A, |v| + a^2/(2J) <= V, or no profile was found."},
+    {NULL, NULL, 0, NULL},
+};
+
+static struct PyModuleDef native_module = {
+    PyModuleDef_HEAD_INIT, "_nativejerk",
+    "The shortest jerk-limited motion of one joint between two states; see the C source.", -1,
+    methods, NULL, NULL, NULL, NULL};
+
+PyMODINIT_FUNC PyInit__nativejerk(void) {
+    import_array();
+    return PyModule_Create(&native_module);
+}
