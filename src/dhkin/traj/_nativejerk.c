@@ -330,12 +330,31 @@ static double peak_trough(const problem_t *q, double best) {
     return best;
 }
 
+/* the constant coefficient of the plateau families' quartics (times 2 A J²): `side` +1 for the
+ * plateau at +A (the quartic in y), −1 for the one at −A (in x); they differ in the sign of the
+ * terms that do not carry A (added one at a time, in the order of the expanded polynomial) */
+static double plateau_constant(const problem_t *q, double side) {
+    double v0 = q->v0, a0 = q->a0, a1 = q->a1, A = q->A, J = q->J;
+    double dv = q->v1 - v0, dp = q->p0 - q->p1;
+    double c = 12 * A * A * J * dv + 24 * A * A * J * v0 - 6 * A * A * a0 * a0 -
+               6 * A * A * a1 * a1 + 24 * A * J * J * dp - 24 * A * J * a0 * v0 +
+               24 * A * J * a1 * dv + 24 * A * J * a1 * v0 + 8 * A * a0 * a0 * a0 -
+               8 * A * a1 * a1 * a1;
+    c += side * (12 * J * J * dv * dv);
+    c += side * (24 * J * J * dv * v0);
+    c += side * (12 * J * a0 * a0 * v0);
+    c -= side * (12 * J * a1 * a1 * dv);
+    c -= side * (12 * J * a1 * a1 * v0);
+    c -= side * (3 * a0 * a0 * a0 * a0);
+    c += side * (3 * a1 * a1 * a1 * a1);
+    return c / 12;
+}
+
 /* a plateau at +A: +J to A, A for t2(y) ≥ 0, −J to y, +J to a1; a quartic in y. T(y) is a
  * convex quadratic with its vertex at y = A: on each interval its least value is at the upper
  * end. */
 static double top(const problem_t *q, double best) {
-    double p0 = q->p0, v0 = q->v0, a0 = q->a0, v1 = q->v1, a1 = q->a1, A = q->A, J = q->J;
-    double dv = v1 - v0, dp = p0 - q->p1;
+    double v0 = q->v0, a0 = q->a0, v1 = q->v1, a1 = q->a1, A = q->A, J = q->J, dv = v1 - v0;
     double Y = (2 * A * A - a0 * a0 + a1 * a1 - 2 * J * dv) / 2; /* t2 ≥ 0: y² ≥ Y */
     if (Y > A * A)
         return best;
@@ -350,13 +369,8 @@ static double top(const problem_t *q, double best) {
     }
     if (!any)
         return best;
-    double C[5] = {(12 * A * A * J * dv + 24 * A * A * J * v0 - 6 * A * A * a0 * a0 -
-                    6 * A * A * a1 * a1 + 24 * A * J * J * dp - 24 * A * J * a0 * v0 +
-                    24 * A * J * a1 * dv + 24 * A * J * a1 * v0 + 8 * A * a0 * a0 * a0 -
-                    8 * A * a1 * a1 * a1 + 12 * J * J * dv * dv + 24 * J * J * dv * v0 +
-                    12 * J * a0 * a0 * v0 - 12 * J * a1 * a1 * dv - 12 * J * a1 * a1 * v0 -
-                    3 * a0 * a0 * a0 * a0 + 3 * a1 * a1 * a1 * a1) / 12,
-                   -2 * A * (2 * J * v1 - a1 * a1), A * A + 2 * J * v1 - a1 * a1, -2 * A, 1.0};
+    double C[5] = {plateau_constant(q, 1.0), -2 * A * (2 * J * v1 - a1 * a1),
+                   A * A + 2 * J * v1 - a1 * a1, -2 * A, 1.0};
     double js[4] = {J, 0, -J, J}, roots[MAX_DEGREE + 2];
     for (int part = 0; part < parts; part++) {
         double lo = ends[2 * part], hi = ends[2 * part + 1];
@@ -375,8 +389,7 @@ static double top(const problem_t *q, double best) {
 /* a plateau at −A: +J to x, −J to −A, −A for t6(x) ≥ 0, +J to a1; a quartic in x. T(x) is a
  * convex quadratic with its vertex at x = −A: least at each interval's lower end. */
 static double bottom(const problem_t *q, double best) {
-    double p0 = q->p0, v0 = q->v0, a0 = q->a0, a1 = q->a1, A = q->A, J = q->J;
-    double dv = q->v1 - v0, dp = p0 - q->p1;
+    double v0 = q->v0, a0 = q->a0, a1 = q->a1, A = q->A, J = q->J, dv = q->v1 - v0;
     double X = (2 * J * dv + a0 * a0 - a1 * a1 + 2 * A * A) / 2; /* t6 ≥ 0: x² ≥ X */
     if (X > A * A)
         return best;
@@ -391,13 +404,8 @@ static double bottom(const problem_t *q, double best) {
     }
     if (!any)
         return best;
-    double C[5] = {(12 * A * A * J * dv + 24 * A * A * J * v0 - 6 * A * A * a0 * a0 -
-                    6 * A * A * a1 * a1 + 24 * A * J * J * dp - 24 * A * J * a0 * v0 +
-                    24 * A * J * a1 * dv + 24 * A * J * a1 * v0 + 8 * A * a0 * a0 * a0 -
-                    8 * A * a1 * a1 * a1 - 12 * J * J * dv * dv - 24 * J * J * dv * v0 -
-                    12 * J * a0 * a0 * v0 + 12 * J * a1 * a1 * dv + 12 * J * a1 * a1 * v0 +
-                    3 * a0 * a0 * a0 * a0 - 3 * a1 * a1 * a1 * a1) / 12,
-                   2 * A * (2 * J * v0 - a0 * a0), A * A + 2 * J * v0 - a0 * a0, 2 * A, 1.0};
+    double C[5] = {plateau_constant(q, -1.0), 2 * A * (2 * J * v0 - a0 * a0),
+                   A * A + 2 * J * v0 - a0 * a0, 2 * A, 1.0};
     double js[4] = {J, -J, 0, J}, roots[MAX_DEGREE + 2];
     for (int part = 0; part < parts; part++) {
         double lo = ends[2 * part], hi = ends[2 * part + 1];
