@@ -121,6 +121,74 @@ def test_the_states_of_the_fastest_plan_s_search(m710: dhkin.Robot) -> None:
     np.testing.assert_allclose(found, theirs, rtol=1e-9, atol=1e-12)
 
 
+@pytest.mark.parametrize(
+    "row",
+    [
+        (0, 0, 0, 0.5, -1, 1e-9, 1, 2, 10),  # an end on the boundary |v| + a²/(2J) = V
+        (0, -1, 0, 0, -1, 1e-10, 1, 2, 10),
+        (0, 1.0000000005, 0, 0.5, 1, 0, 1, 2, 10),  # accepted just beyond it
+        (0, 1, 1e-6, 0.5, 1, 0, 1, 2, 10),
+        (2.690121016408357, -0.8465102227520105, -6.2443463204917485e-09, 2.5385844307086027,
+         0.7640901708448633, 3.769194668135259, 0.8465102227520105, 5.805116250649747,
+         86.18551018570328),
+        (0, 0.5, 1e-9, 0, 0.5, 0, 1, 2, 10),  # nearly the same moving state: away and back
+        (0, -1, 1e-10, 0, -1, 0, 1, 2, 10),
+        (5, 0, -1, 5.00000000001, 0, -1, 1000, 1, 0.001),
+        (0, -9.053904871495835e-08, 0.008949043222887998, -1.2334432997497589e-11,
+         -4.85657524086755e-07, -0.004393430281549939, 8.080735329976912e-07,
+         0.008949043231837041, 60.17512869865801),  # tiny scales
+        (0, 0, -0.001, -539.1642590007979, 0, -0.001, 1, 0.001, 0.001),  # a long move
+        (0, -12.391065669024744, -0.014572043801927437, -292.76120591638755, 45.876573243432844,
+         0.011848096813422472, 68.71449891290962, 0.02928675904831421, 0.0017487860838142218),
+        (-269.9076844834587, -112.3646322906812, 0.0061180300991144285, -269.9076844834587,
+         81.10229321672846, -0.0012627678734702958, 122.95529882984123, 0.007461759189635847,
+         0.2748286600888749),  # both plateaus, thousands of seconds
+    ],
+)  # fmt: skip
+def test_rows_a_review_found(row: tuple[float, ...]) -> None:
+    """Rows on or near the feasible set's boundary, nearly the same moving state at both ends,
+    tiny and huge scales: ruckig's duration (an earlier kernel lost, or missed, each)."""
+    rows = np.array([row], dtype=float)
+    np.testing.assert_allclose(_kernel(rows), _ruckig(rows), rtol=1e-9)
+
+
+SCALES = [(2.0**-10, 2.0**-15), (2.0**10, 2.0**15), (2.0**-20, 2.0**5), (2.0**20, 2.0**-30),
+          (2.0**30, 2.0**30), (2.0**-30, 2.0**-20)]  # fmt: skip
+
+
+@pytest.mark.parametrize(("time", "length"), SCALES)
+def test_a_rescaled_problem_takes_the_rescaled_time(time: float, length: float) -> None:
+    """Positions scaled by ``length`` and time by ``time`` (velocity by length / time, the
+    acceleration and jerk by length / time², length / time³; powers of two, so exactly): the
+    duration is ``time`` times the original, on 3000 random rows; nothing to do with ruckig."""
+    rows = _rows(11, 3000)
+    scale = np.array([length, length / time, length / time**2] * 2
+                     + [length / time, length / time**2, length / time**3])  # fmt: skip
+    base = _kernel(rows)
+    assert not np.isnan(base).any()
+    np.testing.assert_allclose(_kernel(rows * scale), base * time, rtol=1e-9)
+
+
+def test_states_on_the_boundary_are_covered_and_no_slower_than_ruckig() -> None:
+    """States exactly on |v| + a²/(2J) = V (ruckig refuses some and is slower than the optimum
+    on others): the kernel gives every row a duration, none longer than ruckig's where ruckig
+    plans (the kernel's profile is checked by integration, ruckig's is one more valid one),
+    but the same moving state at both ends, which it leaves to ruckig."""
+    rng = np.random.default_rng(4)
+    m = 2000
+    rows = _rows(5, m)
+    V, J = rows[:, 6], rows[:, 8]
+    for first in (1, 4):  # velocity columns: on the boundary, either sign
+        a = rows[:, first + 1]
+        rows[:, first] = rng.choice([-1.0, 1.0], m) * (V - a * a / (2 * J))
+    mine, theirs = _kernel(rows), _ruckig(rows)
+    same = np.all(rows[:, :3] == rows[:, 3:6], axis=1)  # left to ruckig (the engine asks it)
+    np.testing.assert_array_equal(np.isnan(mine), same)
+    planned = ~np.isnan(theirs) & ~same
+    assert np.all(mine[planned] <= theirs[planned] * (1 + 1e-9))
+    assert np.mean(np.isclose(mine[planned], theirs[planned], rtol=1e-9)) > 0.5
+
+
 def test_one_row_is_the_batch_s() -> None:
     rows = _rows(7, 200)
     batch = _kernel(rows)

@@ -28,10 +28,12 @@
  *               the second plateau's duration.
  *
  * Each real root inside its interval gives a profile; it is kept if its phases are not
- * negative, it ends at the target state (within END_TOL), and its acceleration and velocity
- * stay within the limits at every phase boundary and velocity extremum. The duration is the
- * shortest kept profile's. tests/test_fastest_engine.py compares every row with ruckig's own
- * minimum duration on random states.
+ * negative, it ends at the target state (within END_RTOL of what the motion can change in its
+ * duration), and its acceleration and velocity stay within the limits at every phase boundary
+ * and velocity extremum. The duration is the shortest kept profile's. tests/test_nativejerk.py
+ * compares rows with ruckig's own minimum duration (random states, the search's own, states on
+ * and near the boundary, tiny and huge scales) and checks that a rescaled problem takes the
+ * rescaled time.
  *
  * Plain IEEE 754 double arithmetic, no fused multiply-add. The loop runs with the GIL released.
  */
@@ -49,8 +51,8 @@
 #pragma STDC FP_CONTRACT OFF
 #endif
 
-#define END_TOL 1e-8       /* [rad, rad/s] a profile's end state within this of the target */
-#define ACC_END_TOL 1e-8   /* [rad/s²] its end acceleration within this */
+#define END_RTOL 1e-9      /* a profile's end state within this fraction of the motion's scale */
+#define ROUNDING 1e-14     /* and of the states' own size (their rounding) */
 #define TIME_TOL 1e-12     /* [s] a phase this much negative is taken as empty */
 #define LIMIT_RTOL 1e-9    /* the limits are met within this fraction (and 1e-12 absolute) */
 #define NEWTON_STEPS 100
@@ -201,7 +203,7 @@ static double profile(const problem_t *q, const double *js, const double *ts, in
     }
     if (!(total < best))
         return INFINITY; /* no shorter: its validity does not matter */
-    double vlim = q->V * (1 + LIMIT_RTOL) + 1e-12, alim = q->A * (1 + LIMIT_RTOL) + 1e-12;
+    double vlim = q->V * (1 + LIMIT_RTOL), alim = q->A * (1 + LIMIT_RTOL);
     double p = q->p0, v = q->v0, a = q->a0;
     for (int i = 0; i < n; i++) {
         double t = ts[i], j = js[i];
@@ -216,19 +218,30 @@ static double profile(const problem_t *q, const double *js, const double *ts, in
         if (fabs(a) > alim || fabs(v) > vlim)
             return INFINITY;
     }
-    if (fabs(p - q->p1) > END_TOL || fabs(v - q->v1) > END_TOL || fabs(a - q->a1) > ACC_END_TOL)
+    /* the end state within END_RTOL of what the motion can change in its duration (a
+     * tolerance of its own scale: a miss that is small only in absolute terms is a miss) */
+    double ptol = END_RTOL * (q->V * total + fabs(q->p1 - q->p0)) +
+                  ROUNDING * (fabs(q->p0) + fabs(q->p1));
+    double vtol = END_RTOL * (q->A * total + fabs(q->v1 - q->v0)) + ROUNDING * q->V;
+    double atol = END_RTOL * (q->J * total + fabs(q->a1 - q->a0)) + ROUNDING * q->A;
+    if (!(fabs(p - q->p1) <= ptol && fabs(v - q->v1) <= vtol && fabs(a - q->a1) <= atol))
         return INFINITY;
     return total;
 }
 
-/* +J, (plateau), −J from (v0, a0) to (vt, 0), vt reachable without overshoot: t[0..2] */
+/* +J, (plateau), −J from (v0, a0) to (vt, 0), vt reachable without overshoot: t[0..2]. A state
+ * the entry check accepts beyond the boundary |v| + a²/(2J) = vt (by up to vt · LIMIT_RTOL)
+ * overshoots vt by as much: its peak is a0 (or 0) */
 static bool half(double v0, double a0, double vt, double A, double J, double *t) {
-    double dv = vt - v0, s = (2 * J * dv + a0 * a0) / 2;
-    if (!(s >= 0))
+    double dv = vt - v0, s = (2 * J * dv + a0 * a0) / 2, slack = J * vt * LIMIT_RTOL;
+    if (!(s >= -slack))
         return false;
-    double peak = sqrt(s);
-    if (peak < a0 - 1e-12 * (1 + fabs(a0)))
-        return false;
+    double peak = sqrt(fmax(s, 0.0));
+    if (peak < a0) {
+        if (!(a0 * a0 - peak * peak <= 2 * slack))
+            return false;
+        peak = a0;
+    }
     if (peak <= A) {
         t[0] = fmax((peak - a0) / J, 0.0);
         t[1] = 0.0;
@@ -244,7 +257,7 @@ static bool half(double v0, double a0, double vt, double A, double J, double *t)
 static double cruise(const problem_t *q, double best) {
     double J = q->J, first[3], second[3];
     if (!half(q->v0, q->a0, q->V, q->A, J, first) || !half(q->v1, -q->a1, q->V, q->A, J, second))
-        return INFINITY;
+        return best;
     double js[7] = {J, 0, -J, 0, -J, 0, J};
     double ts[7] = {first[0], first[1], first[2], 0, second[2], second[1], second[0]};
     if (!(ts[0] + ts[1] + ts[2] + ts[4] + ts[5] + ts[6] < best))
@@ -421,31 +434,46 @@ static double bottom(const problem_t *q, double best) {
     return best;
 }
 
-/* both plateaus: +J to A, A for t6 + delta, −J to −A, −A for t6, +J to a1; the end position a
- * quadratic in t6 */
+/* both plateaus: +J to A, A for t6 + delta, −J to −A, −A for t6, +J to a1. The end position is
+ * the quadratic f(0) + c1 t6 + A t6² (the −J phase from A to −A changes no velocity), with
+ * c1 = 2 v_a + 2 A delta + 2 A² / J, v_a the velocity where the +A plateau starts: its roots in
+ * closed form, each polished by a Newton step on the integrated end position. */
+static double both_end(const problem_t *q, const double *js, double *ts, double t6) {
+    double p = q->p0, v = q->v0, a = q->a0;
+    ts[3] = t6;
+    ts[1] = t6 + ts[5];
+    for (int i = 0; i < 5; i++)
+        integrate(&p, &v, &a, js[i], ts[i]);
+    return p - q->p1;
+}
+
 static double both(const problem_t *q, double best) {
-    double p0 = q->p0, v0 = q->v0, a0 = q->a0, a1 = q->a1, A = q->A, J = q->J;
-    double delta = (q->v1 - v0 - (a1 * a1 - a0 * a0) / (2 * J)) / A;
+    double a0 = q->a0, a1 = q->a1, A = q->A, J = q->J;
+    double delta = (q->v1 - q->v0 - (a1 * a1 - a0 * a0) / (2 * J)) / A;
     double js[5] = {J, 0, -J, 0, J};
-    double ts[5] = {(A - a0) / J, delta, 2 * A / J, 0.0, (a1 + A) / J};
+    double ts[6] = {(A - a0) / J, delta, 2 * A / J, 0.0, (a1 + A) / J, delta}; /* ts[5]: delta */
     if (!(ts[0] + ts[2] + ts[4] + fabs(delta) < best))
         return best; /* its least duration, both plateaus as short as they can be */
-    double f[3], roots[MAX_DEGREE + 2];
-    for (int k = 0; k < 3; k++) { /* the end position at t6 = 0, 1, 2 */
-        double p = p0, v = v0, a = a0;
-        ts[1] = k + delta;
-        ts[3] = k;
-        for (int i = 0; i < 5; i++)
-            integrate(&p, &v, &a, js[i], ts[i]);
-        f[k] = p - q->p1;
-    }
-    double c2 = (f[2] - 2 * f[1] + f[0]) / 2, Q[3] = {f[0], f[1] - f[0] - c2, c2};
+    double va = q->v0 + (A * A - a0 * a0) / (2 * J);
+    double c0 = both_end(q, js, ts, 0.0), c1 = 2 * va + 2 * A * delta + 2 * A * A / J, c2 = A;
+    double disc = c1 * c1 - 4 * c2 * c0;
+    if (!(disc >= 0))
+        return best;
+    double h = -0.5 * (c1 + copysign(sqrt(disc), c1));
+    double roots[2] = {h / c2, h != 0.0 ? c0 / h : h / c2};
     double lo = fmax(0.0, -delta);
-    int n = roots_in(Q, 2, lo - 1e-9, lo + 1e6, roots);
-    for (int i = 0; i < n; i++) {
-        double t6 = fmax(roots[i], 0.0);
-        ts[1] = t6 + delta;
-        ts[3] = t6;
+    for (int i = 0; i < 2; i++) {
+        double t6 = roots[i];
+        if (!(t6 >= lo - 1e-9 * (1 + lo)))
+            continue;
+        for (int it = 0; it < 2; it++) { /* Newton on the integrated position */
+            double d = c1 + 2 * c2 * t6;
+            if (d == 0.0)
+                break;
+            t6 -= both_end(q, js, ts, t6) / d;
+        }
+        t6 = fmax(t6, lo);
+        both_end(q, js, ts, t6);
         best = fmin(best, profile(q, js, ts, 5, best));
     }
     return best;
