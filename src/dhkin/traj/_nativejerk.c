@@ -363,6 +363,45 @@ static double plateau_constant(const problem_t *q, double side) {
     return c / 12;
 }
 
+/* the phases of the plateau families at the root y (at +A) or x (at −A) of their quartic;
+ * Z is Y or X, the least square of the root with a plateau */
+typedef void (*phases_at)(const problem_t *q, double root, double Z, double *ts);
+
+static void top_phases(const problem_t *q, double y, double Y, double *ts) {
+    double A = q->A, J = q->J;
+    ts[0] = (A - q->a0) / J;
+    ts[1] = (y * y - Y) / (J * A);
+    ts[2] = (A - y) / J;
+    ts[3] = (q->a1 - y) / J;
+}
+
+static void bottom_phases(const problem_t *q, double x, double X, double *ts) {
+    double A = q->A, J = q->J;
+    ts[0] = (x - q->a0) / J;
+    ts[1] = (x + A) / J;
+    ts[2] = (x * x - X) / (J * A);
+    ts[3] = (q->a1 + A) / J;
+}
+
+/* a plateau family's profiles at the roots of its quartic C in each of its intervals that can
+ * beat `best` (`least`: the interval's least duration); the phases' jerks are J times `sign` */
+static double plateau_roots(const problem_t *q, const double *C, const double *ends,
+                            const double *least, int parts, const double *sign,
+                            phases_at phases, double Z, double best) {
+    double js[4] = {sign[0] * q->J, sign[1] * q->J, sign[2] * q->J, sign[3] * q->J};
+    double roots[MAX_DEGREE + 2], ts[4];
+    for (int part = 0; part < parts; part++) {
+        if (!(least[part] < best))
+            continue;
+        int n = roots_in(C, 4, ends[2 * part], ends[2 * part + 1], roots);
+        for (int i = 0; i < n; i++) {
+            phases(q, roots[i], Z, ts);
+            best = fmin(best, profile(q, js, ts, 4, best));
+        }
+    }
+    return best;
+}
+
 /* a plateau at +A: +J to A, A for t2(y) ≥ 0, −J to y, +J to a1; a quartic in y. T(y) is a
  * convex quadratic with its vertex at y = A: on each interval its least value is at the upper
  * end. */
@@ -384,19 +423,8 @@ static double top(const problem_t *q, double best) {
         return best;
     double C[5] = {plateau_constant(q, 1.0), -2 * A * (2 * J * v1 - a1 * a1),
                    A * A + 2 * J * v1 - a1 * a1, -2 * A, 1.0};
-    double js[4] = {J, 0, -J, J}, roots[MAX_DEGREE + 2];
-    for (int part = 0; part < parts; part++) {
-        double lo = ends[2 * part], hi = ends[2 * part + 1];
-        if (!(least[part] < best))
-            continue;
-        int n = roots_in(C, 4, lo, hi, roots);
-        for (int i = 0; i < n; i++) {
-            double y = roots[i];
-            double ts[4] = {(A - a0) / J, (y * y - Y) / (J * A), (A - y) / J, (a1 - y) / J};
-            best = fmin(best, profile(q, js, ts, 4, best));
-        }
-    }
-    return best;
+    static const double sign[4] = {1, 0, -1, 1};
+    return plateau_roots(q, C, ends, least, parts, sign, top_phases, Y, best);
 }
 
 /* a plateau at −A: +J to x, −J to −A, −A for t6(x) ≥ 0, +J to a1; a quartic in x. T(x) is a
@@ -419,19 +447,8 @@ static double bottom(const problem_t *q, double best) {
         return best;
     double C[5] = {plateau_constant(q, -1.0), 2 * A * (2 * J * v0 - a0 * a0),
                    A * A + 2 * J * v0 - a0 * a0, 2 * A, 1.0};
-    double js[4] = {J, -J, 0, J}, roots[MAX_DEGREE + 2];
-    for (int part = 0; part < parts; part++) {
-        double lo = ends[2 * part], hi = ends[2 * part + 1];
-        if (!(least[part] < best))
-            continue;
-        int n = roots_in(C, 4, lo, hi, roots);
-        for (int i = 0; i < n; i++) {
-            double x = roots[i];
-            double ts[4] = {(x - a0) / J, (x + A) / J, (x * x - X) / (J * A), (a1 + A) / J};
-            best = fmin(best, profile(q, js, ts, 4, best));
-        }
-    }
-    return best;
+    static const double sign[4] = {1, -1, 0, 1};
+    return plateau_roots(q, C, ends, least, parts, sign, bottom_phases, X, best);
 }
 
 /* both plateaus: +J to A, A for t6 + delta, −J to −A, −A for t6, +J to a1. The end position is
