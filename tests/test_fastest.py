@@ -498,7 +498,7 @@ def test_a_joint_planned_alone_has_the_duration_the_whole_segment_reports(
     together = engine.joints(js.astype(int), *columns)
     np.testing.assert_allclose(together, expected, rtol=1e-9)
     np.testing.assert_array_equal(engine._ruckig_joints(js.astype(int), *columns), expected)
-    assert engine.joint_count == 3 * len(rows)  # joint, joints and the ruckig batch count theirs
+    assert engine.joint_count == 2 * len(rows)  # joint and joints count theirs, ruckig's paths not
 
 
 @pytest.mark.parametrize(("seed", "k"), [(1, 4), (17, 6)])  # (17, 6) needs a kept joint planned

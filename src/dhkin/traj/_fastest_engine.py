@@ -6,7 +6,7 @@ A joint's own shortest duration depends on its two boundary states alone, so a m
 joint's via state is first judged by that joint's duration alone (:meth:`SegmentEngine.joint`,
 one degree of freedom: the same number the synchronised plan reports for it), the others'
 known; only a move that can shorten the plan is planned whole. Those single joints' durations,
-most of the search's work, come from the compiled kernel :mod:`dhkin.traj._nativejerk` (the
+most of the search's engine work, come from the compiled kernel :mod:`dhkin.traj._nativejerk` (the
 time-optimal profile of one joint in closed form and quartic roots, for states inside the
 feasible set; ruckig's own number to 1e-9 on every state the tests draw), about twice as fast
 as ruckig's first step and without its per-call conversions; a state it does not cover is
@@ -103,7 +103,7 @@ class SegmentEngine:
 
     def _ruckig_joint(self, j: int, q0: float, v0: float, a0: float, q1: float, v1: float,
                       a1: float) -> float:  # fmt: skip
-        """:meth:`joint` by ruckig."""
+        """:meth:`joint` by ruckig (not counted again)."""
         otg, inp, out = self._joints[j]
         inp.current_position, inp.current_velocity, inp.current_acceleration = [q0], [v0], [a0]
         inp.target_position, inp.target_velocity, inp.target_acceleration = [q1], [v1], [a1]
@@ -130,16 +130,14 @@ class SegmentEngine:
                            self._jmax[js], out)  # fmt: skip
         missed = np.flatnonzero(np.isnan(out))
         if len(missed):
-            self.joint_count -= len(missed)  # counted again there
             out[missed] = self._ruckig_joints(js[missed], p0[missed], u0[missed], b0[missed],
                                               p1[missed], u1[missed], b1[missed])  # fmt: skip
         return out
 
     def _ruckig_joints(self, js: np.ndarray, q0: FloatArray, v0: FloatArray, a0: FloatArray,
                        q1: FloatArray, v1: FloatArray, a1: FloatArray) -> FloatArray:  # fmt: skip
-        """:meth:`joints` by ruckig."""
+        """:meth:`joints` by ruckig (not counted again: :meth:`joints` counts every row)."""
         m = len(js)
-        self.joint_count += m
         if m not in self._batches:
             from ruckig import Synchronization
 

@@ -54,10 +54,9 @@
 #define END_RTOL 1e-9      /* a profile's end state within this fraction of the motion's scale */
 #define ROUNDING 1e-14     /* and of the states' own size (their rounding) */
 #define TIME_TOL 1e-12     /* [s] a phase this much negative is taken as empty */
-#define LIMIT_RTOL 1e-9    /* the limits are met within this fraction (and 1e-12 absolute) */
+#define LIMIT_RTOL 1e-9    /* the limits are met within this fraction */
 #define NEWTON_STEPS 100
 #define MAX_DEGREE 4
-#define MAX_PHASES 7
 
 /* ------------------------------------------------------------------ polynomials */
 static inline double horner(const double *c, int deg, double x) {
