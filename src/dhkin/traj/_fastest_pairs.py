@@ -72,35 +72,56 @@ def _tables(vias: Vias, m: int, g1: FloatArray, g2: FloatArray, memo: Memo,
     """Every joint's own durations [s] in the three segments around vias ``m``, ``m + 1`` for
     the grid states ``g1``, ``g2`` ``(C, 2, n)``: ``(n, C₁)``, ``(n, C₁, C₂)`` and ``(n, C₂)``.
 
-    Each table depends only on the states at the ends of its segment: the fixed via's and the
-    grid's, which is the same at every step over the whole box and, on a ``zoomed`` level, a
-    function of the via's state. So each is taken from ``memo`` when those states are the ones
-    it was planned for (a pair is stepped again when a neighbouring pair moved, which seldom
-    changes all three), and put there otherwise."""
+    A joint's row of each table depends only on that joint's states at the ends of its segment:
+    the fixed via's and the grid's, which is the same at every step over the whole box and, on a
+    ``zoomed`` level, a function of the joint's state at the via. So each joint's row is taken
+    from ``memo`` when those states are the ones it was planned for (a pair is stepped again
+    when a neighbouring pair moved, which seldom changes every joint), and the rows missing
+    from it are planned in one engine call."""
     e, n, W, X = vias.engine, vias.n, vias.W, vias.X
     c1, c2 = len(g1), len(g2)
     V1, A1 = vias.physical(g1)
     V2, A2 = vias.physical(g2)
-    here = (X[m].tobytes(), X[m + 1].tobytes()) if zoomed else ("", "")
-    keys = (("first", m, X[m - 1].tobytes(), here[0]), ("middle", m, *here),
-            ("last", m, here[1], X[m + 2].tobytes()))  # fmt: skip
-    first, middle, last = (memo.get(key) for key in keys)
-    if first is None:
-        vp, ap = (np.asarray(s) for s in vias.L[m - 1])
-        J1 = np.repeat(np.arange(n), c1)
-        first = memo[keys[0]] = e.joints(J1, W[m - 1][J1], vp[J1], ap[J1], W[m][J1],
-                                         V1.T.ravel(), A1.T.ravel()).reshape(n, c1)  # fmt: skip
-    if last is None:
-        vn, an = (np.asarray(s) for s in vias.L[m + 2])
-        J2 = np.repeat(np.arange(n), c2)
-        last = memo[keys[2]] = e.joints(J2, W[m + 1][J2], V2.T.ravel(), A2.T.ravel(),
-                                        W[m + 2][J2], vn[J2], an[J2]).reshape(n, c2)  # fmt: skip
-    if middle is None:
-        J = np.repeat(np.arange(n), c1 * c2)
-        middle = memo[keys[1]] = e.joints(
-            J, W[m][J], np.repeat(V1.T, c2, axis=1).ravel(), np.repeat(A1.T, c2, axis=1).ravel(),
-            W[m + 1][J], np.tile(V2.T, (1, c1)).ravel(), np.tile(A2.T, (1, c1)).ravel(),
-        ).reshape(n, c1, c2)  # fmt: skip
+    first, middle, last = np.empty((n, c1)), np.empty((n, c1, c2)), np.empty((n, c2))
+    x0, x1, x2, x3 = (X[i].T.tolist() for i in (m - 1, m, m + 1, m + 2))  # per joint (r, u)
+    need: list[list[int]] = [[], [], []]
+    keys: list[list[tuple[object, ...]]] = [[], [], []]
+    for j in range(n):
+        here = (*x1[j], *x2[j]) if zoomed else ()
+        own = (("first", m, j, *x0[j], *here[:2]), ("middle", m, j, *here),
+               ("last", m, j, *here[2:], *x3[j]))  # fmt: skip
+        for part, (key, table) in enumerate(zip(own, (first, middle, last), strict=True)):
+            row = memo.get(key)
+            if row is None:
+                need[part].append(j)
+                keys[part].append(key)
+            else:
+                table[j] = row
+    if not any(need):
+        return first, middle, last
+    (vp, ap), (vn, an) = (np.asarray(vias.L[i]) for i in (m - 1, m + 2))
+    i0, i1, i2 = need
+    J0, J1, J2 = (np.repeat(np.array(js, dtype=int), size)
+                  for js, size in zip(need, (c1, c1 * c2, c2), strict=True))  # fmt: skip
+    # the grid states of each needed joint: at via m by row, at via m + 1 by column
+    rows = [np.repeat(X1[:, i1].T, c2, axis=1).ravel() for X1 in (V1, A1)]
+    cols = [np.tile(X2[:, i1].T, (1, c1)).ravel() for X2 in (V2, A2)]
+    d = e.joints(
+        np.concatenate([J0, J1, J2]),
+        np.concatenate([W[m - 1][J0], W[m][J1], W[m + 1][J2]]),
+        np.concatenate([vp[J0], rows[0], V2[:, i2].T.ravel()]),
+        np.concatenate([ap[J0], rows[1], A2[:, i2].T.ravel()]),
+        np.concatenate([W[m][J0], W[m + 1][J1], W[m + 2][J2]]),
+        np.concatenate([V1[:, i0].T.ravel(), cols[0], vn[J2]]),
+        np.concatenate([A1[:, i0].T.ravel(), cols[1], an[J2]]),
+    )
+    sizes = (c1, c1 * c2, c2)
+    at = 0
+    for part, table in enumerate((first, middle, last)):
+        for j, key in zip(need[part], keys[part], strict=True):
+            row = d[at : at + sizes[part]].reshape(table.shape[1:])
+            at += sizes[part]
+            table[j] = memo[key] = row
     return first, middle, last
 
 
