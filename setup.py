@@ -74,5 +74,6 @@ setup(
         _extension("dhkin._dhnative", "src/dhkin/_dhnative.c"),
         _extension("dhkin.traj._native353", "src/dhkin/traj/_native353.c"),
         _extension("dhkin.traj._nativejerk", "src/dhkin/traj/_nativejerk.c"),
+        _extension("dhkin.traj._nativechoice", "src/dhkin/traj/_nativechoice.c"),
     ],
 )

@@ -45,6 +45,7 @@ LAYERS: tuple[tuple[str, tuple[str, ...]], ...] = (
                "dhkin._robot_ik", "dhkin.robot", "dhkin.registry")),
     ("traj", ("dhkin.traj.trajectory", "dhkin.traj._ros", "dhkin.traj._csv",
               "dhkin.traj.limits", "dhkin.traj._native353", "dhkin.traj._nativejerk",
+              "dhkin.traj._nativechoice",
               "dhkin.traj.polynomial", "dhkin.traj._fastest_engine",
               "dhkin.traj._fastest_bound", "dhkin.traj._fastest_chain",
               "dhkin.traj._fastest_vias",

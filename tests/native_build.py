@@ -3,7 +3,7 @@ run against another build: sanitizers, the portable build, clang).
 
 Not a test module: ``build_package`` runs ``setup.py build_ext`` (its sources and flags) with the
 given environment into a temporary folder and returns the folder to put on ``PYTHONPATH``, holding
-a copy of ``src/dhkin`` whose four extensions are the new builds.
+a copy of ``src/dhkin`` whose five extensions are the new builds.
 """
 
 from __future__ import annotations
@@ -35,7 +35,7 @@ def build_package(work: Path, env: dict[str, str]) -> tuple[Path, str]:
     shutil.copytree(ROOT / "src" / "dhkin", package,
                     ignore=shutil.ignore_patterns("*.so", "*.pyd", "__pycache__"))  # fmt: skip
     built = sorted((work / "lib" / "dhkin").rglob("*.so"))
-    assert len(built) == 4, built
+    assert len(built) == 5, built
     for so in built:
         shutil.copy2(so, package / so.relative_to(work / "lib" / "dhkin"))
     return work / "pkg", build.stdout + build.stderr

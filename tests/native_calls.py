@@ -1,12 +1,12 @@
-"""Every entry point of the four compiled modules, on good, boundary and hostile input.
+"""Every entry point of the five compiled modules, on good, boundary and hostile input.
 
-Run as a script (``python tests/native_calls.py``) it calls the IK kernel (both families), the
-D-H product, the 3-5-3 kernels and the one-joint jerk-limited kernel directly and through the
-public API: regular, singular and clamped poses, batches over several threads, poses with huge or
-tiny translations, joint ranges that give too many rows, constants out of their ranges, wrong and
-misaligned layouts, NaN and infinity. It asserts only what the kernels promise (no NaN in a
-returned row, the documented status or exception) and prints the modules it called and
-``calls: N``. Its use is to run under AddressSanitizer and UndefinedBehaviorSanitizer
+Run as a script (``python tests/native_calls.py``) it calls the IK kernel (both families), the D-H
+product, the 3-5-3 kernels, the one-joint jerk-limited kernel and the fastest plan's choices
+directly and through the public API: regular, singular and clamped poses, batches over several
+threads, poses with huge or tiny translations, joint ranges that give too many rows, constants out
+of their ranges, wrong and misaligned layouts, NaN and infinity. It asserts only what the kernels
+promise (no NaN in a returned row, the documented status or exception) and prints the modules it
+called and ``calls: N``. Its use is to run under AddressSanitizer and UndefinedBehaviorSanitizer
 (``tests/test_native_sanitizers.py``), which stop the process at the first invalid access or
 undefined operation.
 """
@@ -28,6 +28,7 @@ from dhkin.ik import _native as K
 from dhkin.ik.analytic import AnalyticIK
 from dhkin.ik.parallel import ParallelIK
 from dhkin.traj import _native353 as N
+from dhkin.traj import _nativechoice as Q
 from dhkin.traj import _nativejerk as S
 
 DATA = Path(__file__).resolve().parent / "data" / "ur"
@@ -367,6 +368,50 @@ def jerk_kernel_calls() -> None:
     call(S.shortest_duration, *([np.nan] * 9))
     call(S.shortest_duration, 1.0, raises=TypeError)
     call(S.shortest_duration, *(["x"] * 9), raises=TypeError)
+    big = [np.tile(x, 100) for x in good]  # 6400 rows: chunks on every thread
+    out = np.empty(len(big[0]))
+    call(S.shortest_durations, *big, out)
+    assert not np.isnan(out).any()
+
+
+def choice_calls() -> None:
+    rng = np.random.default_rng(1)
+    tries = (np.empty((3, 2), dtype=np.int64), np.empty((3, 2)))
+    for C, m in ((1, 1), (5, 3), (46, 6)):
+        p_in, p_out = rng.uniform(0, 2, (C, m)), rng.uniform(0, 2, (C, m))
+        p_in[rng.random((C, m)) < 0.2] = np.inf
+        p_out[rng.random((C, m)) < 0.1] = np.nan
+        for current in (4.0, 0.0, np.inf, np.nan):
+            call(Q.via_choices, p_in, p_out, current, 1e-12, np.empty((3, m), dtype=np.int64),
+                 np.empty((3, 2)))  # fmt: skip
+    zeros = np.zeros((4, 2))
+    for count, error in ((64, None), (65, ValueError), (0, ValueError)):
+        call(Q.via_choices, zeros, zeros, 1.0, 0.0, np.empty((count, 2), dtype=np.int64),
+             np.empty((count, 2)), raises=error)  # fmt: skip
+    call(Q.via_choices, np.zeros((0, 2)), np.zeros((0, 2)), 1.0, 0.0, *tries, raises=ValueError)
+    call(Q.via_choices, zeros, zeros[:3], 1.0, 0.0, *tries, raises=TypeError)
+    call(Q.via_choices, zeros, zeros, 1.0, 0.0, tries[1], tries[1], raises=TypeError)
+    call(Q.via_choices, misaligned(zeros), zeros, 1.0, 0.0, *tries, raises=TypeError)
+    call(Q.via_choices, zeros, zeros, "x", 0.0, *tries, raises=TypeError)
+    call(Q.via_choices, zeros, raises=TypeError)
+    for n, c1, c2 in ((1, 1, 1), (3, 4, 5), (6, 25, 25)):
+        first, last = rng.uniform(0, 2, (n, c1)), rng.uniform(0, 2, (n, c2))
+        middle = rng.uniform(0, 2, (n, c1, c2))
+        for table, bad in ((first, np.inf), (middle, np.nan), (last, 0.0)):
+            table[rng.random(table.shape) < 0.2] = bad
+        a, b = np.empty((3, n), dtype=np.int64), np.empty((3, n), dtype=np.int64)
+        call(Q.pair_choices, first, middle, last, a, b, np.empty(3))
+        call(Q.pair_choices, np.full_like(first, np.inf), middle, last, a, b, np.empty(3))
+        call(Q.pair_choices, first, middle, last[:, :0], a, b, np.empty(3), raises=TypeError)
+        call(Q.pair_choices, first, middle[:, :, :0], last[:, :0], a, b, np.empty(3),
+             raises=ValueError)  # fmt: skip
+        call(Q.pair_choices, first, middle, last, a, b[:2], np.empty(3), raises=TypeError)
+        call(Q.pair_choices, first, middle, last, a, b, np.empty(2), raises=TypeError)
+        call(Q.pair_choices, first, middle[:, :, ::-1], last, a, b, np.empty(3),
+             raises=TypeError if c2 > 1 else None)  # fmt: skip
+        call(Q.pair_choices, first, middle, last, a.astype(float), b, np.empty(3),
+             raises=TypeError)  # fmt: skip
+    call(Q.pair_choices, raises=TypeError)
 
 
 def main() -> None:
@@ -375,7 +420,8 @@ def main() -> None:
     dh_kernel_calls()
     traj_kernel_calls()
     jerk_kernel_calls()
-    print("modules:", *(m.__file__ for m in (K, D, N, S)))
+    choice_calls()
+    print("modules:", *(m.__file__ for m in (K, D, N, S, Q)))
     print(f"calls: {CALLS[0]}")
 
 

@@ -15,7 +15,6 @@ from dhkin.traj import check, fastest_plan
 from dhkin.traj._fastest_engine import SegmentEngine
 from dhkin.traj._fastest_pairs import (
     WHOLE_GRID,
-    _smallest,
     box_grid,
     pair_step,
     shortest_choices,
@@ -61,18 +60,6 @@ def test_the_choice_over_two_grids_is_the_enumerated_optimum(seed: int) -> None:
     assert [t for t, _, _ in found] == sorted(t for t, _, _ in found)
     keys = {(tuple(a), tuple(b)) for _, a, b in found}
     assert len(keys) == len(found) > 1
-
-
-@pytest.mark.parametrize("seed", range(6))
-def test_the_smallest_few_are_the_stable_sort_s_first(seed: int) -> None:
-    """Ties (whole numbers drawn from a few) keep their index order, infinities sort last."""
-    rng = np.random.default_rng(seed)
-    for _ in range(200):
-        x = rng.integers(0, 4, int(rng.integers(1, 40))).astype(float)
-        if seed % 2:
-            x[rng.random(len(x)) < 0.3] = np.inf
-        count = int(rng.integers(1, 6))
-        assert np.array_equal(_smallest(x, count), np.argsort(x, kind="stable")[:count])
 
 
 def _vias(w: np.ndarray, limits: dhkin.JointLimits) -> Vias:

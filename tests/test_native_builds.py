@@ -25,11 +25,12 @@ from native_build import ROOT, build_package
 pytestmark = [pytest.mark.slow, pytest.mark.tool]
 
 KERNEL_TESTS = ["tests/test_dhkernel_batch.py", "tests/test_fk_native.py",
-                "tests/test_ik_kernels.py", "tests/test_nativejerk.py"]  # fmt: skip
+                "tests/test_ik_kernels.py", "tests/test_nativejerk.py",
+                "tests/test_nativechoice.py"]  # fmt: skip
 WHERE = (
     "import dhkin._dhnative as D, dhkin.ik._native as K, dhkin.traj._native353 as N\n"
-    "import dhkin.traj._nativejerk as S\n"
-    "print(D.__file__, K.__file__, N.__file__, S.__file__)\n"
+    "import dhkin.traj._nativejerk as S, dhkin.traj._nativechoice as Q\n"
+    "print(D.__file__, K.__file__, N.__file__, S.__file__, Q.__file__)\n"
 )
 
 

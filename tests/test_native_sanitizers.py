@@ -1,9 +1,9 @@
 """The compiled kernels under AddressSanitizer and UndefinedBehaviorSanitizer: zero reports.
 
-The four extensions are built by this checkout's ``setup.py`` (its sources and flags) with
+The five extensions are built by this checkout's ``setup.py`` (its sources and flags) with
 ``-fsanitize=address,undefined,float-cast-overflow -fno-sanitize-recover=all`` into a temporary
 folder, beside a copy of the package's Python files; then ``tests/native_calls.py`` calls every
-entry point of the four modules there (good, singular, huge, tiny, misaligned, malformed input,
+entry point of the five modules there (good, singular, huge, tiny, misaligned, malformed input,
 batches over threads) in a child Python with the ASan runtime preloaded. Any invalid access or
 undefined operation (a float converted to an integer it does not fit, a misaligned load, an
 overflow of a signed integer, ...) stops the child with a report, so the test asserts a clean
@@ -72,7 +72,7 @@ def _child_env(runtimes: list[Path], pythonpath: Path) -> dict[str, str]:
 
 @pytest.fixture(scope="module")
 def sanitized_package(tmp_path_factory: pytest.TempPathFactory, runtimes: list[Path]) -> Path:
-    """A copy of ``src/dhkin`` whose four extensions are the sanitized builds; returns the
+    """A copy of ``src/dhkin`` whose five extensions are the sanitized builds; returns the
     folder to put on ``PYTHONPATH``."""
     work = tmp_path_factory.mktemp("sanitized")
     folder, _ = build_package(work, {"CFLAGS": CFLAGS, "LDFLAGS": SANITIZE})
@@ -118,5 +118,5 @@ def test_the_kernels_run_clean_under_asan_and_ubsan(
     assert not any(mark in out.stderr for mark in REPORT_MARKS), context
     # the sanitized modules were the ones called, and every group of calls ran
     modules = out.stdout.split("modules:")[1].split("calls:")[0].split()
-    assert len(modules) == 4 and all(m.startswith(str(sanitized_package)) for m in modules)
+    assert len(modules) == 5 and all(m.startswith(str(sanitized_package)) for m in modules)
     assert int(out.stdout.split("calls:")[1]) > 1500, out.stdout

@@ -35,6 +35,7 @@ import numpy as np
 from dhkin._validate import FloatArray
 from dhkin.traj._fastest_chain import GAIN
 from dhkin.traj._fastest_vias import Vias
+from dhkin.traj._nativechoice import pair_choices
 
 WHOLE_GRID = (9, 5)
 """Velocity fractions by acceleration fractions of the first level's grid, over the whole box."""
@@ -48,7 +49,6 @@ LEVEL_SWEEPS = 3
 TRIES = 3
 """How many of the shortest choices a step plans whole before it gives up (fewer where they
 coincide)."""
-_TINY = float(np.finfo(float).tiny)
 
 
 def box_grid(shape: tuple[int, int], n: int) -> FloatArray:
@@ -125,23 +125,8 @@ def _tables(vias: Vias, m: int, g1: FloatArray, g2: FloatArray, memo: Memo,
     return first, middle, last
 
 
-def _smallest(x: FloatArray, count: int) -> np.ndarray:
-    """The indices of the ``count`` smallest of ``x``, smallest first, ties in index order:
-    ``np.argsort(x, kind="stable")[:count]`` without sorting all of ``x``."""
-    if count >= len(x):
-        return np.argsort(x, kind="stable")
-    top = np.flatnonzero(x <= np.partition(x, count - 1)[count - 1])  # index order
-    return top[np.argsort(x[top], kind="stable")][:count]
-
-
-def _below(s: FloatArray, th: FloatArray) -> np.ndarray:
-    """``(n, len(th))`` per row of the ascending ``s`` ``(n, C)``, the index of its last value
-    at most each of ``th`` (−1 where none is)."""
-    return np.stack([np.searchsorted(row, th, side="right") - 1 for row in s])
-
-
 def shortest_choices(first: FloatArray, middle: FloatArray, last: FloatArray,
-                     count: int) -> list[tuple[float, FloatArray, FloatArray]]:  # fmt: skip
+                     count: int) -> list[tuple[float, np.ndarray, np.ndarray]]:  # fmt: skip
     """Choices of one row ``a_j`` and one column ``b_j`` per joint ``j`` (each ``(n,)``), with
     the sum of three segments' durations [s] each allows, every segment lasting its slowest
     joint's: ``max_j first[j, a_j] + max_j middle[j, a_j, b_j] + max_j last[j, b_j]``; shortest
@@ -149,45 +134,14 @@ def shortest_choices(first: FloatArray, middle: FloatArray, last: FloatArray,
     joint cannot move). The first is the least sum over every choice (exact); the others are the
     best choices under the next of the ``count`` pairs of first and last durations with the
     shortest sums, each choice listed once (neighbouring pairs often give every joint the same
-    grid states; the sum given is the pair's, an upper bound of its choice's)."""
+    grid states; the sum given is the pair's, an upper bound of its choice's). Chosen by the
+    compiled :func:`dhkin.traj._nativechoice.pair_choices`."""
     n = len(first)
-    o1, o2 = np.argsort(first, axis=1), np.argsort(last, axis=1)
-    s1, s2 = np.take_along_axis(first, o1, 1), np.take_along_axis(last, o2, 1)
-    joint = np.arange(n)[:, None, None]
-    running = middle[joint, o1[:, :, None], o2[:, None, :]]  # rows and columns sorted
-    np.minimum.accumulate(running, axis=1, out=running)
-    np.minimum.accumulate(running, axis=2, out=running)
-    th0 = np.unique(s1[np.isfinite(s1)])
-    th2 = np.unique(s2[np.isfinite(s2)])
-    th0, th2 = th0[th0 >= s1[:, 0].max()], th2[th2 >= s2[:, 0].max()]  # every joint fits
-    if not len(th0) or not len(th2):
-        return []
-    rows = _below(s1, th0)
-    cols = _below(s2, th2)
-    th1 = running[joint, rows[:, :, None], cols[:, None, :]].max(axis=0)
-    total = th0[:, None] + th2[None, :] + th1
-    out: list[tuple[float, FloatArray, FloatArray]] = []
-    seen: set[bytes] = set()
-    c2 = middle.shape[2]
-    for flat in _smallest(total.ravel(), count).tolist():
-        i0, i2 = np.unravel_index(flat, total.shape)
-        if not np.isfinite(total[i0, i2]):
-            break
-        t0, t1, t2 = float(th0[i0]), float(th1[i0, i2]), float(th2[i2])
-        d0, d1, d2 = (max(t, _TINY) for t in (t0, t1, t2))  # a segment of no time: no slack
-        # the tightest fit per joint: the joint stretches its motion the least
-        fits = (first[:, :, None] <= t0) & (last[:, None, :] <= t2) & (middle <= t1)
-        slack = np.maximum(
-            np.maximum((t0 - first)[:, :, None] / d0, (t2 - last)[:, None, :] / d2),
-            (t1 - middle) / d1,
-        )
-        best = np.where(fits, slack, np.inf).reshape(n, -1).argmin(axis=1)
-        a, b = best // c2, best % c2
-        key = a.tobytes() + b.tobytes()
-        if key not in seen:
-            seen.add(key)
-            out.append((float(total[i0, i2]), a, b))
-    return out
+    a, b = np.empty((count, n), dtype=np.int64), np.empty((count, n), dtype=np.int64)
+    totals = np.empty(count)
+    f, mid, la = (np.ascontiguousarray(t, dtype=float) for t in (first, middle, last))
+    kept = pair_choices(f, mid, la, a, b, totals)
+    return [(float(totals[i]), a[i], b[i]) for i in range(kept)]
 
 
 def pair_step(vias: Vias, m: int, g1: FloatArray, g2: FloatArray, memo: Memo | None = None,

@@ -85,6 +85,7 @@ from dhkin.traj._fastest_chain import GAIN, chain_round
 from dhkin.traj._fastest_engine import SegmentEngine
 from dhkin.traj._fastest_pairs import box_grid, pair_levels
 from dhkin.traj._fastest_vias import SAFETY, Vias, _box, _physical, accel_cap
+from dhkin.traj._nativechoice import via_choices
 
 GRID = (9, 5)
 """The grid of step 2 over each joint's box: velocity fractions by acceleration fractions."""
@@ -164,32 +165,23 @@ def via_step(vias: Vias, m: int, cands: FloatArray, tries: int = 3,
     V, A = vias.physical(cands[1:])
     current = vias.T[m - 1] + vias.T[m]
     new = planned
+    durations = np.empty((tries, 2))
     while True:
         vias.around(m, V, A, np.flatnonzero(new), t_in, t_out, grid)
         js = np.flatnonzero(planned)
-        p_in, p_out = t_in[:, js], t_out[:, js]
-        least = float(p_in.min(axis=0).max())
-        thetas = np.unique(p_in[(p_in >= least) & (p_in < current)])
-        if not len(thetas):
-            return False
-        best_out = np.where(p_in[None] <= thetas[:, None, None], p_out[None], np.inf).min(axis=1)
-        total = thetas + best_out.max(axis=1)
+        picks = np.empty((tries, len(js)), dtype=np.int64)
+        count = via_choices(np.ascontiguousarray(t_in[:, js]), np.ascontiguousarray(t_out[:, js]),
+                            float(current), GAIN, picks, durations)  # fmt: skip
         again = False
-        for idx in np.argsort(total, kind="stable")[:tries]:
-            th, to = thetas[idx], best_out[idx].max()
-            if not th + to < current - GAIN:
-                break
+        for c in range(count):
+            th, to = durations[c]
             new = ~planned & ((d_in > th) | (d_out > to))  # kept joints that do not fit
             if new.any():
                 planned = planned | new
                 again = True
                 break
-            fits = (p_in <= th) & (p_out <= to)
-            # the tightest fit, but a joint keeps its state where it fits (it sets no duration)
-            score = np.where(fits, np.maximum((th - p_in) / th, (to - p_out) / to), np.inf)
-            score[0] = np.where(fits[0], -1.0, np.inf)
             x = vias.X[m].copy()
-            x[:, js] = cands[score.argmin(axis=0), :, js].T
+            x[:, js] = cands[picks[c], :, js].T
             if vias.try_via(m, x):
                 return True
         if not again:

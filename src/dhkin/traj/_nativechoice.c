@@ -1,0 +1,453 @@
+/* The fastest plan's exact choices over tables of joints' own durations.
+ *
+ * The search (dhkin.traj._fastest_search, dhkin.traj._fastest_pairs) moves one via, or two
+ * neighbouring vias, to grid states chosen per joint. A segment lasts at least the longest of
+ * its joints' own shortest durations, and each joint's own duration depends on that joint's two
+ * boundary states alone, so with every joint's durations tabulated over the grid the choice
+ * that minimises the sum of the segments' longest durations is exact. These are those choices:
+ *
+ * via_choices   one via, two segments: p_in, p_out (C, m) [s] the m joints' own durations in
+ *               the segments before and after the via for each of C candidate states (row 0 the
+ *               current one). For every threshold θ (each value of p_in in [least, current),
+ *               least the largest over joints of their shortest), the second segment's least
+ *               duration τ(θ) = max_j min{p_out[c, j] : p_in[c, j] ≤ θ}; the `tries` thresholds
+ *               of the smallest θ + τ(θ) (ties: the smaller θ), shortest first, while
+ *               θ + τ < current − gain. Each gives (θ, τ) and per joint the candidate that fits
+ *               under both most tightly (the least of the larger relative slack), the current
+ *               state where it fits.
+ * pair_choices  two vias, three segments: first (n, C1), middle (n, C1, C2), last (n, C2) [s].
+ *               For every pair of thresholds (θ0, θ2), values of first and last at which every
+ *               joint has a state, θ1 = max_j min{middle[j, a, b] : first[j, a] ≤ θ0,
+ *               last[j, b] ≤ θ2}; the `count` pairs of the smallest (θ0 + θ2) + θ1 (ties in
+ *               index order), shortest first while finite, each giving per joint the (a, b) that
+ *               fits under the three durations most tightly; a choice listed once.
+ *
+ * Both are exact over their tables: the first choice is the least sum over every choice of one
+ * candidate per joint (tests/test_nativechoice.py checks it against every choice of small
+ * tables). Slack and ties follow numpy's rules (the first least index; NaN, from a threshold of
+ * 0 s, counts as least), so the choices are the ones the search's tables always gave. Plain
+ * IEEE 754 double arithmetic, no fused multiply-add; the GIL is released while choosing.
+ */
+#define PY_SSIZE_T_CLEAN
+#include <Python.h>
+#define NPY_NO_DEPRECATED_API NPY_2_0_API_VERSION
+#include <numpy/arrayobject.h>
+
+#include <float.h>
+#include <math.h>
+#include <stdbool.h>
+#include <stdint.h>
+#include <stdlib.h>
+
+#include "../_cargs.h"
+
+#if defined(__clang__)
+#pragma STDC FP_CONTRACT OFF
+#endif
+
+#define MAX_TRIES 64 /* the most choices asked for at once */
+
+/* numpy's maximum: NaN if either is */
+static inline double nmax(double x, double y) {
+    if (x != x || y != y)
+        return NAN;
+    return x > y ? x : y;
+}
+
+/* whether s is a new least after `best` in numpy's argmin (NaN is least, the first kept) */
+static inline bool less_than(double s, double best) {
+    if (best != best)
+        return false;
+    return s != s || s < best;
+}
+
+static int compare_doubles(const void *x, const void *y) {
+    double a = *(const double *)x, b = *(const double *)y;
+    return (a > b) - (a < b);
+}
+
+/* sorts v (no NaN) and removes repeats: the count left */
+static npy_intp unique(double *v, npy_intp count) {
+    if (count == 0)
+        return 0;
+    qsort(v, (size_t)count, sizeof *v, compare_doubles);
+    npy_intp out = 1;
+    for (npy_intp i = 1; i < count; i++)
+        if (v[i] != v[out - 1])
+            v[out++] = v[i];
+    return out;
+}
+
+typedef struct {
+    double value;
+    npy_intp index;
+} keyed_t;
+
+/* ascending by value (NaN last), ties by index: numpy's stable order */
+static int compare_keyed(const void *x, const void *y) {
+    const keyed_t *a = x, *b = y;
+    bool na = a->value != a->value, nb = b->value != b->value;
+    if (na != nb)
+        return na ? 1 : -1;
+    if (!na && a->value != b->value)
+        return a->value < b->value ? -1 : 1;
+    return (a->index > b->index) - (a->index < b->index);
+}
+
+/* the `count` smallest of v (NaN largest), ties by index, into order: how many */
+static npy_intp smallest(const double *v, npy_intp size, npy_intp count, npy_intp *order) {
+    keyed_t kept[MAX_TRIES];
+    npy_intp have = 0;
+    for (npy_intp i = 0; i < size; i++) {
+        keyed_t k = {v[i], i};
+        if (have == count && compare_keyed(&k, &kept[have - 1]) >= 0)
+            continue;
+        npy_intp at = have < count ? have++ : count - 1;
+        while (at > 0 && compare_keyed(&k, &kept[at - 1]) < 0) {
+            kept[at] = kept[at - 1];
+            at--;
+        }
+        kept[at] = k;
+    }
+    for (npy_intp i = 0; i < have; i++)
+        order[i] = kept[i].index;
+    return have;
+}
+
+/* ------------------------------------------------------------------ one via */
+typedef struct {
+    npy_intp C, m;
+    const double *in, *out; /* (C, m) */
+} via_t;
+
+/* the thresholds and their second segments' least durations: how many (−1: out of memory) */
+static npy_intp via_totals(const via_t *t, double current, double *theta, double *tau,
+                           keyed_t *sorted, npy_intp *at, double *run) {
+    npy_intp C = t->C, m = t->m;
+    double least = -INFINITY;
+    for (npy_intp j = 0; j < m; j++) {
+        double low = INFINITY;
+        for (npy_intp c = 0; c < C; c++)
+            low = fmin(low, t->in[c * m + j]);
+        least = fmax(least, low);
+    }
+    npy_intp count = 0;
+    for (npy_intp k = 0; k < C * m; k++)
+        if (t->in[k] >= least && t->in[k] < current)
+            theta[count++] = t->in[k];
+    count = unique(theta, count);
+    for (npy_intp j = 0; j < m; j++) { /* each joint's candidates by their first duration */
+        for (npy_intp c = 0; c < C; c++)
+            sorted[j * C + c] = (keyed_t){t->in[c * m + j], c};
+        qsort(sorted + j * C, (size_t)C, sizeof *sorted, compare_keyed);
+        at[j] = 0;
+        run[j] = INFINITY;
+    }
+    for (npy_intp i = 0; i < count; i++) { /* every joint's least second under θ, θ rising */
+        double most = -INFINITY;
+        for (npy_intp j = 0; j < m; j++) {
+            const keyed_t *s = sorted + j * C;
+            while (at[j] < C && s[at[j]].value <= theta[i]) {
+                run[j] = fmin(run[j], t->out[s[at[j]].index * m + j]);
+                at[j]++;
+            }
+            most = fmax(most, run[j]);
+        }
+        tau[i] = most;
+    }
+    return count;
+}
+
+/* per joint the candidate fitting under (th, to) most tightly, the current one where it fits */
+static void via_fit(const via_t *t, double th, double to, int64_t *choice) {
+    for (npy_intp j = 0; j < t->m; j++) {
+        double best = INFINITY;
+        int64_t which = 0;
+        for (npy_intp c = 0; c < t->C; c++) {
+            double pi = t->in[c * t->m + j], po = t->out[c * t->m + j], s = INFINITY;
+            if (pi <= th && po <= to)
+                s = c == 0 ? -1.0 : nmax((th - pi) / th, (to - po) / to);
+            if (c == 0 || less_than(s, best)) {
+                best = s;
+                which = (int64_t)c;
+            }
+        }
+        choice[j] = which;
+    }
+}
+
+/* ------------------------------------------------------------------ two vias */
+typedef struct {
+    npy_intp n, C1, C2;
+    const double *first, *middle, *last; /* (n, C1), (n, C1, C2), (n, C2) */
+} pair_t;
+
+/* the thresholds of one end segment: values of `d` (n, C) at which every joint has a state */
+static npy_intp thresholds(const double *d, npy_intp n, npy_intp C, double *out) {
+    double least = -INFINITY;
+    for (npy_intp j = 0; j < n; j++) {
+        double low = INFINITY;
+        for (npy_intp c = 0; c < C; c++)
+            low = fmin(low, d[j * C + c]);
+        least = fmax(least, low);
+    }
+    npy_intp count = 0;
+    for (npy_intp k = 0; k < n * C; k++)
+        if (isfinite(d[k]) && d[k] >= least)
+            out[count++] = d[k];
+    return unique(out, count);
+}
+
+/* per joint and threshold, how many of its states' durations are at most it (`d` (n, C), the
+ * thresholds ascending), and the order of the states by duration */
+static void counts_below(const double *d, npy_intp n, npy_intp C, const double *th,
+                         npy_intp count, keyed_t *sorted, npy_intp *below) {
+    for (npy_intp j = 0; j < n; j++) {
+        keyed_t *s = sorted + j * C;
+        for (npy_intp c = 0; c < C; c++)
+            s[c] = (keyed_t){d[j * C + c], c};
+        qsort(s, (size_t)C, sizeof *s, compare_keyed);
+        npy_intp at = 0;
+        for (npy_intp i = 0; i < count; i++) {
+            while (at < C && s[at].value <= th[i])
+                at++;
+            below[j * count + i] = at;
+        }
+    }
+}
+
+/* per joint (a, b) fitting under (t0, t1, t2) most tightly */
+static void pair_fit(const pair_t *t, double t0, double t1, double t2, int64_t *a, int64_t *b) {
+    double d0 = fmax(t0, DBL_MIN), d1 = fmax(t1, DBL_MIN), d2 = fmax(t2, DBL_MIN);
+    npy_intp C1 = t->C1, C2 = t->C2;
+    for (npy_intp j = 0; j < t->n; j++) {
+        double best = INFINITY;
+        npy_intp which = 0;
+        for (npy_intp r = 0; r < C1; r++) {
+            double f = t->first[j * C1 + r];
+            const double *mid = t->middle + (j * C1 + r) * C2, *last = t->last + j * C2;
+            for (npy_intp c = 0; c < C2; c++) {
+                double s = INFINITY;
+                if (f <= t0 && last[c] <= t2 && mid[c] <= t1)
+                    s = nmax(nmax((t0 - f) / d0, (t2 - last[c]) / d2), (t1 - mid[c]) / d1);
+                if ((r == 0 && c == 0) || less_than(s, best)) {
+                    best = s;
+                    which = r * C2 + c;
+                }
+            }
+        }
+        a[j] = (int64_t)(which / C2);
+        b[j] = (int64_t)(which % C2);
+    }
+}
+
+/* ------------------------------------------------------------------ entry points */
+static PyArrayObject *arg(PyObject *obj, const char *fname, const char *name, int type, int ndim,
+                          const npy_intp *shape, bool writable) {
+    return dhkin_array_arg(obj, fname, name, type, ndim, shape, writable);
+}
+
+static PyObject *py_via_choices(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
+    static const char *f = "via_choices";
+    if (nargs != 6) {
+        PyErr_Format(PyExc_TypeError,
+                     "%s takes p_in, p_out, current, gain, choices and durations, got %zd "
+                     "arguments",
+                     f, nargs);
+        return NULL;
+    }
+    PyArrayObject *in = arg(args[0], f, "p_in", NPY_FLOAT64, 2, NULL, false);
+    if (in == NULL)
+        return NULL;
+    npy_intp C = PyArray_DIM(in, 0), m = PyArray_DIM(in, 1), shape[2] = {C, m};
+    PyArrayObject *out = arg(args[1], f, "p_out", NPY_FLOAT64, 2, shape, false);
+    double current, gain;
+    if (out == NULL || !dhkin_double_arg(args[2], &current) || !dhkin_double_arg(args[3], &gain))
+        return NULL;
+    npy_intp cshape[2] = {-1, m};
+    PyArrayObject *choices = arg(args[4], f, "choices", NPY_INT64, 2, cshape, true);
+    if (choices == NULL)
+        return NULL;
+    npy_intp tries = PyArray_DIM(choices, 0), dshape[2] = {tries, 2};
+    PyArrayObject *durations = arg(args[5], f, "durations", NPY_FLOAT64, 2, dshape, true);
+    if (durations == NULL)
+        return NULL;
+    if (tries < 1 || tries > MAX_TRIES || C < 1 || m < 1) {
+        PyErr_Format(PyExc_ValueError,
+                     "%s: needs 1 to %d choices, a candidate and a joint (got %zd, %zd, %zd)", f,
+                     MAX_TRIES, (Py_ssize_t)tries, (Py_ssize_t)C, (Py_ssize_t)m);
+        return NULL;
+    }
+    via_t t = {C, m, PyArray_DATA(in), PyArray_DATA(out)};
+    size_t cm = (size_t)(C * m);
+    double *theta = malloc(sizeof(double) * 3 * cm + sizeof(double) * (size_t)m);
+    keyed_t *sorted = malloc(sizeof(keyed_t) * cm);
+    npy_intp *at = malloc(sizeof(npy_intp) * (size_t)(m + tries));
+    if (theta == NULL || sorted == NULL || at == NULL) {
+        free(theta);
+        free(sorted);
+        free(at);
+        return PyErr_NoMemory();
+    }
+    double *tau = theta + cm, *total = tau + cm, *run = total + cm, *dur = PyArray_DATA(durations);
+    int64_t *pick = PyArray_DATA(choices);
+    npy_intp *order = at + m, kept = 0;
+    Py_BEGIN_ALLOW_THREADS
+    npy_intp count = via_totals(&t, current, theta, tau, sorted, at, run);
+    for (npy_intp i = 0; i < count; i++)
+        total[i] = theta[i] + tau[i];
+    npy_intp have = smallest(total, count, tries, order);
+    for (npy_intp i = 0; i < have; i++) {
+        double th = theta[order[i]], to = tau[order[i]];
+        if (!(th + to < current - gain))
+            break;
+        dur[2 * kept] = th;
+        dur[2 * kept + 1] = to;
+        via_fit(&t, th, to, pick + kept * m);
+        kept++;
+    }
+    Py_END_ALLOW_THREADS
+    free(theta);
+    free(sorted);
+    free(at);
+    return PyLong_FromSsize_t(kept);
+}
+
+static PyObject *py_pair_choices(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
+    static const char *f = "pair_choices";
+    if (nargs != 6) {
+        PyErr_Format(PyExc_TypeError,
+                     "%s takes first, middle, last, a, b and totals, got %zd arguments", f,
+                     nargs);
+        return NULL;
+    }
+    PyArrayObject *first = arg(args[0], f, "first", NPY_FLOAT64, 2, NULL, false);
+    if (first == NULL)
+        return NULL;
+    npy_intp n = PyArray_DIM(first, 0), C1 = PyArray_DIM(first, 1);
+    npy_intp mshape[3] = {n, C1, -1};
+    PyArrayObject *middle = arg(args[1], f, "middle", NPY_FLOAT64, 3, mshape, false);
+    if (middle == NULL)
+        return NULL;
+    npy_intp C2 = PyArray_DIM(middle, 2), lshape[2] = {n, C2};
+    PyArrayObject *last = arg(args[2], f, "last", NPY_FLOAT64, 2, lshape, false);
+    npy_intp ashape[2] = {-1, n};
+    PyArrayObject *a = last == NULL ? NULL : arg(args[3], f, "a", NPY_INT64, 2, ashape, true);
+    if (a == NULL)
+        return NULL;
+    npy_intp count = PyArray_DIM(a, 0), bshape[2] = {count, n}, tshape[1] = {count};
+    PyArrayObject *b = arg(args[4], f, "b", NPY_INT64, 2, bshape, true);
+    PyArrayObject *totals = b == NULL ? NULL : arg(args[5], f, "totals", NPY_FLOAT64, 1, tshape, true);
+    if (totals == NULL)
+        return NULL;
+    if (count < 1 || count > MAX_TRIES || n < 1 || C1 < 1 || C2 < 1) {
+        PyErr_Format(PyExc_ValueError,
+                     "%s: needs 1 to %d choices, a joint and a state at each via (got %zd, %zd, "
+                     "%zd, %zd)",
+                     f, MAX_TRIES, (Py_ssize_t)count, (Py_ssize_t)n, (Py_ssize_t)C1,
+                     (Py_ssize_t)C2);
+        return NULL;
+    }
+    pair_t t = {n, C1, C2, PyArray_DATA(first), PyArray_DATA(middle), PyArray_DATA(last)};
+    size_t c1 = (size_t)(n * C1), c2 = (size_t)(n * C2);
+    double *th0 = malloc(sizeof(double) * (c1 + c2 + (size_t)(n * C1 * C2)));
+    keyed_t *s1 = malloc(sizeof(keyed_t) * (c1 + c2));
+    npy_intp *rows = malloc(sizeof(npy_intp) * n * (c1 + c2));
+    if (th0 == NULL || s1 == NULL || rows == NULL) {
+        free(th0);
+        free(s1);
+        free(rows);
+        return PyErr_NoMemory();
+    }
+    double *th2 = th0 + c1, *running = th2 + c2, *sums = NULL;
+    keyed_t *s2 = s1 + c1;
+    int64_t *pa = PyArray_DATA(a), *pb = PyArray_DATA(b);
+    double *ptot = PyArray_DATA(totals);
+    npy_intp kept = 0;
+    bool memory = true;
+    Py_BEGIN_ALLOW_THREADS
+    npy_intp T0 = thresholds(t.first, n, C1, th0), T2 = thresholds(t.last, n, C2, th2);
+    if (T0 > 0 && T2 > 0) {
+        npy_intp *cols = rows + n * T0;
+        counts_below(t.first, n, C1, th0, T0, s1, rows);
+        counts_below(t.last, n, C2, th2, T2, s2, cols);
+        for (npy_intp j = 0; j < n; j++) { /* the least middle over the rows and columns below */
+            double *R = running + j * C1 * C2;
+            for (npy_intp r = 0; r < C1; r++)
+                for (npy_intp c = 0; c < C2; c++) {
+                    double v = t.middle[(j * C1 + s1[j * C1 + r].index) * C2 +
+                                        s2[j * C2 + c].index];
+                    if (r > 0)
+                        v = fmin(v, R[(r - 1) * C2 + c]);
+                    if (c > 0)
+                        v = fmin(v, R[r * C2 + c - 1]);
+                    R[r * C2 + c] = v;
+                }
+        }
+        sums = malloc(sizeof(double) * (size_t)(2 * T0 * T2));
+        memory = sums != NULL;
+        if (memory) {
+            double *th1 = sums + T0 * T2;
+            for (npy_intp i0 = 0; i0 < T0; i0++)
+                for (npy_intp i2 = 0; i2 < T2; i2++) {
+                    double most = -INFINITY;
+                    for (npy_intp j = 0; j < n; j++) {
+                        npy_intp r = rows[j * T0 + i0] - 1, c = cols[j * T2 + i2] - 1;
+                        double v = running[(j * C1 + r) * C2 + c];
+                        most = v > most || v != v ? v : most;
+                    }
+                    th1[i0 * T2 + i2] = most;
+                    sums[i0 * T2 + i2] = th0[i0] + th2[i2] + most;
+                }
+            npy_intp order[MAX_TRIES];
+            npy_intp have = smallest(sums, T0 * T2, count, order);
+            for (npy_intp i = 0; i < have; i++) {
+                npy_intp flat = order[i], i0 = flat / T2, i2 = flat % T2;
+                if (!isfinite(sums[flat]))
+                    break;
+                int64_t *ra = pa + kept * n, *rb = pb + kept * n;
+                pair_fit(&t, th0[i0], th1[flat], th2[i2], ra, rb);
+                bool seen = false;
+                for (npy_intp e = 0; e < kept && !seen; e++) {
+                    seen = true;
+                    for (npy_intp j = 0; j < n && seen; j++)
+                        seen = pa[e * n + j] == ra[j] && pb[e * n + j] == rb[j];
+                }
+                if (!seen)
+                    ptot[kept++] = sums[flat];
+            }
+        }
+    }
+    Py_END_ALLOW_THREADS
+    free(sums);
+    free(th0);
+    free(s1);
+    free(rows);
+    if (!memory)
+        return PyErr_NoMemory();
+    return PyLong_FromSsize_t(kept);
+}
+
+static PyMethodDef methods[] = {
+    {"via_choices", (PyCFunction)(void (*)(void))py_via_choices, METH_FASTCALL,
+     "via_choices(p_in, p_out, current, gain, choices, durations) -> int: the shortest choices\n"
+     "of one candidate per joint at one via (see the C source): p_in, p_out (C, m) float64\n"
+     "[s]; writes per choice the candidates (choices (tries, m) int64) and the two segments'\n"
+     "durations (durations (tries, 2) float64); returns how many it wrote."},
+    {"pair_choices", (PyCFunction)(void (*)(void))py_pair_choices, METH_FASTCALL,
+     "pair_choices(first, middle, last, a, b, totals) -> int: the shortest choices of one state\n"
+     "per joint at each of two vias (see the C source): first (n, C1), middle (n, C1, C2),\n"
+     "last (n, C2) float64 [s]; writes per choice the states (a, b (count, n) int64) and the\n"
+     "sum it allows (totals (count,) float64); returns how many it wrote."},
+    {NULL, NULL, 0, NULL},
+};
+
+static struct PyModuleDef native_module = {
+    PyModuleDef_HEAD_INIT, "_nativechoice",
+    "The fastest plan's exact choices over tables of joints' own durations; see the C source.",
+    -1, methods, NULL, NULL, NULL, NULL};
+
+PyMODINIT_FUNC PyInit__nativechoice(void) {
+    import_array();
+    return PyModule_Create(&native_module);
+}

@@ -1,0 +1,24 @@
+"""Type stubs of the fastest plan's compiled choices (src/dhkin/traj/_nativechoice.c; see its
+header)."""
+
+import numpy as np
+from numpy.typing import NDArray
+
+def via_choices(
+    p_in: NDArray[np.float64],
+    p_out: NDArray[np.float64],
+    current: float,
+    gain: float,
+    choices: NDArray[np.int64],
+    durations: NDArray[np.float64],
+    /,
+) -> int: ...
+def pair_choices(
+    first: NDArray[np.float64],
+    middle: NDArray[np.float64],
+    last: NDArray[np.float64],
+    a: NDArray[np.int64],
+    b: NDArray[np.int64],
+    totals: NDArray[np.float64],
+    /,
+) -> int: ...

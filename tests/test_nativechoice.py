@@ -1,0 +1,203 @@
+"""The fastest plan's compiled choices (``dhkin.traj._nativechoice``).
+
+``via_choices`` and ``pair_choices`` pick one grid state per joint at one via, or at two
+neighbouring vias, from tables of every joint's own durations. Checked here against every
+choice enumerated (the first choice is the least sum there is), against the search's earlier
+numpy formulation of the same rules (ties, infinities, zero durations: the same choices to the
+bit), and on malformed arrays (a TypeError or ValueError naming the argument).
+"""
+
+from __future__ import annotations
+
+import itertools
+
+import numpy as np
+import pytest
+
+from dhkin.traj._fastest_pairs import shortest_choices
+from dhkin.traj._nativechoice import pair_choices, via_choices
+
+GAIN = 1e-12
+
+
+def _via(p_in: np.ndarray, p_out: np.ndarray, current: float,
+         tries: int = 3) -> list[tuple[float, float, np.ndarray]]:  # fmt: skip
+    choices, durations = np.empty((tries, p_in.shape[1]), dtype=np.int64), np.empty((tries, 2))
+    count = via_choices(p_in, p_out, current, GAIN, choices, durations)
+    return [(float(durations[i, 0]), float(durations[i, 1]), choices[i]) for i in range(count)]
+
+
+def _via_numpy(p_in: np.ndarray, p_out: np.ndarray, current: float,
+               tries: int = 3) -> list[tuple[float, float, np.ndarray]]:  # fmt: skip
+    """The rules in numpy: thresholds from the first table, the least second duration under
+    each, the shortest sums in stable order, the tightest fit (the current row where it fits)."""
+    least = float(p_in.min(axis=0).max())
+    thetas = np.unique(p_in[(p_in >= least) & (p_in < current)])
+    if not len(thetas):
+        return []
+    best_out = np.where(p_in[None] <= thetas[:, None, None], p_out[None], np.inf).min(axis=1)
+    total = thetas + best_out.max(axis=1)
+    out = []
+    with np.errstate(divide="ignore", invalid="ignore"):
+        for idx in np.argsort(total, kind="stable")[:tries]:
+            th, to = thetas[idx], best_out[idx].max()
+            if not th + to < current - GAIN:
+                break
+            fits = (p_in <= th) & (p_out <= to)
+            score = np.where(fits, np.maximum((th - p_in) / th, (to - p_out) / to), np.inf)
+            score[0] = np.where(fits[0], -1.0, np.inf)
+            out.append((float(th), float(to), score.argmin(axis=0)))
+    return out
+
+
+def _pair_numpy(first: np.ndarray, middle: np.ndarray, last: np.ndarray,
+                count: int) -> list[tuple[float, np.ndarray, np.ndarray]]:  # fmt: skip
+    """The pair rules in numpy: running minima of the middle table over each joint's rows and
+    columns sorted by its end durations, every pair of end thresholds at once, the tightest fit."""
+    n = len(first)
+    o1, o2 = np.argsort(first, axis=1), np.argsort(last, axis=1)
+    s1, s2 = np.take_along_axis(first, o1, 1), np.take_along_axis(last, o2, 1)
+    joint = np.arange(n)[:, None, None]
+    running = middle[joint, o1[:, :, None], o2[:, None, :]]
+    np.minimum.accumulate(running, axis=1, out=running)
+    np.minimum.accumulate(running, axis=2, out=running)
+    th0, th2 = np.unique(s1[np.isfinite(s1)]), np.unique(s2[np.isfinite(s2)])
+    th0, th2 = th0[th0 >= s1[:, 0].max()], th2[th2 >= s2[:, 0].max()]
+    if not len(th0) or not len(th2):
+        return []
+    rows = np.stack([np.searchsorted(r, th0, side="right") - 1 for r in s1])
+    cols = np.stack([np.searchsorted(r, th2, side="right") - 1 for r in s2])
+    th1 = running[joint, rows[:, :, None], cols[:, None, :]].max(axis=0)
+    total = th0[:, None] + th2[None, :] + th1
+    out, seen, c2 = [], set(), middle.shape[2]
+    for flat in np.argsort(total.ravel(), kind="stable")[:count].tolist():
+        i0, i2 = np.unravel_index(flat, total.shape)
+        if not np.isfinite(total[i0, i2]):
+            break
+        t0, t1, t2 = float(th0[i0]), float(th1[i0, i2]), float(th2[i2])
+        d0, d1, d2 = (max(t, float(np.finfo(float).tiny)) for t in (t0, t1, t2))
+        fits = (first[:, :, None] <= t0) & (last[:, None, :] <= t2) & (middle <= t1)
+        slack = np.maximum(
+            np.maximum((t0 - first)[:, :, None] / d0, (t2 - last)[:, None, :] / d2),
+            (t1 - middle) / d1,
+        )
+        best = np.where(fits, slack, np.inf).reshape(n, -1).argmin(axis=1)
+        a, b = best // c2, best % c2
+        if (key := a.tobytes() + b.tobytes()) not in seen:
+            seen.add(key)
+            out.append((float(total[i0, i2]), a, b))
+    return out
+
+
+def _tables(rng: np.random.Generator, *shapes: tuple[int, ...]) -> list[np.ndarray]:
+    """Random duration tables with ties (few decimals), some infinities and zeros."""
+    decimals = int(rng.integers(1, 6))
+    out = []
+    for shape in shapes:
+        t = np.round(rng.uniform(0, 2, shape), decimals)
+        if rng.random() < 0.25:
+            t[rng.random(shape) < 0.2] = np.inf
+        if rng.random() < 0.1:
+            t[rng.random(shape) < 0.2] = 0.0
+        out.append(t)
+    return out
+
+
+@pytest.mark.parametrize("seed", range(8))
+def test_the_first_via_choice_is_the_least_sum_over_every_choice(seed: int) -> None:
+    """Every choice of one candidate per joint (5^3 of them) enumerated: the first choice's two
+    durations are the least sum of the two segments' slowest joints, and the candidates it
+    gives fit under them."""
+    rng = np.random.default_rng(seed)
+    C, m = 5, 3
+    p_in, p_out = rng.uniform(0.2, 2.0, (C, m)), rng.uniform(0.2, 2.0, (C, m))
+    current = float(p_in[0].max() + p_out[0].max())
+    j = np.arange(m)
+    least = min(p_in[list(c), j].max() + p_out[list(c), j].max()
+                for c in itertools.product(range(C), repeat=m))  # fmt: skip
+    found = _via(p_in, p_out, current)
+    if least >= current - GAIN:
+        assert found == []
+        return
+    th, to, c = found[0]
+    assert th + to == least
+    assert p_in[c, j].max() <= th and p_out[c, j].max() <= to
+    assert [a + b for a, b, _ in found] == sorted(a + b for a, b, _ in found)
+    assert all(a + b < current - GAIN for a, b, _ in found)
+
+
+def test_a_joint_that_fits_keeps_its_current_state() -> None:
+    """Joint 1 sets neither segment: it keeps row 0 though row 2 fits too."""
+    p_in = np.array([[2.0, 0.5], [1.0, 0.4], [3.0, 0.3]])
+    p_out = np.array([[2.0, 0.5], [1.5, 0.4], [0.5, 0.3]])
+    (th, to, c), *_ = _via(p_in, p_out, 4.0)
+    assert (th, to) == (1.0, 1.5) and c.tolist() == [1, 0]
+
+
+def test_no_via_choice_when_nothing_is_shorter() -> None:
+    p = np.array([[1.0, 1.0], [1.0, 2.0]])
+    assert _via(p, p, 2.0) == []  # the current sum, 2 s, is the least
+    assert _via(np.full((3, 2), np.inf), p[[0, 0, 1]], 5.0) == []
+
+
+@pytest.mark.parametrize("seed", range(10))
+def test_the_via_choices_follow_the_numpy_rules_to_the_bit(seed: int) -> None:
+    rng = np.random.default_rng(100 + seed)
+    for _ in range(150):
+        C, m = int(rng.integers(1, 12)), int(rng.integers(1, 7))
+        p_in, p_out = _tables(rng, (C, m), (C, m))
+        current = (float(p_in[0].max() + p_out[0].max()) if rng.random() < 0.8
+                   else float(rng.uniform(0, 4)))  # fmt: skip
+        tries = int(rng.integers(1, 5))
+        ours, theirs = _via(p_in, p_out, current, tries), _via_numpy(p_in, p_out, current, tries)
+        assert len(ours) == len(theirs)
+        for (th, to, c), (th2, to2, c2) in zip(ours, theirs, strict=True):
+            assert th == th2 and to == to2 and np.array_equal(c, c2)
+
+
+@pytest.mark.parametrize("seed", range(10))
+def test_the_pair_choices_follow_the_numpy_rules_to_the_bit(seed: int) -> None:
+    """Also the order of tied sums (whole-number tables) and infinities last."""
+    rng = np.random.default_rng(200 + seed)
+    for _ in range(100):
+        n, c1, c2 = (int(x) for x in rng.integers(1, [7, 10, 10]))
+        first, middle, last = _tables(rng, (n, c1), (n, c1, c2), (n, c2))
+        if seed % 3 == 0:
+            first, middle, last = (np.floor(3 * t) for t in (first, middle, last))
+        count = int(rng.integers(1, 6))
+        ours, theirs = (
+            shortest_choices(first, middle, last, count),
+            _pair_numpy(first, middle, last, count),
+        )
+        assert len(ours) == len(theirs)
+        for (t, a, b), (t2, a2, b2) in zip(ours, theirs, strict=True):
+            assert t == t2 and np.array_equal(a, a2) and np.array_equal(b, b2)
+
+
+def test_pair_choices_need_every_joint_to_reach_a_state() -> None:
+    first, last = np.array([[1.0, 2.0], [np.inf, np.inf]]), np.ones((2, 2))
+    assert shortest_choices(first, np.ones((2, 2, 2)), last, 3) == []
+
+
+def test_malformed_tables_are_refused_by_name() -> None:
+    p, picks, durations = np.ones((4, 2)), np.empty((3, 2), dtype=np.int64), np.empty((3, 2))
+    with pytest.raises(TypeError, match="p_out has the wrong shape"):
+        via_choices(p, p[:3], 1.0, GAIN, picks, durations)
+    with pytest.raises(TypeError, match="choices must be a C-contiguous, writable int64"):
+        via_choices(p, p, 1.0, GAIN, durations, durations)
+    with pytest.raises(TypeError, match="p_in must be a C-contiguous float64"):
+        via_choices(np.asfortranarray(np.ones((4, 3)))[:, :2], p, 1.0, GAIN, picks, durations)
+    with pytest.raises(ValueError, match="needs 1 to 64 choices"):
+        via_choices(p, p, 1.0, GAIN, np.empty((65, 2), dtype=np.int64), np.empty((65, 2)))
+    with pytest.raises(TypeError, match="takes p_in, p_out"):
+        via_choices(p, p)  # type: ignore[call-arg]
+    first, middle, last = np.ones((2, 3)), np.ones((2, 3, 4)), np.ones((2, 4))
+    a, b, totals = np.empty((3, 2), dtype=np.int64), np.empty((3, 2), dtype=np.int64), np.empty(3)
+    with pytest.raises(TypeError, match="last has the wrong shape"):
+        pair_choices(first, middle, np.ones((2, 3)), a, b, totals)
+    with pytest.raises(TypeError, match="middle has the wrong shape"):
+        pair_choices(first, middle[:1], last, a, b, totals)
+    with pytest.raises(TypeError, match="totals has the wrong shape"):
+        pair_choices(first, middle, last, a, b, totals[:2])
+    with pytest.raises(ValueError, match="needs 1 to 64 choices"):
+        pair_choices(first, middle[:, :, :0], last[:, :0], a, b, totals)
