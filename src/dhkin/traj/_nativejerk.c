@@ -35,7 +35,10 @@
  * and near the boundary, tiny and huge scales) and checks that a rescaled problem takes the
  * rescaled time.
  *
- * Plain IEEE 754 double arithmetic, no fused multiply-add. The loop runs with the GIL released.
+ * Plain IEEE 754 double arithmetic, no fused multiply-add. A batch runs with the GIL released, in
+ * chunks of CHUNK rows over the threads of src/dhkin/_threads.h (one per core, or
+ * DHKIN_NUM_THREADS): every row is computed alone, so a batch gives the same numbers on any number
+ * of threads.
  */
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
@@ -46,6 +49,7 @@
 #include <stdbool.h>
 
 #include "../_cargs.h"
+#include "../_threads.h"
 
 #if defined(__clang__)
 #pragma STDC FP_CONTRACT OFF
@@ -523,6 +527,30 @@ static double shortest(double p0, double v0, double a0, double p1, double v1, do
     return isfinite(best) ? best : NAN;
 }
 
+/* ------------------------------------------------------------------ batches */
+#define CHUNK 1024 /* rows per chunk of a batch: a batch of fewer runs on the calling thread */
+
+typedef struct {
+    const double *in[9];
+    double *out;
+    npy_intp m;
+    dhkin_counter next; /* the first row of the next chunk */
+} shortest_job_t;
+
+static void *shortest_worker(void *arg) {
+    shortest_job_t *job = arg;
+    const double *const *in = job->in;
+    for (;;) {
+        npy_intp from = (npy_intp)dhkin_counter_add(&job->next, CHUNK);
+        if (from >= job->m)
+            return NULL;
+        npy_intp to = from + CHUNK < job->m ? from + CHUNK : job->m;
+        for (npy_intp k = from; k < to; k++)
+            job->out[k] = shortest(in[0][k], in[1][k], in[2][k], in[3][k], in[4][k], in[5][k],
+                                   in[6][k], in[7][k], in[8][k]);
+    }
+}
+
 /* ------------------------------------------------------------------ entry point */
 static PyObject *py_shortest_durations(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
     static const char *names[10] = {"p0", "v0", "a0", "p1", "v1", "a1", "V", "A", "J", "out"};
@@ -544,11 +572,15 @@ static PyObject *py_shortest_durations(PyObject *self, PyObject *const *args, Py
         if (i < 9)
             in[i] = (const double *)PyArray_DATA(a);
     }
-    double *out = (double *)PyArray_DATA((PyArrayObject *)args[9]);
+    shortest_job_t job;
+    for (int i = 0; i < 9; i++)
+        job.in[i] = in[i];
+    job.out = (double *)PyArray_DATA((PyArrayObject *)args[9]);
+    job.m = m;
+    dhkin_counter_init(&job.next, 0);
+    long threads = dhkin_thread_count(0, (long)((m + CHUNK - 1) / CHUNK));
     Py_BEGIN_ALLOW_THREADS
-    for (npy_intp k = 0; k < m; k++)
-        out[k] = shortest(in[0][k], in[1][k], in[2][k], in[3][k], in[4][k], in[5][k], in[6][k],
-                          in[7][k], in[8][k]);
+    dhkin_run_threads(shortest_worker, &job, 0, threads); /* one job, shared by every thread */
     Py_END_ALLOW_THREADS
     Py_RETURN_NONE;
 }
