@@ -129,42 +129,27 @@ class Vias:
         state at the neighbouring via, which seldom changes between two visits (a joint keeps
         its state where it fits): each column is remembered (:attr:`rows`, shared by every
         start's search), and only new ones are planned."""
-        c = len(V)
-        need = []  # (joint, 0 before / 1 after)
-        for j in js.tolist():
-            for side, (nb, into) in enumerate(((self.L[m - 1], t_in), (self.L[m + 1], t_out))):
-                row = None if grid is None else self.rows.get(
-                    (grid, m, side, j, nb[0][j], nb[1][j]))  # fmt: skip
-                if row is None:
-                    need.append((j, side))
-                else:
-                    into[1:, j] = row
-        if not need:
-            return
-        W, (v_in, a_in), (v_out, a_out) = self.W, self.L[m - 1], self.L[m + 1]
-        need.sort(key=lambda js: js[1])  # the segment before first
-        ins = [j for j, side in need if side == 0]
-        outs = [j for j, side in need if side == 1]
-        J_in, J_out = (
-            np.repeat(np.array(ins, dtype=int), c),
-            np.repeat(np.array(outs, dtype=int), c),
-        )
-        v_i, a_i = V[:, ins].T.ravel(), A[:, ins].T.ravel()
-        v_o, a_o = V[:, outs].T.ravel(), A[:, outs].T.ravel()
-        d = self.engine.joints(
-            np.concatenate([J_in, J_out]),
-            np.concatenate([W[m - 1][J_in], W[m][J_out]]),
-            np.concatenate([np.take(v_in, J_in), v_o]),
-            np.concatenate([np.take(a_in, J_in), a_o]),
-            np.concatenate([W[m][J_in], W[m + 1][J_out]]),
-            np.concatenate([v_i, np.take(v_out, J_out)]),
-            np.concatenate([a_i, np.take(a_out, J_out)]),
-        ).reshape(len(need), c)
-        for (j, side), row in zip(need, d, strict=True):
-            nb, into = (self.L[m - 1], t_in) if side == 0 else (self.L[m + 1], t_out)
-            into[1:, j] = row
-            if grid is not None:
-                self.rows[(grid, m, side, j, nb[0][j], nb[1][j])] = row
+        ins: list[int] = js.tolist()
+        outs: list[int] = list(ins)
+        sides = ((self.L[m - 1], t_in, ins), (self.L[m + 1], t_out, outs))
+        if grid is not None:
+            for side, (nb, into, need) in enumerate(sides):
+                for j in js.tolist():
+                    row = self.rows.get((grid, m, side, j, nb[0][j], nb[1][j]))
+                    if row is not None:
+                        into[1:, j] = row
+                        need.remove(j)
+            if not ins and not outs:
+                return
+        (vp, ap), (vn, an) = (self.L[i] for i in (m - 1, m + 1))
+        self.engine.around((self.W[m - 1], self.W[m], self.W[m + 1]),
+                           (np.array(vp), np.array(ap)), (np.array(vn), np.array(an)), V, A,
+                           np.array(ins, dtype=np.int64), np.array(outs, dtype=np.int64),
+                           t_in, t_out)  # fmt: skip
+        if grid is not None:
+            for side, (nb, into, need) in enumerate(sides):
+                for j in need:
+                    self.rows[(grid, m, side, j, nb[0][j], nb[1][j])] = into[1:, j].copy()
 
     def relevant(self, m: int) -> np.ndarray:
         """``(n,)`` the joints near the slowest one (:data:`RELEVANT` of its own duration) in
