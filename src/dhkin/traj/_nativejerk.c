@@ -62,6 +62,7 @@
 #define LIMIT_RTOL 1e-9    /* the limits are met within this fraction */
 #define NEWTON_STEPS 100
 #define MAX_DEGREE 4
+#define NO_ROOT_RTOL 1e-12 /* clearly_no_root: a polynomial this far from zero, relative to its terms */
 
 /* ------------------------------------------------------------------ polynomials */
 static inline double horner(const double *c, int deg, double x) {
@@ -179,8 +180,44 @@ static int roots_in_tol(const double *c_in, int deg, double lo, double hi, doubl
     return n;
 }
 
+/* whether c (degree deg, 3 or 4) clearly keeps one sign on [lo, hi]: every coefficient of
+ * r(s) = (1 + s)^deg c(lo + (hi − lo) / (1 + s)), s ≥ 0, has the same sign, by more than
+ * rounding (Descartes' rule of signs on the interval: no root there). As c(x) = Σ r_k s^k /
+ * (1 + s)^deg and Σ binom(deg, k) s^k = (1 + s)^deg, |c| ≥ min_k |r_k| / binom(deg, k) on the
+ * interval; asked to exceed NO_ROOT_RTOL times the size of c's terms there, it leaves
+ * roots_in_tol nothing to find, not even a touch (most of the plateau families' intervals hold no
+ * root: this settles them without isolating the derivative's roots) */
+static bool clearly_no_root(const double *c, int deg, double lo, double hi) {
+    static const double binomial[2][5] = {{1, 3, 3, 1, 0}, {1, 4, 6, 4, 1}};
+    double q[MAX_DEGREE + 1], r[MAX_DEGREE + 1], w = hi - lo;
+    if (!(w >= 0) || !isfinite(w) || !isfinite(lo))
+        return false;
+    for (int k = 0; k <= deg; k++)
+        q[k] = c[k];
+    for (int i = 0; i < deg; i++) /* q(x) = c(x + lo) */
+        for (int k = deg - 1; k >= i; k--)
+            q[k] += lo * q[k + 1];
+    double scale = 1.0, size = 0.0, power = 1.0, x = fabs(lo) + w;
+    for (int k = 0; k <= deg; k++) { /* q(w t), reversed; and the terms' size */
+        r[deg - k] = q[k] * scale;
+        scale *= w;
+        size += fabs(c[k]) * power;
+        power *= 2 * x;
+    }
+    for (int i = 0; i < deg; i++) /* r(s) = t^deg q(w t) at t = 1 / (1 + s) */
+        for (int k = deg - 1; k >= i; k--)
+            r[k] += r[k + 1];
+    double sign = r[0] > 0 ? 1.0 : -1.0;
+    for (int k = 0; k <= deg; k++)
+        if (!(sign * r[k] > NO_ROOT_RTOL * size * binomial[deg - 3][k]))
+            return false;
+    return true;
+}
+
 /* roots_in_tol to rounding */
 static inline int roots_in(const double *c, int deg, double lo, double hi, double *out) {
+    if (deg >= 3 && c[deg] != 0.0 && clearly_no_root(c, deg, lo, hi))
+        return 0;
     return roots_in_tol(c, deg, lo, hi, out, 1e-15);
 }
 
