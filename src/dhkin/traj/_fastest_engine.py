@@ -69,6 +69,7 @@ class SegmentEngine:
         if limits.lower is not None and limits.upper is not None:
             margin = POSITION_TOL / 4  # inside the exact check's tolerance
             self.range = (limits.lower - margin, limits.upper + margin)
+            self._range_lists = (self.range[0].tolist(), self.range[1].tolist())
 
     def plan(self, q0: FloatArray, v0: FloatArray, a0: FloatArray,
              q1: FloatArray, v1: FloatArray, a1: FloatArray) -> float:  # fmt: skip
@@ -202,13 +203,15 @@ class SegmentEngine:
         if self.range is None:
             return False
         lower, upper = self.range
-        reach = self.vmax * float(self.out.duration)
-        mid = np.add(q0, q1)
-        near = np.flatnonzero(((mid + reach) / 2 > upper) | ((mid - reach) / 2 < lower))
-        if not len(near):
+        duration = float(self.out.duration)
+        # plain floats: the same arithmetic as numpy's, without its per-call cost on six joints
+        near = [dof for dof, (a, b, v, lo, hi) in enumerate(zip(q0, q1, self._limits[0],
+                                                                 *self._range_lists, strict=True))
+                if (a + b + v * duration) / 2 > hi or (a + b - v * duration) / 2 < lo]  # fmt: skip
+        if not near:
             return False
         profiles = self.out.profiles[0]
-        for dof in near.tolist():
+        for dof in near:
             profile = profiles[dof]
             lo, hi = float(lower[dof]), float(upper[dof])
             brake = profile.brake

@@ -94,21 +94,24 @@ static int compare_keyed(const void *x, const void *y) {
     return (a->index > b->index) - (a->index < b->index);
 }
 
+/* k into the `count` smallest kept so far (ascending, NaN largest, ties by index) */
+static void keep(keyed_t *kept, npy_intp *have, npy_intp count, keyed_t k) {
+    if (*have == count && compare_keyed(&k, &kept[*have - 1]) >= 0)
+        return;
+    npy_intp at = *have < count ? (*have)++ : count - 1;
+    while (at > 0 && compare_keyed(&k, &kept[at - 1]) < 0) {
+        kept[at] = kept[at - 1];
+        at--;
+    }
+    kept[at] = k;
+}
+
 /* the `count` smallest of v (NaN largest), ties by index, into order: how many */
 static npy_intp smallest(const double *v, npy_intp size, npy_intp count, npy_intp *order) {
     keyed_t kept[MAX_TRIES];
     npy_intp have = 0;
-    for (npy_intp i = 0; i < size; i++) {
-        keyed_t k = {v[i], i};
-        if (have == count && compare_keyed(&k, &kept[have - 1]) >= 0)
-            continue;
-        npy_intp at = have < count ? have++ : count - 1;
-        while (at > 0 && compare_keyed(&k, &kept[at - 1]) < 0) {
-            kept[at] = kept[at - 1];
-            at--;
-        }
-        kept[at] = k;
-    }
+    for (npy_intp i = 0; i < size; i++)
+        keep(kept, &have, count, (keyed_t){v[i], i});
     for (npy_intp i = 0; i < have; i++)
         order[i] = kept[i].index;
     return have;
@@ -120,7 +123,7 @@ typedef struct {
     const double *in, *out; /* (C, m) */
 } via_t;
 
-/* the thresholds and their second segments' least durations: how many (−1: out of memory) */
+/* the thresholds and their second segments' least durations: how many */
 static npy_intp via_totals(const via_t *t, double current, double *theta, double *tau,
                            keyed_t *sorted, npy_intp *at, double *run) {
     npy_intp C = t->C, m = t->m;
@@ -214,6 +217,20 @@ static void counts_below(const double *d, npy_intp n, npy_intp C, const double *
             below[j * count + i] = at;
         }
     }
+}
+
+/* θ1 at the thresholds (i0, i2): the largest over joints of the least middle duration below
+ * both (running: each joint's running minima, rows and cols: the states below each threshold) */
+static double pair_theta1(const pair_t *t, const double *running, const npy_intp *rows,
+                          const npy_intp *cols, npy_intp T0, npy_intp T2, npy_intp i0,
+                          npy_intp i2) {
+    double most = -INFINITY;
+    for (npy_intp j = 0; j < t->n; j++) {
+        npy_intp r = rows[j * T0 + i0] - 1, c = cols[j * T2 + i2] - 1;
+        double v = running[(j * t->C1 + r) * t->C2 + c];
+        most = v > most || v != v ? v : most; /* numpy's max: NaN wins */
+    }
+    return most;
 }
 
 /* per joint (a, b) fitting under (t0, t1, t2) most tightly */
@@ -359,12 +376,11 @@ static PyObject *py_pair_choices(PyObject *self, PyObject *const *args, Py_ssize
         free(rows);
         return PyErr_NoMemory();
     }
-    double *th2 = th0 + c1, *running = th2 + c2, *sums = NULL;
+    double *th2 = th0 + c1, *running = th2 + c2;
     keyed_t *s2 = s1 + c1;
     int64_t *pa = PyArray_DATA(a), *pb = PyArray_DATA(b);
     double *ptot = PyArray_DATA(totals);
-    npy_intp kept = 0;
-    bool memory = true;
+    npy_intp kept_count = 0;
     Py_BEGIN_ALLOW_THREADS
     npy_intp T0 = thresholds(t.first, n, C1, th0), T2 = thresholds(t.last, n, C2, th2);
     if (T0 > 0 && T2 > 0) {
@@ -384,48 +400,43 @@ static PyObject *py_pair_choices(PyObject *self, PyObject *const *args, Py_ssize
                     R[r * C2 + c] = v;
                 }
         }
-        sums = malloc(sizeof(double) * (size_t)(2 * T0 * T2));
-        memory = sums != NULL;
-        if (memory) {
-            double *th1 = sums + T0 * T2;
-            for (npy_intp i0 = 0; i0 < T0; i0++)
-                for (npy_intp i2 = 0; i2 < T2; i2++) {
-                    double most = -INFINITY;
-                    for (npy_intp j = 0; j < n; j++) {
-                        npy_intp r = rows[j * T0 + i0] - 1, c = cols[j * T2 + i2] - 1;
-                        double v = running[(j * C1 + r) * C2 + c];
-                        most = v > most || v != v ? v : most;
-                    }
-                    th1[i0 * T2 + i2] = most;
-                    sums[i0 * T2 + i2] = th0[i0] + th2[i2] + most;
-                }
-            npy_intp order[MAX_TRIES];
-            npy_intp have = smallest(sums, T0 * T2, count, order);
-            for (npy_intp i = 0; i < have; i++) {
-                npy_intp flat = order[i], i0 = flat / T2, i2 = flat % T2;
-                if (!isfinite(sums[flat]))
+        /* θ1 falls as either threshold rises: its least is at the largest two, and a sum
+         * can be no smaller than θ0 + θ2 + that (θ2 rising: the rest of a row is no shorter) */
+        double least = pair_theta1(&t, running, rows, cols, T0, T2, T0 - 1, T2 - 1);
+        keyed_t kept[MAX_TRIES];
+        npy_intp have = 0;
+        for (npy_intp i0 = 0; i0 < T0; i0++)
+            for (npy_intp i2 = 0; i2 < T2; i2++) {
+                if (have == count && th0[i0] + th2[i2] + least > kept[count - 1].value) {
+                    if (i2 == 0)
+                        i0 = T0; /* the rows after this one too */
                     break;
-                int64_t *ra = pa + kept * n, *rb = pb + kept * n;
-                pair_fit(&t, th0[i0], th1[flat], th2[i2], ra, rb);
-                bool seen = false;
-                for (npy_intp e = 0; e < kept && !seen; e++) {
-                    seen = true;
-                    for (npy_intp j = 0; j < n && seen; j++)
-                        seen = pa[e * n + j] == ra[j] && pb[e * n + j] == rb[j];
                 }
-                if (!seen)
-                    ptot[kept++] = sums[flat];
+                double sum = th0[i0] + th2[i2] + pair_theta1(&t, running, rows, cols, T0, T2, i0, i2);
+                keep(kept, &have, count, (keyed_t){sum, i0 * T2 + i2});
             }
+        for (npy_intp i = 0; i < have; i++) {
+            npy_intp flat = kept[i].index, i0 = flat / T2, i2 = flat % T2;
+            if (!isfinite(kept[i].value))
+                break;
+            int64_t *ra = pa + kept_count * n, *rb = pb + kept_count * n;
+            double th1 = pair_theta1(&t, running, rows, cols, T0, T2, i0, i2);
+            pair_fit(&t, th0[i0], th1, th2[i2], ra, rb);
+            bool seen = false;
+            for (npy_intp e = 0; e < kept_count && !seen; e++) {
+                seen = true;
+                for (npy_intp j = 0; j < n && seen; j++)
+                    seen = pa[e * n + j] == ra[j] && pb[e * n + j] == rb[j];
+            }
+            if (!seen)
+                ptot[kept_count++] = kept[i].value;
         }
     }
     Py_END_ALLOW_THREADS
-    free(sums);
     free(th0);
     free(s1);
     free(rows);
-    if (!memory)
-        return PyErr_NoMemory();
-    return PyLong_FromSsize_t(kept);
+    return PyLong_FromSsize_t(kept_count);
 }
 
 static PyMethodDef methods[] = {
