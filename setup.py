@@ -29,7 +29,7 @@ _DH_FLAGS = ["-fno-trapping-math"]
 _MSVC_FLAGS = ["/O2", "/std:c11", "/W3"]  # MSVC: C11, IEEE semantics by default (/fp:precise)
 _HEADERS = ["src/dhkin/_cargs.h", "src/dhkin/_dhlink.h", "src/dhkin/_portable.h",
             "src/dhkin/_threads.h", "src/dhkin/ik/_solver.h",
-            "src/dhkin/ik/_general.h"]  # fmt: skip
+            "src/dhkin/ik/_general.h", "src/dhkin/traj/_jerk.h"]  # fmt: skip
 
 
 def _portable() -> bool:

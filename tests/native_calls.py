@@ -413,6 +413,32 @@ def choice_calls() -> None:
     call(Q.via_choices, misaligned(zeros), zeros, 1.0, 0.0, *tries, raises=TypeError)
     call(Q.via_choices, zeros, zeros, "x", 0.0, *tries, raises=TypeError)
     call(Q.via_choices, zeros, raises=TypeError)
+    n, C = 6, 8  # a via step: the kernel planned inside, NaN and huge states handed back
+    q = np.cumsum(rng.uniform(-1, 1, (3, n)), axis=0)
+    ends = rng.uniform(-0.1, 0.1, (4, n))
+    V, A = rng.uniform(-0.1, 0.1, (C - 1, n)), rng.uniform(-0.1, 0.1, (C - 1, n))
+    V[2, 1], A[3, 2], q[1, 3] = np.nan, 1e300, np.inf
+    limits = np.stack([np.full(n, 2.0), np.full(n, 8.0), np.full(n, 50.0)])
+    for relevant, current in ((0.0, 100.0), (0.8, 5.0), (1.0, np.nan), (2.0, np.inf)):
+        t_in, t_out = np.zeros((C, n)), np.zeros((C, n))
+        t_in[0], t_out[0] = rng.uniform(0, 2, n), rng.uniform(0, 2, n)
+        known, picks = np.zeros((2, n), dtype=np.uint8), np.empty((3 * (n + 1), n), np.int64)
+        for _ in range(3):  # handed back: the caller fills the NaN rows and calls again
+            count, _ = call(Q.via_step, q, ends, V, A, limits, current, 1e-12, relevant, 3, t_in,
+                            t_out, known, picks)  # fmt: skip
+            if count >= 0:
+                break
+            t_in[np.isnan(t_in)], t_out[np.isnan(t_out)] = np.inf, np.inf
+    step = [q, ends, V, A, limits, 1.0, 0.0, 0.8, 3, np.zeros((C, n)), np.zeros((C, n)),
+            np.zeros((2, n), dtype=np.uint8), np.empty((1, n), dtype=np.int64)]  # fmt: skip
+    call(Q.via_step, *step)  # room for one choice: the first alone
+    for index, bad, error in ((0, q[:2], TypeError), (2, V[:, :2], TypeError),
+                              (8, 65, ValueError), (8, -1, ValueError), (9, step[9][:3], TypeError),
+                              (11, step[11].astype(bool), TypeError)):  # fmt: skip
+        changed = list(step)
+        changed[index] = bad
+        call(Q.via_step, *changed, raises=error)
+    call(Q.via_step, *step[:5], raises=TypeError)
     for n, c1, c2 in ((1, 1, 1), (3, 4, 5), (6, 25, 25)):
         first, last = rng.uniform(0, 2, (n, c1)), rng.uniform(0, 2, (n, c2))
         middle = rng.uniform(0, 2, (n, c1, c2))

@@ -511,6 +511,7 @@ def test_judging_by_the_joints_own_durations_changes_no_plan(
     plans: with every joint planned, every candidate planned whole and nothing remembered, the
     plan is the same, bit for bit."""
     import dhkin.traj._fastest_search as search
+    import dhkin.traj._fastest_vias as vias_module
     from dhkin.traj._fastest_vias import Vias
 
     rng = np.random.default_rng(seed)
@@ -519,6 +520,7 @@ def test_judging_by_the_joints_own_durations_changes_no_plan(
                 lo, hi)  # fmt: skip
     quick = fastest_plan(w, paper_limits)
     monkeypatch.setattr(Vias, "relevant", lambda self, m: np.ones(self.n, dtype=bool))
+    monkeypatch.setattr(vias_module, "RELEVANT", 0.0)  # a via step's: every joint planned
     monkeypatch.setattr(Vias, "may_gain", lambda self, m, j, x: True)
     monkeypatch.setattr(Vias, "try_first",
                         lambda self, m, xs: any(self.try_via(m, x) for x in xs))  # fmt: skip

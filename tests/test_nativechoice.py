@@ -1,7 +1,8 @@
 """The fastest plan's compiled choices (``dhkin.traj._nativechoice``).
 
 ``via_choices`` and ``pair_choices`` pick one grid state per joint at one via, or at two
-neighbouring vias, from tables of every joint's own durations. Checked here against every
+neighbouring vias, from tables of every joint's own durations; ``via_step`` plans those tables
+with the one-joint kernel as its choice needs them. Checked here against every
 choice enumerated (the first choice is the least sum there is), against the search's earlier
 numpy formulation of the same rules (ties, infinities, zero durations: the same choices to the
 bit), and on malformed arrays (a TypeError or ValueError naming the argument).
@@ -15,7 +16,8 @@ import numpy as np
 import pytest
 
 from dhkin.traj._fastest_pairs import shortest_choices
-from dhkin.traj._nativechoice import pair_choices, via_choices
+from dhkin.traj._nativechoice import pair_choices, via_choices, via_step
+from dhkin.traj._nativejerk import shortest_duration
 
 GAIN = 1e-12
 
@@ -201,3 +203,134 @@ def test_malformed_tables_are_refused_by_name() -> None:
         pair_choices(first, middle, last, a, b, totals[:2])
     with pytest.raises(ValueError, match="needs 1 to 64 choices"):
         pair_choices(first, middle[:, :, :0], last[:, :0], a, b, totals)
+
+
+def _step_case(rng: np.random.Generator, C: int, n: int) -> dict[str, np.ndarray]:
+    """A via between two others, its neighbours' states and C − 1 candidate states, all inside
+    the feasible set of random limits; the current state's durations in row 0."""
+    limits = np.stack([rng.uniform(0.5, 3, n), rng.uniform(2, 15, n), rng.uniform(10, 100, n)])
+    cap = np.minimum(limits[1], np.sqrt(2 * limits[2] * limits[0])) * 0.999
+
+    def states(m: int) -> tuple[np.ndarray, np.ndarray]:
+        a = rng.uniform(-1, 1, (m, n)) * cap
+        return rng.uniform(-1, 1, (m, n)) * (limits[0] - a * a / (2 * limits[2])) * 0.999, a
+
+    q = np.cumsum(rng.uniform(-1, 1, (3, n)), axis=0)
+    (vp, vn), (ap, an) = states(2)
+    V, A = states(C)
+    ends = np.stack([vp, ap, vn, an])
+    t_in, t_out = np.empty((C, n)), np.empty((C, n))
+    for r in range(C):
+        for j in range(n):
+            lim = limits[:, j]
+            t_in[r, j] = shortest_duration(q[0, j], vp[j], ap[j], q[1, j], V[r, j], A[r, j], *lim)
+            t_out[r, j] = shortest_duration(q[1, j], V[r, j], A[r, j], q[2, j], vn[j], an[j],
+                                            *lim)  # fmt: skip
+    return {"q": q, "ends": ends, "V": V[1:].copy(), "A": A[1:].copy(), "limits": limits,
+            "t_in": t_in, "t_out": t_out}  # fmt: skip
+
+
+def _step_numpy(case: dict[str, np.ndarray], relevant: float, tries: int) -> list[np.ndarray]:
+    """The via step's choices by the numpy rules: the joints near the slowest planned at first,
+    the choice made again with a kept joint that does not fit planned too."""
+    t_in, t_out = case["t_in"], case["t_out"]
+    d_in, d_out = t_in[0], t_out[0]
+    current = float(d_in.max() + d_out.max())
+    planned = (d_in >= relevant * d_in.max()) | (d_out >= relevant * d_out.max())
+    out = []
+    while True:
+        js = np.flatnonzero(planned)
+        again = False
+        for th, to, c in _via_numpy(t_in[:, js], t_out[:, js], current, tries):
+            new = ~planned & ((d_in > th) | (d_out > to))
+            if new.any():
+                planned, again = planned | new, True
+                break
+            pick = np.zeros(len(d_in), dtype=np.int64)
+            pick[js] = c
+            out.append(pick)
+        if not again:
+            return out
+
+
+def _step(case: dict[str, np.ndarray], relevant: float,
+          tries: int) -> tuple[list[np.ndarray], int, np.ndarray, np.ndarray]:  # fmt: skip
+    C, n = case["t_in"].shape
+    t_in, t_out = np.full((C, n), -1.0), np.full((C, n), -1.0)
+    t_in[0], t_out[0] = case["t_in"][0], case["t_out"][0]
+    known, picks = np.zeros((2, n), dtype=np.uint8), np.empty((tries * (n + 1), n), np.int64)
+    current = float(t_in[0].max() + t_out[0].max())
+    count, rows = via_step(case["q"], case["ends"], case["V"], case["A"], case["limits"],
+                           current, GAIN, relevant, tries, t_in, t_out, known, picks)  # fmt: skip
+    assert count >= 0
+    return list(picks[:count]), rows, known, np.stack([t_in, t_out])
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_the_via_step_plans_what_its_choice_needs_and_chooses_by_the_numpy_rules(
+    seed: int,
+) -> None:
+    """The choices of the compiled step are those of the numpy rules over tables of every
+    joint; each column it planned is the kernel's, the others untouched, and its rows are
+    counted."""
+    rng = np.random.default_rng(300 + seed)
+    for _ in range(20):
+        C, n = int(rng.integers(2, 12)), int(rng.integers(1, 7))
+        case = _step_case(rng, C, n)
+        relevant, tries = float(rng.choice([0.0, 0.8, 0.95, 1.0])), int(rng.integers(1, 4))
+        picks, rows, known, tables = _step(case, relevant, tries)
+        expected = _step_numpy(case, relevant, tries)
+        assert len(picks) == len(expected)
+        for ours, theirs in zip(picks, expected, strict=True):
+            assert np.array_equal(ours, theirs)
+        assert rows == (C - 1) * int(known.sum())
+        for side, name in enumerate(("t_in", "t_out")):
+            cols = known[side].astype(bool)
+            assert np.array_equal(tables[side][1:, cols], case[name][1:, cols])
+            assert (tables[side][1:, ~cols] == -1.0).all()
+        if relevant == 0.0:
+            assert known.all()  # every joint planned at once
+
+
+def test_the_via_step_hands_back_the_rows_the_kernel_does_not_cover() -> None:
+    """A candidate that must brake: the step stops with −1, its column marked known and NaN
+    where the kernel has no answer; once the caller fills it, the step chooses."""
+    rng = np.random.default_rng(9)
+    case = _step_case(rng, 4, 2)
+    lim = case["limits"]
+    case["V"][1, 0], case["A"][1, 0] = 0.99 * lim[0, 0], 0.5 * lim[1, 0]
+    C, n = case["t_in"].shape
+    t_in, t_out = np.empty((C, n)), np.empty((C, n))
+    t_in[0], t_out[0] = case["t_in"][0], case["t_out"][0]
+    known, picks = np.zeros((2, n), dtype=np.uint8), np.empty((9, n), dtype=np.int64)
+    args = (case["q"], case["ends"], case["V"], case["A"], lim, 1e9, GAIN, 0.0, 3)
+    count, _ = via_step(*args, t_in, t_out, known, picks)
+    assert count == -1 and known.all()
+    assert np.isnan(t_in[2, 0]) and np.isnan(t_out[2, 0])
+    t_in[2, 0], t_out[2, 0] = 5.0, 5.0  # what ruckig would say, say
+    count, rows = via_step(*args, t_in, t_out, known, picks)
+    assert count >= 1 and rows == 0  # nothing planned again
+
+
+def test_a_malformed_via_step_is_refused_by_name() -> None:
+    rng = np.random.default_rng(2)
+    case = _step_case(rng, 3, 2)
+    t = np.empty((3, 2))
+    known, picks = np.zeros((2, 2), dtype=np.uint8), np.empty((9, 2), dtype=np.int64)
+    args = [case["q"], case["ends"], case["V"], case["A"], case["limits"], 1.0, GAIN, 0.8, 3,
+            t, t.copy(), known, picks]  # fmt: skip
+    for index, bad, error, message in (
+        (0, case["q"][:2], TypeError, "q has the wrong shape"),
+        (3, case["A"][:1], TypeError, "A has the wrong shape"),
+        (9, t[:2], TypeError, "t_in has the wrong shape"),
+        (11, known.astype(bool), TypeError, "known must be a C-contiguous, writable uint8"),
+        (12, picks[:, :1], TypeError, "picks"),
+        (8, 0, ValueError, "needs 1 to 64 tries"),
+        (5, "x", TypeError, ""),
+    ):
+        changed = list(args)
+        changed[index] = bad
+        with pytest.raises(error, match=message):
+            via_step(*changed)
+    with pytest.raises(TypeError, match="takes 13 arguments"):
+        via_step(*args[:5])

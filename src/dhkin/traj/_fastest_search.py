@@ -85,7 +85,6 @@ from dhkin.traj._fastest_chain import GAIN, chain_round
 from dhkin.traj._fastest_engine import SegmentEngine
 from dhkin.traj._fastest_pairs import box_grid, pair_levels
 from dhkin.traj._fastest_vias import SAFETY, Vias, _box, _physical, accel_cap
-from dhkin.traj._nativechoice import via_choices
 
 GRID = (9, 5)
 """The grid of step 2 over each joint's box: velocity fractions by acceleration fractions."""
@@ -156,36 +155,13 @@ def via_step(vias: Vias, m: int, cands: FloatArray, tries: int = 3,
     Only the joints near the slowest one of a segment (:data:`RELEVANT` of its own duration)
     are planned for every candidate at first, the others kept where they are; a choice that a
     kept joint does not fit is made again with that joint planned too, so the choice is the one
-    every joint's plans would give."""
-    C, n = len(cands), vias.n
-    d_in, d_out = vias.D[m - 1], vias.D[m]
-    planned = vias.relevant(m)
-    t_in, t_out = np.empty((C, n)), np.empty((C, n))
-    t_in[0], t_out[0] = d_in, d_out
-    V, A = vias.physical(cands[1:])
-    current = vias.T[m - 1] + vias.T[m]
-    new = planned
-    durations = np.empty((tries, 2))
-    while True:
-        vias.around(m, V, A, np.flatnonzero(new), t_in, t_out, grid)
-        js = np.flatnonzero(planned)
-        picks = np.empty((tries, len(js)), dtype=np.int64)
-        count = via_choices(np.ascontiguousarray(t_in[:, js]), np.ascontiguousarray(t_out[:, js]),
-                            float(current), GAIN, picks, durations)  # fmt: skip
-        again = False
-        for c in range(count):
-            th, to = durations[c]
-            new = ~planned & ((d_in > th) | (d_out > to))  # kept joints that do not fit
-            if new.any():
-                planned = planned | new
-                again = True
-                break
-            x = vias.X[m].copy()
-            x[:, js] = cands[picks[c], :, js].T
-            if vias.try_via(m, x):
-                return True
-        if not again:
-            return False
+    every joint's plans would give (:meth:`Vias.step_choices`). The choices are planned whole
+    in order until one shortens the plan."""
+    joints = np.arange(vias.n)
+    for pick in vias.step_choices(m, cands, tries, grid):
+        if vias.try_via(m, cands[pick, :, joints].T.copy()):
+            return True
+    return False
 
 
 def _scaled(vias: Vias, m: int, h: float) -> bool:

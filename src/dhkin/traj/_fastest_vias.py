@@ -16,6 +16,7 @@ import numpy as np
 from dhkin._validate import FloatArray
 from dhkin.traj._fastest_chain import GAIN
 from dhkin.traj._fastest_engine import SegmentEngine
+from dhkin.traj._nativechoice import via_step
 
 SAFETY = 1.0 - 1e-9
 """Via states stay this fraction inside their feasible set."""
@@ -121,35 +122,65 @@ class Vias:
         return d.reshape(A, B, n)
 
     def around(self, m: int, V: FloatArray, A: FloatArray, js: np.ndarray, t_in: FloatArray,
-               t_out: FloatArray, grid: tuple[int, int] | None = None) -> None:  # fmt: skip
+               t_out: FloatArray) -> None:  # fmt: skip
         """Joints ``js``' own durations [s] in the segments before and after via ``m`` for the
-        candidate states ``(V, A)`` ``(C − 1, n)``, into rows 1… of ``t_in``, ``t_out``.
+        candidate states ``(V, A)`` ``(C − 1, n)``, into rows 1… of ``t_in``, ``t_out``."""
+        (vp, ap), (vn, an) = (self.L[i] for i in (m - 1, m + 1))
+        self.engine.around((self.W[m - 1], self.W[m], self.W[m + 1]),
+                           (np.array(vp), np.array(ap)), (np.array(vn), np.array(an)), V, A,
+                           js, js, t_in, t_out)  # fmt: skip
+
+    def step_choices(self, m: int, cands: FloatArray, tries: int,
+                     grid: tuple[int, int] | None) -> np.ndarray:  # fmt: skip
+        """``(count, n)`` the choices of a via step at via ``m`` over the candidates ``cands``
+        ``(C, 2, n)`` (``cands[0]`` the current state), in the order they are tried: per joint
+        the index of its candidate (0 where it keeps its state). Chosen by the compiled
+        :func:`dhkin.traj._nativechoice.via_step` from every joint's own durations, planned as
+        the choice needs them, the rows it does not cover by ruckig.
 
         For the candidates of a ``grid`` step, a joint's column depends only on that joint's
         state at the neighbouring via, which seldom changes between two visits (a joint keeps
         its state where it fits): each column is remembered (:attr:`rows`, shared by every
         start's search), and only new ones are planned."""
-        ins: list[int] = js.tolist()
-        outs: list[int] = list(ins)
-        sides = ((self.L[m - 1], t_in, ins), (self.L[m + 1], t_out, outs))
-        if grid is not None:
-            for side, (nb, into, need) in enumerate(sides):
-                for j in js.tolist():
-                    row = self.rows.get((grid, m, side, j, nb[0][j], nb[1][j]))
-                    if row is not None:
-                        into[1:, j] = row
-                        need.remove(j)
-            if not ins and not outs:
-                return
-        (vp, ap), (vn, an) = (self.L[i] for i in (m - 1, m + 1))
-        self.engine.around((self.W[m - 1], self.W[m], self.W[m + 1]),
-                           (np.array(vp), np.array(ap)), (np.array(vn), np.array(an)), V, A,
-                           np.array(ins, dtype=np.int64), np.array(outs, dtype=np.int64),
-                           t_in, t_out)  # fmt: skip
-        if grid is not None:
-            for side, (nb, into, need) in enumerate(sides):
-                for j in need:
-                    self.rows[(grid, m, side, j, nb[0][j], nb[1][j])] = into[1:, j].copy()
+        C, n, e = len(cands), self.n, self.engine
+        t_in, t_out = np.empty((C, n)), np.empty((C, n))
+        t_in[0], t_out[0] = self.D[m - 1], self.D[m]
+        known = np.zeros((2, n), dtype=np.uint8)
+        sides = (self.L[m - 1], self.L[m + 1])
+        keys = [[(grid, m, side, j, nb[0][j], nb[1][j]) for j in range(n)]
+                for side, nb in enumerate(sides)] if grid is not None else []  # fmt: skip
+        for side, table in enumerate((t_in, t_out)):
+            for j, key in enumerate(keys[side] if keys else ()):
+                row = self.rows.get(key)
+                if row is not None:
+                    table[1:, j], known[side, j] = row, 1
+        remembered = known.copy()
+        V, A = self.physical(cands[1:])
+        q = np.stack([self.W[m - 1], self.W[m], self.W[m + 1]])
+        ends = np.array([*sides[0], *sides[1]])
+        limits = np.stack([self.vmax, self.amax, self.jmax])
+        picks = np.empty((tries * (n + 1), n), dtype=np.int64)
+        while True:
+            count, rows = via_step(q, ends, V, A, limits, float(self.T[m - 1] + self.T[m]), GAIN,
+                                   RELEVANT, tries, t_in, t_out, known, picks)  # fmt: skip
+            e.joint_count += rows
+            if count >= 0:
+                break
+            for side, table in enumerate((t_in, t_out)):  # the rows the kernel does not cover
+                r, js = np.nonzero(np.isnan(table[1:]) & known[side].astype(bool))
+                if len(r):
+                    if side == 0:
+                        found = e._ruckig_joints(js, q[0, js], ends[0, js], ends[1, js], q[1, js],
+                                                 V[r, js], A[r, js])  # fmt: skip
+                    else:
+                        found = e._ruckig_joints(js, q[1, js], V[r, js], A[r, js], q[2, js],
+                                                 ends[2, js], ends[3, js])  # fmt: skip
+                    table[r + 1, js] = found
+        new = known.astype(bool) & ~remembered.astype(bool)
+        for side, table in enumerate((t_in, t_out)):
+            for j in np.flatnonzero(new[side]).tolist() if keys else ():
+                self.rows[keys[side][j]] = table[1:, j].copy()
+        return picks[:count]
 
     def relevant(self, m: int) -> np.ndarray:
         """``(n,)`` the joints near the slowest one (:data:`RELEVANT` of its own duration) in

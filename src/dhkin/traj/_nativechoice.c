@@ -40,6 +40,7 @@
 #include <stdlib.h>
 
 #include "../_cargs.h"
+#include "_jerk.h"
 
 #if defined(__clang__)
 #pragma STDC FP_CONTRACT OFF
@@ -179,6 +180,140 @@ static void via_fit(const via_t *t, double th, double to, int64_t *choice) {
     }
 }
 
+/* the buffers of via_choose for up to `cells` entries of a table and `n` joints */
+typedef struct {
+    double *theta, *tau, *total, *run;
+    keyed_t *sorted;
+    npy_intp *at;
+} via_work_t;
+
+static bool via_work_alloc(via_work_t *w, npy_intp cells, npy_intp n) {
+    w->theta = malloc(sizeof(double) * (size_t)(3 * cells + n));
+    w->sorted = malloc(sizeof(keyed_t) * (size_t)cells);
+    w->at = malloc(sizeof(npy_intp) * (size_t)n);
+    if (w->theta == NULL || w->sorted == NULL || w->at == NULL)
+        return false;
+    w->tau = w->theta + cells;
+    w->total = w->tau + cells;
+    w->run = w->total + cells;
+    return true;
+}
+
+static void via_work_free(via_work_t *w) {
+    free(w->theta);
+    free(w->sorted);
+    free(w->at);
+}
+
+/* the shortest `tries` choices at one via (see via_choices): how many were written, each as
+ * its durations (θ, τ) and per joint its candidate */
+static npy_intp via_choose(const via_t *t, double current, double gain, npy_intp tries,
+                           int64_t *choice, double *durations, via_work_t *w) {
+    npy_intp count = via_totals(t, current, w->theta, w->tau, w->sorted, w->at, w->run);
+    for (npy_intp i = 0; i < count; i++)
+        w->total[i] = w->theta[i] + w->tau[i];
+    npy_intp order[MAX_TRIES], kept = 0;
+    npy_intp have = smallest(w->total, count, tries, order);
+    for (npy_intp i = 0; i < have; i++) {
+        double th = w->theta[order[i]], to = w->tau[order[i]];
+        if (!(th + to < current - gain))
+            break;
+        durations[2 * kept] = th;
+        durations[2 * kept + 1] = to;
+        via_fit(t, th, to, choice + kept * t->m);
+        kept++;
+    }
+    return kept;
+}
+
+/* one via step: the joints' tables planned as the choice needs them, and the choices to try */
+typedef struct {
+    npy_intp C, n;
+    const double *q, *ends, *V, *A, *limits; /* (3, n), (4, n), (C − 1, n) twice, (3, n) */
+    double *t[2];                            /* t_in, t_out (C, n); row 0 the current state's */
+    uint8_t *known;                          /* (2, n): the columns planned */
+} step_t;
+
+/* plans the unknown columns of the planned joints: the rows planned; *missing: any NaN */
+static npy_intp step_plan(step_t *s, const bool *planned, bool *missing) {
+    npy_intp C = s->C, n = s->n, rows = 0;
+    const double *q = s->q, *e = s->ends, *lim = s->limits;
+    for (int side = 0; side < 2; side++)
+        for (npy_intp j = 0; j < n; j++) {
+            if (!planned[j] || s->known[side * n + j])
+                continue;
+            s->known[side * n + j] = 1;
+            for (npy_intp r = 1; r < C; r++) {
+                double v = s->V[(r - 1) * n + j], a = s->A[(r - 1) * n + j], d;
+                if (side == 0)
+                    d = shortest(q[j], e[j], e[n + j], q[n + j], v, a, lim[j], lim[n + j],
+                                 lim[2 * n + j]);
+                else
+                    d = shortest(q[n + j], v, a, q[2 * n + j], e[2 * n + j], e[3 * n + j], lim[j],
+                                 lim[n + j], lim[2 * n + j]);
+                s->t[side][r * n + j] = d;
+                *missing |= d != d;
+            }
+            rows += C - 1;
+        }
+    return rows;
+}
+
+/* the choices a via step tries, in order (module header of dhkin.traj._fastest_search, step 2):
+ * the joints near the slowest of a segment (`relevant` of its own duration) planned at first,
+ * the others kept; a choice that a kept joint does not fit is made again with that joint
+ * planned too. Returns how many were written to picks (−1: a planned row is NaN, the rows
+ * planned so far marked known), and adds the rows planned to *rows */
+static npy_intp step_choices(step_t *s, double current, double gain, double relevant,
+                             npy_intp tries, int64_t *picks, npy_intp capacity, npy_intp *rows,
+                             bool *planned, double *in, double *out, int64_t *choice,
+                             double *durations, via_work_t *work) {
+    npy_intp C = s->C, n = s->n, emitted = 0;
+    const double *d_in = s->t[0], *d_out = s->t[1];
+    double most_in = -INFINITY, most_out = -INFINITY;
+    for (npy_intp j = 0; j < n; j++) {
+        most_in = fmax(most_in, d_in[j]);
+        most_out = fmax(most_out, d_out[j]);
+    }
+    for (npy_intp j = 0; j < n; j++)
+        planned[j] = d_in[j] >= relevant * most_in || d_out[j] >= relevant * most_out;
+    for (;;) {
+        bool missing = false;
+        *rows += step_plan(s, planned, &missing);
+        if (missing)
+            return -1;
+        npy_intp m = 0;
+        for (npy_intp j = 0; j < n; j++)
+            m += planned[j];
+        for (npy_intp j = 0, k = 0; j < n; j++) /* the planned joints' columns, side by side */
+            if (planned[j]) {
+                for (npy_intp r = 0; r < C; r++) {
+                    in[r * m + k] = s->t[0][r * n + j];
+                    out[r * m + k] = s->t[1][r * n + j];
+                }
+                k++;
+            }
+        via_t t = {C, m, in, out};
+        npy_intp count = via_choose(&t, current, gain, tries, choice, durations, work);
+        bool again = false;
+        for (npy_intp c = 0; c < count && !again; c++) {
+            double th = durations[2 * c], to = durations[2 * c + 1];
+            for (npy_intp j = 0; j < n; j++)
+                if (!planned[j] && (d_in[j] > th || d_out[j] > to)) {
+                    planned[j] = true; /* a kept joint that does not fit */
+                    again = true;
+                }
+            if (again || emitted == capacity)
+                break;
+            for (npy_intp j = 0, k = 0; j < n; j++)
+                picks[emitted * n + j] = planned[j] ? choice[c * m + k++] : 0;
+            emitted++;
+        }
+        if (!again)
+            return emitted;
+    }
+}
+
 /* ------------------------------------------------------------------ two vias */
 typedef struct {
     npy_intp n, C1, C2;
@@ -296,38 +431,88 @@ static PyObject *py_via_choices(PyObject *self, PyObject *const *args, Py_ssize_
         return NULL;
     }
     via_t t = {C, m, PyArray_DATA(in), PyArray_DATA(out)};
-    size_t cm = (size_t)(C * m);
-    double *theta = malloc(sizeof(double) * 3 * cm + sizeof(double) * (size_t)m);
-    keyed_t *sorted = malloc(sizeof(keyed_t) * cm);
-    npy_intp *at = malloc(sizeof(npy_intp) * (size_t)(m + tries));
-    if (theta == NULL || sorted == NULL || at == NULL) {
-        free(theta);
-        free(sorted);
-        free(at);
+    via_work_t work;
+    if (!via_work_alloc(&work, C * m, m)) {
+        via_work_free(&work);
         return PyErr_NoMemory();
     }
-    double *tau = theta + cm, *total = tau + cm, *run = total + cm, *dur = PyArray_DATA(durations);
-    int64_t *pick = PyArray_DATA(choices);
-    npy_intp *order = at + m, kept = 0;
+    npy_intp kept;
     Py_BEGIN_ALLOW_THREADS
-    npy_intp count = via_totals(&t, current, theta, tau, sorted, at, run);
-    for (npy_intp i = 0; i < count; i++)
-        total[i] = theta[i] + tau[i];
-    npy_intp have = smallest(total, count, tries, order);
-    for (npy_intp i = 0; i < have; i++) {
-        double th = theta[order[i]], to = tau[order[i]];
-        if (!(th + to < current - gain))
-            break;
-        dur[2 * kept] = th;
-        dur[2 * kept + 1] = to;
-        via_fit(&t, th, to, pick + kept * m);
-        kept++;
-    }
+    kept = via_choose(&t, current, gain, tries, PyArray_DATA(choices), PyArray_DATA(durations),
+                      &work);
     Py_END_ALLOW_THREADS
-    free(theta);
-    free(sorted);
-    free(at);
+    via_work_free(&work);
     return PyLong_FromSsize_t(kept);
+}
+
+static PyObject *py_via_step(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
+    static const char *f = "via_step";
+    static const char *names[13] = {"q",      "ends",  "V",     "A",     "limits",
+                                    "current", "gain", "relevant", "tries", "t_in",
+                                    "t_out",  "known", "picks"};
+    if (nargs != 13) {
+        PyErr_Format(PyExc_TypeError, "%s takes 13 arguments, got %zd", f, nargs);
+        return NULL;
+    }
+    PyArrayObject *q = arg(args[0], f, names[0], NPY_FLOAT64, 2, NULL, false);
+    if (q == NULL)
+        return NULL;
+    npy_intp n = PyArray_DIM(q, 1), three[2] = {3, n}, four[2] = {4, n}, cands[2] = {-1, n};
+    if (PyArray_DIM(q, 0) != 3) {
+        PyErr_Format(PyExc_TypeError, "%s: q has the wrong shape", f);
+        return NULL;
+    }
+    PyArrayObject *ends = arg(args[1], f, names[1], NPY_FLOAT64, 2, four, false);
+    PyArrayObject *V = ends == NULL ? NULL : arg(args[2], f, names[2], NPY_FLOAT64, 2, cands, false);
+    if (V == NULL)
+        return NULL;
+    npy_intp C = PyArray_DIM(V, 0) + 1, vshape[2] = {C - 1, n}, table[2] = {C, n}, two[2] = {2, n};
+    PyArrayObject *A = arg(args[3], f, names[3], NPY_FLOAT64, 2, vshape, false);
+    PyArrayObject *limits = A == NULL ? NULL : arg(args[4], f, names[4], NPY_FLOAT64, 2, three, false);
+    double current, gain, relevant;
+    if (limits == NULL || !dhkin_double_arg(args[5], &current) ||
+        !dhkin_double_arg(args[6], &gain) || !dhkin_double_arg(args[7], &relevant))
+        return NULL;
+    long tries = PyLong_AsLong(args[8]);
+    if (tries == -1 && PyErr_Occurred())
+        return NULL;
+    PyArrayObject *t_in = arg(args[9], f, names[9], NPY_FLOAT64, 2, table, true);
+    PyArrayObject *t_out = t_in == NULL ? NULL : arg(args[10], f, names[10], NPY_FLOAT64, 2, table, true);
+    PyArrayObject *known = t_out == NULL ? NULL : arg(args[11], f, names[11], NPY_UINT8, 2, two, true);
+    PyArrayObject *picks = known == NULL ? NULL : arg(args[12], f, names[12], NPY_INT64, 2, cands, true);
+    if (picks == NULL)
+        return NULL;
+    if (tries < 1 || tries > MAX_TRIES || n < 1) {
+        PyErr_Format(PyExc_ValueError, "%s: needs 1 to %d tries and a joint (got %ld, %zd)", f,
+                     MAX_TRIES, tries, (Py_ssize_t)n);
+        return NULL;
+    }
+    step_t st = {C, n, PyArray_DATA(q), PyArray_DATA(ends), PyArray_DATA(V), PyArray_DATA(A),
+                 PyArray_DATA(limits), {PyArray_DATA(t_in), PyArray_DATA(t_out)},
+                 PyArray_DATA(known)};
+    via_work_t work;
+    size_t cells = (size_t)(C * n);
+    bool *planned = malloc(sizeof(bool) * (size_t)n);
+    double *in = malloc(sizeof(double) * 2 * cells + sizeof(double) * 2 * (size_t)tries);
+    int64_t *choice = malloc(sizeof(int64_t) * (size_t)(tries * n));
+    if (!via_work_alloc(&work, C * n, n) || planned == NULL || in == NULL || choice == NULL) {
+        via_work_free(&work);
+        free(planned);
+        free(in);
+        free(choice);
+        return PyErr_NoMemory();
+    }
+    npy_intp count, rows = 0;
+    Py_BEGIN_ALLOW_THREADS
+    count = step_choices(&st, current, gain, relevant, (npy_intp)tries, PyArray_DATA(picks),
+                         PyArray_DIM(picks, 0), &rows, planned, in, in + cells, choice,
+                         in + 2 * cells, &work);
+    Py_END_ALLOW_THREADS
+    via_work_free(&work);
+    free(planned);
+    free(in);
+    free(choice);
+    return Py_BuildValue("nn", (Py_ssize_t)count, (Py_ssize_t)rows);
 }
 
 static PyObject *py_pair_choices(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
@@ -440,6 +625,15 @@ static PyObject *py_pair_choices(PyObject *self, PyObject *const *args, Py_ssize
 }
 
 static PyMethodDef methods[] = {
+    {"via_step", (PyCFunction)(void (*)(void))py_via_step, METH_FASTCALL,
+     "via_step(q, ends, V, A, limits, current, gain, relevant, tries, t_in, t_out, known, picks)\n"
+     "-> (count, rows): the choices one via step tries, in order (see the C source): q (3, n)\n"
+     "the positions at the via and its neighbours, ends (4, n) the neighbours' velocities and\n"
+     "accelerations, V, A (C - 1, n) the candidate states, limits (3, n) vmax, amax, jmax;\n"
+     "t_in, t_out (C, n) the joints' own durations (row 0 the current state's; a column known\n"
+     "(known (2, n) uint8) is used as it is, one it needs is planned and marked known); writes\n"
+     "per choice the candidate of every joint (picks (K, n) int64, 0 = kept). count -1: a\n"
+     "planned duration is NaN (the caller plans it and calls again); rows: the rows planned."},
     {"via_choices", (PyCFunction)(void (*)(void))py_via_choices, METH_FASTCALL,
      "via_choices(p_in, p_out, current, gain, choices, durations) -> int: the shortest choices\n"
      "of one candidate per joint at one via (see the C source): p_in, p_out (C, m) float64\n"

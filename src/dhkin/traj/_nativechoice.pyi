@@ -22,3 +22,19 @@ def pair_choices(
     totals: NDArray[np.float64],
     /,
 ) -> int: ...
+def via_step(
+    q: NDArray[np.float64],
+    ends: NDArray[np.float64],
+    V: NDArray[np.float64],
+    A: NDArray[np.float64],
+    limits: NDArray[np.float64],
+    current: float,
+    gain: float,
+    relevant: float,
+    tries: int,
+    t_in: NDArray[np.float64],
+    t_out: NDArray[np.float64],
+    known: NDArray[np.uint8],
+    picks: NDArray[np.int64],
+    /,
+) -> tuple[int, int]: ...
