@@ -439,6 +439,24 @@ def choice_calls() -> None:
         changed[index] = bad
         call(Q.via_step, *changed, raises=error)
     call(Q.via_step, *step[:5], raises=TypeError)
+    limits4 = np.vstack([limits, limits[1]])
+    x = rng.uniform(-1, 1, (2, n))
+    for d, total, h in ((np.ones(n), 10.0, 0.25), (np.full(n, np.nan), np.nan, 1e300),
+                        (np.zeros(n), np.inf, 0.0), (np.ones(n), 0.0, -1.0)):  # fmt: skip
+        joint, move = 0, 0
+        for _ in range(4 * n + 1):  # every move, asked again from the one after each
+            joint, move, *_ = call(Q.single_move, q, ends, x, limits4, d, d, total, 1e-12,
+                                   1 - 1e-9, h, joint, move)  # fmt: skip
+            if joint < 0:
+                break
+            move += 1
+    moves = [q, ends, x, limits4, np.ones(n), np.ones(n), 1.0, 0.0, 1.0, 0.1, 0, 0]
+    call(Q.single_move, *moves[:10], 10**6, 0)  # past the last joint: none
+    for index, bad, error in ((3, limits, TypeError), (2, x[:1], TypeError), (11, 5, ValueError),
+                              (10, -1, ValueError), (10, 2**80, OverflowError)):  # fmt: skip
+        changed = list(moves)
+        changed[index] = bad
+        call(Q.single_move, *changed, raises=error)
     for n, c1, c2 in ((1, 1, 1), (3, 4, 5), (6, 25, 25)):
         first, last = rng.uniform(0, 2, (n, c1)), rng.uniform(0, 2, (n, c2))
         middle = rng.uniform(0, 2, (n, c1, c2))

@@ -521,7 +521,8 @@ def test_judging_by_the_joints_own_durations_changes_no_plan(
     quick = fastest_plan(w, paper_limits)
     monkeypatch.setattr(Vias, "relevant", lambda self, m: np.ones(self.n, dtype=bool))
     monkeypatch.setattr(vias_module, "RELEVANT", 0.0)  # a via step's: every joint planned
-    monkeypatch.setattr(Vias, "may_gain", lambda self, m, j, x: True)
+    moves = vias_module.single_move  # every move of one joint planned whole
+    monkeypatch.setattr(vias_module, "single_move", lambda *a: moves(*a[:6], np.inf, *a[7:]))
     monkeypatch.setattr(Vias, "try_first",
                         lambda self, m, xs: any(self.try_via(m, x) for x in xs))  # fmt: skip
     step = search.via_step  # and every grid step's columns planned anew

@@ -2,7 +2,8 @@
 
 ``via_choices`` and ``pair_choices`` pick one grid state per joint at one via, or at two
 neighbouring vias, from tables of every joint's own durations; ``via_step`` plans those tables
-with the one-joint kernel as its choice needs them. Checked here against every
+with the one-joint kernel as its choice needs them; ``single_move`` finds the next move of one
+joint that may shorten a via's segments. Checked here against every
 choice enumerated (the first choice is the least sum there is), against the search's earlier
 numpy formulation of the same rules (ties, infinities, zero durations: the same choices to the
 bit), and on malformed arrays (a TypeError or ValueError naming the argument).
@@ -16,7 +17,7 @@ import numpy as np
 import pytest
 
 from dhkin.traj._fastest_pairs import shortest_choices
-from dhkin.traj._nativechoice import pair_choices, via_choices, via_step
+from dhkin.traj._nativechoice import pair_choices, single_move, via_choices, via_step
 from dhkin.traj._nativejerk import shortest_duration
 
 GAIN = 1e-12
@@ -334,3 +335,116 @@ def test_a_malformed_via_step_is_refused_by_name() -> None:
             via_step(*changed)
     with pytest.raises(TypeError, match="takes 13 arguments"):
         via_step(*args[:5])
+
+
+SAFETY = 1.0 - 1e-9
+
+
+Move = tuple[int, int, float, float]
+"""A joint's move: the joint, the move (0 to 3) and the box coordinates it leads to."""
+
+
+def _moves_python(case: dict[str, np.ndarray], x: np.ndarray, d_in: np.ndarray,
+                  d_out: np.ndarray, total: float, h: float) -> list[Move]:  # fmt: skip
+    """Every move that may gain, in order, by the rules in plain Python floats: each joint's
+    velocity by ±h v_max, then its acceleration by ±h a_max; one may gain unless its joint's
+    own durations (the kernel's), with the other joints' known, leave no gain."""
+    vmax, amax, jmax, cap_a = (row.tolist() for row in case["limits4"])
+    q, e, n = case["q"], case["ends"], len(d_in)
+    out = []
+    for j in range(n):
+        rest_in = max(d_in.tolist()[:j] + d_in.tolist()[j + 1 :], default=0.0)
+        rest_out = max(d_out.tolist()[:j] + d_out.tolist()[j + 1 :], default=0.0)
+        if not rest_in + rest_out < total - GAIN:
+            continue
+        r0, u0 = float(x[0, j]), float(x[1, j])
+        a0 = u0 * cap_a[j]
+        v0 = r0 * (vmax[j] - a0 * a0 / (2.0 * jmax[j])) * SAFETY
+        for move, (part, sign) in enumerate(((0, 1.0), (0, -1.0), (1, 1.0), (1, -1.0))):
+            v, a = v0, a0
+            if part == 0:
+                v += sign * h * vmax[j]
+            else:
+                a = min(max(a + sign * h * amax[j], -cap_a[j]), cap_a[j])
+            cap = (vmax[j] - a * a / (2.0 * jmax[j])) * SAFETY
+            r, u = min(max(v / cap, -1.0), 1.0), a / cap_a[j]
+            if r == r0 and u == u0:
+                continue
+            a2 = u * cap_a[j]
+            v2 = r * (vmax[j] - a2 * a2 / (2.0 * jmax[j])) * SAFETY
+            lim = (vmax[j], amax[j], jmax[j])
+            d = shortest_duration(q[0, j], e[0, j], e[1, j], q[1, j], v2, a2, *lim)
+            first = max([*d_in.tolist()[:j], d, *d_in.tolist()[j + 1 :]])
+            if not first + rest_out < total - GAIN:
+                continue
+            d2 = shortest_duration(q[1, j], v2, a2, q[2, j], e[2, j], e[3, j], *lim)
+            if first + max(rest_out, d2) < total - GAIN:
+                out.append((j, move, r, u))
+    return out
+
+
+def _walk(case: dict[str, np.ndarray], x: np.ndarray, d_in: np.ndarray, d_out: np.ndarray,
+          total: float, h: float) -> list[Move]:  # fmt: skip
+    """Every move single_move gives, asked again from the one after each."""
+    out, joint, move = [], 0, 0
+    while True:
+        j, mv, r, u, _ = single_move(case["q"], case["ends"], x, case["limits4"], d_in, d_out,
+                                     total, GAIN, SAFETY, h, joint, move)  # fmt: skip
+        if j < 0:
+            return out
+        out.append((j, mv, r, u))
+        joint, move = j, mv + 1
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_single_moves_are_the_python_rules_to_the_bit(seed: int) -> None:
+    rng = np.random.default_rng(400 + seed)
+    for _ in range(30):
+        n = int(rng.integers(1, 7))
+        case = _step_case(rng, 2, n)
+        lim = case["limits"]
+        cap_a = np.minimum(lim[1], np.sqrt(2 * lim[2]) * np.sqrt(lim[0])) * SAFETY
+        case["limits4"] = np.vstack([lim, cap_a])
+        x = rng.uniform(-1, 1, (2, n))
+        x[:, rng.random(n) < 0.2] = 1.0  # at the box's edge: some moves change nothing
+        d_in, d_out = case["t_in"][0].copy(), case["t_out"][0].copy()
+        total = float(d_in.max() + d_out.max()) * float(rng.choice([0.9, 1.0, 1.2, 3.0]))
+        h = float(rng.choice([0.25, 0.06, 1e-3]))
+        assert _walk(case, x, d_in, d_out, total, h) == _moves_python(case, x, d_in, d_out,
+                                                                      total, h)  # fmt: skip
+
+
+def test_a_single_move_the_kernel_cannot_judge_is_given_as_one_that_may() -> None:
+    """A joint whose moved state the kernel does not cover (its neighbour must brake): the move
+    is given, to be planned whole (ruckig's durations judge it)."""
+    rng = np.random.default_rng(5)
+    case = _step_case(rng, 2, 1)
+    lim = case["limits"]
+    case["limits4"] = np.vstack([lim, np.minimum(lim[1], np.sqrt(2 * lim[2] * lim[0]))])
+    case["ends"][:2, 0] = 0.99 * lim[0, 0], 0.5 * lim[1, 0]  # the previous via's: must brake
+    x, d = np.zeros((2, 1)), np.array([10.0])
+    j, move, _, _, rows = single_move(case["q"], case["ends"], x, case["limits4"], d, d, 0.1,
+                                      GAIN, SAFETY, 0.25, 0, 0)  # fmt: skip
+    assert (j, move, rows) == (0, 0, 1)  # though nothing may gain below 0.1 s
+
+
+def test_a_malformed_single_move_is_refused_by_name() -> None:
+    rng = np.random.default_rng(6)
+    case = _step_case(rng, 2, 3)
+    limits4 = np.vstack([case["limits"], case["limits"][1]])
+    d = np.ones(3)
+    args = [case["q"], case["ends"], np.zeros((2, 3)), limits4, d, d, 5.0, GAIN, SAFETY, 0.1, 0, 0]
+    for index, bad, error, message in (
+        (0, case["q"][:2], TypeError, "q has the wrong shape"),
+        (3, limits4[:3], TypeError, "limits has the wrong shape"),
+        (5, d[:2], TypeError, "d_out has the wrong shape"),
+        (11, 5, ValueError, "expected a joint of 0 or more and a move from 0 to 4"),
+        (10, -1, ValueError, "starts at joint -1"),
+        (9, "x", TypeError, ""),
+    ):
+        changed = list(args)
+        changed[index] = bad
+        with pytest.raises(error, match=message):
+            single_move(*changed)
+    with pytest.raises(TypeError, match="takes 12 arguments"):
+        single_move(*args[:4])

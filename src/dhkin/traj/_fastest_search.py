@@ -81,7 +81,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from dhkin._validate import FloatArray
-from dhkin.traj._fastest_chain import GAIN, chain_round
+from dhkin.traj._fastest_chain import chain_round
 from dhkin.traj._fastest_engine import SegmentEngine
 from dhkin.traj._fastest_pairs import box_grid, pair_levels
 from dhkin.traj._fastest_vias import SAFETY, Vias, _box, _physical, accel_cap
@@ -180,36 +180,16 @@ def _single(vias: Vias, m: int, h: float) -> bool:
     """Physical moves (step 5): one joint's velocity by ``± h v_max`` (its acceleration kept),
     or its acceleration by ``± h a_max`` (the velocity kept where it stays feasible), then the
     whole via's velocity or acceleration vector scaled by ``1 ± h``; True if any move helped."""
-    improved = False
-    vmax, amax, jmax, a_cap = vias.limits
-    for j in range(vias.n):
-        d_in, d_out = vias.D[m - 1].tolist(), vias.D[m].tolist()
-        others = max(d_in[:j] + d_in[j + 1 :], default=0.0) + max(
-            d_out[:j] + d_out[j + 1 :], default=0.0)  # fmt: skip
-        if not others < vias.T[m - 1] + vias.T[m] - GAIN:
-            continue  # the other joints alone set both segments: no move of this one gains
-        r0, u0 = float(vias.X[m, 0, j]), float(vias.X[m, 1, j])
-        a0 = u0 * a_cap[j]
-        v0 = r0 * (vmax[j] - a0 * a0 / (2.0 * jmax[j])) * SAFETY
-        for part in (0, 1):
-            for sign in (1.0, -1.0):
-                v, a = v0, a0
-                if part == 0:
-                    v += sign * h * vmax[j]
-                else:
-                    a = min(max(a + sign * h * amax[j], -a_cap[j]), a_cap[j])
-                cap = (vmax[j] - a * a / (2.0 * jmax[j])) * SAFETY
-                r, u = min(max(v / cap, -1.0), 1.0), a / a_cap[j]
-                if r == r0 and u == u0:
-                    continue
-                x = vias.X[m].copy()
-                x[0, j], x[1, j] = r, u
-                if vias.may_gain(m, j, x) and vias.try_via(m, x):
-                    improved = True
-                    break
-            else:
-                continue
+    improved, joint, move = False, 0, 0
+    while True:  # the next move that may gain (Vias.next_move), planned whole
+        found = vias.next_move(m, h, joint, move)
+        if found is None:
             break
+        joint, move, x = found
+        if vias.try_via(m, x):
+            improved, joint, move = True, joint + 1, 0  # the next joint, from the new state
+        else:
+            move += 1
     xs = []
     for part in (0, 1):
         for sign in (1.0, -1.0):

@@ -5,7 +5,7 @@ A search holds every inner via's state in box coordinates (per joint ``r``, ``u`
 ``[−1, 1]``: velocity and acceleration as fractions of what the joint can both arrive and leave
 with), each segment's synchronised duration and every joint's own shortest duration in each
 segment (:class:`Vias`). A candidate state is judged first by the joints' own durations
-(:meth:`Vias.around`, :func:`joint_may_gain`), which bound the segment's from below, and planned
+(:meth:`Vias.around`, :meth:`Vias.next_move`), which bound the segment's from below, and planned
 whole only when it can still shorten the plan (:meth:`Vias.try_via`).
 """
 
@@ -16,7 +16,7 @@ import numpy as np
 from dhkin._validate import FloatArray
 from dhkin.traj._fastest_chain import GAIN
 from dhkin.traj._fastest_engine import SegmentEngine
-from dhkin.traj._nativechoice import via_step
+from dhkin.traj._nativechoice import single_move, via_step
 
 SAFETY = 1.0 - 1e-9
 """Via states stay this fraction inside their feasible set."""
@@ -58,11 +58,12 @@ class Vias:
 
     def __init__(self, engine: SegmentEngine, w: FloatArray, vmax: FloatArray, amax: FloatArray,
                  jmax: FloatArray, V: FloatArray, A: FloatArray) -> None:  # fmt: skip
-        self.engine, self.W, self.w = engine, w, w.tolist()
+        self.engine, self.W, self.w = engine, np.ascontiguousarray(w, dtype=float), w.tolist()
         self.k, self.n = w.shape
         self.vmax, self.amax, self.jmax = vmax, amax, jmax
         self.a_cap = accel_cap(vmax, amax, jmax)
         self.limits = (vmax.tolist(), amax.tolist(), jmax.tolist(), self.a_cap.tolist())
+        self._limits4 = np.stack([vmax, amax, jmax, self.a_cap])
         self.X = _box(V, A, vmax, jmax, self.a_cap)  # (k, 2, n)
         self._never = [np.inf] * self.n
         self.rows: dict[tuple[object, ...], FloatArray] = {}
@@ -156,9 +157,8 @@ class Vias:
                     table[1:, j], known[side, j] = row, 1
         remembered = known.copy()
         V, A = self.physical(cands[1:])
-        q = np.stack([self.W[m - 1], self.W[m], self.W[m + 1]])
-        ends = np.array([*sides[0], *sides[1]])
-        limits = np.stack([self.vmax, self.amax, self.jmax])
+        q, ends = self.W[m - 1 : m + 2], np.array([*sides[0], *sides[1]])
+        limits = self._limits4[:3]
         picks = np.empty((tries * (n + 1), n), dtype=np.int64)
         while True:
             count, rows = via_step(q, ends, V, A, limits, float(self.T[m - 1] + self.T[m]), GAIN,
@@ -203,18 +203,27 @@ class Vias:
         before = self.T[m - 1] + self.T[m]
         return any(self.try_via(m, xs[c]) for c in np.flatnonzero(bound < before - GAIN).tolist())
 
-    def may_gain(self, m: int, j: int, x: FloatArray) -> bool:
-        """:func:`joint_may_gain` of state ``x`` ``(2, n)`` at via ``m``, which moves joint
-        ``j`` alone."""
-        vmax, _, jmax, a_cap = self.limits
-        a = float(x[1, j]) * a_cap[j]  # as :meth:`state` computes it
-        v = float(x[0, j]) * (vmax[j] - a * a / (2.0 * jmax[j])) * SAFETY
-        w, before, after = self.w, self.L[m - 1], self.L[m + 1]
-        return joint_may_gain(
-            self.engine, j, (w[m - 1][j], w[m][j], w[m + 1][j]), (before[0][j], before[1][j]),
-            (v, a), (after[0][j], after[1][j]), self.D[m - 1].tolist(), self.D[m].tolist(),
-            self.T[m - 1] + self.T[m],
-        )  # fmt: skip
+    def next_move(self, m: int, h: float, joint: int,
+                  move: int) -> tuple[int, int, FloatArray] | None:  # fmt: skip
+        """The first of step 5's moves of one joint at via ``m`` from ``(joint, move)`` on that
+        may shorten its two segments, with the via's box coordinates after it; None when none
+        may. Moves 0 to 3 of each joint: its velocity by ``+h v_max`` and ``−h v_max`` (its
+        acceleration kept), its acceleration by ``+h a_max`` and ``−h a_max`` (the velocity
+        kept where it stays feasible). A move may shorten them unless the slowest joint's own
+        duration in each segment, the moved joint's planned alone (compiled:
+        :func:`dhkin.traj._nativechoice.single_move`), already leaves no gain."""
+        x = self.X[m]
+        found = single_move(self.W[m - 1 : m + 2], np.array([*self.L[m - 1], *self.L[m + 1]]),
+                            x, self._limits4, self.D[m - 1], self.D[m],
+                            float(self.T[m - 1] + self.T[m]), GAIN, SAFETY, h, joint,
+                            move)  # fmt: skip
+        joint, move, r, u, rows = found
+        self.engine.joint_count += rows
+        if joint < 0:
+            return None
+        x = x.copy()
+        x[0, joint], x[1, joint] = r, u
+        return joint, move, x
 
     def try_via(self, m: int, x: FloatArray, clean: bool = False) -> bool:
         """Keep state ``x`` ``(2, n)`` at via ``m`` if its two segments get shorter (``clean``:
@@ -278,25 +287,6 @@ class Vias:
             if not np.array_equal(X[m], self.X[m]):
                 changed |= self.try_via(m, X[m].copy(), clean=True)
         return changed
-
-
-def joint_may_gain(engine: SegmentEngine, j: int, q: tuple[float, float, float],
-                   before: tuple[float, float], new: tuple[float, float],
-                   after: tuple[float, float], d_in: list[float], d_out: list[float],
-                   total: float) -> bool:  # fmt: skip
-    """Whether joint ``j``'s new state ``new`` ``(v, a)`` [rad/s, rad/s²] at a via can shorten
-    the two segments around it below ``total`` [s]: each segment lasts at least its slowest
-    joint's own duration, the other joints' known (``d_in``, ``d_out`` [s], every joint's own in
-    the two segments), joint ``j``'s planned alone from its state ``before`` at the previous
-    via and to its state ``after`` at the next; ``q`` its three positions [rad]. When not, the
-    two segments need not be planned whole."""
-    d_in = list(d_in)
-    d_in[j] = engine.joint(j, q[0], *before, q[1], *new)
-    rest_out = max(d_out[:j] + d_out[j + 1 :], default=0.0)
-    if not max(d_in) + rest_out < total - GAIN:
-        return False
-    d_j = engine.joint(j, q[1], *new, q[2], *after)
-    return bool(max(d_in) + max(rest_out, d_j) < total - GAIN)
 
 
 def _clean(T: float, joints: list[float]) -> bool:

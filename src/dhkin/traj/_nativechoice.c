@@ -314,6 +314,84 @@ static npy_intp step_choices(step_t *s, double current, double gain, double rele
     }
 }
 
+/* ------------------------------------------------------------------ one joint's moves */
+/* Python's max and min of two floats: the first unless the second is larger (smaller) */
+static inline double pymax(double x, double y) { return y > x ? y : x; }
+static inline double pymin(double x, double y) { return y < x ? y : x; }
+
+typedef struct {
+    npy_intp n;
+    const double *q, *ends, *x, *limits; /* (3, n), (4, n), (2, n) box coordinates, (4, n) */
+    const double *d_in, *d_out;          /* (n,) every joint's own durations now */
+    double total, gain, safety, h;
+} single_t;
+
+/* the longest of the other joints' durations d (0 for none) */
+static double others(const double *d, npy_intp n, npy_intp j) {
+    double most = 0.0;
+    bool any = false;
+    for (npy_intp i = 0; i < n; i++)
+        if (i != j) {
+            most = any ? pymax(most, d[i]) : d[i];
+            any = true;
+        }
+    return most;
+}
+
+/* the first move from (joint, move) = *at on that may shorten the via's two segments: true
+ * with its box coordinates, *at left on it; rows: the kernel rows planned. A move whose
+ * joint the kernel does not cover (NaN) is given as one that may (planned whole, it is judged
+ * by ruckig's durations themselves) */
+static bool single_next(const single_t *s, npy_intp *at, double *r_out, double *u_out,
+                        npy_intp *rows) {
+    npy_intp n = s->n;
+    const double *vmax = s->limits, *amax = vmax + n, *jmax = amax + n, *cap_a = jmax + n;
+    const double *q = s->q, *e = s->ends;
+    for (npy_intp j = at[0]; j < n; j++, at[1] = 0) {
+        double rest_in = others(s->d_in, n, j), rest_out = others(s->d_out, n, j);
+        if (!(rest_in + rest_out < s->total - s->gain))
+            continue; /* the other joints alone set both segments */
+        double r0 = s->x[j], u0 = s->x[n + j];
+        double a0 = u0 * cap_a[j];
+        double v0 = r0 * (vmax[j] - a0 * a0 / (2.0 * jmax[j])) * s->safety;
+        for (npy_intp move = at[1]; move < 4; move++) {
+            double sign = move % 2 == 0 ? 1.0 : -1.0, v = v0, a = a0;
+            if (move < 2)
+                v += sign * s->h * vmax[j];
+            else
+                a = pymin(pymax(a + sign * s->h * amax[j], -cap_a[j]), cap_a[j]);
+            double cap = (vmax[j] - a * a / (2.0 * jmax[j])) * s->safety;
+            double r = pymin(pymax(v / cap, -1.0), 1.0), u = a / cap_a[j];
+            if (r == r0 && u == u0)
+                continue;
+            double a2 = u * cap_a[j]; /* the state of those box coordinates */
+            double v2 = r * (vmax[j] - a2 * a2 / (2.0 * jmax[j])) * s->safety;
+            double d = shortest(q[j], e[j], e[n + j], q[n + j], v2, a2, vmax[j], amax[j], jmax[j]);
+            (*rows)++;
+            bool may = d != d;
+            if (!may) {
+                double first = pymax(rest_in, d);
+                if (n == 1)
+                    first = d;
+                if (first + rest_out < s->total - s->gain) {
+                    double d2 = shortest(q[n + j], v2, a2, q[2 * n + j], e[2 * n + j],
+                                         e[3 * n + j], vmax[j], amax[j], jmax[j]);
+                    (*rows)++;
+                    may = d2 != d2 || first + pymax(rest_out, d2) < s->total - s->gain;
+                }
+            }
+            if (may) {
+                at[0] = j;
+                at[1] = move;
+                *r_out = r;
+                *u_out = u;
+                return true;
+            }
+        }
+    }
+    return false;
+}
+
 /* ------------------------------------------------------------------ two vias */
 typedef struct {
     npy_intp n, C1, C2;
@@ -515,6 +593,56 @@ static PyObject *py_via_step(PyObject *self, PyObject *const *args, Py_ssize_t n
     return Py_BuildValue("nn", (Py_ssize_t)count, (Py_ssize_t)rows);
 }
 
+static PyObject *py_single_move(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
+    static const char *f = "single_move";
+    static const char *names[6] = {"q", "ends", "x", "limits", "d_in", "d_out"};
+    if (nargs != 12) {
+        PyErr_Format(PyExc_TypeError, "%s takes 12 arguments, got %zd", f, nargs);
+        return NULL;
+    }
+    PyArrayObject *a[6];
+    npy_intp n = -1;
+    for (int i = 0; i < 6; i++) {
+        static const npy_intp rows[6] = {3, 4, 2, 4, -1, -1};
+        npy_intp shape[2] = {rows[i], n}, flat[1] = {n};
+        a[i] = arg(args[i], f, names[i], NPY_FLOAT64, i < 4 ? 2 : 1, i < 4 ? shape : flat, false);
+        if (a[i] == NULL)
+            return NULL;
+        if (i == 0) {
+            n = PyArray_DIM(a[0], 1);
+            if (PyArray_DIM(a[0], 0) != 3) {
+                PyErr_Format(PyExc_TypeError, "%s: q has the wrong shape", f);
+                return NULL;
+            }
+        }
+    }
+    single_t s = {n, PyArray_DATA(a[0]), PyArray_DATA(a[1]), PyArray_DATA(a[2]),
+                  PyArray_DATA(a[3]), PyArray_DATA(a[4]), PyArray_DATA(a[5]), 0, 0, 0, 0};
+    if (!dhkin_double_arg(args[6], &s.total) || !dhkin_double_arg(args[7], &s.gain) ||
+        !dhkin_double_arg(args[8], &s.safety) || !dhkin_double_arg(args[9], &s.h))
+        return NULL;
+    Py_ssize_t joint = PyLong_AsSsize_t(args[10]), move;
+    if (joint == -1 && PyErr_Occurred())
+        return NULL;
+    move = PyLong_AsSsize_t(args[11]);
+    if (move == -1 && PyErr_Occurred())
+        return NULL;
+    if (joint < 0 || move < 0 || move > 4) {
+        PyErr_Format(PyExc_ValueError, "%s: starts at joint %zd, move %zd; expected a joint of 0 "
+                     "or more and a move from 0 to 4", f, joint, move);
+        return NULL;
+    }
+    npy_intp at[2] = {joint, move}, rows = 0;
+    double r = 0.0, u = 0.0;
+    bool found;
+    Py_BEGIN_ALLOW_THREADS
+    found = single_next(&s, at, &r, &u, &rows);
+    Py_END_ALLOW_THREADS
+    if (!found)
+        return Py_BuildValue("nnddn", (Py_ssize_t)-1, (Py_ssize_t)0, 0.0, 0.0, (Py_ssize_t)rows);
+    return Py_BuildValue("nnddn", (Py_ssize_t)at[0], (Py_ssize_t)at[1], r, u, (Py_ssize_t)rows);
+}
+
 static PyObject *py_pair_choices(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
     static const char *f = "pair_choices";
     if (nargs != 6) {
@@ -625,6 +753,15 @@ static PyObject *py_pair_choices(PyObject *self, PyObject *const *args, Py_ssize
 }
 
 static PyMethodDef methods[] = {
+    {"single_move", (PyCFunction)(void (*)(void))py_single_move, METH_FASTCALL,
+     "single_move(q, ends, x, limits, d_in, d_out, total, gain, safety, h, joint, move)\n"
+     "-> (joint, move, r, u, rows): the next move of one joint at a via, from (joint, move) on,\n"
+     "that may shorten its two segments below total [s] (see the C source): q (3, n) the\n"
+     "positions at the via and its neighbours, ends (4, n) the neighbours' velocities and\n"
+     "accelerations, x (2, n) the via's box coordinates, limits (4, n) vmax, amax, jmax and\n"
+     "the acceleration cap, d_in, d_out (n,) every joint's own durations now; moves 0 to 3:\n"
+     "the velocity by +h vmax, -h vmax, the acceleration by +h amax, -h amax. joint -1: none;\n"
+     "rows: the kernel rows planned."},
     {"via_step", (PyCFunction)(void (*)(void))py_via_step, METH_FASTCALL,
      "via_step(q, ends, V, A, limits, current, gain, relevant, tries, t_in, t_out, known, picks)\n"
      "-> (count, rows): the choices one via step tries, in order (see the C source): q (3, n)\n"

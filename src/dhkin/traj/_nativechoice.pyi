@@ -38,3 +38,18 @@ def via_step(
     picks: NDArray[np.int64],
     /,
 ) -> tuple[int, int]: ...
+def single_move(
+    q: NDArray[np.float64],
+    ends: NDArray[np.float64],
+    x: NDArray[np.float64],
+    limits: NDArray[np.float64],
+    d_in: NDArray[np.float64],
+    d_out: NDArray[np.float64],
+    total: float,
+    gain: float,
+    safety: float,
+    h: float,
+    joint: int,
+    move: int,
+    /,
+) -> tuple[int, int, float, float, int]: ...
