@@ -13,6 +13,7 @@ undefined operation.
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections.abc import Callable
 from pathlib import Path
@@ -475,6 +476,28 @@ def choice_calls() -> None:
         call(Q.pair_choices, first, middle, last, a.astype(float), b, np.empty(3),
              raises=TypeError)  # fmt: skip
     call(Q.pair_choices, raises=TypeError)
+    for k, n in ((2, 1), (5, 6), (40, 3)):  # chains: NaN, infinite and zero durations
+        sizes = [1, *rng.integers(1, 6, k - 2).tolist(), 1]
+        tables = tuple(rng.uniform(0, 2, (sizes[i], sizes[i + 1], n)) for i in range(k - 1))
+        for t, bad in zip(tables, itertools.cycle((np.nan, np.inf, 0.0)), strict=False):
+            t[rng.random(t.shape) < 0.2] = bad
+        for passes in (0, 1, 12):
+            call(Q.chain_choices, tables, 1e-12, 1e-7, passes, passes,
+                 np.zeros((k, n), dtype=np.int64))  # fmt: skip
+        call(Q.chain_choices, tables, 1e-12, 1e-7, 2, 2, np.ones((k + 1, n), dtype=np.int64),
+             raises=TypeError)  # fmt: skip
+        call(Q.chain_choices, tables, 1e-12, 1e-7, 2, 2, np.full((k, n), 9, dtype=np.int64),
+             raises=ValueError)  # fmt: skip
+        no_joint = (*tables[:-1], tables[-1][:, :, :0].copy())  # the first: none; a later: n
+        call(Q.chain_choices, no_joint, 1e-12, 1e-7, 1, 1, np.zeros((k, n), dtype=np.int64),
+             raises=ValueError if k == 2 else TypeError)  # fmt: skip
+    call(Q.chain_choices, (), 0.0, 0.0, 1, 1, np.zeros((1, 1), dtype=np.int64), raises=TypeError)
+    call(Q.chain_choices, [np.ones((1, 1, 1))], 0.0, 0.0, 1, 1, np.zeros((2, 1), dtype=np.int64),
+         raises=TypeError)  # fmt: skip
+    call(Q.chain_choices, (np.ones((1, 1, 1)),), 0.0, 0.0, -1, 1,
+         np.zeros((2, 1), dtype=np.int64), raises=ValueError)  # fmt: skip
+    call(Q.chain_choices, (misaligned(np.ones((1, 1, 1))),), 0.0, 0.0, 1, 1,
+         np.zeros((2, 1), dtype=np.int64), raises=TypeError)  # fmt: skip
 
 
 def main() -> None:

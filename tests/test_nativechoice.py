@@ -1,12 +1,12 @@
 """The fastest plan's compiled choices (``dhkin.traj._nativechoice``).
 
 ``via_choices`` and ``pair_choices`` pick one grid state per joint at one via, or at two
-neighbouring vias, from tables of every joint's own durations; ``via_step`` plans those tables
-with the one-joint kernel as its choice needs them; ``single_move`` finds the next move of one
-joint that may shorten a via's segments. Checked here against every
-choice enumerated (the first choice is the least sum there is), against the search's earlier
-numpy formulation of the same rules (ties, infinities, zero durations: the same choices to the
-bit), and on malformed arrays (a TypeError or ValueError naming the argument).
+neighbouring vias, from tables of every joint's own durations; ``via_step`` plans those tables with
+the one-joint kernel as its choice needs them; ``single_move`` finds the next move of one joint
+that may shorten a via's segments; ``chain_choices`` chooses over the whole chain of vias. Checked
+here against every choice enumerated (the first choice is the least sum there is), against the
+search's earlier numpy formulation of the same rules (ties, infinities, zero durations: the same
+choices to the bit), and on malformed arrays (a TypeError or ValueError naming the argument).
 """
 
 from __future__ import annotations
@@ -16,8 +16,21 @@ import itertools
 import numpy as np
 import pytest
 
+from dhkin._validate import FloatArray
+from dhkin.traj._fastest_chain import (
+    DESCENT_PASSES,
+    JOINT_PASSES,
+)
+from dhkin.traj._fastest_chain import GAIN as CHAIN_GAIN
+from dhkin.traj._fastest_chain import TIE as CHAIN_TIE
 from dhkin.traj._fastest_pairs import shortest_choices
-from dhkin.traj._nativechoice import pair_choices, single_move, via_choices, via_step
+from dhkin.traj._nativechoice import (
+    chain_choices,
+    pair_choices,
+    single_move,
+    via_choices,
+    via_step,
+)
 from dhkin.traj._nativejerk import shortest_duration
 
 GAIN = 1e-12
@@ -448,3 +461,184 @@ def test_a_malformed_single_move_is_refused_by_name() -> None:
             single_move(*changed)
     with pytest.raises(TypeError, match="takes 12 arguments"):
         single_move(*args[:4])
+
+
+# ---------------------------------------------------------------- the whole chain, by numpy
+CHAIN_DESCENT, CHAIN_JOINT = DESCENT_PASSES, JOINT_PASSES
+
+
+def _reach_next(reach: np.ndarray, tab: FloatArray, budget: float) -> np.ndarray:
+    """The candidates of the next via a joint reaches from ``reach`` within ``budget``."""
+    return np.asarray(((tab <= budget) & reach[:, None, :]).any(axis=0))
+
+
+def _back(tab: list[FloatArray], T: FloatArray) -> list[np.ndarray]:
+    """Per via ``m`` and joint, the candidates from which the end is reachable within ``T[m:]``."""
+    back = [np.ones((tab[-1].shape[1], tab[-1].shape[2]), dtype=bool)]
+    for i in range(len(tab) - 1, -1, -1):
+        back.append(((tab[i] <= T[i]) & back[-1][None, :, :]).any(axis=1))
+    return back[::-1]
+
+
+def _descent_numpy(tab: list[FloatArray], T: FloatArray) -> FloatArray:
+    """Segment budgets ``T`` (met by the current chains) lowered one at a time, or two
+    neighbouring ones traded, while every joint keeps a chain of candidates within them."""
+    T = T.copy()
+    segments = len(tab)
+    for _ in range(CHAIN_DESCENT):
+        improved = False
+        back = _back(tab, T)  # valid for the segments after the one being changed
+        reach = np.ones((tab[0].shape[0], tab[0].shape[2]), dtype=bool)
+        for i in range(segments):
+            cell = reach[:, None, :] & back[i + 1][None]
+            least = np.where(cell, tab[i], np.inf).min(axis=(0, 1)).max()
+            if least < T[i] - CHAIN_GAIN:
+                T[i], improved = least, True
+            if i + 1 < segments:
+                into = np.where(reach[:, None, :], tab[i], np.inf).min(axis=0)  # (B, n)
+                onward = np.where(back[i + 2][None], tab[i + 1], np.inf).min(axis=1)  # (B, n)
+                thetas = np.unique(into[np.isfinite(into)])
+                thetas = thetas[thetas <= T[i] + CHAIN_GAIN]
+                if len(thetas):
+                    need = np.where(into[None] <= thetas[:, None, None], onward[None], np.inf)
+                    second = need.min(axis=1).max(axis=1)
+                    b = int(np.argmin(thetas + second))
+                    if thetas[b] + second[b] < T[i] + T[i + 1] - CHAIN_GAIN:
+                        T[i], T[i + 1], improved = thetas[b], second[b], True
+            reach = _reach_next(reach, tab[i], T[i])
+        if not improved:
+            break
+    return T
+
+
+def _within_numpy(tab: list[FloatArray], T: FloatArray) -> np.ndarray:
+    """Per joint a chain of candidates within the budgets ``T``, using them most tightly."""
+    segments, n = len(tab), tab[0].shape[2]
+    reach = [np.ones((tab[0].shape[0], n), dtype=bool)]
+    for i in range(segments):
+        reach.append(_reach_next(reach[-1], tab[i], T[i]))
+    chosen = np.zeros((segments + 1, n), dtype=int)
+    for j in range(n):
+        b = 0
+        for i in range(segments - 1, -1, -1):
+            fits = np.flatnonzero(reach[i][:, j] & (tab[i][:, b, j] <= T[i]))
+            b = int(fits[np.argmax(tab[i][fits, b, j])])
+            chosen[i, j] = b
+    return chosen
+
+
+def _joints_numpy(tab: list[FloatArray], chosen: np.ndarray) -> bool:
+    """One joint at a time, its best chain given the others (dynamic programming); ``chosen``
+    is updated in place. True if the total got shorter."""
+    segments, n = len(tab), tab[0].shape[2]
+    J = np.arange(n)
+
+    def durations() -> FloatArray:  # (segments, n)
+        return np.array([tab[i][chosen[i], chosen[i + 1], J] for i in range(segments)])
+
+    current = durations().max(axis=1).sum()
+    start = current
+    for _ in range(CHAIN_JOINT):
+        changed = False
+        for j in range(n):
+            d = durations()
+            others = np.delete(d, j, axis=1).max(axis=1) if n > 1 else np.zeros(segments)
+            cost_to = np.zeros(1)
+            back = []
+            for i in range(segments):
+                own = tab[i][:, :, j]
+                cost = np.maximum(others[i], own)
+                if np.isfinite(others[i]):  # tight where it does not set the duration
+                    cost = cost + CHAIN_TIE * np.maximum(others[i] - own, 0.0)
+                total = cost_to[:, None] + cost
+                back.append(total.argmin(axis=0))
+                cost_to = total.min(axis=0)
+            path = [0]
+            for i in range(segments - 1, -1, -1):
+                path.append(int(back[i][path[-1]]))
+            before = chosen[:, j].copy()
+            chosen[:, j] = path[::-1]
+            value = durations().max(axis=1).sum()
+            if value < current - CHAIN_GAIN:
+                current, changed = value, True
+            else:
+                chosen[:, j] = before
+        if not changed:
+            break
+    return bool(current < start - CHAIN_GAIN)
+
+
+def _chain_numpy(tab: list[np.ndarray]) -> tuple[int, np.ndarray]:
+    """A chain round's choice by the numpy rules: the flags and the chains."""
+    chosen = np.zeros((len(tab) + 1, tab[0].shape[2]), dtype=np.int64)
+    T0 = np.array([t[0, 0].max() for t in tab])
+    budgets = _descent_numpy(tab, T0)
+    lowered = budgets.sum() < T0.sum() - CHAIN_GAIN
+    if lowered:
+        chosen = _within_numpy(tab, budgets).astype(np.int64)
+    improved = _joints_numpy(tab, chosen)
+    return int(lowered) | 2 * int(improved), chosen
+
+
+def _chain_tables(rng: np.random.Generator, k: int, n: int) -> list[np.ndarray]:
+    sizes = [1] + [int(rng.integers(1, 7)) for _ in range(k - 2)] + [1]
+    decimals = int(rng.integers(1, 4))
+    tab = [np.round(rng.uniform(0.2, 2, (sizes[i], sizes[i + 1], n)), decimals)
+           for i in range(k - 1)]  # fmt: skip
+    if rng.random() < 0.2:
+        for t in tab:
+            t[rng.random(t.shape) < 0.1] = np.inf
+    return tab
+
+
+@pytest.mark.parametrize("seed", range(8))
+def test_the_chain_choices_follow_the_numpy_rules_to_the_bit(seed: int) -> None:
+    """Also over more than 8 and 128 segments (numpy sums those in partial sums)."""
+    rng = np.random.default_rng(500 + seed)
+    for k in [*rng.integers(2, 9, 40).tolist(), 12, 30, 140]:
+        tab = _chain_tables(rng, k, int(rng.integers(1, 7)))
+        flags, expected = _chain_numpy(tab)
+        chosen = np.zeros_like(expected)
+        assert chain_choices(tuple(tab), CHAIN_GAIN, CHAIN_TIE, CHAIN_DESCENT, CHAIN_JOINT,
+                             chosen) == flags  # fmt: skip
+        if flags:
+            assert np.array_equal(chosen, expected)
+
+
+def test_the_chosen_chains_are_no_longer_than_the_current_ones() -> None:
+    """Whatever it reports, the chains it leaves are valid candidates and no longer in total
+    than every via's first (the current state), shorter when it reports a gain."""
+    rng = np.random.default_rng(7)
+    for _ in range(100):
+        k, n = int(rng.integers(3, 8)), int(rng.integers(1, 5))
+        tab = _chain_tables(rng, k, n)
+        chosen = np.zeros((k, n), dtype=np.int64)
+        flags = chain_choices(tuple(tab), CHAIN_GAIN, CHAIN_TIE, CHAIN_DESCENT, CHAIN_JOINT,
+                              chosen)  # fmt: skip
+        J = np.arange(n)
+        total = sum(t[chosen[i], chosen[i + 1], J].max() for i, t in enumerate(tab))
+        start = sum(t[0, 0].max() for t in tab)
+        assert all(chosen[i].min() >= 0 and chosen[i].max() < len(t) for i, t in enumerate(tab))
+        assert total <= start
+        if flags & 2:
+            assert total < start
+
+
+def test_a_malformed_chain_is_refused_by_name() -> None:
+    tab = (np.ones((1, 2, 3)), np.ones((2, 1, 3)))
+    chosen = np.zeros((3, 3), dtype=np.int64)
+    for tables, out, error, message in (
+        ((np.ones((1, 2, 3)), np.ones((3, 1, 3))), chosen, TypeError, "wrong shape"),
+        ((np.ones((1, 2, 3)), np.ones((2, 1, 2))), chosen, TypeError, "wrong shape"),
+        (tab, chosen[:2], TypeError, "chosen has the wrong shape"),
+        (tab, np.full((3, 3), 2, dtype=np.int64), ValueError, r"chosen\[0, 0\] is 2"),
+        ((), chosen, TypeError, "tables must be a tuple of at least one array"),
+        ([*tab], chosen, TypeError, "tables must be a tuple"),
+        ((np.ones((1, 0, 3)), np.ones((0, 1, 3))), chosen, ValueError, "no candidate"),
+    ):
+        with pytest.raises(error, match=message):
+            chain_choices(tables, CHAIN_GAIN, CHAIN_TIE, 1, 1, out)
+    with pytest.raises(ValueError, match="descent_passes must be 0 or more"):
+        chain_choices(tab, CHAIN_GAIN, CHAIN_TIE, -1, 1, chosen)
+    with pytest.raises(TypeError, match="takes tables"):
+        chain_choices(tab, CHAIN_GAIN)  # type: ignore[call-arg]

@@ -109,18 +109,25 @@ class Vias:
             return T, self._never
         return T, e.out.independent_min_durations  # a list: the array is seldom needed
 
-    def table(self, i: int, v0: FloatArray, a0: FloatArray, v1: FloatArray,
-              a1: FloatArray) -> FloatArray:  # fmt: skip
-        """``(A, B, n)`` [s] every joint's own duration in segment ``i`` from each of ``A``
-        states ``(v0, a0)`` to each of ``B`` states ``(v1, a1)`` (each ``(·, n)``), in one
-        engine call."""
-        A, B, n = len(v0), len(v1), self.n
-        J = np.tile(np.arange(n), A * B)
-        d = self.engine.joints(
-            J, self.W[i][J], np.repeat(v0, B, axis=0).ravel(), np.repeat(a0, B, axis=0).ravel(),
-            self.W[i + 1][J], np.tile(v1, (A, 1)).ravel(), np.tile(a1, (A, 1)).ravel(),
-        )  # fmt: skip
-        return d.reshape(A, B, n)
+    def tables(self, states: list[tuple[FloatArray, FloatArray]]) -> tuple[FloatArray, ...]:
+        """Per segment ``i``, ``(A, B, n)`` [s] every joint's own duration from each of the
+        ``A`` states ``states[i]`` (velocities and accelerations, each ``(A, n)``) at via ``i``
+        to each of the ``B`` states ``states[i + 1]``; every segment in one engine call."""
+        n, parts = self.n, []
+        for i in range(self.k - 1):
+            (v0, a0), (v1, a1) = states[i], states[i + 1]
+            A, B = len(v0), len(v1)
+            J = np.tile(np.arange(n), A * B)
+            parts.append((J, self.W[i][J], np.repeat(v0, B, axis=0).ravel(),
+                          np.repeat(a0, B, axis=0).ravel(), self.W[i + 1][J],
+                          np.tile(v1, (A, 1)).ravel(), np.tile(a1, (A, 1)).ravel()))  # fmt: skip
+        d = self.engine.joints(*(np.concatenate(column) for column in zip(*parts, strict=True)))
+        out, at = [], 0
+        for i in range(self.k - 1):
+            A, B = len(states[i][0]), len(states[i + 1][0])
+            out.append(d[at : at + A * B * n].reshape(A, B, n))
+            at += A * B * n
+        return tuple(out)
 
     def around(self, m: int, V: FloatArray, A: FloatArray, js: np.ndarray, t_in: FloatArray,
                t_out: FloatArray) -> None:  # fmt: skip

@@ -471,6 +471,289 @@ static void pair_fit(const pair_t *t, double t0, double t1, double t2, int64_t *
     }
 }
 
+/* ------------------------------------------------------------------ the whole chain */
+/* numpy's argmax and argmin order: is s a new largest (least) after best (NaN wins, the first
+ * kept) */
+static inline bool more_than(double s, double best) {
+    if (best != best)
+        return false;
+    return s != s || s > best;
+}
+
+/* numpy's maximum and minimum of two: NaN if either is */
+static inline double nmin(double x, double y) {
+    if (x != x || y != y)
+        return NAN;
+    return x < y ? x : y;
+}
+
+/* the sum of v in numpy's order (its pairwise summation: in turn below 8 values, 8 partial
+ * sums up to 128, halves beyond), so totals compare as numpy's did */
+static double pairwise_sum(const double *v, npy_intp n) {
+    if (n < 8) {
+        double sum = 0.0;
+        for (npy_intp i = 0; i < n; i++)
+            sum += v[i];
+        return sum;
+    }
+    if (n <= 128) {
+        double r[8];
+        for (int k = 0; k < 8; k++)
+            r[k] = v[k];
+        npy_intp i = 8;
+        for (; i < n - n % 8; i += 8)
+            for (int k = 0; k < 8; k++)
+                r[k] += v[i + k];
+        double sum = ((r[0] + r[1]) + (r[2] + r[3])) + ((r[4] + r[5]) + (r[6] + r[7]));
+        for (; i < n; i++)
+            sum += v[i];
+        return sum;
+    }
+    npy_intp half = n / 2;
+    half -= half % 8;
+    return pairwise_sum(v, half) + pairwise_sum(v + half, n - half);
+}
+
+typedef struct {
+    npy_intp k, n;        /* vias (segments k − 1), joints */
+    const npy_intp *size; /* candidates at each via */
+    const double **tab;   /* per segment i, (size[i], size[i + 1], n): every joint's own
+                           * duration between every pair of candidates */
+    bool **back, **reach; /* per via (size[i], n): the end reachable from / reached at it */
+    double *into, *onward, *theta, *run, *T, *value; /* work */
+    keyed_t *sorted;
+    npy_intp *at, *path, *from;
+    double *cost_to, *cost_next;
+} chain_t;
+
+static inline double chain_cell(const chain_t *c, npy_intp i, npy_intp a, npy_intp b,
+                                npy_intp j) {
+    return c->tab[i][(a * c->size[i + 1] + b) * c->n + j];
+}
+
+/* reach[i + 1]: the candidates each joint reaches from reach[i] within `budget` */
+static void chain_step(chain_t *c, npy_intp i, double budget) {
+    npy_intp A = c->size[i], B = c->size[i + 1], n = c->n;
+    for (npy_intp b = 0; b < B; b++)
+        for (npy_intp j = 0; j < n; j++) {
+            bool any = false;
+            for (npy_intp a = 0; a < A && !any; a++)
+                any = c->reach[i][a * n + j] && chain_cell(c, i, a, b, j) <= budget;
+            c->reach[i + 1][b * n + j] = any;
+        }
+}
+
+static void chain_backwards(chain_t *c, const double *T) {
+    npy_intp n = c->n, last = c->k - 1;
+    for (npy_intp x = 0; x < c->size[last] * n; x++)
+        c->back[last][x] = true;
+    for (npy_intp i = last - 1; i >= 0; i--) {
+        npy_intp A = c->size[i], B = c->size[i + 1];
+        for (npy_intp a = 0; a < A; a++)
+            for (npy_intp j = 0; j < n; j++) {
+                bool any = false;
+                for (npy_intp b = 0; b < B && !any; b++)
+                    any = chain_cell(c, i, a, b, j) <= T[i] && c->back[i + 1][b * n + j];
+                c->back[i][a * n + j] = any;
+            }
+    }
+}
+
+/* budgets T lowered one at a time, or two neighbouring ones traded, while every joint keeps a
+ * chain of candidates within them (dhkin.traj._fastest_chain, budget_descent) */
+static void chain_descent(chain_t *c, double *T, double gain, npy_intp passes) {
+    npy_intp n = c->n, segments = c->k - 1;
+    for (npy_intp pass = 0; pass < passes; pass++) {
+        bool improved = false;
+        chain_backwards(c, T);
+        for (npy_intp x = 0; x < c->size[0] * n; x++)
+            c->reach[0][x] = true;
+        for (npy_intp i = 0; i < segments; i++) {
+            npy_intp A = c->size[i], B = c->size[i + 1];
+            double least = -INFINITY;
+            for (npy_intp j = 0; j < n; j++) {
+                double low = INFINITY;
+                for (npy_intp a = 0; a < A; a++) {
+                    if (!c->reach[i][a * n + j])
+                        continue;
+                    for (npy_intp b = 0; b < B; b++)
+                        if (c->back[i + 1][b * n + j])
+                            low = nmin(low, chain_cell(c, i, a, b, j));
+                }
+                least = nmax(least, low);
+            }
+            if (least < T[i] - gain) {
+                T[i] = least;
+                improved = true;
+            }
+            if (i + 1 < segments) {
+                npy_intp C2 = c->size[i + 2], count = 0;
+                for (npy_intp b = 0; b < B; b++)
+                    for (npy_intp j = 0; j < n; j++) {
+                        double in = INFINITY, on = INFINITY;
+                        for (npy_intp a = 0; a < A; a++)
+                            if (c->reach[i][a * n + j])
+                                in = nmin(in, chain_cell(c, i, a, b, j));
+                        for (npy_intp e = 0; e < C2; e++)
+                            if (c->back[i + 2][e * n + j])
+                                on = nmin(on, chain_cell(c, i + 1, b, e, j));
+                        c->into[b * n + j] = in;
+                        c->onward[b * n + j] = on;
+                        if (isfinite(in) && in <= T[i] + gain)
+                            c->theta[count++] = in;
+                    }
+                count = unique(c->theta, count);
+                if (count > 0) { /* per threshold θ, the least second budget every joint needs */
+                    for (npy_intp j = 0; j < n; j++) {
+                        keyed_t *s = c->sorted + j * B;
+                        for (npy_intp b = 0; b < B; b++)
+                            s[b] = (keyed_t){c->into[b * n + j], b};
+                        qsort(s, (size_t)B, sizeof *s, compare_keyed);
+                        c->at[j] = 0;
+                        c->run[j] = INFINITY;
+                    }
+                    double best_sum = INFINITY, best_theta = 0.0, best_second = 0.0;
+                    bool first = true;
+                    for (npy_intp t = 0; t < count; t++) {
+                        double second = -INFINITY;
+                        for (npy_intp j = 0; j < n; j++) {
+                            const keyed_t *s = c->sorted + j * B;
+                            while (c->at[j] < B && s[c->at[j]].value <= c->theta[t]) {
+                                c->run[j] = nmin(c->run[j], c->onward[s[c->at[j]].index * n + j]);
+                                c->at[j]++;
+                            }
+                            second = nmax(second, c->run[j]);
+                        }
+                        double sum = c->theta[t] + second;
+                        if (first || less_than(sum, best_sum)) {
+                            best_sum = sum;
+                            best_theta = c->theta[t];
+                            best_second = second;
+                            first = false;
+                        }
+                    }
+                    if (best_theta + best_second < T[i] + T[i + 1] - gain) {
+                        T[i] = best_theta;
+                        T[i + 1] = best_second;
+                        improved = true;
+                    }
+                }
+            }
+            chain_step(c, i, T[i]);
+        }
+        if (!improved)
+            break;
+    }
+}
+
+/* per joint a chain of candidates within the budgets T, using them most tightly */
+static void chain_within(chain_t *c, const double *T, int64_t *chosen) {
+    npy_intp n = c->n, segments = c->k - 1;
+    for (npy_intp x = 0; x < c->size[0] * n; x++)
+        c->reach[0][x] = true;
+    for (npy_intp i = 0; i < segments; i++)
+        chain_step(c, i, T[i]);
+    for (npy_intp j = 0; j < n; j++) {
+        npy_intp b = 0;
+        chosen[segments * n + j] = 0;
+        for (npy_intp i = segments - 1; i >= 0; i--) {
+            npy_intp which = 0;
+            double best = 0.0;
+            bool any = false;
+            for (npy_intp a = 0; a < c->size[i]; a++) {
+                double d = chain_cell(c, i, a, b, j);
+                if (!(c->reach[i][a * n + j] && d <= T[i]))
+                    continue;
+                if (!any || more_than(d, best)) {
+                    best = d;
+                    which = a;
+                    any = true;
+                }
+            }
+            b = which;
+            chosen[i * n + j] = (int64_t)b;
+        }
+    }
+}
+
+/* the sum over segments of the slowest joint's duration of the chosen candidates */
+static double chain_value(chain_t *c, const int64_t *chosen) {
+    npy_intp n = c->n, segments = c->k - 1;
+    for (npy_intp i = 0; i < segments; i++) {
+        double most = -INFINITY;
+        for (npy_intp j = 0; j < n; j++)
+            most = nmax(most, chain_cell(c, i, chosen[i * n + j], chosen[(i + 1) * n + j], j));
+        c->value[i] = most;
+    }
+    return pairwise_sum(c->value, segments);
+}
+
+/* one joint at a time, its best chain given the others (dynamic programming); chosen updated
+ * in place: true if the total got shorter */
+static bool chain_joints(chain_t *c, int64_t *chosen, double gain, double tie, npy_intp passes) {
+    npy_intp n = c->n, segments = c->k - 1;
+    double current = chain_value(c, chosen), start = current;
+    for (npy_intp pass = 0; pass < passes; pass++) {
+        bool changed = false;
+        for (npy_intp j = 0; j < n; j++) {
+            for (npy_intp i = 0; i < segments; i++) { /* the other joints' longest */
+                double most = -INFINITY;
+                for (npy_intp o = 0; o < n; o++)
+                    if (o != j)
+                        most = nmax(most, chain_cell(c, i, chosen[i * n + o],
+                                                     chosen[(i + 1) * n + o], o));
+                c->T[i] = n > 1 ? most : 0.0;
+            }
+            for (npy_intp a = 0; a < c->size[0]; a++)
+                c->cost_to[a] = 0.0;
+            npy_intp offset = 0;
+            for (npy_intp i = 0; i < segments; i++) {
+                npy_intp A = c->size[i], B = c->size[i + 1];
+                double others = c->T[i];
+                for (npy_intp b = 0; b < B; b++) {
+                    double best = 0.0;
+                    npy_intp which = 0;
+                    for (npy_intp a = 0; a < A; a++) {
+                        double own = chain_cell(c, i, a, b, j), cost = nmax(others, own);
+                        if (isfinite(others))
+                            cost = cost + tie * nmax(others - own, 0.0);
+                        double total = c->cost_to[a] + cost;
+                        if (a == 0 || less_than(total, best)) {
+                            best = total;
+                            which = a;
+                        }
+                    }
+                    c->cost_next[b] = best;
+                    c->from[offset + b] = which;
+                }
+                for (npy_intp b = 0; b < B; b++)
+                    c->cost_to[b] = c->cost_next[b];
+                offset += B;
+            }
+            npy_intp p = 0; /* the last via's one candidate, then back along the segments */
+            for (npy_intp i = 0; i <= segments; i++)
+                c->path[i] = chosen[i * n + j];
+            for (npy_intp i = segments - 1; i >= 0; i--) {
+                offset -= c->size[i + 1];
+                p = c->from[offset + p];
+                chosen[i * n + j] = (int64_t)p;
+            }
+            chosen[segments * n + j] = 0;
+            double value = chain_value(c, chosen);
+            if (value < current - gain) {
+                current = value;
+                changed = true;
+            } else {
+                for (npy_intp i = 0; i <= segments; i++)
+                    chosen[i * n + j] = c->path[i];
+            }
+        }
+        if (!changed)
+            break;
+    }
+    return current < start - gain;
+}
+
 /* ------------------------------------------------------------------ entry points */
 static PyArrayObject *arg(PyObject *obj, const char *fname, const char *name, int type, int ndim,
                           const npy_intp *shape, bool writable) {
@@ -643,6 +926,144 @@ static PyObject *py_single_move(PyObject *self, PyObject *const *args, Py_ssize_
     return Py_BuildValue("nnddn", (Py_ssize_t)at[0], (Py_ssize_t)at[1], r, u, (Py_ssize_t)rows);
 }
 
+static PyObject *py_chain_choices(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
+    static const char *f = "chain_choices";
+    if (nargs != 6) {
+        PyErr_Format(PyExc_TypeError,
+                     "%s takes tables, gain, tie, descent_passes, joint_passes and chosen, got %zd "
+                     "arguments",
+                     f, nargs);
+        return NULL;
+    }
+    if (!PyTuple_Check(args[0]) || PyTuple_GET_SIZE(args[0]) < 1) {
+        PyErr_Format(PyExc_TypeError, "%s: tables must be a tuple of at least one array", f);
+        return NULL;
+    }
+    npy_intp segments = PyTuple_GET_SIZE(args[0]), k = segments + 1, n = -1;
+    double gain, tie;
+    if (!dhkin_double_arg(args[1], &gain) || !dhkin_double_arg(args[2], &tie))
+        return NULL;
+    long passes[2];
+    for (int i = 0; i < 2; i++) {
+        passes[i] = PyLong_AsLong(args[3 + i]);
+        if (passes[i] == -1 && PyErr_Occurred())
+            return NULL;
+        if (passes[i] < 0) {
+            PyErr_Format(PyExc_ValueError, "%s: %s must be 0 or more, got %ld", f,
+                         i == 0 ? "descent_passes" : "joint_passes", passes[i]);
+            return NULL;
+        }
+    }
+    npy_intp *size = malloc(sizeof(npy_intp) * (size_t)k);
+    const double **tab = malloc(sizeof(double *) * (size_t)segments);
+    if (size == NULL || tab == NULL) {
+        free(size);
+        free(tab);
+        return PyErr_NoMemory();
+    }
+    for (npy_intp i = 0; i < segments; i++) {
+        npy_intp shape[3] = {i == 0 ? -1 : size[i], -1, n};
+        PyArrayObject *t = arg(PyTuple_GET_ITEM(args[0], i), f, "each of tables", NPY_FLOAT64, 3,
+                               shape, false);
+        if (t == NULL || (i == 0 && PyArray_DIM(t, 2) < 1) || PyArray_DIM(t, 0) < 1 ||
+            PyArray_DIM(t, 1) < 1) {
+            if (t != NULL)
+                PyErr_Format(PyExc_ValueError,
+                             "%s: table %zd has no candidate or no joint (shape %zd, %zd, %zd)", f,
+                             (Py_ssize_t)i, (Py_ssize_t)PyArray_DIM(t, 0),
+                             (Py_ssize_t)PyArray_DIM(t, 1), (Py_ssize_t)PyArray_DIM(t, 2));
+            free(size);
+            free(tab);
+            return NULL;
+        }
+        if (i == 0) {
+            size[0] = PyArray_DIM(t, 0);
+            n = PyArray_DIM(t, 2);
+        }
+        size[i + 1] = PyArray_DIM(t, 1);
+        tab[i] = PyArray_DATA(t);
+    }
+    npy_intp cshape[2] = {k, n};
+    PyArrayObject *chosen = arg(args[5], f, "chosen", NPY_INT64, 2, cshape, true);
+    if (chosen == NULL) {
+        free(size);
+        free(tab);
+        return NULL;
+    }
+    int64_t *pick = PyArray_DATA(chosen);
+    for (npy_intp i = 0; i < k; i++)
+        for (npy_intp j = 0; j < n; j++)
+            if (pick[i * n + j] < 0 || pick[i * n + j] >= size[i]) {
+                PyErr_Format(PyExc_ValueError,
+                             "%s: chosen[%zd, %zd] is %lld, not a candidate of that via (0 to "
+                             "%zd)",
+                             f, (Py_ssize_t)i, (Py_ssize_t)j, (long long)pick[i * n + j],
+                             (Py_ssize_t)(size[i] - 1));
+                free(size);
+                free(tab);
+                return NULL;
+            }
+    npy_intp cells = 0, largest = 0;
+    for (npy_intp i = 0; i < k; i++) {
+        cells += size[i];
+        largest = size[i] > largest ? size[i] : largest;
+    }
+    chain_t c = {.k = k, .n = n, .size = size, .tab = tab};
+    bool *flags = malloc(sizeof(bool) * (size_t)(2 * cells * n));
+    c.back = malloc(sizeof(bool *) * (size_t)(2 * k));
+    /* into, onward, theta (per candidate and joint), run (per joint), others, value, budgets,
+     * T0 (per via), cost_to, cost_next (per candidate) */
+    double *work = malloc(sizeof(double) * (size_t)(3 * largest * n + n + 4 * k + 2 * largest));
+    c.sorted = malloc(sizeof(keyed_t) * (size_t)(largest * n));
+    npy_intp *ints = malloc(sizeof(npy_intp) * (size_t)(n + k + cells));
+    bool ok = flags != NULL && c.back != NULL && work != NULL && c.sorted != NULL && ints != NULL;
+    int result = 0;
+    if (ok) {
+        c.reach = c.back + k;
+        for (npy_intp i = 0, at = 0; i < k; i++) {
+            c.back[i] = flags + at * n;
+            c.reach[i] = flags + (cells + at) * n;
+            at += size[i];
+        }
+        c.into = work;
+        c.onward = c.into + largest * n;
+        c.theta = c.onward + largest * n;
+        c.run = c.theta + largest * n;
+        c.T = c.run + n;
+        c.value = c.T + k;
+        double *budgets = c.value + k, *T0 = budgets + k;
+        c.cost_to = T0 + k;
+        c.cost_next = c.cost_to + largest;
+        c.at = ints;
+        c.path = c.at + n;
+        c.from = c.path + k;
+        Py_BEGIN_ALLOW_THREADS
+        for (npy_intp i = 0; i < segments; i++) { /* the current chain: every via's first */
+            double most = -INFINITY;
+            for (npy_intp j = 0; j < n; j++)
+                most = nmax(most, tab[i][j]);
+            T0[i] = budgets[i] = most;
+        }
+        chain_descent(&c, budgets, gain, passes[0]);
+        bool lowered = pairwise_sum(budgets, segments) < pairwise_sum(T0, segments) - gain;
+        if (lowered)
+            chain_within(&c, budgets, pick);
+        bool improved = chain_joints(&c, pick, gain, tie, passes[1]);
+        result = (lowered ? 1 : 0) | (improved ? 2 : 0);
+        Py_END_ALLOW_THREADS
+    }
+    free(flags);
+    free(c.back);
+    free(work);
+    free(c.sorted);
+    free(ints);
+    free(size);
+    free(tab);
+    if (!ok)
+        return PyErr_NoMemory();
+    return PyLong_FromLong(result);
+}
+
 static PyObject *py_pair_choices(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
     static const char *f = "pair_choices";
     if (nargs != 6) {
@@ -753,6 +1174,14 @@ static PyObject *py_pair_choices(PyObject *self, PyObject *const *args, Py_ssize
 }
 
 static PyMethodDef methods[] = {
+    {"chain_choices", (PyCFunction)(void (*)(void))py_chain_choices, METH_FASTCALL,
+     "chain_choices(tables, gain, tie, descent_passes, joint_passes, chosen) -> int: a chain\n"
+     "round's choice of one candidate per joint at every via (see the C source): tables a tuple\n"
+     "of the k - 1 segments' (C_i, C_i+1, n) float64 tables of every joint's own duration\n"
+     "between every pair of candidates (candidate 0 the current state, one candidate at each\n"
+     "end); chosen (k, n) int64, the chains to start from (zeros: the current ones), updated in\n"
+     "place. Returns 1 if the budget descent lowered the segments' budgets, plus 2 if the\n"
+     "per-joint chains shortened the total."},
     {"single_move", (PyCFunction)(void (*)(void))py_single_move, METH_FASTCALL,
      "single_move(q, ends, x, limits, d_in, d_out, total, gain, safety, h, joint, move)\n"
      "-> (joint, move, r, u, rows): the next move of one joint at a via, from (joint, move) on,\n"

@@ -53,3 +53,12 @@ def single_move(
     move: int,
     /,
 ) -> tuple[int, int, float, float, int]: ...
+def chain_choices(
+    tables: tuple[NDArray[np.float64], ...],
+    gain: float,
+    tie: float,
+    descent_passes: int,
+    joint_passes: int,
+    chosen: NDArray[np.int64],
+    /,
+) -> int: ...
