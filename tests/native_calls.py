@@ -369,25 +369,6 @@ def jerk_kernel_calls() -> None:
     call(S.shortest_duration, *([np.nan] * 9))
     call(S.shortest_duration, 1.0, raises=TypeError)
     call(S.shortest_duration, *(["x"] * 9), raises=TypeError)
-    n, c = 6, 5  # one via's candidates, as the search's via steps ask
-    ends = [x[:n].copy() for x in good[:6]]
-    qa, va, aa, qb, vb, ab = ends
-    qm = (qa + qb) / 2
-    V, A = np.tile(v[0][:n], (c - 1, 1)), np.tile(a[0][:n], (c - 1, 1))
-    limits = [V_[:n].copy() for V_ in (good[6], good[7], good[8])]
-    V[1, 2], A[0, 3] = np.nan, 1e300
-    joints = np.arange(n, dtype=np.int64)
-    tables = (np.empty((c, n)), np.empty((c, n)))
-    args = [qa, qm, qb, va, aa, vb, ab, V, A, *limits]
-    call(S.via_durations, *args, joints, joints[::2].copy(), *tables)
-    call(S.via_durations, *args, joints[:0], joints[:0], *tables)
-    call(S.via_durations, *args, joints + 1, joints, *tables, raises=ValueError)
-    call(S.via_durations, *args, joints - 7, joints, *tables, raises=ValueError)
-    call(S.via_durations, *args, joints, joints, tables[0][:-1], tables[1], raises=TypeError)
-    call(S.via_durations, *args, joints.astype(float), joints, *tables, raises=TypeError)
-    call(S.via_durations, *args[:7], V[:, :-1].copy(), A, *limits, joints, joints, *tables,
-         raises=TypeError)  # fmt: skip
-    call(S.via_durations, *args, raises=TypeError)
     big = [np.tile(x, 100) for x in good]  # 6400 rows: chunks on every thread
     out = np.empty(len(big[0]))
     call(S.shortest_durations, *big, out)
@@ -440,6 +421,17 @@ def choice_calls() -> None:
         changed[index] = bad
         call(Q.via_step, *changed, raises=error)
     call(Q.via_step, *step[:5], raises=TypeError)
+    for relevant in (0.0, 0.8, np.nan):
+        call(Q.first_bounds, q, ends, V, A, limits, rng.uniform(0, 2, n), np.full(n, np.inf),
+             relevant, np.empty(C - 1))  # fmt: skip
+    call(Q.first_bounds, q, ends, V[:0], A[:0], limits, np.ones(n), np.ones(n), 0.8, np.empty(0))
+    call(Q.first_bounds, q, ends, V, A, limits, np.ones(n), np.ones(n), 0.8, np.empty(C),
+         raises=TypeError)  # fmt: skip
+    call(Q.first_bounds, q[:2], ends, V, A, limits, np.ones(n), np.ones(n), 0.8, np.empty(C - 1),
+         raises=TypeError)  # fmt: skip
+    call(Q.first_bounds, q, ends, V, A, limits, np.ones(n - 1), np.ones(n), 0.8,
+         np.empty(C - 1), raises=TypeError)  # fmt: skip
+    call(Q.first_bounds, q, ends, raises=TypeError)
     limits4 = np.vstack([limits, limits[1]])
     x = rng.uniform(-1, 1, (2, n))
     for d, total, h in ((np.ones(n), 10.0, 0.25), (np.full(n, np.nan), np.nan, 1e300),

@@ -519,8 +519,7 @@ def test_judging_by_the_joints_own_durations_changes_no_plan(
     w = np.clip(rng.uniform(0.6 * lo + 0.4 * hi - 0.5, 0.4 * lo + 0.6 * hi + 0.5, size=(k, 6)),
                 lo, hi)  # fmt: skip
     quick = fastest_plan(w, paper_limits)
-    monkeypatch.setattr(Vias, "relevant", lambda self, m: np.ones(self.n, dtype=bool))
-    monkeypatch.setattr(vias_module, "RELEVANT", 0.0)  # a via step's: every joint planned
+    monkeypatch.setattr(vias_module, "RELEVANT", 0.0)  # every joint planned
     moves = vias_module.single_move  # every move of one joint planned whole
     monkeypatch.setattr(vias_module, "single_move", lambda *a: moves(*a[:6], np.inf, *a[7:]))
     monkeypatch.setattr(Vias, "try_first",

@@ -3,10 +3,11 @@
 ``via_choices`` and ``pair_choices`` pick one grid state per joint at one via, or at two
 neighbouring vias, from tables of every joint's own durations; ``via_step`` plans those tables with
 the one-joint kernel as its choice needs them; ``single_move`` finds the next move of one joint
-that may shorten a via's segments; ``chain_choices`` chooses over the whole chain of vias. Checked
-here against every choice enumerated (the first choice is the least sum there is), against the
-search's earlier numpy formulation of the same rules (ties, infinities, zero durations: the same
-choices to the bit), and on malformed arrays (a TypeError or ValueError naming the argument).
+that may shorten a via's segments, ``first_bounds`` bounds a via's candidates' segments from below;
+``chain_choices`` chooses over the whole chain of vias. Checked here against every choice
+enumerated (the first choice is the least sum there is), against the search's earlier numpy
+formulation of the same rules (ties, infinities, zero durations: the same choices to the bit), and
+on malformed arrays (a TypeError or ValueError naming the argument).
 """
 
 from __future__ import annotations
@@ -26,6 +27,7 @@ from dhkin.traj._fastest_chain import TIE as CHAIN_TIE
 from dhkin.traj._fastest_pairs import shortest_choices
 from dhkin.traj._nativechoice import (
     chain_choices,
+    first_bounds,
     pair_choices,
     single_move,
     via_choices,
@@ -244,6 +246,20 @@ def _step_case(rng: np.random.Generator, C: int, n: int) -> dict[str, np.ndarray
             "t_in": t_in, "t_out": t_out}  # fmt: skip
 
 
+def _step_case_tables(case: dict[str, np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
+    """The case's tables recomputed by the kernel from its candidates ``V``, ``A`` (row 0 as
+    it is)."""
+    q, e, lim = case["q"], case["ends"], case["limits"]
+    t_in, t_out = case["t_in"].copy(), case["t_out"].copy()
+    for r, (v, a) in enumerate(zip(case["V"], case["A"], strict=True), start=1):
+        for j in range(q.shape[1]):
+            t_in[r, j] = shortest_duration(q[0, j], e[0, j], e[1, j], q[1, j], v[j], a[j],
+                                           *lim[:, j])  # fmt: skip
+            t_out[r, j] = shortest_duration(q[1, j], v[j], a[j], q[2, j], e[2, j], e[3, j],
+                                            *lim[:, j])  # fmt: skip
+    return t_in, t_out
+
+
 def _step_numpy(case: dict[str, np.ndarray], relevant: float, tries: int) -> list[np.ndarray]:
     """The via step's choices by the numpy rules: the joints near the slowest planned at first,
     the choice made again with a kept joint that does not fit planned too."""
@@ -348,6 +364,30 @@ def test_a_malformed_via_step_is_refused_by_name() -> None:
             via_step(*changed)
     with pytest.raises(TypeError, match="takes 13 arguments"):
         via_step(*args[:5])
+
+
+@pytest.mark.parametrize("relevant", [0.0, 0.8, 1.0])
+def test_first_bounds_are_the_relevant_joints_longest_durations(relevant: float) -> None:
+    """Per candidate, the sum of the two segments' longest own durations (the kernel's) over
+    the joints near the slowest of the current state's; a candidate the kernel cannot judge
+    (its state must brake) gets −inf, to be planned whole."""
+    rng = np.random.default_rng(11)
+    for _ in range(20):
+        C, n = int(rng.integers(2, 8)), int(rng.integers(1, 7))
+        case = _step_case(rng, C, n)
+        lim = case["limits"]
+        if rng.random() < 0.3:
+            case["V"][0, 0], case["A"][0, 0] = 0.99 * lim[0, 0], 0.5 * lim[1, 0]
+        d_in, d_out = case["t_in"][0].copy(), case["t_out"][0].copy()
+        bounds = np.empty(C - 1)
+        rows = first_bounds(case["q"], case["ends"], case["V"], case["A"], lim, d_in, d_out,
+                            relevant, bounds)  # fmt: skip
+        js = np.flatnonzero((d_in >= relevant * d_in.max()) | (d_out >= relevant * d_out.max()))
+        assert rows == (C - 1) * 2 * len(js)
+        t_in, t_out = _step_case_tables(case)
+        expected = t_in[1:, js].max(axis=1) + t_out[1:, js].max(axis=1)
+        expected[np.isnan(expected)] = -np.inf
+        np.testing.assert_array_equal(bounds, expected)
 
 
 SAFETY = 1.0 - 1e-9

@@ -262,41 +262,6 @@ def test_the_engine_plans_the_rows_it_does_not_cover_with_ruckig(m710: dhkin.Rob
     assert engine.joint_count == 3
 
 
-def test_a_via_s_candidates_around_it_are_the_rows_one_at_a_time(m710: dhkin.Robot) -> None:
-    """``SegmentEngine.around``: each written entry of the two tables is :meth:`joint`'s for its
-    row (the kernel's, or ruckig's where a candidate must brake), the entries of joints not asked
-    for are left as they were, and every row is counted once."""
-    limits = m710.limits()
-    assert limits.velocity is not None and limits.acceleration is not None
-    assert limits.jerk is not None
-    engine = SegmentEngine(limits)
-    rng = np.random.default_rng(4)
-    n, c = m710.n, 7
-    q = tuple(rng.uniform(-1, 1, n) for _ in range(3))
-    before, after = (_states(rng, n, limits.velocity, limits.acceleration, limits.jerk)
-                     for _ in range(2))  # fmt: skip
-    V, A = (np.empty((c - 1, n)) for _ in range(2))
-    for r in range(c - 1):
-        V[r], A[r] = _states(rng, n, limits.velocity, limits.acceleration, limits.jerk)
-    V[2, 1], A[2, 1] = 0.99 * limits.velocity[1], 0.5 * limits.acceleration[1]  # must brake
-    ins, outs = np.array([0, 1, 4]), np.array([1, 5])
-    t_in, t_out = np.full((c, n), -1.0), np.full((c, n), -1.0)
-    engine.around(q, before, after, V, A, ins, outs, t_in, t_out)
-    assert engine.joint_count == (len(ins) + len(outs)) * (c - 1)
-    alone = SegmentEngine(limits)
-    for j in range(n):
-        for r in range(c - 1):
-            expect_in = alone.joint(j, q[0][j], before[0][j], before[1][j], q[1][j], V[r, j],
-                                    A[r, j]) if j in ins else -1.0  # fmt: skip
-            expect_out = alone.joint(j, q[1][j], V[r, j], A[r, j], q[2][j], after[0][j],
-                                     after[1][j]) if j in outs else -1.0  # fmt: skip
-            assert t_in[r + 1, j] == expect_in and t_out[r + 1, j] == expect_out
-    assert (t_in[0] == -1.0).all() and (t_out[0] == -1.0).all()
-    assert math.isnan(shortest_duration(q[1][1], V[2, 1], A[2, 1], q[2][1], after[0][1],
-                                        after[1][1], limits.velocity[1],
-                                        limits.acceleration[1], limits.jerk[1]))  # fmt: skip
-
-
 @pytest.mark.parametrize(
     ("change", "message"),
     [

@@ -23,7 +23,7 @@ from dhkin.errors import NotBuiltError
 from dhkin.limits import POSITION_TOL, JointLimits
 
 try:  # built at install
-    from dhkin.traj._nativejerk import shortest_duration, shortest_durations, via_durations
+    from dhkin.traj._nativejerk import shortest_duration, shortest_durations
 except ImportError as exc:  # a source tree used without building it
     raise NotBuiltError("dhkin.traj._nativejerk") from exc
 
@@ -134,36 +134,6 @@ class SegmentEngine:
             out[missed] = self._ruckig_joints(js[missed], p0[missed], u0[missed], b0[missed],
                                               p1[missed], u1[missed], b1[missed])  # fmt: skip
         return out
-
-    def around(self, q: tuple[FloatArray, FloatArray, FloatArray],
-               before: tuple[FloatArray, FloatArray], after: tuple[FloatArray, FloatArray],
-               V: FloatArray, A: FloatArray, ins: np.ndarray, outs: np.ndarray,
-               t_in: FloatArray, t_out: FloatArray) -> None:  # fmt: skip
-        """:meth:`joints` around one via, for each of its candidate states ``(V, A)``
-        ``(C − 1, n)`` [rad/s, rad/s²]: into rows 1… of ``t_in`` ``(C, n)`` [s] the own shortest
-        duration of each joint of ``ins`` from its state ``before`` ``(v, a)`` (each ``(n,)``)
-        at the previous via, and into ``t_out`` that of each joint of ``outs`` to its state
-        ``after`` at the next; ``q`` the three vias' positions ``(n,)`` [rad]. One call of the
-        compiled kernel; the entries it does not cover by ruckig."""
-        c = len(V)
-        self.joint_count += (len(ins) + len(outs)) * c
-        ins, outs = (np.ascontiguousarray(x, dtype=np.int64) for x in (ins, outs))
-        missed = via_durations(*q, *before, *after, V, A, self.vmax, self._amax, self._jmax,
-                               ins, outs, t_in, t_out)  # fmt: skip
-        if not missed:
-            return
-        for side, (js, table) in enumerate(((ins, t_in), (outs, t_out))):
-            rows, cols = np.nonzero(np.isnan(table[1:, js]))
-            if not len(rows):
-                continue
-            j = js[cols]
-            v, a = V[rows, j], A[rows, j]
-            (qa, qb), (sv, sa) = (q[side][j], q[side + 1][j]), (before if side == 0 else after)
-            if side == 0:
-                found = self._ruckig_joints(j, qa, sv[j], sa[j], qb, v, a)
-            else:
-                found = self._ruckig_joints(j, qa, v, a, qb, sv[j], sa[j])
-            table[rows + 1, j] = found
 
     def _ruckig_joints(self, js: np.ndarray, q0: FloatArray, v0: FloatArray, a0: FloatArray,
                        q1: FloatArray, v1: FloatArray, a1: FloatArray) -> FloatArray:  # fmt: skip

@@ -5,8 +5,9 @@ A search holds every inner via's state in box coordinates (per joint ``r``, ``u`
 ``[−1, 1]``: velocity and acceleration as fractions of what the joint can both arrive and leave
 with), each segment's synchronised duration and every joint's own shortest duration in each
 segment (:class:`Vias`). A candidate state is judged first by the joints' own durations
-(:meth:`Vias.around`, :meth:`Vias.next_move`), which bound the segment's from below, and planned
-whole only when it can still shorten the plan (:meth:`Vias.try_via`).
+(:meth:`Vias.step_choices`, :meth:`Vias.try_first`, :meth:`Vias.next_move`), which bound the
+segment's from below, and planned whole only when it can still shorten the plan
+(:meth:`Vias.try_via`).
 """
 
 from __future__ import annotations
@@ -16,7 +17,7 @@ import numpy as np
 from dhkin._validate import FloatArray
 from dhkin.traj._fastest_chain import GAIN
 from dhkin.traj._fastest_engine import SegmentEngine
-from dhkin.traj._nativechoice import single_move, via_step
+from dhkin.traj._nativechoice import first_bounds, single_move, via_step
 
 SAFETY = 1.0 - 1e-9
 """Via states stay this fraction inside their feasible set."""
@@ -129,15 +130,6 @@ class Vias:
             at += A * B * n
         return tuple(out)
 
-    def around(self, m: int, V: FloatArray, A: FloatArray, js: np.ndarray, t_in: FloatArray,
-               t_out: FloatArray) -> None:  # fmt: skip
-        """Joints ``js``' own durations [s] in the segments before and after via ``m`` for the
-        candidate states ``(V, A)`` ``(C − 1, n)``, into rows 1… of ``t_in``, ``t_out``."""
-        (vp, ap), (vn, an) = (self.L[i] for i in (m - 1, m + 1))
-        self.engine.around((self.W[m - 1], self.W[m], self.W[m + 1]),
-                           (np.array(vp), np.array(ap)), (np.array(vn), np.array(an)), V, A,
-                           js, js, t_in, t_out)  # fmt: skip
-
     def step_choices(self, m: int, cands: FloatArray, tries: int,
                      grid: tuple[int, int] | None) -> np.ndarray:  # fmt: skip
         """``(count, n)`` the choices of a via step at via ``m`` over the candidates ``cands``
@@ -189,24 +181,20 @@ class Vias:
                 self.rows[keys[side][j]] = table[1:, j].copy()
         return picks[:count]
 
-    def relevant(self, m: int) -> np.ndarray:
-        """``(n,)`` the joints near the slowest one (:data:`RELEVANT` of its own duration) in
-        one of the two segments around via ``m``."""
-        d_in, d_out = self.D[m - 1], self.D[m]
-        return np.asarray((d_in >= RELEVANT * d_in.max()) | (d_out >= RELEVANT * d_out.max()))
-
     def try_first(self, m: int, xs: list[FloatArray]) -> bool:
         """Keep the first of the states ``xs`` (each ``(2, n)``) at via ``m`` that shortens its
-        two segments (:meth:`try_via`). A candidate whose slowest joints' own durations (planned
-        in one engine call) already leave no gain is not planned whole."""
+        two segments (:meth:`try_via`). A candidate whose slowest joints' own durations (the
+        joints near the slowest, :data:`RELEVANT`; by the compiled
+        :func:`dhkin.traj._nativechoice.first_bounds`) already leave no gain is not planned
+        whole."""
         if not xs:
             return False
-        X = np.stack(xs)
-        V, A = self.physical(X)
-        t_in, t_out = np.empty((len(xs) + 1, self.n)), np.empty((len(xs) + 1, self.n))
-        js = np.flatnonzero(self.relevant(m))  # the bound of these joints alone is one too
-        self.around(m, V, A, js, t_in, t_out)
-        bound = t_in[1:, js].max(axis=1) + t_out[1:, js].max(axis=1)
+        V, A = self.physical(np.stack(xs))
+        bound = np.empty(len(xs))
+        self.engine.joint_count += first_bounds(
+            self.W[m - 1 : m + 2], np.array([*self.L[m - 1], *self.L[m + 1]]), V, A,
+            self._limits4[:3], self.D[m - 1], self.D[m], RELEVANT, bound,
+        )  # fmt: skip
         before = self.T[m - 1] + self.T[m]
         return any(self.try_via(m, xs[c]) for c in np.flatnonzero(bound < before - GAIN).tolist())
 

@@ -1064,6 +1064,82 @@ static PyObject *py_chain_choices(PyObject *self, PyObject *const *args, Py_ssiz
     return PyLong_FromLong(result);
 }
 
+/* first_bounds(q, ends, V, A, limits, d_in, d_out, relevant, bounds) -> rows: per candidate
+ * state of one via, a lower bound of its two segments' durations */
+static PyObject *py_first_bounds(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
+    static const char *f = "first_bounds";
+    static const char *names[9] = {"q", "ends", "V", "A", "limits", "d_in", "d_out", "relevant",
+                                   "bounds"};
+    if (nargs != 9) {
+        PyErr_Format(PyExc_TypeError, "%s takes 9 arguments, got %zd", f, nargs);
+        return NULL;
+    }
+    PyArrayObject *q = arg(args[0], f, names[0], NPY_FLOAT64, 2, NULL, false);
+    if (q == NULL)
+        return NULL;
+    npy_intp n = PyArray_DIM(q, 1), four[2] = {4, n}, three[2] = {3, n}, cands[2] = {-1, n};
+    npy_intp flat[1] = {n};
+    if (PyArray_DIM(q, 0) != 3 || n < 1) {
+        PyErr_Format(PyExc_TypeError, "%s: q has the wrong shape", f);
+        return NULL;
+    }
+    PyArrayObject *ends = arg(args[1], f, names[1], NPY_FLOAT64, 2, four, false);
+    PyArrayObject *V = ends == NULL ? NULL : arg(args[2], f, names[2], NPY_FLOAT64, 2, cands, false);
+    if (V == NULL)
+        return NULL;
+    npy_intp c = PyArray_DIM(V, 0), vshape[2] = {c, n}, bshape[1] = {c};
+    PyArrayObject *A = arg(args[3], f, names[3], NPY_FLOAT64, 2, vshape, false);
+    PyArrayObject *limits = A == NULL ? NULL : arg(args[4], f, names[4], NPY_FLOAT64, 2, three, false);
+    PyArrayObject *d_in = limits == NULL ? NULL : arg(args[5], f, names[5], NPY_FLOAT64, 1, flat, false);
+    PyArrayObject *d_out = d_in == NULL ? NULL : arg(args[6], f, names[6], NPY_FLOAT64, 1, flat, false);
+    double relevant;
+    if (d_out == NULL || !dhkin_double_arg(args[7], &relevant))
+        return NULL;
+    PyArrayObject *bounds = arg(args[8], f, names[8], NPY_FLOAT64, 1, bshape, true);
+    if (bounds == NULL)
+        return NULL;
+    size_t cells = (size_t)((c + 1) * n);
+    double *t = malloc(sizeof(double) * 2 * cells);
+    uint8_t *known = calloc((size_t)(2 * n), 1);
+    bool *planned = malloc(sizeof(bool) * (size_t)n);
+    if (t == NULL || known == NULL || planned == NULL) {
+        free(t);
+        free(known);
+        free(planned);
+        return PyErr_NoMemory();
+    }
+    step_t st = {c + 1, n, PyArray_DATA(q), PyArray_DATA(ends), PyArray_DATA(V), PyArray_DATA(A),
+                 PyArray_DATA(limits), {t, t + cells}, known};
+    const double *din = PyArray_DATA(d_in), *dout = PyArray_DATA(d_out);
+    double *out = PyArray_DATA(bounds);
+    npy_intp rows;
+    Py_BEGIN_ALLOW_THREADS
+    double most_in = -INFINITY, most_out = -INFINITY;
+    for (npy_intp j = 0; j < n; j++) {
+        most_in = nmax(most_in, din[j]);
+        most_out = nmax(most_out, dout[j]);
+    }
+    for (npy_intp j = 0; j < n; j++)
+        planned[j] = din[j] >= relevant * most_in || dout[j] >= relevant * most_out;
+    bool missing = false;
+    rows = step_plan(&st, planned, &missing);
+    for (npy_intp r = 1; r <= c; r++) {
+        double first = -INFINITY, second = -INFINITY;
+        for (npy_intp j = 0; j < n; j++)
+            if (planned[j]) {
+                first = nmax(first, st.t[0][r * n + j]);
+                second = nmax(second, st.t[1][r * n + j]);
+            }
+        double bound = first + second;
+        out[r - 1] = bound != bound ? -INFINITY : bound; /* not judged: to be planned whole */
+    }
+    Py_END_ALLOW_THREADS
+    free(t);
+    free(known);
+    free(planned);
+    return PyLong_FromSsize_t((Py_ssize_t)rows);
+}
+
 static PyObject *py_pair_choices(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
     static const char *f = "pair_choices";
     if (nargs != 6) {
@@ -1174,6 +1250,12 @@ static PyObject *py_pair_choices(PyObject *self, PyObject *const *args, Py_ssize
 }
 
 static PyMethodDef methods[] = {
+    {"first_bounds", (PyCFunction)(void (*)(void))py_first_bounds, METH_FASTCALL,
+     "first_bounds(q, ends, V, A, limits, d_in, d_out, relevant, bounds) -> rows: for each\n"
+     "candidate state (V, A) (C, n) of one via, bounds[c] [s] the sum of the two segments'\n"
+     "longest own durations of the joints near the slowest (relevant of its duration d_in or\n"
+     "d_out (n,)), a lower bound of the segments' durations; -inf where the kernel cannot judge\n"
+     "(see via_step for q, ends, limits). rows: the kernel rows planned."},
     {"chain_choices", (PyCFunction)(void (*)(void))py_chain_choices, METH_FASTCALL,
      "chain_choices(tables, gain, tie, descent_passes, joint_passes, chosen) -> int: a chain\n"
      "round's choice of one candidate per joint at every via (see the C source): tables a tuple\n"

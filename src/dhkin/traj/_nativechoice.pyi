@@ -62,3 +62,15 @@ def chain_choices(
     chosen: NDArray[np.int64],
     /,
 ) -> int: ...
+def first_bounds(
+    q: NDArray[np.float64],
+    ends: NDArray[np.float64],
+    V: NDArray[np.float64],
+    A: NDArray[np.float64],
+    limits: NDArray[np.float64],
+    d_in: NDArray[np.float64],
+    d_out: NDArray[np.float64],
+    relevant: float,
+    bounds: NDArray[np.float64],
+    /,
+) -> int: ...

@@ -28,22 +28,3 @@ def shortest_duration(
     J: float,
     /,
 ) -> float: ...
-def via_durations(
-    qa: NDArray[np.float64],
-    qm: NDArray[np.float64],
-    qb: NDArray[np.float64],
-    va: NDArray[np.float64],
-    aa: NDArray[np.float64],
-    vb: NDArray[np.float64],
-    ab: NDArray[np.float64],
-    V: NDArray[np.float64],
-    A: NDArray[np.float64],
-    vmax: NDArray[np.float64],
-    amax: NDArray[np.float64],
-    jmax: NDArray[np.float64],
-    joints_in: NDArray[np.int64],
-    joints_out: NDArray[np.int64],
-    t_in: NDArray[np.float64],
-    t_out: NDArray[np.float64],
-    /,
-) -> int: ...
