@@ -12,12 +12,14 @@ timed here in the same process on the same rows, in two sets:
 * random rows: limits, states inside the feasible set (|a| <= A, |v| + a^2/(2J) <= V), distances
   over four decades.
 
-Reported: ns per row for each (ruckig: its call alone, and with the list conversions its Python
-API needs), the ratio, and the largest relative difference of the durations.
+Reported: ns per row for each (dhkin on one thread, as ruckig runs, and on every core, as the
+search runs it; ruckig: its call alone, and with the list conversions its Python API needs), the
+ratios of ruckig's call to dhkin's, and the largest relative difference of the durations.
 """
 
 from __future__ import annotations
 
+import os
 import time
 
 import numpy as np
@@ -72,11 +74,20 @@ def compare(name: str, rows: np.ndarray, repeats: int = 5) -> None:
     m = rows.shape[1]
     cols = [np.ascontiguousarray(r) for r in rows]
     out = np.empty(m)
-    mine = np.inf
-    for _ in range(repeats):
-        t = time.perf_counter()
-        shortest_durations(*cols, out)
-        mine = min(mine, time.perf_counter() - t)
+    mine, alone = np.inf, np.inf
+    for threads in ("1", None):  # one thread (as ruckig), then every core (dhkin's default)
+        if threads is None:
+            os.environ.pop("DHKIN_NUM_THREADS", None)
+        else:
+            os.environ["DHKIN_NUM_THREADS"] = threads
+        for _ in range(repeats):
+            t = time.perf_counter()
+            shortest_durations(*cols, out)
+            spent = time.perf_counter() - t
+            if threads is None:
+                mine = min(mine, spent)
+            else:
+                alone = min(alone, spent)
     otg, inp, traj = Ruckig(m), InputParameter(m), Trajectory(m)
     inp.synchronization = Synchronization.No
     call, whole = np.inf, np.inf
@@ -95,18 +106,23 @@ def compare(name: str, rows: np.ndarray, repeats: int = 5) -> None:
     same = np.isnan(out)  # the rows the kernel leaves to ruckig (the engine asks it for them)
     diff = np.abs(out[~same] - theirs[~same])
     rel = np.where(diff > 0, diff / np.where(theirs[~same] > 0, theirs[~same], 1.0), 0.0)
-    print(f"{name:34s} {m:8d} {mine / m * 1e9:8.0f} {call / m * 1e9:9.0f} {whole / m * 1e9:10.0f}"
-          f" {call / mine:7.2f} {whole / mine:7.2f} {rel.max():11.1e} {same.sum():6d}")  # fmt: skip
+    print(f"{name:34s} {m:8d} {alone / m * 1e9:8.0f} {mine / m * 1e9:8.0f} {call / m * 1e9:9.0f}"
+          f" {whole / m * 1e9:10.0f} {call / alone:7.2f} {call / mine:7.2f} {rel.max():11.1e}"
+          f" {same.sum():6d}")  # fmt: skip
 
 
 def main() -> None:
-    print("one joint's shortest duration, ns per row (ruckig: one unsynchronised call)")
-    print(f"{'rows':34s} {'count':>8s} {'dhkin':>8s} {'ruckig':>9s} {'+ lists':>10s} "
-          f"{'ratio':>7s} {'+ lists':>7s} {'max rel diff':>11s} {'left':>6s}")  # fmt: skip
+    cores = os.cpu_count()
+    print(f"one joint's shortest duration, ns per row (ruckig: one unsynchronised call; dhkin on "
+          f"one thread and on every core, {cores} here)")  # fmt: skip
+    print(f"{'rows':34s} {'count':>8s} {'dhkin 1':>8s} {'dhkin':>8s} {'ruckig':>9s} "
+          f"{'+ lists':>10s} {'ratio 1':>7s} {'ratio':>7s} {'max rel diff':>11s} "
+          f"{'left':>6s}")  # fmt: skip
     compare("a fastest_plan search's (T5, 6 wp)", search_rows())
     compare("random, feasible states", random_rows(200_000))
-    print("(ratio: ruckig's time / dhkin's; left: rows the kernel leaves to ruckig, the same "
-          "moving state at both ends)")  # fmt: skip
+    print("(ratio: ruckig's call / dhkin's, on one thread and on every core; + lists: ruckig "
+          "with its list conversions; left: rows the kernel leaves to ruckig, the same moving "
+          "state at both ends)")  # fmt: skip
 
 
 if __name__ == "__main__":
