@@ -806,51 +806,68 @@ static PyObject *py_via_choices(PyObject *self, PyObject *const *args, Py_ssize_
     return PyLong_FromSsize_t(kept);
 }
 
-static PyObject *py_via_step(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
-    static const char *f = "via_step";
-    static const char *names[13] = {"q",      "ends",  "V",     "A",     "limits",
-                                    "current", "gain", "relevant", "tries", "t_in",
-                                    "t_out",  "known", "picks"};
-    if (nargs != 13) {
-        PyErr_Format(PyExc_TypeError, "%s takes 13 arguments, got %zd", f, nargs);
-        return NULL;
-    }
+/* the via of via_step and first_bounds from args[0..4]: q (3, n), ends (4, n), V and A (c, n),
+ * limits (3, n), into *s (its tables C = c + 1 rows: the current state's first; left unset);
+ * false with the error set */
+static bool via_arguments(PyObject *const *args, const char *f, step_t *s) {
+    static const char *names[5] = {"q", "ends", "V", "A", "limits"};
     PyArrayObject *q = arg(args[0], f, names[0], NPY_FLOAT64, 2, NULL, false);
     if (q == NULL)
-        return NULL;
-    npy_intp n = PyArray_DIM(q, 1), three[2] = {3, n}, four[2] = {4, n}, cands[2] = {-1, n};
-    if (PyArray_DIM(q, 0) != 3) {
+        return false;
+    npy_intp n = PyArray_DIM(q, 1), four[2] = {4, n}, three[2] = {3, n}, cands[2] = {-1, n};
+    if (PyArray_DIM(q, 0) != 3 || n < 1) {
         PyErr_Format(PyExc_TypeError, "%s: q has the wrong shape", f);
-        return NULL;
+        return false;
     }
     PyArrayObject *ends = arg(args[1], f, names[1], NPY_FLOAT64, 2, four, false);
     PyArrayObject *V = ends == NULL ? NULL : arg(args[2], f, names[2], NPY_FLOAT64, 2, cands, false);
     if (V == NULL)
-        return NULL;
-    npy_intp C = PyArray_DIM(V, 0) + 1, vshape[2] = {C - 1, n}, table[2] = {C, n}, two[2] = {2, n};
+        return false;
+    npy_intp vshape[2] = {PyArray_DIM(V, 0), n};
     PyArrayObject *A = arg(args[3], f, names[3], NPY_FLOAT64, 2, vshape, false);
-    PyArrayObject *limits = A == NULL ? NULL : arg(args[4], f, names[4], NPY_FLOAT64, 2, three, false);
+    PyArrayObject *limits =
+        A == NULL ? NULL : arg(args[4], f, names[4], NPY_FLOAT64, 2, three, false);
+    if (limits == NULL)
+        return false;
+    *s = (step_t){PyArray_DIM(V, 0) + 1, n, PyArray_DATA(q), PyArray_DATA(ends), PyArray_DATA(V),
+                  PyArray_DATA(A), PyArray_DATA(limits), {NULL, NULL}, NULL};
+    return true;
+}
+
+static PyObject *py_via_step(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
+    static const char *f = "via_step";
+    static const char *names[13] = {"q",       "ends", "V",        "A",     "limits",
+                                    "current", "gain", "relevant", "tries", "t_in",
+                                    "t_out",   "known", "picks"};
+    if (nargs != 13) {
+        PyErr_Format(PyExc_TypeError, "%s takes 13 arguments, got %zd", f, nargs);
+        return NULL;
+    }
+    step_t st;
     double current, gain, relevant;
-    if (limits == NULL || !dhkin_double_arg(args[5], &current) ||
+    if (!via_arguments(args, f, &st) || !dhkin_double_arg(args[5], &current) ||
         !dhkin_double_arg(args[6], &gain) || !dhkin_double_arg(args[7], &relevant))
         return NULL;
     long tries = PyLong_AsLong(args[8]);
     if (tries == -1 && PyErr_Occurred())
         return NULL;
+    npy_intp C = st.C, n = st.n, table[2] = {C, n}, two[2] = {2, n}, cands[2] = {-1, n};
     PyArrayObject *t_in = arg(args[9], f, names[9], NPY_FLOAT64, 2, table, true);
-    PyArrayObject *t_out = t_in == NULL ? NULL : arg(args[10], f, names[10], NPY_FLOAT64, 2, table, true);
-    PyArrayObject *known = t_out == NULL ? NULL : arg(args[11], f, names[11], NPY_UINT8, 2, two, true);
-    PyArrayObject *picks = known == NULL ? NULL : arg(args[12], f, names[12], NPY_INT64, 2, cands, true);
+    PyArrayObject *t_out =
+        t_in == NULL ? NULL : arg(args[10], f, names[10], NPY_FLOAT64, 2, table, true);
+    PyArrayObject *known =
+        t_out == NULL ? NULL : arg(args[11], f, names[11], NPY_UINT8, 2, two, true);
+    PyArrayObject *picks =
+        known == NULL ? NULL : arg(args[12], f, names[12], NPY_INT64, 2, cands, true);
     if (picks == NULL)
         return NULL;
-    if (tries < 1 || tries > MAX_TRIES || n < 1) {
-        PyErr_Format(PyExc_ValueError, "%s: needs 1 to %d tries and a joint (got %ld, %zd)", f,
-                     MAX_TRIES, tries, (Py_ssize_t)n);
+    if (tries < 1 || tries > MAX_TRIES) {
+        PyErr_Format(PyExc_ValueError, "%s: needs 1 to %d tries (got %ld)", f, MAX_TRIES, tries);
         return NULL;
     }
-    step_t st = {C, n, PyArray_DATA(q), PyArray_DATA(ends), PyArray_DATA(V), PyArray_DATA(A),
-                 PyArray_DATA(limits), {PyArray_DATA(t_in), PyArray_DATA(t_out)},
-                 PyArray_DATA(known)};
+    st.t[0] = PyArray_DATA(t_in);
+    st.t[1] = PyArray_DATA(t_out);
+    st.known = PyArray_DATA(known);
     via_work_t work;
     size_t cells = (size_t)(C * n);
     bool *planned = malloc(sizeof(bool) * (size_t)n);
@@ -1068,34 +1085,20 @@ static PyObject *py_chain_choices(PyObject *self, PyObject *const *args, Py_ssiz
  * state of one via, a lower bound of its two segments' durations */
 static PyObject *py_first_bounds(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
     static const char *f = "first_bounds";
-    static const char *names[9] = {"q", "ends", "V", "A", "limits", "d_in", "d_out", "relevant",
-                                   "bounds"};
     if (nargs != 9) {
         PyErr_Format(PyExc_TypeError, "%s takes 9 arguments, got %zd", f, nargs);
         return NULL;
     }
-    PyArrayObject *q = arg(args[0], f, names[0], NPY_FLOAT64, 2, NULL, false);
-    if (q == NULL)
+    step_t st;
+    if (!via_arguments(args, f, &st))
         return NULL;
-    npy_intp n = PyArray_DIM(q, 1), four[2] = {4, n}, three[2] = {3, n}, cands[2] = {-1, n};
-    npy_intp flat[1] = {n};
-    if (PyArray_DIM(q, 0) != 3 || n < 1) {
-        PyErr_Format(PyExc_TypeError, "%s: q has the wrong shape", f);
-        return NULL;
-    }
-    PyArrayObject *ends = arg(args[1], f, names[1], NPY_FLOAT64, 2, four, false);
-    PyArrayObject *V = ends == NULL ? NULL : arg(args[2], f, names[2], NPY_FLOAT64, 2, cands, false);
-    if (V == NULL)
-        return NULL;
-    npy_intp c = PyArray_DIM(V, 0), vshape[2] = {c, n}, bshape[1] = {c};
-    PyArrayObject *A = arg(args[3], f, names[3], NPY_FLOAT64, 2, vshape, false);
-    PyArrayObject *limits = A == NULL ? NULL : arg(args[4], f, names[4], NPY_FLOAT64, 2, three, false);
-    PyArrayObject *d_in = limits == NULL ? NULL : arg(args[5], f, names[5], NPY_FLOAT64, 1, flat, false);
-    PyArrayObject *d_out = d_in == NULL ? NULL : arg(args[6], f, names[6], NPY_FLOAT64, 1, flat, false);
+    npy_intp n = st.n, c = st.C - 1, flat[1] = {n}, bshape[1] = {c};
+    PyArrayObject *d_in = arg(args[5], f, "d_in", NPY_FLOAT64, 1, flat, false);
+    PyArrayObject *d_out = d_in == NULL ? NULL : arg(args[6], f, "d_out", NPY_FLOAT64, 1, flat, false);
     double relevant;
     if (d_out == NULL || !dhkin_double_arg(args[7], &relevant))
         return NULL;
-    PyArrayObject *bounds = arg(args[8], f, names[8], NPY_FLOAT64, 1, bshape, true);
+    PyArrayObject *bounds = arg(args[8], f, "bounds", NPY_FLOAT64, 1, bshape, true);
     if (bounds == NULL)
         return NULL;
     size_t cells = (size_t)((c + 1) * n);
@@ -1108,8 +1111,9 @@ static PyObject *py_first_bounds(PyObject *self, PyObject *const *args, Py_ssize
         free(planned);
         return PyErr_NoMemory();
     }
-    step_t st = {c + 1, n, PyArray_DATA(q), PyArray_DATA(ends), PyArray_DATA(V), PyArray_DATA(A),
-                 PyArray_DATA(limits), {t, t + cells}, known};
+    st.t[0] = t;
+    st.t[1] = t + cells;
+    st.known = known;
     const double *din = PyArray_DATA(d_in), *dout = PyArray_DATA(d_out);
     double *out = PyArray_DATA(bounds);
     npy_intp rows;
