@@ -25,8 +25,21 @@
  * Both are exact over their tables: the first choice is the least sum over every choice of one
  * candidate per joint (tests/test_nativechoice.py checks it against every choice of small
  * tables). Slack and ties follow numpy's rules (the first least index; NaN, from a threshold of
- * 0 s, counts as least), so the choices are the ones the search's tables always gave. Plain
- * IEEE 754 double arithmetic, no fused multiply-add; the GIL is released while choosing.
+ * 0 s, counts as least), so the choices are the ones the search's tables always gave; a NaN
+ * duration in a table (the search's hold none: ruckig plans the rows the kernel leaves) never
+ * fits. Around them, the steps that plan their own tables with the one-joint kernel (_jerk.h):
+ *
+ * via_step       a one-via step: the columns of the joints near the slowest planned first, a
+ *                kept joint's when a choice does not fit it; the choices to try, in order (a
+ *                NaN row is handed back for the caller to plan);
+ * single_move    the next move of one joint (its velocity or acceleration by ± h of its limit)
+ *                that the joints' own durations leave a gain for;
+ * first_bounds   per candidate state of a via, a lower bound of its two segments' durations;
+ * chain_choices  a chain round over every via: the budget descent, the chains within the
+ *                budgets, then one joint at a time its best chain by dynamic programming (the
+ *                totals summed in numpy's pairwise order, so they compare as numpy's did).
+ *
+ * Plain IEEE 754 double arithmetic, no fused multiply-add; the GIL is released while choosing.
  */
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
