@@ -463,12 +463,13 @@ def test_the_benchmark_sets_are_well_below_stop_at_vias(deg, paper_limits: Joint
 def test_a_joint_planned_alone_has_the_duration_the_whole_segment_reports(
     paper_limits: JointLimits,
 ) -> None:
-    """The search judges moves by each joint's own shortest duration, planned alone
-    (``joint``) or many joints of many candidates in one call (``joints``): by the compiled
-    kernel, the numbers a synchronised ruckig plan of the whole segment reports for them to
-    1e-9 (an implementation of its own); by the engine's ruckig path (the rows the kernel
-    leaves to it), bit for bit; on random via states (a planner of its own, built here)."""
+    """The search judges moves by each joint's own shortest duration, planned alone (the
+    kernel's one row) or many joints of many candidates in one call (``joints``): by the
+    compiled kernel, the numbers a synchronised ruckig plan of the whole segment reports for
+    them to 1e-9 (an implementation of its own); by the engine's ruckig path (the rows the
+    kernel leaves to it), bit for bit; on random via states (a planner of its own, built here)."""
     from dhkin.traj._fastest_engine import SegmentEngine
+    from dhkin.traj._nativejerk import shortest_duration
 
     engine = SegmentEngine(paper_limits)
     otg, inp, out = Ruckig(6), InputParameter(6), RuckigTrajectory(6)
@@ -490,7 +491,8 @@ def test_a_joint_planned_alone_has_the_duration_the_whole_segment_reports(
         assert max(whole) <= out.duration
         for j in rng.permutation(6)[:3].tolist():  # a few joints of each, in any order
             state = (q0[j], v0[j], a0[j], q1[j], v1[j], a1[j])
-            assert engine.joint(j, *state) == pytest.approx(whole[j], rel=1e-9)
+            alone = shortest_duration(*state, vmax[j], amax[j], jmax[j])
+            assert alone == pytest.approx(whole[j], rel=1e-9)
             assert engine._ruckig_joint(j, *state) == whole[j]
             rows.append((j, *state))
             expected.append(whole[j])
@@ -498,7 +500,7 @@ def test_a_joint_planned_alone_has_the_duration_the_whole_segment_reports(
     together = engine.joints(js.astype(int), *columns)
     np.testing.assert_allclose(together, expected, rtol=1e-9)
     np.testing.assert_array_equal(engine._ruckig_joints(js.astype(int), *columns), expected)
-    assert engine.joint_count == 2 * len(rows)  # joint and joints count theirs, ruckig's paths not
+    assert engine.joint_count == len(rows)  # joints counts its rows, ruckig's paths not
 
 
 @pytest.mark.parametrize(("seed", "k"), [(1, 4), (17, 6)])  # (17, 6) needs a kept joint planned

@@ -2,15 +2,15 @@
 jerk-limited motion from one state to another per call, counted, with the per-joint shortest
 durations it computes on the way, and the last segment as exact cubic pieces.
 
-A joint's own shortest duration depends on its two boundary states alone, so a move of one
-joint's via state is first judged by that joint's duration alone (:meth:`SegmentEngine.joint`,
-one degree of freedom: the same number the synchronised plan reports for it), the others'
-known; only a move that can shorten the plan is planned whole. Those single joints' durations,
-most of the search's engine work, come from the compiled kernel :mod:`dhkin.traj._nativejerk` (the
-time-optimal profile of one joint in closed form and quartic roots, for states inside the
-feasible set; ruckig's own number to 1e-9 on every state the tests draw), about twice as fast
-as ruckig's first step and without its per-call conversions; a state it does not cover is
-planned by ruckig."""
+A joint's own shortest duration depends on its two boundary states alone (one degree of freedom:
+the same number the synchronised plan reports for it), so a candidate is first judged by its
+joints' own durations; only one that can shorten the plan is planned whole. Those single joints'
+durations, most of the search's engine work, come from the compiled kernel
+:mod:`dhkin.traj._nativejerk` (the time-optimal profile of one joint in closed form and quartic
+roots, for states inside the feasible set; ruckig's own number to 1e-9 on every state the tests
+draw; :meth:`SegmentEngine.joints`, and inside the compiled steps of
+:mod:`dhkin.traj._nativechoice`), faster than ruckig's first step and without its per-call
+conversions; a state it does not cover is planned by ruckig."""
 
 from __future__ import annotations
 
@@ -23,7 +23,7 @@ from dhkin.errors import NotBuiltError
 from dhkin.limits import POSITION_TOL, JointLimits
 
 try:  # built at install
-    from dhkin.traj._nativejerk import shortest_duration, shortest_durations
+    from dhkin.traj._nativejerk import shortest_durations
 except ImportError as exc:  # a source tree used without building it
     raise NotBuiltError("dhkin.traj._nativejerk") from exc
 
@@ -90,21 +90,11 @@ class SegmentEngine:
             return np.inf
         return float(self.out.duration) if result in self.ok else np.inf
 
-    def joint(self, j: int, q0: float, v0: float, a0: float, q1: float, v1: float,
-              a1: float) -> float:  # fmt: skip
-        """[s] joint ``j``'s own shortest duration from ``(q0, v0, a0)`` to ``(q1, v1, a1)``
-        [rad, rad/s, rad/s²], the other joints ignored: a lower bound on any segment's duration
-        with these states for joint ``j`` (``inf`` if ruckig finds none). Counted apart
-        (:attr:`joint_count`). States inside the feasible set are solved by the compiled
-        kernel (:mod:`dhkin.traj._nativejerk`), any other by ruckig."""
-        self.joint_count += 1
-        vmax, amax, jmax = self._limits
-        d = shortest_duration(q0, v0, a0, q1, v1, a1, vmax[j], amax[j], jmax[j])
-        return d if d == d else self._ruckig_joint(j, q0, v0, a0, q1, v1, a1)  # NaN: ruckig
-
     def _ruckig_joint(self, j: int, q0: float, v0: float, a0: float, q1: float, v1: float,
                       a1: float) -> float:  # fmt: skip
-        """:meth:`joint` by ruckig (not counted again)."""
+        """[s] joint ``j``'s own shortest duration from ``(q0, v0, a0)`` to ``(q1, v1, a1)``
+        [rad, rad/s, rad/s²] by ruckig, the other joints ignored (``inf`` if ruckig finds none;
+        not counted: :meth:`joints` counts every row)."""
         otg, inp, out = self._joints[j]
         inp.current_position, inp.current_velocity, inp.current_acceleration = [q0], [v0], [a0]
         inp.target_position, inp.target_velocity, inp.target_acceleration = [q1], [v1], [a1]
@@ -116,7 +106,7 @@ class SegmentEngine:
 
     def joints(self, js: np.ndarray, q0: FloatArray, v0: FloatArray, a0: FloatArray,
                q1: FloatArray, v1: FloatArray, a1: FloatArray) -> FloatArray:  # fmt: skip
-        """:meth:`joint` for many: ``(m,)`` [s] the own shortest duration of joint ``js[i]``
+        """``(m,)`` [s] the own shortest duration of joint ``js[i]``
         from ``(q0, v0, a0)[i]`` to ``(q1, v1, a1)[i]``, in one call of the compiled kernel;
         the rows it does not cover (a state outside the feasible set) in one unsynchronised
         ruckig call (each a degree of freedom of its own; ruckig's first step alone)."""
