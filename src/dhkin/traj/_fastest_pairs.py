@@ -6,8 +6,8 @@ Moving vias ``m`` and ``m + 1`` changes three segments: ``m − 1`` (from the fi
 segment lasts at least the longest of its joints' own shortest durations, and each joint's own
 duration depends on that joint's two boundary states alone. So with grids of ``C₁`` and ``C₂``
 states per joint at the two vias, every joint's own durations are tables: ``C₁`` values in the
-first segment, ``C₁ × C₂`` in the second, ``C₂`` in the third (one unsynchronised engine call
-each). The choice of a grid state per joint and via that minimises the sum of the three
+first segment, ``C₁ × C₂`` in the second, ``C₂`` in the third (the rows a step needs planned in
+one engine call). The choice of a grid state per joint and via that minimises the sum of the three
 segments' longest own durations is then exact:
 
 * the first and last segments' durations ``θ₀``, ``θ₂`` can only be values of their tables;

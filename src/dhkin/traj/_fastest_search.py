@@ -63,15 +63,15 @@ stayed within 0.2 % of the best known on all 42, as with every start searched, i
 quarters of the time. Step 6 alone is not enough: it ends 0.5 % above the best known on
 Table 5.
 
-A joint's own duration depends on its two states alone, so a candidate is first judged by
-the joints' own durations, planned together in one unsynchronised call (and, for a move of one
-joint, that joint's alone, the others' known): only one that can shorten the plan is planned
-whole. Every change is checked by planning its segments; it is kept only if the sum gets
-shorter, the changed segments stay inside the position range (checked exactly, so the plan's
-exact check seldom has to shrink a via), and, for a chain round's moves, every changed segment
-lasts its longest joint's own duration. Every sweep and round is linear in the number of vias
-and their number is bounded, so the cost grows linearly with the waypoints. The search is
-deterministic.
+A joint's own duration depends on its two states alone, so a candidate is first judged by the
+joints' own durations, planned by the compiled kernel inside the compiled steps
+(:mod:`dhkin.traj._nativechoice`; for a move of one joint, that joint's alone, the others' known):
+only one that can shorten the plan is planned whole. Every change is checked by planning its
+segments; it is kept only if the sum gets shorter, the changed segments stay inside the position
+range (checked exactly, so the plan's exact check seldom has to shrink a via), and, for a chain
+round's moves, every changed segment lasts its longest joint's own duration. Every sweep and round
+is linear in the number of vias and their number is bounded, so the cost grows linearly with the
+waypoints. The search is deterministic.
 """
 
 from __future__ import annotations

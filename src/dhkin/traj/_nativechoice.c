@@ -285,8 +285,8 @@ static npy_intp step_choices(step_t *s, double current, double gain, double rele
     const double *d_in = s->t[0], *d_out = s->t[1];
     double most_in = -INFINITY, most_out = -INFINITY;
     for (npy_intp j = 0; j < n; j++) {
-        most_in = fmax(most_in, d_in[j]);
-        most_out = fmax(most_out, d_out[j]);
+        most_in = nmax(most_in, d_in[j]); /* numpy's max, as first_bounds */
+        most_out = nmax(most_out, d_out[j]);
     }
     for (npy_intp j = 0; j < n; j++)
         planned[j] = d_in[j] >= relevant * most_in || d_out[j] >= relevant * most_out;
@@ -1041,8 +1041,8 @@ static PyObject *py_chain_choices(PyObject *self, PyObject *const *args, Py_ssiz
     chain_t c = {.k = k, .n = n, .size = size, .tab = tab};
     bool *flags = malloc(sizeof(bool) * (size_t)(2 * cells * n));
     c.back = malloc(sizeof(bool *) * (size_t)(2 * k));
-    /* into, onward, theta (per candidate and joint), run (per joint), others, value, budgets,
-     * T0 (per via), cost_to, cost_next (per candidate) */
+    /* into, onward, theta (per candidate and joint), run (per joint), T (the other joints'
+     * longest), value, budgets, T0 (per via), cost_to, cost_next (per candidate) */
     double *work = malloc(sizeof(double) * (size_t)(3 * largest * n + n + 4 * k + 2 * largest));
     c.sorted = malloc(sizeof(keyed_t) * (size_t)(largest * n));
     npy_intp *ints = malloc(sizeof(npy_intp) * (size_t)(n + k + cells));
@@ -1288,8 +1288,8 @@ static PyMethodDef methods[] = {
      "positions at the via and its neighbours, ends (4, n) the neighbours' velocities and\n"
      "accelerations, x (2, n) the via's box coordinates, limits (4, n) vmax, amax, jmax and\n"
      "the acceleration cap, d_in, d_out (n,) every joint's own durations now; moves 0 to 3:\n"
-     "the velocity by +h vmax, -h vmax, the acceleration by +h amax, -h amax. joint -1: none;\n"
-     "rows: the kernel rows planned."},
+     "the velocity by +h vmax, -h vmax, the acceleration by +h amax, -h amax (a start at move\n"
+     "4: from the next joint on). joint -1: none; rows: the kernel rows planned."},
     {"via_step", (PyCFunction)(void (*)(void))py_via_step, METH_FASTCALL,
      "via_step(q, ends, V, A, limits, current, gain, relevant, tries, t_in, t_out, known, picks)\n"
      "-> (count, rows): the choices one via step tries, in order (see the C source): q (3, n)\n"

@@ -85,8 +85,8 @@ class FastestPlan:
         evaluations: how many whole segment plans (synchronised ruckig calls, every joint)
             the whole call made.
         joint_evaluations: how many single joints' own shortest durations it planned apart
-            (each one degree of freedom of ruckig's first step, many in one call): with
-            :attr:`evaluations`, the search's cost.
+            (each one degree of freedom: the compiled kernel's row, or ruckig's first step
+            where the kernel leaves it): with :attr:`evaluations`, the search's cost.
         sweeps: how many sweeps over the vias and chain rounds the search made.
         repairs: how many times a failing segment's vias were shrunk towards rest.
         planning_time: [s] wall time of the whole call.
