@@ -499,7 +499,7 @@ def test_a_joint_planned_alone_has_the_duration_the_whole_segment_reports(
     js, *columns = (np.array(c) for c in zip(*rows, strict=True))
     together = engine.joints(js.astype(int), *columns)
     np.testing.assert_allclose(together, expected, rtol=1e-9)
-    np.testing.assert_array_equal(engine._ruckig_joints(js.astype(int), *columns), expected)
+    np.testing.assert_array_equal(engine.ruckig_joints(js.astype(int), *columns), expected)
     assert engine.joint_count == len(rows)  # joints counts its rows, ruckig's paths not
 
 

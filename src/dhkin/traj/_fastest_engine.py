@@ -51,7 +51,7 @@ class SegmentEngine:
         self.inp.max_jerk = limits.jerk.tolist()
         self.vmax = limits.velocity
         self._amax, self._jmax = limits.acceleration, limits.jerk
-        self._limits = (self.vmax.tolist(), self._amax.tolist(), self._jmax.tolist())
+        self._vmax_list = self.vmax.tolist()  # the range check's plain floats
         self.out = RuckigTrajectory(n)
         self.ok = (Result.Working, Result.Finished)
         self.count = 0
@@ -121,13 +121,14 @@ class SegmentEngine:
                            self._jmax[js], out)  # fmt: skip
         missed = np.flatnonzero(np.isnan(out))
         if len(missed):
-            out[missed] = self._ruckig_joints(js[missed], p0[missed], u0[missed], b0[missed],
+            out[missed] = self.ruckig_joints(js[missed], p0[missed], u0[missed], b0[missed],
                                               p1[missed], u1[missed], b1[missed])  # fmt: skip
         return out
 
-    def _ruckig_joints(self, js: np.ndarray, q0: FloatArray, v0: FloatArray, a0: FloatArray,
+    def ruckig_joints(self, js: np.ndarray, q0: FloatArray, v0: FloatArray, a0: FloatArray,
                        q1: FloatArray, v1: FloatArray, a1: FloatArray) -> FloatArray:  # fmt: skip
-        """:meth:`joints` by ruckig (not counted again: :meth:`joints` counts every row)."""
+        """:meth:`joints` by ruckig alone, for the rows the kernel does not cover (not counted:
+        :meth:`joints`, and the compiled steps' callers, count every row)."""
         m = len(js)
         if m not in self._batches:
             from ruckig import Synchronization
@@ -165,7 +166,7 @@ class SegmentEngine:
         lower, upper = self.range
         duration = float(self.out.duration)
         # plain floats: the same arithmetic as numpy's, without its per-call cost on six joints
-        near = [dof for dof, (a, b, v, lo, hi) in enumerate(zip(q0, q1, self._limits[0],
+        near = [dof for dof, (a, b, v, lo, hi) in enumerate(zip(q0, q1, self._vmax_list,
                                                                  *self._range_lists, strict=True))
                 if (a + b + v * duration) / 2 > hi or (a + b - v * duration) / 2 < lo]  # fmt: skip
         if not near:

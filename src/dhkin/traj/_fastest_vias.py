@@ -130,6 +130,12 @@ class Vias:
             at += A * B * n
         return tuple(out)
 
+    def _neighbours(self, m: int) -> tuple[FloatArray, FloatArray]:
+        """What the compiled steps read of via ``m``'s neighbourhood: ``(3, n)`` [rad] the
+        positions of vias ``m − 1``, ``m``, ``m + 1`` and ``(4, n)`` the velocities [rad/s] and
+        accelerations [rad/s²] at ``m − 1``, then at ``m + 1``."""
+        return self.W[m - 1 : m + 2], np.array([*self.L[m - 1], *self.L[m + 1]])
+
     def step_choices(self, m: int, cands: FloatArray, tries: int,
                      grid: tuple[int, int] | None) -> np.ndarray:  # fmt: skip
         """``(count, n)`` the choices of a via step at via ``m`` over the candidates ``cands``
@@ -156,7 +162,7 @@ class Vias:
                     table[1:, j], known[side, j] = row, 1
         remembered = known.copy()
         V, A = self.physical(cands[1:])
-        q, ends = self.W[m - 1 : m + 2], np.array([*sides[0], *sides[1]])
+        q, ends = self._neighbours(m)
         limits = self._limits4[:3]
         picks = np.empty((tries * (n + 1), n), dtype=np.int64)
         while True:
@@ -169,10 +175,10 @@ class Vias:
                 r, js = np.nonzero(np.isnan(table[1:]) & known[side].astype(bool))
                 if len(r):
                     if side == 0:
-                        found = e._ruckig_joints(js, q[0, js], ends[0, js], ends[1, js], q[1, js],
+                        found = e.ruckig_joints(js, q[0, js], ends[0, js], ends[1, js], q[1, js],
                                                  V[r, js], A[r, js])  # fmt: skip
                     else:
-                        found = e._ruckig_joints(js, q[1, js], V[r, js], A[r, js], q[2, js],
+                        found = e.ruckig_joints(js, q[1, js], V[r, js], A[r, js], q[2, js],
                                                  ends[2, js], ends[3, js])  # fmt: skip
                     table[r + 1, js] = found
         new = known.astype(bool) & ~remembered.astype(bool)
@@ -191,10 +197,9 @@ class Vias:
             return False
         V, A = self.physical(np.stack(xs))
         bound = np.empty(len(xs))
-        self.engine.joint_count += first_bounds(
-            self.W[m - 1 : m + 2], np.array([*self.L[m - 1], *self.L[m + 1]]), V, A,
-            self._limits4[:3], self.D[m - 1], self.D[m], RELEVANT, bound,
-        )  # fmt: skip
+        rows = first_bounds(*self._neighbours(m), V, A, self._limits4[:3], self.D[m - 1],
+                            self.D[m], RELEVANT, bound)  # fmt: skip
+        self.engine.joint_count += rows
         before = self.T[m - 1] + self.T[m]
         return any(self.try_via(m, xs[c]) for c in np.flatnonzero(bound < before - GAIN).tolist())
 
@@ -208,8 +213,7 @@ class Vias:
         duration in each segment, the moved joint's planned alone (compiled:
         :func:`dhkin.traj._nativechoice.single_move`), already leaves no gain."""
         x = self.X[m]
-        found = single_move(self.W[m - 1 : m + 2], np.array([*self.L[m - 1], *self.L[m + 1]]),
-                            x, self._limits4, self.D[m - 1], self.D[m],
+        found = single_move(*self._neighbours(m), x, self._limits4, self.D[m - 1], self.D[m],
                             float(self.T[m - 1] + self.T[m]), GAIN, SAFETY, h, joint,
                             move)  # fmt: skip
         joint, move, r, u, rows = found
