@@ -308,6 +308,91 @@ def test_the_range_check_of_a_segment_agrees_with_dense_sampling(paper_limits: J
     assert outside >= 10 and inside >= 10
 
 
+# A segment of the M-710iC/50 between two via states a search once kept (positions [rad],
+# velocities [rad/s], accelerations [rad/s²] at each end): J6 enters on the edge of its feasible
+# set, |v| + a²/(2 j_max) = v_max, and ruckig stretches it to the slower joints' duration
+_EDGE_SEGMENT = (
+    [-0.6218913749263023, 0.3130028438131375, 0.6511020610706173, -0.08281646024469658,
+     0.6009637227405127, 1.0130187773084582],
+    [-0.8151233016382456, -0.10765545338443307, -0.16479406962720694, 0.0864712468743958,
+     -3.6160805875088022, -5.428684101525179],
+    [7.635815469839375, -7.442962659634019, 3.0012334084970234, -2.9682528215904633,
+     -1.2092881865738925, -15.417075223714233],
+    [0.41901093545088675, 0.547451976294381, 0.9855072518199823, 0.4224181141257724,
+     -0.928959187946515, -1.0702055678163527],
+    [2.973539260426425, 0.8371125658353855, -0.7649199026097574, 0.9036247535020071,
+     0.13078648279158786, 1.6638125726190263],
+    [-3.5124751161261374, 7.406741005744168, -0.3054326187936009, 3.872449273989916,
+     -1.636246172108399, 15.489797095959823],
+)  # fmt: skip
+
+
+def _sampled_speed(engine, rate: float = 20_000.0) -> np.ndarray:  # type: ignore[no-untyped-def]
+    """``(n,)`` [rad/s] each joint's largest speed in the engine's last segment, by ruckig's own
+    evaluation at ``rate`` [Hz]."""
+    T = float(engine.out.duration)
+    grid = np.linspace(0.0, T, int(T * rate) + 2)
+    return np.abs(np.array([engine.out.at_time(t)[1] for t in grid])).max(axis=0)
+
+
+def test_ruckig_s_synchronised_profile_can_pass_the_velocity_limit_and_the_search_sees_it(
+    paper_limits: JointLimits,
+) -> None:
+    """From a via state on the edge of its feasible set, ruckig's time-synchronised profile runs
+    J6's first phase at less than its jerk limit, and its velocity passes ``v_max`` by 0.37 %
+    before the acceleration turns (ruckig's own samples at 20 kHz). The segment engine's
+    velocity check finds it, so the search keeps no such segment: a plan through it failed the
+    exact check and was shrunk towards rest, 5 to 6 % longer."""
+    from dhkin.traj._fastest_engine import SegmentEngine
+
+    engine = SegmentEngine(paper_limits)
+    q0, v0, a0, q1, v1, a1 = (np.array(x) for x in _EDGE_SEGMENT)
+    vmax, jmax = paper_limits.velocity, paper_limits.jerk
+    assert abs(v0[5]) + a0[5] ** 2 / (2 * jmax[5]) == pytest.approx(vmax[5], rel=1e-9)
+    assert np.isfinite(engine.plan(q0, v0, a0, q1, v1, a1))
+    speed = _sampled_speed(engine)
+    assert speed[5] > vmax[5] * 1.003  # ruckig's plan itself passes the limit
+    assert np.all(speed[:5] <= vmax[:5] * (1 + 1e-12))
+    assert engine.exceeds_velocity()
+    assert engine.fails_check(q0.tolist(), q1.tolist())
+    assert not engine.leaves_range(q0.tolist(), q1.tolist())  # it is the velocity, not the range
+
+
+def test_the_velocity_check_of_a_segment_agrees_with_dense_sampling(
+    paper_limits: JointLimits,
+) -> None:
+    """The segment engine's velocity check against ruckig's own evaluation sampled at 20 kHz, on
+    random perturbations of the segment above: the targets moved, J6's entry acceleration
+    scaled and its velocity put on the edge of the feasible set, at the search's margin inside
+    it, or 1 % inside (about a third of them pass the limit)."""
+    from dhkin.traj._fastest_engine import SegmentEngine
+
+    engine = SegmentEngine(paper_limits)
+    vmax, jmax = paper_limits.velocity, paper_limits.jerk
+    rng = np.random.default_rng(5)
+    passed = kept = 0
+    for _ in range(150):
+        q0, v0, a0, q1, v1, a1 = (np.array(x) for x in _EDGE_SEGMENT)
+        q1 = q1 + rng.normal(0.0, 0.05, 6)
+        a0[5] *= rng.uniform(0.8, 1.0)
+        edge = rng.choice([1.0, 1.0 - 1e-9, 0.99])
+        v0[5] = np.sign(v0[5]) * edge * (vmax[5] - a0[5] ** 2 / (2 * jmax[5]))
+        if not np.isfinite(engine.plan(q0, v0, a0, q1, v1, a1)):
+            continue
+        exceeds = engine.exceeds_velocity()
+        speed = _sampled_speed(engine)
+        # samples 50 us apart miss a peak by at most j dt² / 8 (below 1e-7 of v_max here)
+        if np.any(speed > vmax * (1 + 1e-7)):
+            assert exceeds
+        if exceeds:
+            assert np.any(speed > vmax * (1 - 1e-7))
+        else:
+            assert np.all(speed <= vmax * (1 + 1e-9))
+        passed += exceeds
+        kept += not exceeds
+    assert passed >= 20 and kept >= 20
+
+
 _SWEEP = np.radians([[0.0] * 6, [10.0] * 6, [20.0] * 6, [30.0] * 6, [40.0] * 6])
 
 

@@ -21,6 +21,7 @@ import numpy as np
 from dhkin._validate import FloatArray
 from dhkin.errors import NotBuiltError
 from dhkin.limits import POSITION_TOL, JointLimits
+from dhkin.tolerances import LIMIT_CHECK_RTOL
 
 try:  # built at install
     from dhkin.traj._nativejerk import shortest_durations
@@ -52,6 +53,8 @@ class SegmentEngine:
         self.vmax = limits.velocity
         self._amax, self._jmax = limits.acceleration, limits.jerk
         self._vmax_list = self.vmax.tolist()  # the range check's plain floats
+        # the velocity check's: inside the exact check's rounding tolerance
+        self._vmax_check = (self.vmax * (1.0 + LIMIT_CHECK_RTOL / 4)).tolist()
         self.out = RuckigTrajectory(n)
         self.ok = (Result.Working, Result.Finished)
         self.count = 0
@@ -200,6 +203,40 @@ class SegmentEngine:
             if not lo <= profile.pf <= hi:
                 return True
         return False
+
+    def exceeds_velocity(self) -> bool:
+        """Whether the last planned segment passes a joint's velocity limit anywhere (beyond the
+        exact check's rounding tolerance). Ruckig's time-synchronised profiles can: a joint
+        stretched to a longer duration may run a phase at less than its jerk limit, and from a
+        via state on the edge of its feasible set (``|v| + a²/(2 j_max) = v_max``) the lower
+        jerk carries its velocity past ``v_max`` before its acceleration turns (0.4 % measured).
+        Checked exactly, phase by phase: the velocity at each phase's ends and where its
+        acceleration crosses zero."""
+        profiles = self.out.profiles[0]
+        for dof, limit in enumerate(self._vmax_check):
+            profile = profiles[dof]
+            brake = profile.brake
+            parts = ((brake, 2), (profile, 7)) if brake.duration > 0 else ((profile, 7),)
+            for part, count in parts:
+                ts, vs, As, js = part.t, part.v, part.a, part.j  # each read: a list
+                for i in range(count):
+                    v = vs[i]
+                    if v > limit or v < -limit:
+                        return True
+                    j, a = js[i], As[i]
+                    if j != 0 and 0.0 < -a / j < ts[i]:  # v + a τ + j τ² / 2 at a = 0
+                        peak = v - a * a / (2.0 * j)
+                        if peak > limit or peak < -limit:
+                            return True
+            if not -limit <= profile.vf <= limit:
+                return True
+        return False
+
+    def fails_check(self, q0: list[float], q1: list[float]) -> bool:
+        """Whether the last planned segment, from ``q0`` to ``q1`` [rad], would fail the plan's
+        exact check: it leaves the position range (:meth:`leaves_range`) or passes a velocity
+        limit (:meth:`exceeds_velocity`). The search keeps no such segment."""
+        return self.leaves_range(q0, q1) or self.exceeds_velocity()
 
     def joint_durations(self) -> FloatArray:
         """``(n,)`` [s] each joint's own shortest duration for the last planned segment (its

@@ -73,7 +73,7 @@ class Vias:
         self.D = np.empty((self.k - 1, self.n))
         for i in range(self.k - 1):
             self.T[i], self.D[i] = self.seg(i, self.L[i], self.L[i + 1])
-            if engine.leaves_range(self.w[i], self.w[i + 1]):
+            if engine.fails_check(self.w[i], self.w[i + 1]):
                 self.T[i] = np.inf  # not a start to search from
 
     def copy(self) -> Vias:
@@ -235,12 +235,13 @@ class Vias:
         t2, d2 = self.seg(m, s, self.L[m + 1])
         if not (t1 + t2 < before - GAIN and (not clean or _clean(t2, d2))):
             return False
-        if self.engine.range is not None:  # both segments inside the range (the exact check's)
-            if self.engine.leaves_range(self.w[m], self.w[m + 1]):
-                return False
-            self.seg(m - 1, self.L[m - 1], s)
-            if self.engine.leaves_range(self.w[m - 1], self.w[m]):
-                return False
+        # both segments pass the exact check's range and velocity tests (segment m - 1 planned
+        # again: the engine holds the last plan)
+        if self.engine.fails_check(self.w[m], self.w[m + 1]):
+            return False
+        self.seg(m - 1, self.L[m - 1], s)
+        if self.engine.fails_check(self.w[m - 1], self.w[m]):
+            return False
         self.X[m], self.L[m] = x, s
         self.T[m - 1], self.T[m], self.D[m - 1], self.D[m] = t1, t2, d1, d2
         return True
@@ -255,7 +256,7 @@ class Vias:
                                                  (s2, self.L[m + 2])), strict=True):  # fmt: skip
             t, d = self.seg(i, a, b)
             total += t
-            if not total < before - GAIN or self.engine.leaves_range(self.w[i], self.w[i + 1]):
+            if not total < before - GAIN or self.engine.fails_check(self.w[i], self.w[i + 1]):
                 return False
             planned.append((t, d))
         self.X[m], self.L[m], self.X[m + 1], self.L[m + 1] = x1, s1, x2, s2
@@ -274,7 +275,7 @@ class Vias:
                 planned.append((float(self.T[i]), self.D[i].tolist()))
                 continue
             planned.append(self.seg(i, L[i], L[i + 1]))
-            if self.engine.leaves_range(self.w[i], self.w[i + 1]):
+            if self.engine.fails_check(self.w[i], self.w[i + 1]):
                 planned[-1] = (np.inf, planned[-1][1])
         T = np.array([p[0] for p in planned])
         if T.sum() < self.T.sum() - GAIN and all(_clean(*p) for p in planned):
