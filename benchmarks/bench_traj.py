@@ -325,33 +325,43 @@ def sampled_ok(w: np.ndarray, V: np.ndarray, A: np.ndarray, limits, rate: float 
     return True
 
 
+MANY_OFF = 10**6
+"""``PAIRS_ALONE`` beyond any set's size: the one-via search runs beside the pair steps."""
 WIDER = (
-    {"GRIDS": ((9, 5),)}, {"GRIDS": ((7, 3),)}, {"GRIDS": ((9, 5), (7, 3), (5, 5))},
-    {"STARTS": 8, "FRACTIONS": (0.25, 0.5, 0.75, 1.0, 1.25, 1.5, 2.0)}, {"FINISHED": 5},
+    {"PAIRS_ALONE": MANY_OFF, "GRIDS": ((9, 5),)}, {"PAIRS_ALONE": MANY_OFF, "GRIDS": ((7, 3),)},
+    {"PAIRS_ALONE": MANY_OFF, "GRIDS": ((9, 5), (7, 3), (5, 5))},
+    {"PAIRS_ALONE": MANY_OFF, "STARTS": 8, "FRACTIONS": (0.25, 0.5, 0.75, 1.0, 1.25, 1.5, 2.0)},
+    {"PAIRS_ALONE": MANY_OFF, "FINISHED": 5},
+    {"PAIR_ROUNDS": 10, "ROUND_ZOOMS": (0.25, 0.08, 0.03)}, {"pairs.ZOOM_GRID": (7, 7)},
 )  # fmt: skip
-"""The wider search's settings of ``dhkin.traj._fastest_search``, one run each."""
+"""The wider search's settings of ``dhkin.traj._fastest_search`` (``pairs.``: of
+``dhkin.traj._fastest_pairs``), one run each: the one-via search beside the pair steps at every
+size (``PAIRS_ALONE`` past ``MANY``) with other grids, more starts, more of them finished; the
+pair steps with more rounds, or on finer grids."""
 
 
 def wider_search(w: np.ndarray, limits) -> float:  # type: ignore[no-untyped-def]
     """The shortest plan [s] of ``fastest_plan`` run again with each of :data:`WIDER`'s search
-    settings (other grids, more starts, more of them finished) and with four restarts: not
-    independent of the planner, but the minima its own variants find, which the default
-    settings should not miss by much."""
+    settings and with four restarts: not independent of the planner, but the minima its own
+    variants find, which the default settings should not miss by much."""
+    import dhkin.traj._fastest_pairs as pairs
     import dhkin.traj._fastest_search as search
 
     best = np.inf
     for wider in WIDER:
-        four = {f"{name}_FOUR": wider.get(name, getattr(search, name))
-                for name in ("STARTS", "GRIDS", "FINISHED")}  # fmt: skip
-        settings = {**wider, **four}  # at four waypoints as beyond
-        saved = {name: getattr(search, name) for name in settings}
+        settings = [(pairs, name[6:], value) if name.startswith("pairs.") else (search, name, value)
+                    for name, value in wider.items()]  # fmt: skip
+        if "PAIRS_ALONE" in wider:  # the one-via search at four waypoints as beyond
+            settings += [(search, f"{name}_FOUR", wider.get(name, getattr(search, name)))
+                         for name in ("STARTS", "GRIDS", "FINISHED")]  # fmt: skip
+        saved = [(module, attr, getattr(module, attr)) for module, attr, _ in settings]
         try:
-            for name, value in settings.items():
-                setattr(search, name, value)
+            for module, attr, value in settings:
+                setattr(module, attr, value)
             best = min(best, fastest_plan(w, limits).duration)
         finally:
-            for name, value in saved.items():
-                setattr(search, name, value)
+            for module, attr, value in saved:
+                setattr(module, attr, value)
     return min(best, fastest_plan(w, limits, restarts=4).duration)
 
 

@@ -97,16 +97,17 @@ def test_a_pair_step_shortens_the_plan_and_keeps_the_states_feasible(m710: dhkin
 def test_the_plan_is_the_shortest_of_the_search_s_plans_and_the_pair_steps_give_one(
     m710: dhkin.Robot, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    """On random sets of 4 to 7 waypoints the search hands over two plans (the one-via search's
-    and the pair steps'); the plan is no longer than either once checked, and passes the exact
-    check; on some set the pair steps' plan is the shorter by more than 0.1 %."""
+    """At four waypoints the search hands over two plans (the one-via search's and the pair
+    steps'); the plan is no longer than either once checked, and passes the exact check; on
+    some set the pair steps' plan is the shorter by more than 0.1 %. From five waypoints on the
+    pair steps are the whole search: one plan, theirs."""
     import dhkin.traj.fastest as fastest_module
 
     limits = m710.limits()
     rng = np.random.default_rng(11)
     lo, hi = m710.lower, m710.upper
     sets = [rng.uniform(0.6 * lo + 0.4 * hi, 0.4 * lo + 0.6 * hi, size=(k, m710.n))
-            for k in (4, 5, 7)]  # fmt: skip
+            for k in (4, 4, 4, 5, 7)]  # fmt: skip
     found: list[search_module.SearchResult] = []
     paired: list[Vias] = []
     real_search, real_levels = fastest_module.search, search_module.pair_levels
@@ -115,9 +116,9 @@ def test_the_plan_is_the_shortest_of_the_search_s_plans_and_the_pair_steps_give_
         found.append(real_search(*args, **kwargs))
         return found[-1]
 
-    def spied(vias: Vias, budget: int) -> int:
+    def spied(vias: Vias, budget: int, **kwargs) -> int:  # type: ignore[no-untyped-def]
         paired.append(vias)
-        return real_levels(vias, budget)
+        return real_levels(vias, budget, **kwargs)
 
     monkeypatch.setattr(fastest_module, "search", kept)
     monkeypatch.setattr(search_module, "pair_levels", spied)
@@ -126,17 +127,54 @@ def test_the_plan_is_the_shortest_of_the_search_s_plans_and_the_pair_steps_give_
         plan = fastest_plan(w, limits)
         assert check(plan.trajectory, limits).ok
         result, pairs = found[-1], paired[-1]
-        assert len(result.others) == 1  # the pair steps run from four to MANY waypoints
+        V_pairs = pairs.physical(pairs.X)[0]
+        if len(w) >= search_module.PAIRS_ALONE:
+            assert result.others == ()
+            assert np.array_equal(result.velocity, V_pairs)
+            continue
+        assert len(result.others) == 1  # the one-via search's and the pair steps'
         plans = ((result.velocity, result.acceleration), *result.others)
         durations = [fastest_module._repaired(SegmentEngine(limits), w, V.copy(), A.copy(),
                                               limits)[0].duration for V, A in plans]  # fmt: skip
         assert plan.duration <= min(durations) + 1e-12
-        V_pairs = pairs.physical(pairs.X)[0]
         which = [np.array_equal(V, V_pairs) for V, _ in plans]
         assert sum(which) == 1  # one of the two is the pair steps' plan
         pair_duration, one_via = durations[which.index(True)], durations[which.index(False)]
         gained |= pair_duration < one_via * (1 - 1e-3)
     assert gained
+
+
+def test_the_pair_steps_go_on_in_rounds_while_a_round_gains(
+    m710: dhkin.Robot, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """From five waypoints the pair steps' zoomed levels run again after each polish, until a
+    round gains nothing (or after ``PAIR_ROUNDS``): each round but the last shortens the plan,
+    the last leaves it as it was, and only the first searches the whole box."""
+    limits = m710.limits()
+    rng = np.random.default_rng(20240)
+    lo, hi = m710.lower, m710.upper
+    real_levels = search_module.pair_levels
+    rounds: list[tuple[bool, float]] = []  # (whole box, the plan's duration before)
+
+    def spied(vias: Vias, budget: int, whole: bool = True, **kwargs) -> int:  # type: ignore[no-untyped-def]
+        rounds.append((whole, float(vias.T.sum())))
+        return real_levels(vias, budget, whole=whole, **kwargs)
+
+    monkeypatch.setattr(search_module, "pair_levels", spied)
+    several = False
+    for _ in range(3):
+        rounds.clear()
+        w = rng.uniform(0.6 * lo + 0.4 * hi - 0.5, 0.4 * lo + 0.6 * hi + 0.5, size=(6, m710.n))
+        plan = fastest_plan(np.clip(w, lo, hi), limits)
+        assert [whole for whole, _ in rounds] == [True] + [False] * (len(rounds) - 1)
+        assert len(rounds) <= search_module.PAIR_ROUNDS + 1
+        before = [t for _, t in rounds] + [float(plan.segment_durations.sum())]
+        gains = np.diff(before)
+        assert np.all(gains[:-1] < 0)  # every round that led to another shortened the plan
+        if len(rounds) <= search_module.PAIR_ROUNDS:
+            assert gains[-1] > -1e-9  # the last gained nothing (the exact check may shorten it)
+        several |= len(rounds) >= 3
+    assert several
 
 
 def test_the_plan_keeps_the_shorter_of_the_search_s_plans_once_checked(

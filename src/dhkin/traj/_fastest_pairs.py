@@ -165,7 +165,7 @@ def _sweeps(vias: Vias, shape: tuple[int, int], half: float | None, budget: int)
     returns the sweeps made."""
     k = vias.k
     whole = box_grid(shape, vias.n) if half is None else None
-    memo: Memo = {}
+    memo = vias.pair_tables.setdefault((shape, half), {})  # kept for the later rounds
     active = np.zeros(k, dtype=bool)
     active[1 : k - 2] = True  # the first via of each pair
     sweeps = 0
@@ -185,13 +185,14 @@ def _sweeps(vias: Vias, shape: tuple[int, int], half: float | None, budget: int)
     return sweeps
 
 
-def pair_levels(vias: Vias, budget: int) -> int:
-    """:func:`_sweeps` over the whole box, then on each of :data:`ZOOMS` (module); returns the
-    sweeps made. Nothing to do below four waypoints (no pair of inner vias)."""
+def pair_levels(vias: Vias, budget: int, whole: bool = True,
+                zooms: tuple[float, ...] = ZOOMS) -> int:  # fmt: skip
+    """:func:`_sweeps` over the whole box (``whole``), then on each of ``zooms`` (module);
+    returns the sweeps made. Nothing to do below four waypoints (no pair of inner vias)."""
     if vias.k < 4:
         return 0
     budget = min(budget, LEVEL_SWEEPS)
-    sweeps = _sweeps(vias, WHOLE_GRID, None, budget)
-    for half in ZOOMS:
+    sweeps = _sweeps(vias, WHOLE_GRID, None, budget) if whole else 0
+    for half in zooms:
         sweeps += _sweeps(vias, ZOOM_GRID, half, budget)
     return sweeps

@@ -47,28 +47,35 @@ feasible via state.
 6. from four to :data:`MANY` waypoints, pair steps (:mod:`dhkin.traj._fastest_pairs`) from
    the best start of step 1 as it is: two neighbouring vias at once, exact over a grid of
    their states, first over the whole box, then on finer grids around the current states;
-   then steps 3 (from :data:`COARSE_STEP`) and 5 from where they end. The shorter of this
-   plan and step 5's is the search's, the other is returned too (the exact check may shorten
-   a plan's vias: the caller keeps the shorter checked plan). On the benchmark's sets of 4 to 10
-   waypoints, steps 1 to 5 end more than 0.2 % above the best plan known on a quarter to a
-   half of the sets (by up to 0.8 %), the pair steps alone on about one set in twenty. Beyond
-   :data:`MANY` waypoints they cost twice the rest and found no shorter plan on random sets of
-   20 and 50 (0.15 % on one of 100).
+   then steps 3 (from :data:`COARSE_STEP`) and 5 from where they end; then rounds of the finer
+   zoomed levels (:data:`ROUND_ZOOMS`) and steps 3 and 5 again (step 5 from
+   :data:`ROUND_POLISH_STEP`), until a round gains nothing or after :data:`PAIR_ROUNDS`. A pair
+   step leaves a minimum that steps over one via at a time stop in; a polish moves the vias off
+   the pair steps' grids, and the grids around the new states can find more.
 
-At four waypoints (one pair of inner vias, which step 6's first level searches over the whole
-grid of both at once) steps 2 to 5 run on the best start alone (:data:`STARTS_FOUR`), on one
-grid (:data:`GRIDS_FOUR`), and only it is finished (:data:`FINISHED_FOUR`): on the benchmark's
-20 sets of four waypoints, 20 more of another seed and its two named sets of four, the plan
-stayed within 0.2 % of the best known on all 42, as with every start searched, in about three
-quarters of the time. Step 6 alone is not enough: it ends 0.5 % above the best known on
-Table 5.
+From :data:`PAIRS_ALONE` to :data:`MANY` waypoints step 6 is the whole search. Measured on 60
+random sets each of 6 and of 10 waypoints (three seeds, against the shortest plan any variant of
+this search or a differential evolution found), with steps 1 to 5 beside it the plan ended more
+than 0.2 % above the best known on 6 and 9 of the 60, step 6 alone with its rounds on 2 and 5,
+in about three quarters of the time; step 6 alone without the rounds on 7 and 12. Steps 1 to 5
+run at three waypoints (one inner via: no pair to step), at four, and beyond :data:`MANY` (where
+pair steps cost twice the rest and found no shorter plan on random sets of 20 and 50, 0.15 % on
+one of 100).
+
+At four waypoints steps 2 to 5 run beside step 6 (without its rounds), on the best start alone
+(:data:`STARTS_FOUR`), on one grid (:data:`GRIDS_FOUR`), and only it is finished
+(:data:`FINISHED_FOUR`); the shorter plan is the search's, the other is returned too (the exact
+check may shorten a plan's vias: the caller keeps the shorter checked plan). Step 6 alone is not
+enough there: it ends 0.4 % above the best known on Table 5, where steps 2 to 5 end within
+0.1 %; together they stayed within 0.2 % of the best known on all 60 random sets of four.
 
 A joint's own duration depends on its two states alone, so a candidate is first judged by the
 joints' own durations, planned by the compiled kernel inside the compiled steps
 (:mod:`dhkin.traj._nativechoice`; for a move of one joint, that joint's alone, the others' known):
 only one that can shorten the plan is planned whole. Every change is checked by planning its
 segments; it is kept only if the sum gets shorter, the changed segments stay inside the position
-range (checked exactly, so the plan's exact check seldom has to shrink a via), and, for a chain
+range and within the velocity limits (checked exactly, as the plan's exact check does: ruckig's
+synchronised profiles can pass them, and a shrunk via costs more), and, for a chain
 round's moves, every changed segment lasts its longest joint's own duration. Every sweep and round
 is linear in the number of vias and their number is bounded, so the cost grows linearly with the
 waypoints. The search is deterministic.
@@ -81,9 +88,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from dhkin._validate import FloatArray
-from dhkin.traj._fastest_chain import chain_round
+from dhkin.traj._fastest_chain import GAIN, chain_round
 from dhkin.traj._fastest_engine import SegmentEngine
-from dhkin.traj._fastest_pairs import box_grid, pair_levels
+from dhkin.traj._fastest_pairs import ZOOMS, box_grid, pair_levels
 from dhkin.traj._fastest_vias import SAFETY, Vias, _box, _physical, accel_cap
 
 GRID = (9, 5)
@@ -124,6 +131,15 @@ POLISH_STEP = 0.25
 """Step 5's first step, a fraction of the limits."""
 POLISH_TOL = 0.1
 """Step 5 goes on to steps of this fraction of ``tol``."""
+PAIRS_ALONE = 5
+"""From this many waypoints to :data:`MANY`, step 6 is the search: steps 1 to 5 run only at three
+and four waypoints and beyond :data:`MANY`."""
+PAIR_ROUNDS = 5
+"""Step 6: the most rounds of its zoomed levels and steps 3 and 5 after the first."""
+ROUND_ZOOMS = ZOOMS[1:]
+"""Step 6: the zoomed levels of its later rounds (the finer ones)."""
+ROUND_POLISH_STEP = COARSE_STEP
+"""Step 6: the first step of step 5 in its later rounds."""
 RESTART_STEP = 0.2
 """A restart's normal step of every inner via's box coordinates (:func:`restart`)."""
 FINISHED = 2
@@ -283,6 +299,23 @@ def _finish(vias: Vias, tol: float, max_sweeps: int) -> int:
     return sweeps
 
 
+def _pair_search(vias: Vias, tol: float, max_sweeps: int, rounds: int) -> int:
+    """Step 6 (module): the pair steps' levels, then steps 3 and 5; then at most ``rounds``
+    rounds of the finer zoomed levels and steps 3 and 5 again, until a round gains nothing;
+    returns the sweeps made."""
+    sweeps = 0
+    for round_ in range(rounds + 1):
+        before = float(vias.T.sum())
+        first = round_ == 0
+        sweeps += pair_levels(vias, max_sweeps, whole=first, zooms=ZOOMS if first else ROUND_ZOOMS)
+        sweeps += _local(vias, COARSE_STEP, tol, max_sweeps)
+        sweeps += _local(vias, POLISH_STEP if first else ROUND_POLISH_STEP, tol * POLISH_TOL,
+                         max_sweeps, single=True)  # fmt: skip
+        if not vias.T.sum() < before - GAIN:
+            break
+    return sweeps
+
+
 def search(engine: SegmentEngine, w: FloatArray, vmax: FloatArray, amax: FloatArray,
            jmax: FloatArray, tol: float, max_sweeps: int,
            rest: FloatArray) -> SearchResult:  # fmt: skip
@@ -300,6 +333,11 @@ def search(engine: SegmentEngine, w: FloatArray, vmax: FloatArray, amax: FloatAr
         v.rows = starts[0].rows  # one memory of grid steps' columns
     starts.sort(key=lambda v: float(v.T.sum()))  # stable: ties keep the fractions' order
     start_duration = float(starts[0].T.sum())
+    if PAIRS_ALONE <= k <= MANY:  # step 6 alone, from the best start
+        vias = starts[0]
+        sweeps = _pair_search(vias, tol, max_sweeps, PAIR_ROUNDS)
+        V, A = vias.physical(vias.X)
+        return SearchResult(V, A, start_duration, sweeps)
     paired = starts[0].copy() if 4 <= k <= MANY else None  # step 6, from the best start
     sweeps = 0
     many = k > MANY
@@ -336,10 +374,8 @@ def search(engine: SegmentEngine, w: FloatArray, vmax: FloatArray, amax: FloatAr
     else:
         sweeps += _local(vias, POLISH_STEP, tol * POLISH_TOL, max_sweeps, single=True)
     others = []
-    if paired is not None:  # step 6: pair steps, then steps 3 and 5 from them; the shorter first
-        sweeps += pair_levels(paired, max_sweeps)
-        sweeps += _local(paired, COARSE_STEP, tol, max_sweeps)
-        sweeps += _local(paired, POLISH_STEP, tol * POLISH_TOL, max_sweeps, single=True)
+    if paired is not None:  # step 6 beside steps 1 to 5; the shorter first
+        sweeps += _pair_search(paired, tol, max_sweeps, 0)
         if paired.T.sum() < vias.T.sum():
             vias, paired = paired, vias
         others.append(paired.physical(paired.X))

@@ -68,6 +68,8 @@ class Vias:
         self.X = _box(V, A, vmax, jmax, self.a_cap)  # (k, 2, n)
         self._never = [np.inf] * self.n
         self.rows: dict[tuple[object, ...], FloatArray] = {}
+        # the pair steps' tables by level (dhkin.traj._fastest_pairs), shared like rows
+        self.pair_tables: dict[tuple[object, ...], dict[tuple[object, ...], FloatArray]] = {}
         self.L = self.states(self.X)
         self.T = np.empty(self.k - 1)
         self.D = np.empty((self.k - 1, self.n))
