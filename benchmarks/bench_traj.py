@@ -30,7 +30,8 @@ set, each candidate's segments planned by ruckig directly; the best one re-check
 every segment at 2 kHz): Table 5 and 20 random sets of 4, 6 and 10 waypoints (fixed seed), the
 ratio of the two durations, the planning time and segment plans per plan, and the plan's
 certificate (its lower bound); and the best known, which also counts a wider search
-(``wider_search``: the planner itself with other grids, more starts and more of them finished,
+(``wider_search``: the planner itself with the one-via search beside the pair steps on other
+grids, more starts and more of them finished, the pair steps with more rounds or finer grids,
 and with four restarts). A random set's planning time is the least of three runs.
 ``--restarts N``: the plans with ``fastest_plan(..., restarts=N)``. ``--quick``: 5 sets a size and
 a smaller search (about a minute); the default run takes about 10 minutes. ``--fastest-only``: only
@@ -422,7 +423,8 @@ def global_search_section(robot: dhkin.Robot, quick: bool, restarts: int = 0) ->
               f"{statistics.median(search_s):9.1f}", flush=True)  # fmt: skip
     print("  (ratio < 1: fastest_plan shorter than the search; best known: the shortest of the "
           "plan, the search if it passes its check, and the wider search (fastest_plan with "
-          "other grids, more starts, more finished, four restarts); within 0.2 %: sets whose "
+          "other grids, more starts, more finished, more pair rounds, finer pair grids, four "
+          "restarts); within 0.2 %: sets whose "
           "plan is within 0.2 % of the best known; gap: duration / lower bound - 1, "
           "median)")  # fmt: skip
 
