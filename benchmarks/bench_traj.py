@@ -326,13 +326,14 @@ def sampled_ok(w: np.ndarray, V: np.ndarray, A: np.ndarray, limits, rate: float 
     return True
 
 
-MANY_OFF = 10**6
+PAIRS_NEVER_ALONE = 10**6
 """``PAIRS_ALONE`` beyond any set's size: the one-via search runs beside the pair steps."""
+_BESIDE = {"PAIRS_ALONE": PAIRS_NEVER_ALONE}
 WIDER = (
-    {"PAIRS_ALONE": MANY_OFF, "GRIDS": ((9, 5),)}, {"PAIRS_ALONE": MANY_OFF, "GRIDS": ((7, 3),)},
-    {"PAIRS_ALONE": MANY_OFF, "GRIDS": ((9, 5), (7, 3), (5, 5))},
-    {"PAIRS_ALONE": MANY_OFF, "STARTS": 8, "FRACTIONS": (0.25, 0.5, 0.75, 1.0, 1.25, 1.5, 2.0)},
-    {"PAIRS_ALONE": MANY_OFF, "FINISHED": 5},
+    {**_BESIDE, "GRIDS": ((9, 5),)}, {**_BESIDE, "GRIDS": ((7, 3),)},
+    {**_BESIDE, "GRIDS": ((9, 5), (7, 3), (5, 5))},
+    {**_BESIDE, "STARTS": 8, "FRACTIONS": (0.25, 0.5, 0.75, 1.0, 1.25, 1.5, 2.0)},
+    {**_BESIDE, "FINISHED": 5},
     {"PAIR_ROUNDS": 10, "ROUND_ZOOMS": (0.25, 0.08, 0.03)}, {"pairs.ZOOM_GRID": (7, 7)},
 )  # fmt: skip
 """The wider search's settings of ``dhkin.traj._fastest_search`` (``pairs.``: of

@@ -358,13 +358,27 @@ def test_ruckig_s_synchronised_profile_can_pass_the_velocity_limit_and_the_searc
     assert not engine.leaves_range(q0.tolist(), q1.tolist())  # it is the velocity, not the range
 
 
-def test_the_velocity_check_of_a_segment_agrees_with_dense_sampling(
+def _exact_speed(engine) -> np.ndarray:  # type: ignore[no-untyped-def]
+    """``(n,)`` [rad/s] each joint's largest speed in the engine's last segment, in closed form
+    from its cubic pieces (what the plan's exact check reads): at each piece's ends and where
+    its acceleration crosses zero."""
+    cuts, c = engine.pieces()
+    h = np.diff(cuts)[:, None]
+    c1, c2, c3 = c[:, 1], c[:, 2], c[:, 3]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        tau = np.clip(np.where(c3 != 0, -c2 / (3 * c3), 0.0), 0.0, h)
+    ends = [c1, c1 + 2 * c2 * h + 3 * c3 * h * h, c1 + 2 * c2 * tau + 3 * c3 * tau * tau]
+    return np.abs(np.array(ends)).max(axis=(0, 1))
+
+
+def test_the_velocity_check_of_a_segment_agrees_with_the_exact_check_and_sampling(
     paper_limits: JointLimits,
 ) -> None:
-    """The segment engine's velocity check against ruckig's own evaluation sampled at 20 kHz, on
-    random perturbations of the segment above: the targets moved, J6's entry acceleration
-    scaled and its velocity put on the edge of the feasible set, at the search's margin inside
-    it, or 1 % inside (about a third of them pass the limit)."""
+    """The segment engine's velocity check against the largest speed of the segment's cubic
+    pieces in closed form (what the plan's exact check reads) and ruckig's own evaluation sampled
+    at 20 kHz, on random perturbations of the segment above: the targets moved, J6's entry
+    acceleration scaled and its velocity put on the edge of the feasible set, at the search's
+    margin inside it, or 1 % inside (about a third of them pass the limit)."""
     from dhkin.traj._fastest_engine import SegmentEngine
 
     engine = SegmentEngine(paper_limits)
@@ -380,17 +394,45 @@ def test_the_velocity_check_of_a_segment_agrees_with_dense_sampling(
         if not np.isfinite(engine.plan(q0, v0, a0, q1, v1, a1)):
             continue
         exceeds = engine.exceeds_velocity()
-        speed = _sampled_speed(engine)
-        # samples 50 us apart miss a peak by at most j dt² / 8 (below 1e-7 of v_max here)
-        if np.any(speed > vmax * (1 + 1e-7)):
+        exact = _exact_speed(engine) / vmax - 1.0  # relative excess
+        sampled = _sampled_speed(engine) / vmax - 1.0
+        # the check is the exact check's, a little stricter (its margin is 2.5e-10)
+        if np.any(exact > 5e-10):
             assert exceeds
-        if exceeds:
-            assert np.any(speed > vmax * (1 - 1e-7))
-        else:
-            assert np.all(speed <= vmax * (1 + 1e-9))
-        passed += exceeds
-        kept += not exceeds
+        if np.all(exact <= 1e-10):
+            assert not exceeds
+        # samples 50 us apart miss a peak by at most j dt² / 8 (below 1e-7 of v_max here)
+        assert np.all(sampled <= exact + 1e-12) and np.all(exact <= sampled + 1e-7)
+        passed += bool(np.any(exact > 1e-6))
+        kept += bool(np.all(exact <= 0.0))
     assert passed >= 20 and kept >= 20
+
+
+def test_the_velocity_check_reads_only_the_phases_of_the_last_plan(
+    paper_limits: JointLimits,
+) -> None:
+    """Ruckig reuses its output: a brake of one phase after a plan with a brake of two leaves the
+    unused second phase's velocity from the earlier plan (here 2.9 v_max). The check reads only
+    the phases that last, and says what a fresh engine says: the plan stays within the limit."""
+    from dhkin.traj._fastest_engine import SegmentEngine
+
+    engine, fresh = SegmentEngine(paper_limits), SegmentEngine(paper_limits)
+    vmax, amax = paper_limits.velocity, paper_limits.acceleration
+    q0, q1, zero = np.zeros(6), np.full(6, 0.5), np.zeros(6)
+    fast = zero.copy()
+    fast[0] = -3.0 * vmax[0]  # far outside: a brake of two phases
+    engine.plan(q0, fast, zero, q1, zero, zero)
+    brake = engine.out.profiles[0][0].brake
+    assert brake.t[0] > 0 and brake.t[1] > 0
+    pushed = zero.copy()
+    pushed[0] = 1.05 * amax[0]  # above a_max at rest: a brake of one phase
+    for e in (engine, fresh):
+        assert np.isfinite(e.plan(q0, zero, pushed, q1, zero, zero))
+    brake = engine.out.profiles[0][0].brake
+    assert brake.t[0] > 0 and brake.t[1] == 0 and abs(brake.v[1]) > 2.0 * vmax[0]  # stale
+    assert np.all(_sampled_speed(engine) <= vmax)
+    assert not engine.exceeds_velocity()
+    assert not fresh.exceeds_velocity()
 
 
 _SWEEP = np.radians([[0.0] * 6, [10.0] * 6, [20.0] * 6, [30.0] * 6, [40.0] * 6])

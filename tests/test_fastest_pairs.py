@@ -149,24 +149,31 @@ def test_the_pair_steps_go_on_in_rounds_while_a_round_gains(
 ) -> None:
     """From five waypoints the pair steps' zoomed levels run again after each polish, until a
     round gains nothing (or after ``PAIR_ROUNDS``): each round but the last shortens the plan,
-    the last leaves it as it was, and only the first searches the whole box."""
+    the last leaves it as it was, only the first searches the whole box, and the later ones only
+    the finer zoomed levels."""
     limits = m710.limits()
     rng = np.random.default_rng(20240)
     lo, hi = m710.lower, m710.upper
     real_levels = search_module.pair_levels
     rounds: list[tuple[bool, float]] = []  # (whole box, the plan's duration before)
+    zooms: list[tuple[float, ...]] = []
 
     def spied(vias: Vias, budget: int, whole: bool = True, **kwargs) -> int:  # type: ignore[no-untyped-def]
         rounds.append((whole, float(vias.T.sum())))
+        zooms.append(kwargs["zooms"])
         return real_levels(vias, budget, whole=whole, **kwargs)
 
     monkeypatch.setattr(search_module, "pair_levels", spied)
     several = False
     for _ in range(3):
         rounds.clear()
+        zooms.clear()
         w = rng.uniform(0.6 * lo + 0.4 * hi - 0.5, 0.4 * lo + 0.6 * hi + 0.5, size=(6, m710.n))
         plan = fastest_plan(np.clip(w, lo, hi), limits)
         assert [whole for whole, _ in rounds] == [True] + [False] * (len(rounds) - 1)
+        later = [search_module.ROUND_ZOOMS] * (len(rounds) - 1)
+        assert zooms == [search_module.ZOOMS, *later]  # the later rounds: the finer levels
+        assert len(search_module.ROUND_ZOOMS) < len(search_module.ZOOMS)
         assert len(rounds) <= search_module.PAIR_ROUNDS + 1
         before = [t for _, t in rounds] + [float(plan.segment_durations.sum())]
         gains = np.diff(before)

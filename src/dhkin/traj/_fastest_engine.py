@@ -211,7 +211,8 @@ class SegmentEngine:
         via state on the edge of its feasible set (``|v| + a²/(2 j_max) = v_max``) the lower
         jerk carries its velocity past ``v_max`` before its acceleration turns (0.4 % measured).
         Checked exactly, phase by phase: the velocity at each phase's ends and where its
-        acceleration crosses zero."""
+        acceleration crosses zero, for the phases that last (ruckig leaves an unused brake
+        phase's numbers from an earlier plan), and at the segment's end."""
         profiles = self.out.profiles[0]
         for dof, limit in enumerate(self._vmax_check):
             profile = profiles[dof]
@@ -220,11 +221,15 @@ class SegmentEngine:
             for part, count in parts:
                 ts, vs, As, js = part.t, part.v, part.a, part.j  # each read: a list
                 for i in range(count):
-                    v = vs[i]
-                    if v > limit or v < -limit:
+                    t = ts[i]
+                    if t <= 0:
+                        continue
+                    v, j, a = vs[i], js[i], As[i]
+                    # v + a τ + j τ² / 2 at the phase's end and where a = 0
+                    end = v + t * (a + t * j / 2.0)
+                    if v > limit or v < -limit or end > limit or end < -limit:
                         return True
-                    j, a = js[i], As[i]
-                    if j != 0 and 0.0 < -a / j < ts[i]:  # v + a τ + j τ² / 2 at a = 0
+                    if j != 0 and 0.0 < -a / j < t:
                         peak = v - a * a / (2.0 * j)
                         if peak > limit or peak < -limit:
                             return True

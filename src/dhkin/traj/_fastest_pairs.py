@@ -20,7 +20,8 @@ segments' longest own durations is then exact:
   stretch its motion, which it cannot always do).
 
 The choice is planned whole (synchronised) and kept only if the three segments get shorter and
-stay inside the position range (:meth:`~dhkin.traj._fastest_vias.Vias.try_pair`).
+stay inside the position range and the velocity limits
+(:meth:`~dhkin.traj._fastest_vias.Vias.try_pair`).
 
 :func:`pair_levels` sweeps these steps over the vias on a grid over each joint's whole box (its
 second-segment tables do not depend on the vias' current states and are computed once per

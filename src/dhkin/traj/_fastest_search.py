@@ -57,10 +57,10 @@ From :data:`PAIRS_ALONE` to :data:`MANY` waypoints step 6 is the whole search. M
 random sets each of 6 and of 10 waypoints (three seeds, against the shortest plan any variant of
 this search or a differential evolution found), with steps 1 to 5 beside it the plan ended more
 than 0.2 % above the best known on 6 and 9 of the 60, step 6 alone with its rounds on 2 and 5,
-in about three quarters of the time; step 6 alone without the rounds on 7 and 12. Steps 1 to 5
-run at three waypoints (one inner via: no pair to step), at four, and beyond :data:`MANY` (where
-pair steps cost twice the rest and found no shorter plan on random sets of 20 and 50, 0.15 % on
-one of 100).
+in about 70 % of the time; step 6 alone without the rounds on 7 and 12. Steps 2 to 5 (and step
+1's merge; its starts are built at every size) run at three waypoints (one inner via: no pair to
+step), at four, and beyond :data:`MANY` (where pair steps cost twice the rest and found no
+shorter plan on random sets of 20 and 50, 0.15 % on one of 100).
 
 At four waypoints steps 2 to 5 run beside step 6 (without its rounds), on the best start alone
 (:data:`STARTS_FOUR`), on one grid (:data:`GRIDS_FOUR`), and only it is finished
@@ -132,8 +132,8 @@ POLISH_STEP = 0.25
 POLISH_TOL = 0.1
 """Step 5 goes on to steps of this fraction of ``tol``."""
 PAIRS_ALONE = 5
-"""From this many waypoints to :data:`MANY`, step 6 is the search: steps 1 to 5 run only at three
-and four waypoints and beyond :data:`MANY`."""
+"""From this many waypoints to :data:`MANY`, step 6 is the search from the best start of step 1:
+steps 2 to 5 (and step 1's merge) run only at three and four waypoints and beyond :data:`MANY`."""
 PAIR_ROUNDS = 5
 """Step 6: the most rounds of its zoomed levels and steps 3 and 5 after the first."""
 ROUND_ZOOMS = ZOOMS[1:]

@@ -250,7 +250,7 @@ class Vias:
 
     def try_pair(self, m: int, x1: FloatArray, x2: FloatArray) -> bool:
         """Keep states ``x1``, ``x2`` ``(2, n)`` at vias ``m``, ``m + 1`` if their three segments
-        get shorter and stay inside the position range."""
+        get shorter and stay inside the position range and the velocity limits."""
         s1, s2 = self.state(x1), self.state(x2)
         before = self.T[m - 1] + self.T[m] + self.T[m + 1]
         planned, total = [], 0.0
