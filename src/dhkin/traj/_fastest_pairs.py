@@ -81,8 +81,6 @@ def _tables(vias: Vias, m: int, g1: FloatArray, g2: FloatArray, memo: Memo,
     from it are planned in one engine call."""
     e, n, W, X = vias.engine, vias.n, vias.W, vias.X
     c1, c2 = len(g1), len(g2)
-    V1, A1 = vias.physical(g1)
-    V2, A2 = vias.physical(g2)
     first, middle, last = np.empty((n, c1)), np.empty((n, c1, c2)), np.empty((n, c2))
     x0, x1, x2, x3 = (X[i].T.tolist() for i in (m - 1, m, m + 1, m + 2))  # per joint (r, u)
     need: list[list[int]] = [[], [], []]
@@ -100,6 +98,8 @@ def _tables(vias: Vias, m: int, g1: FloatArray, g2: FloatArray, memo: Memo,
                 table[j] = row
     if not any(need):
         return first, middle, last
+    V1, A1 = vias.physical(g1)
+    V2, A2 = vias.physical(g2)
     (vp, ap), (vn, an) = (np.asarray(vias.L[i]) for i in (m - 1, m + 2))
     i0, i1, i2 = need
     J0, J1, J2 = (np.repeat(np.array(js, dtype=int), size)
