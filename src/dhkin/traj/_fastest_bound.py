@@ -61,8 +61,9 @@ def segment_bounds(w: FloatArray, vmax: FloatArray, amax: FloatArray,
         if k1 == 1:
             bound[0] = _least_time(d[0], vmax, amax, jmax, 2)
         else:
-            bound[0] = np.maximum(bound[0], _least_time(d[0], vmax, amax, jmax, 1))
-            bound[-1] = np.maximum(bound[-1], _least_time(d[-1], vmax, amax, jmax, 1))
+            ends = _least_time(d[[0, -1]], vmax, amax, jmax, 1)  # both in one bisection
+            bound[0] = np.maximum(bound[0], ends[0])
+            bound[-1] = np.maximum(bound[-1], ends[1])
     bound = np.where(np.isfinite(bound), bound, 0.0)
     return np.asarray(bound.max(axis=1))
 
