@@ -231,18 +231,17 @@ class Vias:
         and each lasts its slowest joint's own duration)."""
         s = self.state(x)
         before = self.T[m - 1] + self.T[m]
+        # each segment passes the exact check's range and velocity tests, checked while the
+        # engine holds its plan
         t1, d1 = self.seg(m - 1, self.L[m - 1], s)
         if not t1 < before - GAIN or (clean and not _clean(t1, d1)):
+            return False
+        if self.engine.fails_check(self.w[m - 1], self.w[m]):
             return False
         t2, d2 = self.seg(m, s, self.L[m + 1])
         if not (t1 + t2 < before - GAIN and (not clean or _clean(t2, d2))):
             return False
-        # both segments pass the exact check's range and velocity tests (segment m - 1 planned
-        # again: the engine holds the last plan)
         if self.engine.fails_check(self.w[m], self.w[m + 1]):
-            return False
-        self.seg(m - 1, self.L[m - 1], s)
-        if self.engine.fails_check(self.w[m - 1], self.w[m]):
             return False
         self.X[m], self.L[m] = x, s
         self.T[m - 1], self.T[m], self.D[m - 1], self.D[m] = t1, t2, d1, d2
