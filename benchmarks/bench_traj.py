@@ -32,7 +32,9 @@ ratio of the two durations, the planning time and segment plans per plan, and th
 certificate (its lower bound); and the best known, which also counts a wider search
 (``wider_search``: the planner itself with the one-via search beside the pair steps on other
 grids, more starts and more of them finished, the pair steps with more rounds or finer grids,
-and with four restarts). A random set's planning time is the least of three runs.
+and with four restarts). A random set's planning time is the least of three runs. Then random
+sets of 20 and 50 waypoints against the wider search alone (no independent search converges
+there).
 ``--restarts N``: the plans with ``fastest_plan(..., restarts=N)``. ``--quick``: 5 sets a size and
 a smaller search (about a minute); the default run takes about 10 minutes. ``--fastest-only``: only
 this comparison.
@@ -338,8 +340,8 @@ WIDER = (
 )  # fmt: skip
 """The wider search's settings of ``dhkin.traj._fastest_search`` (``pairs.``: of
 ``dhkin.traj._fastest_pairs``), one run each: the one-via search beside the pair steps at every
-size (``PAIRS_ALONE`` past ``MANY``) with other grids, more starts, more of them finished; the
-pair steps with more rounds, or on finer grids."""
+size (``PAIRS_ALONE`` past any set's size) with other grids, more starts, more of them finished;
+the pair steps with more rounds, or on finer grids."""
 
 
 def wider_search(w: np.ndarray, limits) -> float:  # type: ignore[no-untyped-def]
@@ -428,6 +430,43 @@ def global_search_section(robot: dhkin.Robot, quick: bool, restarts: int = 0) ->
           "restarts); within 0.2 %: sets whose "
           "plan is within 0.2 % of the best known; gap: duration / lower bound - 1, "
           "median)")  # fmt: skip
+    many_waypoints_section(robot, quick, restarts)
+
+
+def many_waypoints_section(robot: dhkin.Robot, quick: bool, restarts: int = 0) -> None:
+    """``fastest_plan`` on random sets of 20 and 50 waypoints against the wider search alone:
+    differential evolution over 2 × 6 × 48 via coordinates does not converge in any budget worth
+    running, so this best known is the planner's own variants (not independent)."""
+    limits = robot.limits()
+    sizes, sets_per_size = ((20,), 2) if quick else ((20, 50), 4)
+    rng = np.random.default_rng(20_241)
+    lo, hi = robot.lower, robot.upper
+    print(f"\n  {sets_per_size} random sets of {' and '.join(map(str, sizes))} waypoints "
+          "(seed 20241), against the wider search alone")  # fmt: skip
+    print(f"  {'k':>3s} {'to best known: median':>22s} {'max':>8s} {'within 0.2 %':>13s} "
+          f"{'plan s: median':>15s} {'max':>6s} {'segment plans':>14s} {'joint plans':>12s} "
+          f"{'wider s':>8s}")  # fmt: skip
+    for k in sizes:
+        ratios, seconds, evals, joint_evals, wider_s = [], [], [], [], []
+        for _ in range(sets_per_size):
+            w = np.clip(rng.uniform(0.6 * lo + 0.4 * hi - 0.5, 0.4 * lo + 0.6 * hi + 0.5,
+                                    size=(k, robot.n)), lo, hi)  # fmt: skip
+            started = time.perf_counter()
+            plan = fastest_plan(w, limits, restarts=restarts)
+            seconds.append(time.perf_counter() - started)
+            assert check(plan.trajectory, limits).ok
+            assert plan.lower_bound <= plan.duration <= plan.stop_duration * (1 + 1e-12)
+            started = time.perf_counter()
+            best = min(plan.duration, wider_search(w, limits))
+            wider_s.append(time.perf_counter() - started)
+            ratios.append(plan.duration / best)
+            evals.append(plan.evaluations)
+            joint_evals.append(plan.joint_evaluations)
+        print(f"  {k:3d} {statistics.median(ratios):22.4f} {max(ratios):8.4f} "
+              f"{sum(r <= 1.002 for r in ratios):>6d} of {len(ratios):<3d} "
+              f"{statistics.median(seconds):15.2f} {max(seconds):6.2f} "
+              f"{statistics.median(evals):14.0f} {statistics.median(joint_evals):12.0f} "
+              f"{statistics.median(wider_s):8.1f}", flush=True)  # fmt: skip
 
 
 if __name__ == "__main__":

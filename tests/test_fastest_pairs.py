@@ -100,14 +100,14 @@ def test_the_plan_is_the_shortest_of_the_search_s_plans_and_the_pair_steps_give_
     """At four waypoints the search hands over two plans (the one-via search's and the pair
     steps'); the plan is no longer than either once checked, and passes the exact check; on
     some set the pair steps' plan is the shorter by more than 0.1 %. From five waypoints on the
-    pair steps are the whole search: one plan, theirs."""
+    pair steps are the whole search, at every size: one plan, theirs."""
     import dhkin.traj.fastest as fastest_module
 
     limits = m710.limits()
     rng = np.random.default_rng(11)
     lo, hi = m710.lower, m710.upper
     sets = [rng.uniform(0.6 * lo + 0.4 * hi, 0.4 * lo + 0.6 * hi, size=(k, m710.n))
-            for k in (4, 4, 4, 5, 7)]  # fmt: skip
+            for k in (4, 4, 4, 5, 7, 14)]  # fmt: skip
     found: list[search_module.SearchResult] = []
     paired: list[Vias] = []
     real_search, real_levels = fastest_module.search, search_module.pair_levels
@@ -148,9 +148,9 @@ def test_the_pair_steps_go_on_in_rounds_while_a_round_gains(
     m710: dhkin.Robot, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     """From five waypoints the pair steps' zoomed levels run again after each polish, until a
-    round gains nothing (or after ``PAIR_ROUNDS``): each round but the last shortens the plan,
-    the last leaves it as it was, only the first searches the whole box, and the later ones only
-    the finer zoomed levels."""
+    round gains less than ``ROUND_GAIN`` of the plan's duration (or after ``PAIR_ROUNDS``): each
+    round but the last shortens the plan by more, the last by less, only the first searches the
+    whole box, and the later ones only the finer zoomed levels."""
     limits = m710.limits()
     rng = np.random.default_rng(20240)
     lo, hi = m710.lower, m710.upper
@@ -176,10 +176,11 @@ def test_the_pair_steps_go_on_in_rounds_while_a_round_gains(
         assert len(search_module.ROUND_ZOOMS) < len(search_module.ZOOMS)
         assert len(rounds) <= search_module.PAIR_ROUNDS + 1
         before = [t for _, t in rounds] + [float(plan.segment_durations.sum())]
-        gains = np.diff(before)
-        assert np.all(gains[:-1] < 0)  # every round that led to another shortened the plan
-        if len(rounds) <= search_module.PAIR_ROUNDS:
-            assert gains[-1] > -1e-9  # the last gained nothing (the exact check may shorten it)
+        gains = -np.diff(before)
+        enough = search_module.ROUND_GAIN * np.array(before[:-1])
+        assert np.all(gains[:-1] >= enough[:-1])  # every round that led to another gained so much
+        if len(rounds) <= search_module.PAIR_ROUNDS:  # the last less (the check may shorten it)
+            assert gains[-1] < enough[-1] + 1e-9
         several |= len(rounds) >= 3
     assert several
 
@@ -210,3 +211,27 @@ def test_the_plan_keeps_the_shorter_of_the_search_s_plans_once_checked(
     again = fastest_plan(w, limits)
     assert again.duration < 0.9 * again.stop_duration
     assert again.duration == plan.duration and check(again.trajectory, limits).ok
+
+
+def test_beyond_twelve_waypoints_the_pair_steps_beat_stepping_one_via_at_a_time(
+    m710: dhkin.Robot, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """The pair steps are the search at every size from five waypoints: on random sets of 16
+    waypoints their plan is never longer than the one-via search's (steps 1 to 5 of
+    ``dhkin.traj._fastest_search``, which searched beyond 12 waypoints before), and on one of
+    two it is more than 0.2 % shorter (measured: 0.2 to 0.7 % on sets of 16 and 20, 0.6 to
+    1.5 % against that search's old cheaper settings). Both plans pass the exact check."""
+    limits = m710.limits()
+    rng = np.random.default_rng(20)
+    lo, hi = m710.lower, m710.upper
+    sets = [np.clip(rng.uniform(0.6 * lo + 0.4 * hi - 0.5, 0.4 * lo + 0.6 * hi + 0.5,
+                                size=(16, m710.n)), lo, hi) for _ in range(2)]  # fmt: skip
+    paired = [fastest_plan(w, limits) for w in sets]
+    # the one-via search alone: never the pair steps alone, and beside it they do nothing
+    monkeypatch.setattr(search_module, "PAIRS_ALONE", 10**6)
+    monkeypatch.setattr(search_module, "_pair_search", lambda vias, *args: 0)
+    one_via = [fastest_plan(w, limits) for w in sets]
+    for a, b in zip(paired, one_via, strict=True):
+        assert check(a.trajectory, limits).ok and check(b.trajectory, limits).ok
+        assert a.duration <= b.duration
+    assert any(a.duration < b.duration * (1 - 2e-3) for a, b in zip(paired, one_via, strict=True))

@@ -12,13 +12,14 @@ PLAN_SECONDS = 60.0
 """[s] About the longest one method of ``dhkin plan`` may be expected to take: more waypoints
 than its cap (:func:`waypoint_cap`) are refused before any planning."""
 
-SECONDS_PER_WAYPOINT = {"cubic": 0.004, "quintic": 0.015, "fastest": 0.055}
+SECONDS_PER_WAYPOINT = {"cubic": 0.004, "quintic": 0.015, "fastest": 0.06}
 """[s] The measured cost of one waypoint with each method in ``dhkin plan`` (a 2-core AMD EPYC
 virtual machine, 1 000 random waypoints of the M-710iC/50): planning, exact limit checks, time
 scaling and their metrics (the quintic's exact peaks need polynomial roots of higher degree).
-``fastest``'s search over the via states measured 56 ms per waypoint at 10 (two searches up to
-12 waypoints), 29 at 100 and 36 at 1 000 (one, linear in the waypoints); 55 ms bounds them from
-100 on. The 3-5-3 and its time optimum take exactly 4 waypoints."""
+``fastest``'s search over the via states (its pair steps from 5 waypoints on, linear in the
+waypoints) measured 57 ms per waypoint at 100, 43 at 200 and 40 at 1 000 alone, and the whole
+``dhkin plan --method fastest`` 45 to 50 ms per waypoint at 100 and 46 at 1 000; 60 ms bounds
+them. The 3-5-3 and its time optimum take exactly 4 waypoints."""
 
 SECONDS_PER_CSV_VALUE = 1.6e-6
 """[s] The measured cost of one number in the CSV files (a row holds ``1 + 4n`` of them; the

@@ -18,49 +18,50 @@ feasible via state.
    neighbouring average speeds of the stop-at-vias plan, in the common direction (0 where the
    joint turns back or stands still), the accelerations 0; and every via at rest. The best one
    is merged with the others by a chain round (step 4) whose candidates at each via are every
-   start's state there and a :data:`MERGE_GRID` grid over the box (:data:`MERGE_GRID_MANY`
-   beyond :data:`MANY` waypoints).
+   start's state there and a :data:`MERGE_GRID` grid over the box.
 2. via steps over a grid: for one via, every joint is given each state of a grid over its box,
    and each joint then takes its own grid state: the choice
    minimising the sum of the two segments' longest joint durations is exact over the grid (one
    threshold on the first segment, the best second segment under it); a joint that does not set
    a duration keeps its state where it can. Sweeps over the vias until none improves (a via is
    stepped again only when it or a neighbour changed). Each start is searched once per grid
-   of :data:`GRIDS` (:data:`GRIDS_MANY` beyond :data:`MANY` waypoints): grids of different
-   sizes lead a start into different minima, and neither is better on every set.
+   of :data:`GRIDS`: grids of different sizes lead a start into different minima, and neither
+   is better on every set.
 3. local via steps, with a step ``h`` per via from :data:`FIRST_STEP` down to
    :data:`COARSE_STEP`: the same exact choice over ``(r, u) + h·{0, ±e_r, ±e_u}``, then the whole
    via's velocities or accelerations scaled by ``1 ± h``; a via's step halves when nothing helps,
    and a via that improves wakes its converged neighbours. Steps 2 and 3 run on the best
-   :data:`STARTS` starts (:data:`STARTS_MANY` beyond :data:`MANY` waypoints); a start that the
-   grid led to the durations of another is dropped.
-4. chain rounds (:mod:`dhkin.traj._fastest_chain`) on the best :data:`FINISHED` of them (one
-   beyond :data:`MANY` waypoints), ``h`` from :data:`CHAIN_STEP` halving down to ``tol``, at
+   :data:`STARTS` starts; a start that the grid led to the durations of another is dropped.
+4. chain rounds (:mod:`dhkin.traj._fastest_chain`) on the best :data:`FINISHED` of them,
+   ``h`` from :data:`CHAIN_STEP` halving down to ``tol``, at
    most :data:`CHAIN_ROUNDS` rounds at each: moves of tied joints over several vias together,
    which no single via's step makes; then step 3 again from :data:`COARSE_STEP` down to ``tol``.
 5. the shortest is polished by physical moves scored by the synchronised durations themselves
    (where a joint that has to stretch its motion cannot, the structure above misjudges a
    segment): one joint's velocity by ``± h v_max`` or acceleration by ``± h a_max``, then the
    whole via's velocity or acceleration vector scaled by ``1 ± h``, ``h`` from
-   :data:`POLISH_STEP` (:data:`COARSE_STEP` beyond :data:`MANY` waypoints) per via down to
-   ``tol ·`` :data:`POLISH_TOL`.
-6. from four to :data:`MANY` waypoints, pair steps (:mod:`dhkin.traj._fastest_pairs`) from
+   :data:`POLISH_STEP` per via down to ``tol ·`` :data:`POLISH_TOL`.
+6. from four waypoints, pair steps (:mod:`dhkin.traj._fastest_pairs`) from
    the best start of step 1 as it is: two neighbouring vias at once, exact over a grid of
    their states, first over the whole box, then on finer grids around the current states;
    then steps 3 (from :data:`COARSE_STEP`) and 5 from where they end; then rounds of the finer
    zoomed levels (:data:`ROUND_ZOOMS`) and steps 3 and 5 again (step 5 from
-   :data:`ROUND_POLISH_STEP`), until a round gains nothing or after :data:`PAIR_ROUNDS`. A pair
+   :data:`ROUND_POLISH_STEP`), until a round gains less than :data:`ROUND_GAIN` of the plan's
+   duration or after :data:`PAIR_ROUNDS`. A pair
    step leaves a minimum that steps over one via at a time stop in; a polish moves the vias off
    the pair steps' grids, and the grids around the new states can find more.
 
-From :data:`PAIRS_ALONE` to :data:`MANY` waypoints step 6 is the whole search. Measured on 60
+From :data:`PAIRS_ALONE` waypoints on step 6 is the whole search. Measured on 60
 random sets each of 6 and of 10 waypoints (three seeds, against the shortest plan any variant of
 this search or a differential evolution found), with steps 1 to 5 beside it the plan ended more
 than 0.2 % above the best known on 6 and 9 of the 60, step 6 alone with its rounds on 2 and 5,
-in about 70 % of the time; step 6 alone without the rounds on 7 and 12. Steps 2 to 5 (and step
-1's merge; its starts are built at every size) run at three waypoints (one inner via: no pair to
-step), at four, and beyond :data:`MANY` (where pair steps cost twice the rest and found no
-shorter plan on random sets of 20 and 50, 0.15 % on one of 100).
+in about 70 % of the time; step 6 alone without the rounds on 7 and 12. On 8 random sets each
+of 13, 20, 30 and 50 waypoints, steps 1 to 5 with the cheaper settings they had there before
+(two starts, one grid, one finished) ended more than 0.2 % above step 6 alone on 30 of the 32
+(by up to 1.5 %, 0.7 to 0.8 % at the median); step 6 alone ended within 0.06 % of the shortest
+plan that any variant (0, 2 or 10 rounds, or 4 restarts) found. Steps 2 to 5 (and step 1's
+merge; its starts are built at every size) run only at three waypoints (one inner via: no pair
+to step) and at four.
 
 At four waypoints steps 2 to 5 run beside step 6 (without its rounds), on the best start alone
 (:data:`STARTS_FOUR`), on one grid (:data:`GRIDS_FOUR`), and only it is finished
@@ -95,20 +96,14 @@ from dhkin.traj._fastest_vias import SAFETY, Vias, _box, _physical, accel_cap
 
 GRID = (9, 5)
 """The grid of step 2 over each joint's box: velocity fractions by acceleration fractions."""
-GRID_MANY = (7, 3)
-""":data:`GRID` beyond :data:`MANY` waypoints."""
-GRIDS = (GRID, GRID_MANY)
+COARSE_GRID = (7, 3)
+"""Step 2's second grid, and a restart's (:func:`restart`)."""
+GRIDS = (GRID, COARSE_GRID)
 """The grids of step 2: each start is searched from its grid steps over each."""
-GRIDS_MANY = (GRID_MANY,)
-""":data:`GRIDS` beyond :data:`MANY` waypoints."""
 FRACTIONS = (0.5, 1.0, 1.5, 2.0)
 """Step 1: the via velocities as fractions of the neighbouring average speeds."""
 STARTS = 5
 """Step 1: how many of the starts are searched (every one of them)."""
-MANY = 12
-"""Beyond this many waypoints, only :data:`STARTS_MANY` starts are searched and only the best
-one is finished: their plans differ less there, and the cost stays linear at a smaller factor."""
-STARTS_MANY = 2
 STARTS_FOUR = 1
 """How many starts steps 2 to 5 search at four waypoints (module)."""
 GRIDS_FOUR = (GRID,)
@@ -117,8 +112,6 @@ FINISHED_FOUR = 1
 """:data:`FINISHED` at four waypoints."""
 MERGE_GRID = (5, 3)
 """The grid of the first chain round, over every start's via states and this grid at once."""
-MERGE_GRID_MANY = (3, 1)
-""":data:`MERGE_GRID` beyond :data:`MANY` waypoints."""
 FIRST_STEP = 0.25
 """Step 3's first step, in the box's coordinates."""
 COARSE_STEP = 0.06
@@ -132,10 +125,13 @@ POLISH_STEP = 0.25
 POLISH_TOL = 0.1
 """Step 5 goes on to steps of this fraction of ``tol``."""
 PAIRS_ALONE = 5
-"""From this many waypoints to :data:`MANY`, step 6 is the search from the best start of step 1:
-steps 2 to 5 (and step 1's merge) run only at three and four waypoints and beyond :data:`MANY`."""
+"""From this many waypoints on, step 6 is the search from the best start of step 1: steps 2 to 5
+(and step 1's merge) run only at three and four waypoints."""
 PAIR_ROUNDS = 5
 """Step 6: the most rounds of its zoomed levels and steps 3 and 5 after the first."""
+ROUND_GAIN = 1e-5
+"""Step 6: a round that shortens the plan by less than this fraction of its duration is the
+last (on many waypoints some via always gains a little)."""
 ROUND_ZOOMS = ZOOMS[1:]
 """Step 6: the zoomed levels of its later rounds (the finer ones)."""
 ROUND_POLISH_STEP = COARSE_STEP
@@ -311,7 +307,7 @@ def _pair_search(vias: Vias, tol: float, max_sweeps: int, rounds: int) -> int:
         sweeps += _local(vias, COARSE_STEP, tol, max_sweeps)
         sweeps += _local(vias, POLISH_STEP if first else ROUND_POLISH_STEP, tol * POLISH_TOL,
                          max_sweeps, single=True)  # fmt: skip
-        if not vias.T.sum() < before - GAIN:
+        if not vias.T.sum() < before - max(GAIN, ROUND_GAIN * before):
             break
     return sweeps
 
@@ -333,16 +329,15 @@ def search(engine: SegmentEngine, w: FloatArray, vmax: FloatArray, amax: FloatAr
         v.rows = starts[0].rows  # one memory of grid steps' columns
     starts.sort(key=lambda v: float(v.T.sum()))  # stable: ties keep the fractions' order
     start_duration = float(starts[0].T.sum())
-    if PAIRS_ALONE <= k <= MANY:  # step 6 alone, from the best start
+    if k >= PAIRS_ALONE:  # step 6 alone, from the best start
         vias = starts[0]
         sweeps = _pair_search(vias, tol, max_sweeps, PAIR_ROUNDS)
         V, A = vias.physical(vias.X)
         return SearchResult(V, A, start_duration, sweeps)
-    paired = starts[0].copy() if 4 <= k <= MANY else None  # step 6, from the best start
+    paired = starts[0].copy() if k >= 4 else None  # step 6, from the best start
     sweeps = 0
-    many = k > MANY
     # the best start is finite (the rest start always is): merged with the others
-    grid = box_grid(MERGE_GRID_MANY if many else MERGE_GRID, w.shape[1])
+    grid = box_grid(MERGE_GRID, w.shape[1])
     cands = [starts[0].X[0][None]]
     for m in range(1, k - 1):
         own = np.stack([v.X[m] for v in starts if np.isfinite(v.T.sum())])
@@ -353,9 +348,9 @@ def search(engine: SegmentEngine, w: FloatArray, vmax: FloatArray, amax: FloatAr
     searched: list[Vias] = []
     gridded: list[float] = []  # each searched start's duration after its grid steps
     four = k == 4
-    count = STARTS_MANY if many else STARTS_FOUR if four else STARTS
+    count = STARTS_FOUR if four else STARTS
     chosen = [v for v in starts if np.isfinite(v.T.sum())][:count]
-    grids = GRIDS_MANY if many else GRIDS_FOUR if four else GRIDS
+    grids = GRIDS_FOUR if four else GRIDS
     for vias, shape in [(v.copy() if g else v, shape) for v in chosen
                         for g, shape in enumerate(grids)]:  # fmt: skip
         sweeps += _grid_steps(vias, max_sweeps, shape)
@@ -365,14 +360,11 @@ def search(engine: SegmentEngine, w: FloatArray, vmax: FloatArray, amax: FloatAr
         searched.append(vias)
         sweeps += _local(vias, FIRST_STEP, max(COARSE_STEP, tol), max_sweeps)
     searched.sort(key=lambda v: float(v.T.sum()))
-    finished = searched[: 1 if many else FINISHED_FOUR if four else FINISHED]
+    finished = searched[: FINISHED_FOUR if four else FINISHED]
     for vias in finished:
         sweeps += _finish(vias, tol, max_sweeps)
     vias = min(finished, key=lambda v: float(v.T.sum()))
-    if many:  # from the finer step
-        sweeps += _local(vias, COARSE_STEP, tol * POLISH_TOL, max_sweeps, single=True)
-    else:
-        sweeps += _local(vias, POLISH_STEP, tol * POLISH_TOL, max_sweeps, single=True)
+    sweeps += _local(vias, POLISH_STEP, tol * POLISH_TOL, max_sweeps, single=True)
     others = []
     if paired is not None:  # step 6 beside steps 1 to 5; the shorter first
         sweeps += _pair_search(paired, tol, max_sweeps, 0)
@@ -388,7 +380,7 @@ def restart(engine: SegmentEngine, w: FloatArray, vmax: FloatArray, amax: FloatA
             rng: np.random.Generator) -> tuple[FloatArray, FloatArray]:  # fmt: skip
     """A perturbed restart from the via states ``V``, ``A`` ``(k, n)`` [rad/s], [rad/s²]: every
     inner via's box coordinates moved by a normal step of :data:`RESTART_STEP` (drawn from
-    ``rng``), then steps 2 to 5 from there (one grid, :data:`GRID_MANY`). Returns the via states
+    ``rng``), then steps 2 to 5 from there (one grid, :data:`COARSE_GRID`). Returns the via states
     it ends in (their plan may be longer than the one it started from)."""
     a_cap = accel_cap(vmax, amax, jmax)
     X = _box(V, A, vmax, jmax, a_cap)
@@ -396,7 +388,7 @@ def restart(engine: SegmentEngine, w: FloatArray, vmax: FloatArray, amax: FloatA
     vias = Vias(engine, w, vmax, amax, jmax, *_physical(X, vmax, jmax, a_cap))
     if not np.isfinite(vias.T.sum()):
         return V, A
-    _grid_steps(vias, max_sweeps, GRID_MANY)
+    _grid_steps(vias, max_sweeps, COARSE_GRID)
     _local(vias, FIRST_STEP, max(COARSE_STEP, tol), max_sweeps)
     _finish(vias, tol, max_sweeps)
     _local(vias, POLISH_STEP, tol * POLISH_TOL, max_sweeps, single=True)
