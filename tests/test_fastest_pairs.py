@@ -219,8 +219,9 @@ def test_beyond_twelve_waypoints_the_pair_steps_beat_stepping_one_via_at_a_time(
     """The pair steps are the search at every size from five waypoints: on random sets of 16
     waypoints their plan is never longer than the one-via search's (steps 1 to 5 of
     ``dhkin.traj._fastest_search``, which searched beyond 12 waypoints before), and on one of
-    two it is more than 0.2 % shorter (measured: 0.2 to 0.7 % on sets of 16 and 20, 0.6 to
-    1.5 % against that search's old cheaper settings). Both plans pass the exact check."""
+    two it is more than 0.2 % shorter (measured: 0.1 to 0.7 % on six sets of 16 and 20; against
+    that search's old cheaper settings 0.7 to 0.8 % at the median on sets of 13 to 50, up to
+    1.5 %). Both plans pass the exact check."""
     limits = m710.limits()
     rng = np.random.default_rng(20)
     lo, hi = m710.lower, m710.upper
