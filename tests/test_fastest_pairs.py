@@ -236,3 +236,37 @@ def test_beyond_twelve_waypoints_the_pair_steps_beat_stepping_one_via_at_a_time(
         assert check(a.trajectory, limits).ok and check(b.trajectory, limits).ok
         assert a.duration <= b.duration
     assert any(a.duration < b.duration * (1 - 2e-3) for a, b in zip(paired, one_via, strict=True))
+
+
+def test_from_five_waypoints_a_restart_is_the_pair_steps_search(
+    m710: dhkin.Robot, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """``restarts`` search again as the search itself does at that size: from five waypoints by
+    the pair steps with their rounds (one call of step 6 per restart beside the search's own),
+    at four by steps 2 to 5 (only the search's own call). On this set of 6 waypoints two
+    restarts shorten the plan by more than 0.4 % (measured 0.67 %; on 60 random sets each of 6
+    and 10 waypoints four such restarts left none above 0.2 % of the best known, four restarts
+    by steps 2 to 5 left 3 and 6); the plan passes the exact check and is the same again."""
+    limits = m710.limits()
+    lo, hi = m710.lower, m710.upper
+    rng = np.random.default_rng(3)
+    w = np.clip(rng.uniform(0.6 * lo + 0.4 * hi - 0.5, 0.4 * lo + 0.6 * hi + 0.5,
+                            size=(6, m710.n)), lo, hi)  # fmt: skip
+    alone = fastest_plan(w, limits)
+    calls: list[int] = []
+    real = search_module._pair_search
+
+    def spied(vias: Vias, tol: float, max_sweeps: int, rounds: int) -> int:
+        calls.append(rounds)
+        return real(vias, tol, max_sweeps, rounds)
+
+    monkeypatch.setattr(search_module, "_pair_search", spied)
+    plan = fastest_plan(w, limits, restarts=2)
+    assert calls == [search_module.PAIR_ROUNDS] * 3
+    assert plan.duration < alone.duration * (1 - 4e-3)
+    assert check(plan.trajectory, limits).ok
+    again = fastest_plan(w, limits, restarts=2)
+    np.testing.assert_array_equal(again.trajectory.coefficients, plan.trajectory.coefficients)
+    calls.clear()
+    fastest_plan(w[:4], limits, restarts=2)
+    assert calls == [0]  # the search's pair steps beside steps 2 to 5; the restarts by those
