@@ -59,9 +59,9 @@ in about 70 % of the time; step 6 alone without the rounds on 7 and 12. On 8 ran
 of 13, 20, 30 and 50 waypoints, steps 1 to 5 with the cheaper settings they had there before
 (two starts, one grid, one finished) ended more than 0.2 % above step 6 alone on 30 of the 32
 (by up to 1.5 %, 0.7 to 0.8 % at the median); step 6 alone ended within 0.06 % of the shortest
-plan that any variant (0, 2 or 10 rounds, or 4 restarts) found. Steps 2 to 5 (and step 1's
-merge; its starts are built at every size) run only at three waypoints (one inner via: no pair
-to step) and at four.
+plan that any variant (0, 2 or 10 rounds, or 4 restarts by steps 2 to 5) found; four restarts
+by step 6 (:func:`restart`) find more. Steps 2 to 5 (and step 1's merge; its starts are built
+at every size) run only at three waypoints (one inner via: no pair to step) and at four.
 
 At four waypoints steps 2 to 5 run beside step 6 (without its rounds), on the best start alone
 (:data:`STARTS_FOUR`), on one grid (:data:`GRIDS_FOUR`), and only it is finished
