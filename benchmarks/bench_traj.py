@@ -369,6 +369,31 @@ def wider_search(w: np.ndarray, limits) -> float:  # type: ignore[no-untyped-def
     return min(best, fastest_plan(w, limits, restarts=4).duration)
 
 
+def _cost_columns(ratios: list[float], times: list[float], specs: tuple[str, str],
+                  evals: list[int], joint_evals: list[int]) -> str:  # fmt: skip
+    """The table columns the benchmark's comparisons share: how many of the ``ratios`` to the
+    best known are within 0.2 %, the median and largest of ``times`` (formatted by ``specs``),
+    and the median segment plans and joint plans."""
+    within = sum(r <= 1.002 for r in ratios)
+    return (f"{within:>6d} of {len(ratios):<3d} {statistics.median(times):{specs[0]}} "
+            f"{max(times):{specs[1]}} {statistics.median(evals):14.0f} "
+            f"{statistics.median(joint_evals):12.0f}")  # fmt: skip
+
+
+def checked_plan(w: np.ndarray, limits, restarts: int, runs: int = 1):  # type: ignore[no-untyped-def]
+    """``fastest_plan(w, limits, restarts=restarts)`` and its least planning time [s] over
+    ``runs`` runs, after its exact check and its certificate (lower bound ≤ duration ≤ stop at
+    vias) are asserted."""
+    seconds = []
+    for _ in range(runs):
+        started = time.perf_counter()
+        plan = fastest_plan(w, limits, restarts=restarts)
+        seconds.append(time.perf_counter() - started)
+    assert check(plan.trajectory, limits).ok
+    assert plan.lower_bound <= plan.duration <= plan.stop_duration * (1 + 1e-12)
+    return plan, min(seconds)
+
+
 def global_search_section(robot: dhkin.Robot, quick: bool, restarts: int = 0) -> None:
     limits = robot.limits()
     n = robot.n
@@ -400,14 +425,9 @@ def global_search_section(robot: dhkin.Robot, quick: bool, restarts: int = 0) ->
         for _ in range(sets_per_size):
             w = np.clip(rng.uniform(0.6 * lo + 0.4 * hi - 0.5, 0.4 * lo + 0.6 * hi + 0.5,
                                     size=(k, n)), lo, hi)  # fmt: skip
-            runs = []
-            for _ in range(3):  # the least of three runs: the same plan, the machine's noise
-                started = time.perf_counter()
-                plan = fastest_plan(w, limits, restarts=restarts)
-                runs.append((time.perf_counter() - started) * 1e3)
-            ms.append(min(runs))
-            assert check(plan.trajectory, limits).ok
-            assert plan.lower_bound <= plan.duration <= plan.stop_duration * (1 + 1e-12)
+            # the least of three runs: the same plan, the machine's noise
+            plan, seconds = checked_plan(w, limits, restarts, runs=3)
+            ms.append(seconds * 1e3)
             started = time.perf_counter()
             ref, _, _, ok = independent_search(w, limits, budget[k])
             search_s.append(time.perf_counter() - started)
@@ -419,9 +439,7 @@ def global_search_section(robot: dhkin.Robot, quick: bool, restarts: int = 0) ->
             gaps.append(plan.gap)
         print(f"  {k:3d} {min(ratios):21.4f} {statistics.median(ratios):8.4f} {max(ratios):8.4f} "
               f"{max(best_ratios):19.4f} "
-              f"{sum(r <= 1.002 for r in best_ratios):>6d} of {len(best_ratios):<3d} "
-              f"{statistics.median(ms):16.1f} {max(ms):7.1f} "
-              f"{statistics.median(evals):14.0f} {statistics.median(joint_evals):12.0f} "
+              f"{_cost_columns(best_ratios, ms, ('16.1f', '7.1f'), evals, joint_evals)} "
               f"{statistics.median(gaps):13.3f} "
               f"{statistics.median(search_s):9.1f}", flush=True)  # fmt: skip
     print("  (ratio < 1: fastest_plan shorter than the search; best known: the shortest of the "
@@ -451,11 +469,8 @@ def many_waypoints_section(robot: dhkin.Robot, quick: bool, restarts: int = 0) -
         for _ in range(sets_per_size):
             w = np.clip(rng.uniform(0.6 * lo + 0.4 * hi - 0.5, 0.4 * lo + 0.6 * hi + 0.5,
                                     size=(k, robot.n)), lo, hi)  # fmt: skip
-            started = time.perf_counter()
-            plan = fastest_plan(w, limits, restarts=restarts)
-            seconds.append(time.perf_counter() - started)
-            assert check(plan.trajectory, limits).ok
-            assert plan.lower_bound <= plan.duration <= plan.stop_duration * (1 + 1e-12)
+            plan, planned_s = checked_plan(w, limits, restarts)
+            seconds.append(planned_s)
             started = time.perf_counter()
             best = min(plan.duration, wider_search(w, limits))
             wider_s.append(time.perf_counter() - started)
@@ -463,9 +478,7 @@ def many_waypoints_section(robot: dhkin.Robot, quick: bool, restarts: int = 0) -
             evals.append(plan.evaluations)
             joint_evals.append(plan.joint_evaluations)
         print(f"  {k:3d} {statistics.median(ratios):22.4f} {max(ratios):8.4f} "
-              f"{sum(r <= 1.002 for r in ratios):>6d} of {len(ratios):<3d} "
-              f"{statistics.median(seconds):15.2f} {max(seconds):6.2f} "
-              f"{statistics.median(evals):14.0f} {statistics.median(joint_evals):12.0f} "
+              f"{_cost_columns(ratios, seconds, ('15.2f', '6.2f'), evals, joint_evals)} "
               f"{statistics.median(wider_s):8.1f}", flush=True)  # fmt: skip
 
 
