@@ -34,10 +34,10 @@ certificate (its lower bound); and the best known, which also counts a wider sea
 grids, more starts and more of them finished, the pair steps with more rounds or finer grids,
 and with four restarts). A random set's planning time is the least of three runs. Then random
 sets of 20 and 50 waypoints against the wider search alone (no independent search converges
-there).
+there), each planned once.
 ``--restarts N``: the plans with ``fastest_plan(..., restarts=N)``. ``--quick``: 5 sets a size and
-a smaller search (about a minute); the default run takes about 10 minutes. ``--fastest-only``: only
-this comparison.
+a smaller search (about two minutes); the default run takes about 15 minutes.
+``--fastest-only``: only this comparison.
 """
 
 from __future__ import annotations

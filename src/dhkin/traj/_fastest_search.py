@@ -53,7 +53,8 @@ feasible via state.
 
 From :data:`PAIRS_ALONE` waypoints on step 6 is the whole search. Measured on 60
 random sets each of 6 and of 10 waypoints (three seeds, against the shortest plan any variant of
-this search or a differential evolution found), with steps 1 to 5 beside it the plan ended more
+this search or a differential evolution found before the restarts by step 6, which found
+shorter ones), with steps 1 to 5 beside it the plan ended more
 than 0.2 % above the best known on 6 and 9 of the 60, step 6 alone with its rounds on 2 and 5,
 in about 70 % of the time; step 6 alone without the rounds on 7 and 12. On 8 random sets each
 of 13, 20, 30 and 50 waypoints, steps 1 to 5 with the cheaper settings they had there before
@@ -297,8 +298,9 @@ def _finish(vias: Vias, tol: float, max_sweeps: int) -> int:
 
 def _pair_search(vias: Vias, tol: float, max_sweeps: int, rounds: int) -> int:
     """Step 6 (module): the pair steps' levels, then steps 3 and 5; then at most ``rounds``
-    rounds of the finer zoomed levels and steps 3 and 5 again, until a round gains nothing;
-    returns the sweeps made."""
+    rounds of the finer zoomed levels and steps 3 and 5 again, until a round gains less than
+    :data:`ROUND_GAIN` of the plan's duration (and at least :data:`GAIN`, for plans of
+    microseconds); returns the sweeps made."""
     sweeps = 0
     for round_ in range(rounds + 1):
         before = float(vias.T.sum())
@@ -380,10 +382,10 @@ def restart(engine: SegmentEngine, w: FloatArray, vmax: FloatArray, amax: FloatA
             rng: np.random.Generator) -> tuple[FloatArray, FloatArray]:  # fmt: skip
     """A perturbed restart from the via states ``V``, ``A`` ``(k, n)`` [rad/s], [rad/s²]: every
     inner via's box coordinates moved by a normal step of :data:`RESTART_STEP` (drawn from
-    ``rng``), then searched from there as the search itself does at that size: from
-    :data:`PAIRS_ALONE` waypoints on step 6 with its rounds, below that steps 2 to 5 (one grid,
-    :data:`COARSE_GRID`). Returns the via states it ends in (their plan may be longer than the
-    one it started from).
+    ``rng``), then searched from there: from :data:`PAIRS_ALONE` waypoints on by step 6 with its
+    rounds, as the search itself does there; below, by steps 2 to 5 alone (one grid,
+    :data:`COARSE_GRID`; the search at four waypoints runs step 6 beside them). Returns the via
+    states it ends in (their plan may be longer than the one it started from).
 
     The pair steps' restart is the one that pays: on 7 random sets of 6 and 10 waypoints where
     the search ended 0.2 to 0.4 % above the best known, four restarts by steps 2 to 5 left 4 of

@@ -219,8 +219,9 @@ def fastest_plan(
         max_sweeps: the most sweeps over the vias of each of the search's steps, and apart the
             most chain rounds (0: the stop-at-vias plan).
         restarts: after the search, this many perturbed restarts from the best plan so far
-            (every inner via's state moved at random, from a fixed seed, then searched again as
-            the search does at that size; :func:`dhkin.traj._fastest_search.restart`), each
+            (every inner via's state moved at random, from a fixed seed, then searched again:
+            from five waypoints by the pair steps, as the search there, below by steps over one
+            via at a time; :func:`dhkin.traj._fastest_search.restart`), each
             kept if its checked plan is shorter: a shorter plan on many sets, at the cost of
             about one more search each. 0 (the default): none.
 
