@@ -132,7 +132,8 @@ PAIR_ROUNDS = 5
 """Step 6: the most rounds of its zoomed levels and steps 3 and 5 after the first."""
 ROUND_GAIN = 1e-5
 """Step 6: a round that shortens the plan by less than this fraction of its duration is the
-last (on many waypoints some via always gains a little)."""
+last (on many waypoints some via nearly always gains a little: on two sets of 50 the rounds ran
+5 and 4 times without it, 3 and 4 with it, for plans 0.0003 % and 0 % longer)."""
 ROUND_ZOOMS = ZOOMS[1:]
 """Step 6: the zoomed levels of its later rounds (the finer ones)."""
 ROUND_POLISH_STEP = COARSE_STEP
