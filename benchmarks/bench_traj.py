@@ -344,10 +344,11 @@ size (``PAIRS_ALONE`` past any set's size) with other grids, more starts, more o
 the pair steps with more rounds, or on finer grids."""
 
 
-def wider_search(w: np.ndarray, limits) -> float:  # type: ignore[no-untyped-def]
+def wider_search(w: np.ndarray, limits, restarted: float | None = None) -> float:  # type: ignore[no-untyped-def]
     """The shortest plan [s] of ``fastest_plan`` run again with each of :data:`WIDER`'s search
     settings and with four restarts: not independent of the planner, but the minima its own
-    variants find, which the default settings should not miss by much."""
+    variants find, which the default settings should not miss by much. ``restarted``: the
+    duration [s] of the plan with four restarts where the caller has it (not planned again)."""
     import dhkin.traj._fastest_pairs as pairs
     import dhkin.traj._fastest_search as search
 
@@ -366,7 +367,15 @@ def wider_search(w: np.ndarray, limits) -> float:  # type: ignore[no-untyped-def
         finally:
             for module, attr, value in saved:
                 setattr(module, attr, value)
-    return min(best, fastest_plan(w, limits, restarts=4).duration)
+    if restarted is None:  # not planned by the caller already
+        restarted = fastest_plan(w, limits, restarts=4).duration
+    return min(best, restarted)
+
+
+def _restarted(plan, restarts: int) -> float | None:  # type: ignore[no-untyped-def]
+    """The duration [s] of ``plan`` if it is the wider search's own run with four restarts
+    (``restarts`` 4: the same deterministic plan, not planned twice), else None."""
+    return plan.duration if restarts == 4 else None
 
 
 def _cost_columns(ratios: list[float], times: list[float], specs: tuple[str, str],
@@ -409,7 +418,7 @@ def global_search_section(robot: dhkin.Robot, quick: bool, restarts: int = 0) ->
           f"{plan.evaluations} segment plans, {plan.joint_evaluations} joint plans); "
           f"independent search {ref:.4f} s"
           f"{'' if ok else ' (fails sampling)'}; ratio {plan.duration / ref:.4f}; wider search "
-          f"{wider_search(w5, limits):.4f} s; lower bound "
+          f"{wider_search(w5, limits, _restarted(plan, restarts)):.4f} s; lower bound "
           f"{plan.lower_bound:.4f} s, stop at vias {plan.stop_duration:.4f} s")  # fmt: skip
     rng = np.random.default_rng(20_240)
     lo, hi = robot.lower, robot.upper
@@ -432,7 +441,8 @@ def global_search_section(robot: dhkin.Robot, quick: bool, restarts: int = 0) ->
             ref, _, _, ok = independent_search(w, limits, budget[k])
             search_s.append(time.perf_counter() - started)
             ratios.append(plan.duration / ref)
-            best = min(plan.duration, ref, wider_search(w, limits)) if ok else plan.duration
+            wider = wider_search(w, limits, _restarted(plan, restarts))
+            best = min(plan.duration, ref, wider) if ok else plan.duration
             best_ratios.append(plan.duration / best)
             evals.append(plan.evaluations)
             joint_evals.append(plan.joint_evaluations)
@@ -472,7 +482,7 @@ def many_waypoints_section(robot: dhkin.Robot, quick: bool, restarts: int = 0) -
             plan, planned_s = checked_plan(w, limits, restarts)
             seconds.append(planned_s)
             started = time.perf_counter()
-            best = min(plan.duration, wider_search(w, limits))
+            best = min(plan.duration, wider_search(w, limits, _restarted(plan, restarts)))
             wider_s.append(time.perf_counter() - started)
             ratios.append(plan.duration / best)
             evals.append(plan.evaluations)
