@@ -109,7 +109,9 @@ def _interrupted_demo(out: Path, after: str | None, delay: float) -> tuple[int, 
     status and stderr. Counting from the phase keeps each case in its phase whatever the speed
     of the machine."""
     proc = subprocess.Popen(
-        [sys.executable, "-m", "dhkin.cli", "demo", "--out", str(out)],
+        # faulthandler: a crash (a signal such as SIGSEGV, not 130) leaves its Python stack in
+        # stderr, which the failing assertion shows; the status is the crash's all the same
+        [sys.executable, "-X", "faulthandler", "-m", "dhkin.cli", "demo", "--out", str(out)],
         stdout=subprocess.DEVNULL,
         stderr=subprocess.PIPE,
         # as from a terminal: a test runner started in the background inherits SIGINT ignored
