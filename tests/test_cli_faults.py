@@ -231,6 +231,42 @@ def test_an_interrupt_during_a_compiled_modules_init_waits_for_the_import(
     assert capsys.readouterr().err == "dhkin: interrupted\n"
 
 
+def test_an_interrupt_between_an_extensions_creation_and_its_init_waits_for_the_import(
+    tmp_path: Path,
+) -> None:
+    """The demo, sent SIGINT while ruckig's compiled module is being loaded, after the module is
+    created and before its init runs (importlib sets its attributes in Python in between): the
+    interrupt raised there freed a module that was never initialised, and its deallocation
+    crashed the process (status -11, seen in about 1 of 100 Ctrl-C during the planning
+    phase). Held until the import is over, the demo ends with 130. A real process: ruckig is
+    imported in it for the first time, and a crash must not take the test runner with it."""
+    script = f"""
+import importlib._bootstrap as bootstrap, signal, sys
+from importlib.machinery import ExtensionFileLoader
+from dhkin import cli
+original = bootstrap._init_module_attrs
+def init_attrs(spec, module, *args, **kwargs):  # between create_module and exec_module
+    if spec.name == "ruckig" and isinstance(spec.loader, ExtensionFileLoader):
+        signal.raise_signal(signal.SIGINT)
+    return original(spec, module, *args, **kwargs)
+bootstrap._init_module_attrs = init_attrs
+status = cli.main(["demo", "--out", {str(tmp_path / "demo")!r}])
+print("ruckig" in sys.modules, flush=True)
+sys.exit(status)
+"""
+    result = subprocess.run(
+        [sys.executable, "-X", "faulthandler", "-c", script], capture_output=True, text=True,
+        cwd=tmp_path, timeout=300,
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
+    )  # fmt: skip
+    assert result.returncode == 130, result.stderr
+    assert "[3/4] planning Table 5" in result.stderr  # interrupted in the planning phase
+    assert result.stderr.endswith("dhkin: interrupted\n"), result.stderr
+    assert "Fatal Python error" not in result.stderr and "Traceback" not in result.stderr
+    assert result.stdout == "True\n"  # the import was over before the interrupt came
+    assert "done in" not in result.stderr
+
+
 def test_an_interrupt_while_threading_is_imported_is_still_130(
     monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
 ) -> None:

@@ -23,11 +23,13 @@ class _Interrupts:
     raise``, is left alone); once received, no file is written any more
     (:data:`dhkin._atomic.INTERRUPTED`), and the status is 130 whatever happened.
 
-    A SIGINT that lands while a compiled module is being initialised (an import running an
-    extension's init, which may call back into Python: nanobind modules build their enums
-    there) is held until the import is over: raised inside the init, the ``KeyboardInterrupt``
-    becomes a C++ exception that the init cannot pass on, and the process aborts (``terminate
-    called after throwing an instance of 'nanobind::python_error'``, status -6, not 130).
+    A SIGINT that lands while a compiled module is being loaded (an import creating an
+    extension's module and running its init, which may call back into Python: nanobind modules
+    build their enums there) is held until the import is over: raised inside the init, the
+    ``KeyboardInterrupt`` becomes a C++ exception that the init cannot pass on, and the process
+    aborts (``terminate called after throwing an instance of 'nanobind::python_error'``, status
+    -6, not 130); raised between the module's creation and its init, it frees a module that
+    was never initialised, and ruckig's deallocation crashes (status -11).
     """
 
     def __init__(self) -> None:
@@ -102,14 +104,29 @@ class _Interrupts:
                 _signal.signal(_signal.SIGINT, self._handler)
 
 
+_LOADER_STEPS = ("create_module", "exec_module")
+"""An ``ExtensionFileLoader``'s methods (the loader is their ``self``)."""
+_IMPORT_STEPS = ("_load_unlocked", "module_from_spec", "_init_module_attrs")
+"""importlib's steps from a module's creation to the end of its init (the module's spec is their
+``spec``)."""
+
+
 def _in_extension_init(frame: Any) -> bool:
-    """Whether ``frame`` runs inside the initialisation of a compiled module (an
-    ``ExtensionFileLoader``'s ``create_module`` or ``exec_module`` on the stack)."""
+    """Whether ``frame`` runs inside the loading of a compiled module, from its creation to the
+    end of its init (an ``ExtensionFileLoader``'s ``create_module`` or ``exec_module``, or
+    importlib's steps between them for such a module's spec, on the stack).
+
+    Between the two steps is Python code (the module's attributes are set), and an interrupt
+    raised there frees a module that was created and never initialised: ruckig's (a nanobind
+    module) then crashes the process in its deallocation (status -11, not 130)."""
     from importlib.machinery import ExtensionFileLoader
 
     while frame is not None:
-        if frame.f_code.co_name in ("create_module", "exec_module") and isinstance(
-            frame.f_locals.get("self"), ExtensionFileLoader
+        name = frame.f_code.co_name
+        if name in _LOADER_STEPS and isinstance(frame.f_locals.get("self"), ExtensionFileLoader):
+            return True
+        if name in _IMPORT_STEPS and isinstance(
+            getattr(frame.f_locals.get("spec"), "loader", None), ExtensionFileLoader
         ):
             return True
         frame = frame.f_back
