@@ -37,7 +37,7 @@ def unasked(monkeypatch: pytest.MonkeyPatch) -> None:
     def refuse(*args: object, **kwargs: object) -> None:
         raise AssertionError("a planner that was not asked for ran")
 
-    monkeypatch.setattr(compare, "fastest_through", refuse)
+    monkeypatch.setattr(compare, "fastest_plan", refuse)
     monkeypatch.setattr(compare, "time_optimal_353", refuse)
 
 

@@ -118,6 +118,23 @@ def _link_radius(text: str) -> float:
     return rule(text)
 
 
+def _whole(expected: str, minimum: int) -> Callable[[str], int]:
+    """An argparse ``type=``: a whole number ``>= minimum`` written as one (``2``, not ``2.0``);
+    any other text is argparse's one-line error (exit 2) naming the argument, the text and
+    ``expected``."""
+
+    def whole(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            value = minimum - 1
+        if value < minimum:
+            raise argparse.ArgumentTypeError(f"got {text!r}, expected {expected}")
+        return value
+
+    return whole
+
+
 _RATE = _number("a finite sample rate > 0 [Hz]", 0.0, strict=True)
 _POSITIVE = _number("a finite number > 0", 0.0, strict=True)
 
@@ -261,6 +278,14 @@ def _plan_arguments(p: argparse.ArgumentParser) -> None:
         "motion through the waypoints: needs velocity, acceleration and jerk limits), or all "
         "(each that applies); more waypoints than a method plans in about a minute are refused "
         "(fastest: 1000) (default: all)",
+    )
+    p.add_argument(
+        "--restarts",
+        type=_whole("a whole number >= 0", 0),
+        default=0,
+        help="--method fastest: this many perturbed restarts after its search, each kept if "
+        "shorter (a shorter plan on many sets, at about one more search each; the plan and its "
+        "lower bound are reported either way) (default: %(default)s)",
     )
     p.add_argument(
         "--durations",

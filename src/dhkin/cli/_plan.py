@@ -8,7 +8,7 @@ from typing import TYPE_CHECKING, Any
 from dhkin.cli._files import _output_folder, _read_scene, _read_waypoints, _write_ros
 from dhkin.cli._limits import _joint_limits, _limit_words, _missing_limits
 from dhkin.cli._ls import _check_ls, _write_ls
-from dhkin.cli._plan_budget import PLAN_METHODS, PLAN_SECONDS, waypoint_cap
+from dhkin.cli._plan_budget import PLAN_METHODS, waypoint_cap, waypoint_cost
 from dhkin.cli._progress import _Bar
 from dhkin.errors import DhkinError, InvalidInputError
 
@@ -39,9 +39,10 @@ def _durations_text(d: np.ndarray) -> str:
 
 
 def _plan_refusal(name: str, robot: Any, limits: Any, w: np.ndarray, spec: str, named: bool,
-                  durations: Any, rate: float) -> tuple[str, DhkinError] | None:  # fmt: skip
+                  durations: Any, rate: float,
+                  restarts: int = 0) -> tuple[str, DhkinError] | None:  # fmt: skip
     """Why ``name`` cannot be planned through ``w`` (a sentence for the report and the error
-    to raise when it was asked for by name), or ``None``."""
+    to raise when it was asked for by name), or ``None``; ``restarts``: the fastest plan's."""
     import numpy as np
 
     from dhkin.limits import joint_label
@@ -51,16 +52,23 @@ def _plan_refusal(name: str, robot: Any, limits: Any, w: np.ndarray, spec: str, 
         return (f"the 3-5-3 needs exactly 4 waypoints (start, two vias, goal), got {k}",
                 InvalidInputError("--waypoints", spec, f"exactly 4 waypoints for --method "
                                   f"{name} (start, two vias, goal)", f"{k} rows"))  # fmt: skip
-    cap = waypoint_cap(name, durations, rate, robot.n)
+    restarts = restarts if name == "fastest" else 0
+    cap = waypoint_cap(name, durations, rate, robot.n, restarts)
     if cap is not None and k > cap:
         files = name in ("cubic", "quintic")
+        extra = f" and CSV rows at {rate:g} Hz" if files else ""
+        extra += f", with {restarts} restart{'s' * (restarts != 1)}" if restarts else ""
+        each = waypoint_cost(name, durations, rate, robot.n, restarts)
+        assert each is not None
         cost = (
-            f"about {PLAN_SECONDS / cap:.2g} s per waypoint (measured: planning, exact "
-            f"checks, time scaling{f' and CSV rows at {rate:g} Hz' if files else ''})"
+            f"about {each:.2g} s per waypoint (measured: planning, exact "
+            f"checks, time scaling{extra})"
         )
-        why = f"{k} waypoints would take about {k * PLAN_SECONDS / cap / 60:.0f} min at {cost}"
+        why = f"{k} waypoints would take about {k * each / 60:.0f} min at {cost}"
         fewer = "plan the path in parts of at most that many" + (
             ", or with a lower --rate" if files else "")  # fmt: skip
+        if restarts:
+            fewer += ", or with fewer --restarts"
         return (f"{why}, more than the {cap} it plans in about a minute",
                 InvalidInputError("--waypoints", spec, f"at most {cap} waypoints for --method "
                                   f"{name}", f"{why}; {fewer}"))  # fmt: skip
@@ -126,10 +134,14 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     _check_ls(args.ls, robot)
     named = [m for m in PLAN_METHODS if m in args.method]
     wanted = PLAN_METHODS if "all" in args.method else tuple(named)
+    if args.restarts and "fastest" not in wanted:
+        raise InvalidInputError("--restarts", args.restarts, "--restarts with --method fastest "
+                                "(or all): the restarts are the fastest plan's search",
+                                f"--method {' '.join(named)}")  # fmt: skip
     skipped, chosen = [], []
     for name in wanted:  # what cannot be planned: refused if asked by name, else said
         refusal = _plan_refusal(name, robot, limits, w, args.waypoints, name in named, d,
-                                args.rate)  # fmt: skip
+                                args.rate, args.restarts)  # fmt: skip
         if refusal is None:
             chosen.append(name)
         elif name in named:
@@ -151,6 +163,7 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     result = compare_methods(w, d, limits, methods, robot.joint_names,
                              fastest="fastest" in chosen,
                              time_optimal="time_optimal_353" in chosen,
+                             fastest_restarts=args.restarts,
                              progress=_Bar("planning"))  # fmt: skip
     _check_sampling(max((t.duration for t in result.scaled.values()), default=0.0), args.rate,
                     robot.n)  # fmt: skip
@@ -184,6 +197,8 @@ def _cmd_plan(args: argparse.Namespace) -> int:
         print(comparison_table(scaled, joint))
         print("(|j| is the peak within segments; where the continuity is C1 the acceleration "
               "jumps at the via, an unbounded jerk)")  # fmt: skip
+    if result.fastest is not None:
+        print(_certificate(result.fastest, args.restarts))
     for name, exc in result.unscalable.items():
         print(f"  {name}: not time-scaled: {exc}")
     if scene is not None:
@@ -209,6 +224,20 @@ def _cmd_plan(args: argparse.Namespace) -> int:
                      " (at the given durations)" if result.planned_checks[name].ok else
                      " (at the given durations: it EXCEEDS the limits, see above)"))  # fmt: skip
     return 0
+
+
+def _certificate(plan: Any, restarts: int) -> str:
+    """The fastest plan's certificate, as the report prints it: its duration between the
+    stop-at-every-waypoint plan's and a lower bound on any plan's [s], how far above that
+    bound it is at most, and what its search cost (in segment plans: the report is the same at
+    every run; the command's own time is the clock's)."""
+    bound = (f"lower bound {plan.lower_bound:.4f} s: at most {100 * plan.gap:.2f} % above the "
+             "fastest possible" if plan.lower_bound > 0 else "no lower bound")  # fmt: skip
+    return (
+        f"  fastest: {plan.duration:.4f} s (stop at every waypoint {plan.stop_duration:.4f} s, "
+        f"{bound}); searched with {plan.evaluations} segment plans and "
+        f"{plan.joint_evaluations} joint plans, {restarts} restart{'s' * (restarts != 1)}"
+    )
 
 
 def _report_collisions(robot: Any, scene: Any, resolution_mm: float, result: Any) -> None:

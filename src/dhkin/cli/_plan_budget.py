@@ -22,30 +22,48 @@ and the benchmark's kind) and 45 at 1 000, beside the command's 0.55 s start; it
 38, 35 and 40 ms per waypoint at 100, 200 and 1 000 (the benchmark's random sets); 60 ms bounds
 them. The 3-5-3 and its time optimum take exactly 4 waypoints."""
 
+RESTART_SHARE = 1.0
+"""The cost of one restart of ``--method fastest`` (``--restarts``) as a share of its search's:
+each restart searches again from a perturbed plan; measured 0.8 of the search at 100 random
+waypoints (12.2 and 17.6 s against 6.8 s for one and two restarts) and 0.6 to 0.8 at 10; one
+search bounds it."""
+
 SECONDS_PER_CSV_VALUE = 1.6e-6
 """[s] The measured cost of one number in the CSV files (a row holds ``1 + 4n`` of them; the
 plots and JSON beside them included): a cubic's 2 000 s at 100 Hz, 200 001 rows of 25, take
 about 7 s to write."""
 
 
-def waypoint_cap(method: str, durations: Any, rate: float, n_joints: int) -> int | None:
-    """The most waypoints ``dhkin plan --method method`` plans in about :data:`PLAN_SECONDS`,
-    with segments of ``durations`` [s] and CSV files at ``rate`` [Hz] (``None``: no cap).
-
-    The cost of a waypoint is :data:`SECONDS_PER_WAYPOINT`, plus for the methods planned at the
-    given durations the CSV rows of its segment in the two files (the plan and its time scaling)
-    at :data:`SECONDS_PER_CSV_VALUE`; the cap is rounded down to two significant digits. At the
-    default 2 s per segment and 100 Hz, for 6 joints: cubic 3 000, quintic 1 900, fastest
-    1 000.
-    """
+def waypoint_cost(method: str, durations: Any, rate: float, n_joints: int,
+                  restarts: int = 0) -> float | None:  # fmt: skip
+    """[s] What one waypoint of ``dhkin plan --method method`` costs, with segments of
+    ``durations`` [s], CSV files at ``rate`` [Hz] and, for ``fastest``, ``restarts`` restarts
+    (``None``: not counted, no cap): :data:`SECONDS_PER_WAYPOINT` (for ``fastest`` times
+    ``1 + restarts ·`` :data:`RESTART_SHARE`), plus for the methods planned at the given
+    durations the CSV rows of its segment in the two files (the plan and its time scaling) at
+    :data:`SECONDS_PER_CSV_VALUE`."""
     if method not in SECONDS_PER_WAYPOINT:
         return None
     cost = SECONDS_PER_WAYPOINT[method]
+    if method == "fastest":
+        cost *= 1 + restarts * RESTART_SHARE
     if method in ("cubic", "quintic"):
         import numpy as np
 
         mean = float(np.mean(durations)) if np.size(durations) else 0.0
         cost += 2 * mean * rate * (1 + 4 * n_joints) * SECONDS_PER_CSV_VALUE
+    return cost
+
+
+def waypoint_cap(method: str, durations: Any, rate: float, n_joints: int,
+                 restarts: int = 0) -> int | None:  # fmt: skip
+    """The most waypoints ``dhkin plan --method method`` plans in about :data:`PLAN_SECONDS`
+    (``None``: no cap): at :func:`waypoint_cost` each (the same arguments), rounded down to two
+    significant digits, and at least 2. At the default 2 s per segment and 100 Hz, for 6
+    joints: cubic 3 000, quintic 1 900, fastest 1 000 (with 4 restarts 200)."""
+    cost = waypoint_cost(method, durations, rate, n_joints, restarts)
+    if cost is None:
+        return None
     cap = int(PLAN_SECONDS / cost)
     digits = max(len(str(cap)) - 2, 0)
     return max(cap // 10**digits * 10**digits, 2)

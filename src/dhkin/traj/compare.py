@@ -13,9 +13,9 @@ from typing import Any
 
 import numpy as np
 
-from dhkin._validate import FloatArray
+from dhkin._validate import FloatArray, whole_number
 from dhkin.errors import InvalidInputError, JointRangeError
-from dhkin.traj.fastest import fastest_through
+from dhkin.traj.fastest import FastestPlan, fastest_plan
 from dhkin.traj.limits import JointLimits, LimitCheck, check
 from dhkin.traj.metrics import Metrics, metrics
 from dhkin.traj.polynomial import (
@@ -51,6 +51,9 @@ class Comparison:
         limits: the limits used.
         unscalable: method → the :class:`~dhkin.traj.limits.JointRangeError` that says which
             joint leaves its range and by how much (no time scaling fixes that).
+        fastest: the fastest plan with its certificate (:class:`~dhkin.traj.fastest.
+            FastestPlan`: the stop-at-every-waypoint duration, a lower bound, the planning time
+            and segment plans), when :attr:`scaled` holds ``"fastest"``; else ``None``.
     """
 
     waypoints: FloatArray
@@ -61,6 +64,7 @@ class Comparison:
     metrics: dict[tuple[str, str], Metrics]
     limits: JointLimits
     unscalable: dict[str, JointRangeError] = field(default_factory=dict)
+    fastest: FastestPlan | None = None
 
 
 def compare_methods(
@@ -72,6 +76,7 @@ def compare_methods(
     fastest: bool = True,
     *,
     time_optimal: bool = True,
+    fastest_restarts: int = 0,
     progress: Callable[[int, int], None] | None = None,
 ) -> Comparison:
     """Plan ``waypoints`` [rad] with each of ``methods`` at ``durations`` [s], check them against
@@ -84,8 +89,10 @@ def compare_methods(
     nothing is time-scaled. With ``time_optimal`` (and 4 waypoints) the time-optimal 3-5-3 is
     added to :attr:`Comparison.scaled`; with ``fastest`` (and velocity, acceleration and jerk
     limits) the fastest jerk-limited plan through the vias is (when the waypoints lie in the
-    joint range). Only what is asked is planned: ``methods=("cubic",), fastest=False,
-    time_optimal=False`` plans the cubic and its time scaling, nothing else.
+    joint range), searched with ``fastest_restarts`` restarts
+    (:func:`~dhkin.traj.fastest.fastest_plan`'s ``restarts``) and kept with its certificate in
+    :attr:`Comparison.fastest`. Only what is asked is planned: ``methods=("cubic",),
+    fastest=False, time_optimal=False`` plans the cubic and its time scaling, nothing else.
 
     ``progress``, if given, is called as ``progress(done, total)`` after each step (a method
     planned and checked, a plan time-scaled, the time optimum, the fastest plan), ``total``
@@ -98,6 +105,7 @@ def compare_methods(
     if unknown:
         raise InvalidInputError("methods", unknown, f"names among {', '.join(_PLANNERS)}")
     d = durations_array(durations, len(w) - 1)
+    whole_number(fastest_restarts, "fastest_restarts", "a whole number ≥ 0", minimum=0)
     methods = tuple(m for m in methods if m != "hybrid_353" or len(w) == 4)
     inside = (
         limits.lower is None
@@ -145,11 +153,13 @@ def compare_methods(
             scaled["time_optimal_353"] = best
             table[("time_optimal_353", "scaled")] = metrics(best, w, limits=limits)
         step()
+    best_plan = None
     if fastest:
-        quick = fastest_through(w, limits)
+        best_plan = fastest_plan(w, limits, restarts=fastest_restarts)
+        quick = best_plan.trajectory
         if joint_names is not None:
             quick = quick.with_joint_names(joint_names)
         scaled["fastest"] = quick
         table[("fastest", "scaled")] = metrics(quick, w, limits=limits)
         step()
-    return Comparison(w, d, planned, checks, scaled, table, limits, unscalable)
+    return Comparison(w, d, planned, checks, scaled, table, limits, unscalable, best_plan)
