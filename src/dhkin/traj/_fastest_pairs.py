@@ -31,6 +31,8 @@ coordinates, where the whole box is ``[−1, 1]``).
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 
 from dhkin._validate import FloatArray
@@ -52,16 +54,23 @@ TRIES = 3
 coincide)."""
 
 
+@functools.lru_cache(maxsize=64)
 def box_grid(shape: tuple[int, int], n: int) -> FloatArray:
-    """``(C, 2, n)`` a grid over every joint's box: velocity fractions by acceleration ones."""
+    """``(C, 2, n)`` a grid over every joint's box: velocity fractions by acceleration ones
+    (read-only: one array per shape and joint count, built once; a plan asks for it at every
+    zoomed step, and building it cost 6 % of a plan of 6 waypoints)."""
     r, u = np.meshgrid(np.linspace(-1, 1, shape[0]), np.linspace(-1, 1, shape[1]), indexing="ij")
-    return np.repeat(np.stack([r.ravel(), u.ravel()], axis=1)[:, :, None], n, axis=2)
+    grid = np.repeat(np.stack([r.ravel(), u.ravel()], axis=1)[:, :, None], n, axis=2)
+    grid.flags.writeable = False
+    return grid
 
 
 def _zoomed(x: FloatArray, half: float, shape: tuple[int, int]) -> FloatArray:
     """``(C, 2, n)`` a grid of half-width ``half`` centred on each joint's state ``x`` ``(2, n)``,
     clipped into the box."""
-    return np.clip(x[None] + half * box_grid(shape, x.shape[1]), -1.0, 1.0)
+    grid = half * box_grid(shape, x.shape[1])
+    grid += x[None]
+    return np.clip(grid, -1.0, 1.0, out=grid)
 
 
 Memo = dict[tuple[object, ...], FloatArray]

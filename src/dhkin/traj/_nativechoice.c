@@ -464,16 +464,21 @@ static void pair_fit(const pair_t *t, double t0, double t1, double t2, int64_t *
     double d0 = fmax(t0, DBL_MIN), d1 = fmax(t1, DBL_MIN), d2 = fmax(t2, DBL_MIN);
     npy_intp C1 = t->C1, C2 = t->C2;
     for (npy_intp j = 0; j < t->n; j++) {
+        /* numpy's argmin over every cell, an infinite score where a cell does not fit: such a
+         * cell never wins after the first, so only the cells that fit are scored */
         double best = INFINITY;
         npy_intp which = 0;
+        const double *last = t->last + j * C2;
         for (npy_intp r = 0; r < C1; r++) {
             double f = t->first[j * C1 + r];
-            const double *mid = t->middle + (j * C1 + r) * C2, *last = t->last + j * C2;
+            if (!(f <= t0))
+                continue;
+            const double *mid = t->middle + (j * C1 + r) * C2;
             for (npy_intp c = 0; c < C2; c++) {
-                double s = INFINITY;
-                if (f <= t0 && last[c] <= t2 && mid[c] <= t1)
-                    s = nmax(nmax((t0 - f) / d0, (t2 - last[c]) / d2), (t1 - mid[c]) / d1);
-                if ((r == 0 && c == 0) || less_than(s, best)) {
+                if (!(last[c] <= t2 && mid[c] <= t1))
+                    continue;
+                double s = nmax(nmax((t0 - f) / d0, (t2 - last[c]) / d2), (t1 - mid[c]) / d1);
+                if (less_than(s, best)) {
                     best = s;
                     which = r * C2 + c;
                 }
@@ -1194,7 +1199,7 @@ static PyObject *py_pair_choices(PyObject *self, PyObject *const *args, Py_ssize
     }
     pair_t t = {n, C1, C2, PyArray_DATA(first), PyArray_DATA(middle), PyArray_DATA(last)};
     size_t c1 = (size_t)(n * C1), c2 = (size_t)(n * C2);
-    double *th0 = malloc(sizeof(double) * (c1 + c2 + (size_t)(n * C1 * C2)));
+    double *th0 = malloc(sizeof(double) * (c1 + 2 * c2 + (size_t)(n * C1 * C2)));
     keyed_t *s1 = malloc(sizeof(keyed_t) * (c1 + c2));
     npy_intp *rows = malloc(sizeof(npy_intp) * n * (c1 + c2));
     if (th0 == NULL || s1 == NULL || rows == NULL) {
@@ -1203,7 +1208,7 @@ static PyObject *py_pair_choices(PyObject *self, PyObject *const *args, Py_ssize
         free(rows);
         return PyErr_NoMemory();
     }
-    double *th2 = th0 + c1, *running = th2 + c2;
+    double *th2 = th0 + c1, *col_least = th2 + c2, *running = col_least + c2;
     keyed_t *s2 = s1 + c1;
     int64_t *pa = PyArray_DATA(a), *pb = PyArray_DATA(b);
     double *ptot = PyArray_DATA(totals);
@@ -1230,18 +1235,28 @@ static PyObject *py_pair_choices(PyObject *self, PyObject *const *args, Py_ssize
         /* θ1 falls as either threshold rises: its least is at the largest two, and a sum
          * can be no smaller than θ0 + θ2 + that (θ2 rising: the rest of a row is no shorter) */
         double least = pair_theta1(&t, running, rows, cols, T0, T2, T0 - 1, T2 - 1);
+        for (npy_intp i2 = 0; i2 < T2; i2++)
+            col_least[i2] = pair_theta1(&t, running, rows, cols, T0, T2, T0 - 1, i2);
         keyed_t kept[MAX_TRIES];
         npy_intp have = 0;
-        for (npy_intp i0 = 0; i0 < T0; i0++)
+        for (npy_intp i0 = 0; i0 < T0; i0++) {
+            if (have == count && th0[i0] + th2[0] + least > kept[count - 1].value)
+                break; /* this row and the rows after it (θ0 rising) */
+            /* along the row θ1 falls to its least at the last column: a sum in it is no
+             * smaller than θ0 + θ2 + that, a tighter bound than the whole table's least */
+            double row_least = pair_theta1(&t, running, rows, cols, T0, T2, i0, T2 - 1);
             for (npy_intp i2 = 0; i2 < T2; i2++) {
-                if (have == count && th0[i0] + th2[i2] + least > kept[count - 1].value) {
-                    if (i2 == 0)
-                        i0 = T0; /* the rows after this one too */
-                    break;
+                if (have == count) {
+                    double worst = kept[count - 1].value, base = th0[i0] + th2[i2];
+                    if (base + row_least > worst)
+                        break;
+                    if (base + col_least[i2] > worst)
+                        continue; /* down the column θ1 falls to col_least at the last row */
                 }
                 double sum = th0[i0] + th2[i2] + pair_theta1(&t, running, rows, cols, T0, T2, i0, i2);
                 keep(kept, &have, count, (keyed_t){sum, i0 * T2 + i2});
             }
+        }
         for (npy_intp i = 0; i < have; i++) {
             npy_intp flat = kept[i].index, i0 = flat / T2, i2 = flat % T2;
             if (!isfinite(kept[i].value))
