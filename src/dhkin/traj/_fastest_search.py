@@ -180,14 +180,17 @@ def via_step(vias: Vias, m: int, cands: FloatArray, tries: int = 3,
 
 def _scaled(vias: Vias, m: int, h: float) -> bool:
     """The whole via's velocities, then accelerations, scaled by ``1 ± h``."""
-    xs = []
-    for part in (0, 1):
-        for sign in (1.0, -1.0):
-            x = vias.X[m].copy()
-            x[part] = np.clip(x[part] * (1.0 + sign * h), -1.0, 1.0)
-            if not np.array_equal(x, vias.X[m]):
-                xs.append(x)
-    return vias.try_first(m, xs)
+    x = vias.X[m]
+    factors = np.array([1.0 + h, 1.0 - h])[:, None]
+    xs = np.repeat(x[None], 4, axis=0)  # velocities by 1 + h, 1 − h, then accelerations
+    xs[:2, 0] = np.clip(x[0] * factors, -1.0, 1.0)
+    xs[2:, 1] = np.clip(x[1] * factors, -1.0, 1.0)
+    return vias.try_first(m, _changed(xs, x))
+
+
+def _changed(xs: FloatArray, x: FloatArray) -> list[FloatArray]:
+    """The candidates of ``xs`` ``(C, 2, n)`` that differ from the via's state ``x``, in order."""
+    return [xs[c] for c in np.flatnonzero(np.any(xs != x[None], axis=(1, 2))).tolist()]
 
 
 def _single(vias: Vias, m: int, h: float) -> bool:
@@ -204,20 +207,16 @@ def _single(vias: Vias, m: int, h: float) -> bool:
             improved, joint, move = True, joint + 1, 0  # the next joint, from the new state
         else:
             move += 1
-    xs = []
-    for part in (0, 1):
-        for sign in (1.0, -1.0):
-            v, a = (np.array(c) for c in vias.L[m])
-            if part == 0:
-                v = v * (1.0 + sign * h)
-            else:
-                a = np.clip(a * (1.0 + sign * h), -vias.a_cap, vias.a_cap)
-            u = a / vias.a_cap
-            cap = (vias.vmax - a * a / (2.0 * vias.jmax)) * SAFETY
-            x = np.stack([np.clip(v / cap, -1.0, 1.0), u])
-            if not np.array_equal(x, vias.X[m]):
-                xs.append(x)
-    return vias.try_first(m, xs) or improved
+    # the whole via's velocities by 1 + h, 1 − h (accelerations kept), then its accelerations
+    v0, a0 = (np.array(c) for c in vias.L[m])
+    factors = np.array([1.0 + h, 1.0 - h])[:, None]
+    v = np.concatenate([v0 * factors, np.repeat(v0[None], 2, axis=0)])
+    a = np.concatenate([np.repeat(a0[None], 2, axis=0),
+                        np.clip(a0 * factors, -vias.a_cap, vias.a_cap)])  # fmt: skip
+    u = a / vias.a_cap
+    cap = (vias.vmax - a * a / (2.0 * vias.jmax)) * SAFETY
+    xs = np.stack([np.clip(v / cap, -1.0, 1.0), u], axis=1)
+    return vias.try_first(m, _changed(xs, vias.X[m])) or improved
 
 
 def _local(vias: Vias, first: float, last: float, budget: int, single: bool = False) -> int:
