@@ -247,6 +247,14 @@ def test_demo_runs_the_whole_job_and_streams_it_live(
     assert "IK of that pose: 32 solutions within the joint limits on 8 branches" in text
     assert "Table 4: rows 11, 13 reach the pose; the other 14 do not" in text
     assert "time_optimal_353 4.151 s" in text
+    # the fastest plan's certificate: its duration between the lower bound and stopping at every
+    # waypoint (ruckig's rest-to-rest plans, checked against ruckig itself in test_cli_fastest)
+    fastest = float(re.search(r"fastest (\d+\.\d+) s", text).group(1))  # type: ignore[union-attr]
+    cert = re.search(r"fastest: stop at every waypoint (\d+\.\d+) s, lower bound (\d+\.\d+) s: "
+                     r"at most (\d+\.\d) % above the fastest possible", text)  # fmt: skip
+    assert cert is not None, text
+    stop, bound, gap = (float(x) for x in cert.groups())
+    assert bound < fastest < stop and gap == pytest.approx(100 * (fastest / bound - 1), abs=0.1)
     # the limit check includes the joint range (Table 5 stays inside it)
     assert "out of range [deg]" in text and "hybrid_353: within limits" in text
     assert "[4/5] writing plots" in result.stderr and "done in" in result.stderr

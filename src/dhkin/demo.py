@@ -126,6 +126,10 @@ def run_demo(out: str | Path = "dhkin-demo", live: bool = False, hold: float = 0
                       lambda: compare_methods(w, TABLE5_DURATIONS, limits,
                                               joint_names=robot.joint_names))  # fmt: skip
     figures["durations_at_limits"] = {k: v.duration for k, v in result.scaled.items()}
+    if result.fastest is not None:  # its certificate: how far from the optimum it can be
+        figures["fastest_certificate"] = {"stop_duration": result.fastest.stop_duration,
+                                          "lower_bound": result.fastest.lower_bound,
+                                          "gap": result.fastest.gap}  # fmt: skip
     figures["within_limits"] = {k: c.ok for k, c in result.planned_checks.items()}
     figures["range_violations"] = {
         k: [(p.index, p.value, p.overshoot) for p in c.range_violations]
@@ -179,6 +183,11 @@ def run_demo(out: str | Path = "dhkin-demo", live: bool = False, hold: float = 0
     print(f"  time-scaled onto the limits (acceleration limits {_source(limits, 'acceleration')}, "
           f"jerk limits {_source(limits, 'jerk')}):")  # fmt: skip
     print("    " + "  ".join(f"{k} {v:.3f} s" for k, v in figures["durations_at_limits"].items()))
+    if "fastest_certificate" in figures:
+        cert = figures["fastest_certificate"]
+        print(f"    fastest: stop at every waypoint {cert['stop_duration']:.3f} s, lower bound "
+              f"{cert['lower_bound']:.3f} s: at most {100 * cert['gap']:.1f} % above the fastest "
+              "possible")  # fmt: skip
     for name, exc in result.unscalable.items():
         print(f"    {name}: not time-scaled: {exc}")
     print(f"  collisions in the example cell ({', '.join(o.name for o in scene.obstacles)}; "
