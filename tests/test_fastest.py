@@ -503,6 +503,25 @@ def test_without_a_jerk_limit_compare_leaves_it_out() -> None:
     limits = JointLimits.create(1.0, 2.0, None, n_joints=2)
     result = compare_methods([[0, 0], [1, 1], [2, 0], [3, 1]], 2.0, limits)
     assert "fastest" not in result.scaled
+    assert result.fastest is None
+
+
+def test_compare_methods_keeps_the_fastest_plan_with_its_restarts(
+    paper_limits: JointLimits,
+) -> None:
+    """The plan it lists is the FastestPlan it keeps (its certificate beside it), searched with
+    ``fastest_restarts`` restarts; a bad count is refused by name before anything is planned."""
+    w = np.radians(TABLE5_DEG)
+    result = compare_methods(w, 2.0, paper_limits, (), time_optimal=False, fastest_restarts=4)
+    assert result.fastest is not None
+    assert result.scaled["fastest"].duration == result.fastest.duration
+    again = fastest_plan(w, paper_limits, restarts=4)
+    np.testing.assert_array_equal(result.fastest.trajectory.coefficients,
+                                  again.trajectory.coefficients)  # fmt: skip
+    assert result.fastest.lower_bound <= result.fastest.duration <= result.fastest.stop_duration
+    for bad in (-1, 1.0, True, "2"):
+        with pytest.raises(InvalidInputError, match="fastest_restarts"):
+            compare_methods(w, 2.0, paper_limits, fastest_restarts=bad)
 
 
 @pytest.mark.parametrize(
