@@ -267,6 +267,46 @@ sys.exit(status)
     assert "done in" not in result.stderr
 
 
+def test_a_held_interrupt_comes_after_importlibs_own_steps(tmp_path: Path) -> None:
+    """The interrupt held through ruckig's loading is raised at the first call after the import,
+    not in importlib's calls that end it: raised in the module lock's ``__exit__``, it left the
+    lock taken (by the main thread, as long as the traceback lived)."""
+    script = """
+import importlib._bootstrap as bootstrap, signal, sys
+from importlib.machinery import ExtensionFileLoader
+from dhkin.cli._interrupts import _Interrupts
+original = bootstrap._init_module_attrs
+def init_attrs(spec, module, *args, **kwargs):
+    if spec.name == "ruckig" and isinstance(spec.loader, ExtensionFileLoader):
+        signal.raise_signal(signal.SIGINT)
+    return original(spec, module, *args, **kwargs)
+bootstrap._init_module_attrs = init_attrs
+def work():
+    pass
+interrupts = _Interrupts()
+try:
+    with interrupts.installed():
+        import ruckig
+        work()
+except KeyboardInterrupt as exc:
+    tb, where = exc.__traceback__, []
+    while tb is not None:
+        where.append(tb.tb_frame.f_globals.get("__name__") + "." + tb.tb_frame.f_code.co_name)
+        tb = tb.tb_next
+    print(" ".join(where), bootstrap._module_locks.get("ruckig") is None, "ruckig" in sys.modules)
+"""
+    result = subprocess.run(
+        [sys.executable, "-X", "faulthandler", "-c", script], capture_output=True, text=True,
+        cwd=tmp_path, timeout=300,
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
+    )  # fmt: skip
+    assert result.returncode == 0, result.stderr
+    # raised by the trace in the first call after the import; the lock released, the module whole
+    assert (
+        result.stdout == "__main__.<module> __main__.work dhkin.cli._interrupts._trace True True\n"
+    )
+
+
 def test_an_interrupt_while_threading_is_imported_is_still_130(
     monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
 ) -> None:

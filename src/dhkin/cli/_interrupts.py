@@ -29,7 +29,9 @@ class _Interrupts:
     ``KeyboardInterrupt`` becomes a C++ exception that the init cannot pass on, and the process
     aborts (``terminate called after throwing an instance of 'nanobind::python_error'``, status
     -6, not 130); raised between the module's creation and its init, it frees a module that
-    was never initialised, and ruckig's deallocation crashes (status -11).
+    was never initialised, and ruckig's deallocation crashes (status -11). Nor is it raised again
+    inside importlib's own calls that follow (the release of the module's import lock among
+    them), but at the first call after them.
     """
 
     def __init__(self) -> None:
@@ -69,6 +71,8 @@ class _Interrupts:
             return  # on its way out (cleanup code runs); leave it be
         if _in_extension_init(frame):
             return  # a compiled module's init calling back into Python: not here
+        if frame.f_globals.get("__name__") in _IMPORTLIB:
+            return  # importlib's own steps (a module lock's release): at the next call after
         self.disarm()
         raise KeyboardInterrupt  # it was dropped: again, in this call
 
@@ -104,6 +108,9 @@ class _Interrupts:
                 _signal.signal(_signal.SIGINT, self._handler)
 
 
+_IMPORTLIB = ("importlib._bootstrap", "importlib._bootstrap_external")
+"""importlib's own modules: a held interrupt raised in one of their calls (the module lock's
+``__exit__`` after an extension's import) would leave their bookkeeping half done."""
 _LOADER_STEPS = ("create_module", "exec_module")
 """An ``ExtensionFileLoader``'s methods (the loader is their ``self``)."""
 _IMPORT_STEPS = ("_load_unlocked", "module_from_spec", "_init_module_attrs")
