@@ -101,14 +101,16 @@ def test_the_report_carries_the_certificate_and_restarts_shorten_the_plan(
         (["--restarts", "-1"], "argument --restarts: got '-1', expected a whole number >= 0"),
         (["--restarts", "2.0"], "argument --restarts: got '2.0', expected a whole number >= 0"),
         (["--restarts", "many"], "argument --restarts: got 'many', expected a whole number >= 0"),
+        (["--restarts", "1_0"], "argument --restarts: got '1_0', expected a whole number >= 0"),
+        (["--restarts", "+3"], "argument --restarts: got '+3', expected a whole number >= 0"),
         (["--restarts", "2", "--method", "cubic", "quintic"],
          "--restarts: got 2, expected --restarts with --method fastest (or all): the restarts "
          "are the fastest plan's search (--method cubic quintic)"),
         (["--restarts", "100000", "--method", "fastest"],
          "--waypoints: got 'table5', expected at most 2 waypoints for --method fastest (4 "
-         "waypoints would take about 400 min at about 6e+03 s per waypoint (measured: planning, "
-         "exact checks, time scaling, with 100000 restarts); plan the path in parts of at most "
-         "that many, or with fewer --restarts)"),
+         "waypoints would take about 400 min at about 6000 s per waypoint (measured: planning, "
+         "exact checks, time scaling, with 100000 restarts); plan with at most 249 --restarts "
+         "for 4 waypoints, or the path in parts of at most that many)"),
     ],
 )  # fmt: skip
 def test_bad_restarts_are_refused_before_planning(
@@ -122,9 +124,12 @@ def test_bad_restarts_are_refused_before_planning(
 
 
 def test_the_cap_of_the_fastest_plan_shrinks_with_its_restarts() -> None:
-    """Each restart counts as one more search (measured 0.8 of one at 100 waypoints)."""
+    """Each restart counts as one more search (measured 0.8 of one at 100 waypoints); the
+    refusal's most restarts that fit is the last count whose cap holds the waypoints."""
     caps = [cli.waypoint_cap("fastest", [2.0], 100.0, 6, restarts) for restarts in (0, 1, 4)]
     assert caps == [1000, 500, 200]
+    assert cli.waypoint_cap("fastest", [2.0], 100.0, 6, 249) == 4
+    assert cli.waypoint_cap("fastest", [2.0], 100.0, 6, 250) == 3
     assert cli.waypoint_cap("cubic", [2.0], 100.0, 6, 4) == cli.waypoint_cap(
         "cubic", [2.0], 100.0, 6
     )  # the restarts are the fastest plan's alone

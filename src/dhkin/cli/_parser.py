@@ -124,10 +124,8 @@ def _whole(expected: str, minimum: int) -> Callable[[str], int]:
     ``expected``."""
 
     def whole(text: str) -> int:
-        try:
-            value = int(text)
-        except ValueError:
-            value = minimum - 1
+        # digits alone: int() would also take "+3", " 3 " and "1_0"
+        value = int(text) if text.isascii() and text.isdigit() else minimum - 1
         if value < minimum:
             raise argparse.ArgumentTypeError(f"got {text!r}, expected {expected}")
         return value

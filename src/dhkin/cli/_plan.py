@@ -61,13 +61,16 @@ def _plan_refusal(name: str, robot: Any, limits: Any, w: np.ndarray, spec: str, 
         each = waypoint_cost(name, durations, rate, robot.n, restarts)
         assert each is not None
         cost = (
-            f"about {each:.2g} s per waypoint (measured: planning, exact "
-            f"checks, time scaling{extra})"
-        )
+            f"about {each:.0f}" if each >= 100 else f"about {each:.2g}"
+        ) + f" s per waypoint (measured: planning, exact checks, time scaling{extra})"
         why = f"{k} waypoints would take about {k * each / 60:.0f} min at {cost}"
         fewer = "plan the path in parts of at most that many" + (
             ", or with a lower --rate" if files else "")  # fmt: skip
-        if restarts:
+        fit = _restarts_that_fit(name, durations, rate, robot.n, restarts, k)
+        if fit is not None:  # the restarts are what does not fit
+            fewer = (f"plan with at most {fit} --restarts for {k} waypoints, or the path in parts "
+                     "of at most that many")  # fmt: skip
+        elif restarts:
             fewer += ", or with fewer --restarts"
         return (f"{why}, more than the {cap} it plans in about a minute",
                 InvalidInputError("--waypoints", spec, f"at most {cap} waypoints for --method "
@@ -100,6 +103,24 @@ def _plan_refusal(name: str, robot: Any, limits: Any, w: np.ndarray, spec: str, 
                                   f"for --method time_optimal_353 ({robot.name} gives none): "
                                   "--velocity V, --acceleration A or --jerk J"))  # fmt: skip
     return None
+
+
+def _restarts_that_fit(name: str, durations: Any, rate: float, n_joints: int, restarts: int,
+                       k: int) -> int | None:  # fmt: skip
+    """The most restarts below ``restarts`` with which ``k`` waypoints fit the cap of ``name``
+    (:func:`~dhkin.cli._plan_budget.waypoint_cap`), or ``None`` if none do (not even 0)."""
+
+    def fits(r: int) -> bool:
+        cap = waypoint_cap(name, durations, rate, n_joints, r)
+        return cap is None or k <= cap
+
+    if restarts == 0 or not fits(0):
+        return None
+    low, high = 0, restarts  # fits(low), not fits(high): the cap falls as the restarts rise
+    while high - low > 1:
+        mid = (low + high) // 2
+        low, high = (mid, high) if fits(mid) else (low, mid)
+    return low
 
 
 def _cmd_plan(args: argparse.Namespace) -> int:

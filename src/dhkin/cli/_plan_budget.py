@@ -25,8 +25,9 @@ them. The 3-5-3 and its time optimum take exactly 4 waypoints."""
 RESTART_SHARE = 1.0
 """The cost of one restart of ``--method fastest`` (``--restarts``) as a share of its search's:
 each restart searches again from a perturbed plan; measured 0.8 of the search at 100 random
-waypoints (12.2 and 17.6 s against 6.8 s for one and two restarts) and 0.6 to 0.8 at 10; one
-search bounds it."""
+waypoints (12.2 and 17.6 s against 6.8 s for one and two restarts) and 0.6 to 0.8 at 10; at 6
+waypoints four restarts took 5.6 times the search alone (the benchmark's median), 1.15 a
+restart, but a few waypoints cost far less than :data:`SECONDS_PER_WAYPOINT` bounds."""
 
 SECONDS_PER_CSV_VALUE = 1.6e-6
 """[s] The measured cost of one number in the CSV files (a row holds ``1 + 4n`` of them; the
