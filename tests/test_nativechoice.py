@@ -192,6 +192,24 @@ def test_the_pair_choices_follow_the_numpy_rules_to_the_bit(seed: int) -> None:
             assert t == t2 and np.array_equal(a, a2) and np.array_equal(b, b2)
 
 
+@pytest.mark.parametrize("size", [25, 45])
+def test_the_pair_choices_of_the_searchs_own_sizes_follow_the_numpy_rules(size: int) -> None:
+    """Tables of the search's sizes (6 joints; the zoomed and whole grids' 25 and 45 states),
+    where the choice's bounds by row and column skip most pairs of end durations: the same
+    choices as every pair scored."""
+    rng = np.random.default_rng(300 + size)
+    for _ in range(12):
+        first, middle, last = _tables(rng, (6, size), (6, size, size), (6, size))
+        count = int(rng.integers(1, 6))
+        ours, theirs = (
+            shortest_choices(first, middle, last, count),
+            _pair_numpy(first, middle, last, count),
+        )
+        assert len(ours) == len(theirs)
+        for (t, a, b), (t2, a2, b2) in zip(ours, theirs, strict=True):
+            assert t == t2 and np.array_equal(a, a2) and np.array_equal(b, b2)
+
+
 def test_pair_choices_need_every_joint_to_reach_a_state() -> None:
     first, last = np.array([[1.0, 2.0], [np.inf, np.inf]]), np.ones((2, 2))
     assert shortest_choices(first, np.ones((2, 2, 2)), last, 3) == []
