@@ -231,6 +231,29 @@ def test_an_interrupt_during_a_compiled_modules_init_waits_for_the_import(
     assert capsys.readouterr().err == "dhkin: interrupted\n"
 
 
+_SIGINT_AT_RUCKIGS_CREATION = """
+import importlib._bootstrap as bootstrap, signal, sys
+from importlib.machinery import ExtensionFileLoader
+original = bootstrap._init_module_attrs
+def init_attrs(spec, module, *args, **kwargs):  # between create_module and exec_module
+    if spec.name == "ruckig" and isinstance(spec.loader, ExtensionFileLoader):
+        signal.raise_signal(signal.SIGINT)
+    return original(spec, module, *args, **kwargs)
+bootstrap._init_module_attrs = init_attrs
+"""
+
+
+def _sigint_at_ruckigs_creation(script: str, cwd: Path) -> subprocess.CompletedProcess[str]:
+    """``script`` run in a new Python process (ruckig not yet imported, faulthandler on, SIGINT
+    as from a terminal) in which a SIGINT is raised when ruckig's compiled module has been
+    created and its init has not run yet."""
+    return subprocess.run(
+        [sys.executable, "-X", "faulthandler", "-c", _SIGINT_AT_RUCKIGS_CREATION + script],
+        capture_output=True, text=True, cwd=cwd, timeout=300,
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
+    )  # fmt: skip
+
+
 def test_an_interrupt_between_an_extensions_creation_and_its_init_waits_for_the_import(
     tmp_path: Path,
 ) -> None:
@@ -240,25 +263,12 @@ def test_an_interrupt_between_an_extensions_creation_and_its_init_waits_for_the_
     crashed the process (status -11, seen in about 1 of 100 Ctrl-C during the planning
     phase). Held until the import is over, the demo ends with 130. A real process: ruckig is
     imported in it for the first time, and a crash must not take the test runner with it."""
-    script = f"""
-import importlib._bootstrap as bootstrap, signal, sys
-from importlib.machinery import ExtensionFileLoader
+    result = _sigint_at_ruckigs_creation(f"""
 from dhkin import cli
-original = bootstrap._init_module_attrs
-def init_attrs(spec, module, *args, **kwargs):  # between create_module and exec_module
-    if spec.name == "ruckig" and isinstance(spec.loader, ExtensionFileLoader):
-        signal.raise_signal(signal.SIGINT)
-    return original(spec, module, *args, **kwargs)
-bootstrap._init_module_attrs = init_attrs
 status = cli.main(["demo", "--out", {str(tmp_path / "demo")!r}])
 print("ruckig" in sys.modules, flush=True)
 sys.exit(status)
-"""
-    result = subprocess.run(
-        [sys.executable, "-X", "faulthandler", "-c", script], capture_output=True, text=True,
-        cwd=tmp_path, timeout=300,
-        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
-    )  # fmt: skip
+""", tmp_path)  # fmt: skip
     assert result.returncode == 130, result.stderr
     assert "[3/4] planning Table 5" in result.stderr  # interrupted in the planning phase
     assert result.stderr.endswith("dhkin: interrupted\n"), result.stderr
@@ -272,15 +282,7 @@ def test_a_held_interrupt_comes_after_importlibs_own_steps(tmp_path: Path) -> No
     not in importlib's calls that end it: raised in the module lock's ``__exit__``, it left the
     lock taken (by the main thread, as long as the traceback lived)."""
     script = """
-import importlib._bootstrap as bootstrap, signal, sys
-from importlib.machinery import ExtensionFileLoader
 from dhkin.cli._interrupts import _Interrupts
-original = bootstrap._init_module_attrs
-def init_attrs(spec, module, *args, **kwargs):
-    if spec.name == "ruckig" and isinstance(spec.loader, ExtensionFileLoader):
-        signal.raise_signal(signal.SIGINT)
-    return original(spec, module, *args, **kwargs)
-bootstrap._init_module_attrs = init_attrs
 def work():
     pass
 interrupts = _Interrupts()
@@ -295,11 +297,7 @@ except KeyboardInterrupt as exc:
         tb = tb.tb_next
     print(" ".join(where), bootstrap._module_locks.get("ruckig") is None, "ruckig" in sys.modules)
 """
-    result = subprocess.run(
-        [sys.executable, "-X", "faulthandler", "-c", script], capture_output=True, text=True,
-        cwd=tmp_path, timeout=300,
-        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
-    )  # fmt: skip
+    result = _sigint_at_ruckigs_creation(script, tmp_path)
     assert result.returncode == 0, result.stderr
     # raised by the trace in the first call after the import; the lock released, the module whole
     assert (
