@@ -250,11 +250,14 @@ def test_demo_runs_the_whole_job_and_streams_it_live(
     # the fastest plan's certificate: its duration between the lower bound and stopping at every
     # waypoint (ruckig's rest-to-rest plans, checked against ruckig itself in test_cli_fastest)
     fastest = float(re.search(r"fastest (\d+\.\d+) s", text).group(1))  # type: ignore[union-attr]
-    cert = re.search(r"fastest: stop at every waypoint (\d+\.\d+) s, lower bound (\d+\.\d+) s: "
-                     r"at most (\d+\.\d) % above the fastest possible", text)  # fmt: skip
+    cert = re.search(r"fastest: (\d+\.\d{4}) s \(stop at every waypoint (\d+\.\d+) s, lower "
+                     r"bound (\d+\.\d+) s: at most (\d+\.\d+) % above the fastest possible\)",
+                     text)  # fmt: skip
     assert cert is not None, text
-    stop, bound, gap = (float(x) for x in cert.groups())
-    assert bound < fastest < stop and gap == pytest.approx(100 * (fastest / bound - 1), abs=0.1)
+    duration, stop, bound, gap = (float(x) for x in cert.groups())
+    assert duration == pytest.approx(fastest, abs=5e-4)  # the same plan as the durations line
+    assert bound < duration < stop
+    assert gap == pytest.approx(100 * (duration / bound - 1), abs=0.01)
     # the limit check includes the joint range (Table 5 stays inside it)
     assert "out of range [deg]" in text and "hybrid_353: within limits" in text
     assert "[4/5] writing plots" in result.stderr and "done in" in result.stderr

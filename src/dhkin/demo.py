@@ -183,11 +183,8 @@ def run_demo(out: str | Path = "dhkin-demo", live: bool = False, hold: float = 0
     print(f"  time-scaled onto the limits (acceleration limits {_source(limits, 'acceleration')}, "
           f"jerk limits {_source(limits, 'jerk')}):")  # fmt: skip
     print("    " + "  ".join(f"{k} {v:.3f} s" for k, v in figures["durations_at_limits"].items()))
-    if figures.get("fastest_certificate", {}).get("lower_bound", 0.0) > 0.0:
-        cert = figures["fastest_certificate"]
-        print(f"    fastest: stop at every waypoint {cert['stop_duration']:.3f} s, lower bound "
-              f"{cert['lower_bound']:.3f} s: at most {100 * cert['gap']:.1f} % above the fastest "
-              "possible")  # fmt: skip
+    if result.fastest is not None:
+        print(f"    fastest: {result.fastest.certificate()}")
     for name, exc in result.unscalable.items():
         print(f"    {name}: not time-scaled: {exc}")
     print(f"  collisions in the example cell ({', '.join(o.name for o in scene.obstacles)}; "

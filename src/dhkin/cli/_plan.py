@@ -248,17 +248,12 @@ def _cmd_plan(args: argparse.Namespace) -> int:
 
 
 def _certificate(plan: Any, restarts: int) -> str:
-    """The fastest plan's certificate, as the report prints it: its duration between the
-    stop-at-every-waypoint plan's and a lower bound on any plan's [s], how far above that
-    bound it is at most, and what its search cost (in segment plans: the report is the same at
-    every run; the command's own time is the clock's)."""
-    bound = (f"lower bound {plan.lower_bound:.4f} s: at most {100 * plan.gap:.2f} % above the "
-             "fastest possible" if plan.lower_bound > 0 else "no lower bound")  # fmt: skip
-    return (
-        f"  fastest: {plan.duration:.4f} s (stop at every waypoint {plan.stop_duration:.4f} s, "
-        f"{bound}); searched with {plan.evaluations} segment plans and "
-        f"{plan.joint_evaluations} joint plans, {restarts} restart{'s' * (restarts != 1)}"
-    )
+    """The fastest plan's certificate, as the report prints it
+    (:meth:`~dhkin.traj.fastest.FastestPlan.certificate`), and what its search cost (in segment
+    plans: the report is the same at every run; the command's own time is the clock's)."""
+    return (f"  fastest: {plan.certificate()}; searched with {plan.evaluations} segment plans "
+            f"and {plan.joint_evaluations} joint plans, {restarts} "
+            f"restart{'s' * (restarts != 1)}")  # fmt: skip
 
 
 def _report_collisions(robot: Any, scene: Any, resolution_mm: float, result: Any) -> None:

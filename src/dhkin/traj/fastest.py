@@ -125,6 +125,14 @@ class FastestPlan:
         ``duration / lower_bound − 1``."""
         return self.duration / self.lower_bound - 1.0 if self.lower_bound > 0 else 0.0
 
+    def certificate(self) -> str:
+        """The plan's duration beside what certifies it, as the command line and the demo print
+        it: ``1.8507 s (stop at every waypoint 2.7844 s, lower bound 1.7740 s: at most 4.32 %
+        above the fastest possible)``."""
+        bound = (f"lower bound {self.lower_bound:.4f} s: at most {100 * self.gap:.2f} % above "
+                 "the fastest possible" if self.lower_bound > 0 else "no lower bound")  # fmt: skip
+        return f"{self.duration:.4f} s (stop at every waypoint {self.stop_duration:.4f} s, {bound})"
+
 
 _Engine = SegmentEngine  # the name the package has used
 
