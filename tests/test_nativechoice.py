@@ -95,10 +95,11 @@ def _pair_numpy(first: np.ndarray, middle: np.ndarray, last: np.ndarray,
         t0, t1, t2 = float(th0[i0]), float(th1[i0, i2]), float(th2[i2])
         d0, d1, d2 = (max(t, float(np.finfo(float).tiny)) for t in (t0, t1, t2))
         fits = (first[:, :, None] <= t0) & (last[:, None, :] <= t2) & (middle <= t1)
-        slack = np.maximum(
-            np.maximum((t0 - first)[:, :, None] / d0, (t2 - last)[:, None, :] / d2),
-            (t1 - middle) / d1,
-        )
+        with np.errstate(over="ignore"):  # a duration of 0 s: only misfits overflow
+            slack = np.maximum(
+                np.maximum((t0 - first)[:, :, None] / d0, (t2 - last)[:, None, :] / d2),
+                (t1 - middle) / d1,
+            )
         best = np.where(fits, slack, np.inf).reshape(n, -1).argmin(axis=1)
         a, b = best // c2, best % c2
         if (key := a.tobytes() + b.tobytes()) not in seen:
@@ -374,7 +375,7 @@ def test_a_malformed_via_step_is_refused_by_name() -> None:
         (11, known.astype(bool), TypeError, "known must be a C-contiguous, writable uint8"),
         (12, picks[:, :1], TypeError, "picks"),
         (8, 0, ValueError, "needs 1 to 64 tries"),
-        (5, "x", TypeError, ""),
+        (5, "x", TypeError, "via_step: current must be a real number, not str"),
     ):
         changed = list(args)
         changed[index] = bad
@@ -511,7 +512,7 @@ def test_a_malformed_single_move_is_refused_by_name() -> None:
         (5, d[:2], TypeError, "d_out has the wrong shape"),
         (11, 5, ValueError, "expected a joint of 0 or more and a move from 0 to 4"),
         (10, -1, ValueError, "starts at joint -1"),
-        (9, "x", TypeError, ""),
+        (9, "x", TypeError, "single_move: h must be a real number, not str"),
     ):
         changed = list(args)
         changed[index] = bad

@@ -290,3 +290,9 @@ def test_malformed_arrays_are_refused(change: Callable[[np.ndarray], Any], messa
         many(*rows)
     with pytest.raises(TypeError, match="9 numbers"):
         one(1.0, 2.0)
+    for i, name in enumerate(("p0", "v0", "a0", "p1", "v1", "a1", "V", "A", "J")):
+        numbers: list[object] = [0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 1.0, 1.0, 1.0]
+        numbers[i] = "1"
+        with pytest.raises(TypeError, match=f"^shortest_duration: {name} must be a real number, "
+                                            "not str$"):  # fmt: skip
+            one(*numbers)

@@ -72,10 +72,18 @@ static inline PyArrayObject *dhkin_array_arg(PyObject *obj, const char *fname,
     return a;
 }
 
-/* a Python float (or anything with __float__) into *out; false with the error set */
-static inline bool dhkin_double_arg(PyObject *obj, double *out) {
+/* a Python float (or anything with __float__) into *out; false with a TypeError otherwise:
+ * "[fname: ]name must be a real number, not <its type>" */
+static inline bool dhkin_double_arg(PyObject *obj, const char *fname, const char *name,
+                                    double *out) {
     *out = PyFloat_AsDouble(obj);
-    return !(*out == -1.0 && PyErr_Occurred());
+    if (!(*out == -1.0 && PyErr_Occurred()))
+        return true;
+    PyErr_Clear();
+    PyErr_Format(PyExc_TypeError, "%s%s%s must be a real number, not %s",
+                 fname == NULL ? "" : fname, fname == NULL ? "" : ": ", name,
+                 Py_TYPE(obj)->tp_name);
+    return false;
 }
 
 #endif

@@ -1057,7 +1057,8 @@ static int solve_one(PyObject *const *args, Py_ssize_t nargs, const char *fname,
         return -1;
     const double *T = pose_arg(args[1]);
     double seed_a, seed_b;
-    if (T == NULL || !dhkin_double_arg(args[2], &seed_a) || !dhkin_double_arg(args[3], &seed_b))
+    if (T == NULL || !dhkin_double_arg(args[2], fname, "seed_a", &seed_a) ||
+        !dhkin_double_arg(args[3], fname, "seed_b", &seed_b))
         return -1;
     *n_branches = 0;
     int status = check_transform(T, S->ortho_tol);
@@ -1189,7 +1190,8 @@ static PyObject *py_solve_batch(PyObject *self, PyObject *const *args, Py_ssize_
     static const npy_intp s44[3] = {-1, 4, 4}, s86[3] = {-1, 8, 6}, s8[2] = {-1, 8};
     PyArrayObject *Ts = dhkin_array_arg(args[1], NULL, "Ts", NPY_FLOAT64, 3, s44, false);
     double seed_a, seed_b;
-    if (Ts == NULL || !dhkin_double_arg(args[2], &seed_a) || !dhkin_double_arg(args[3], &seed_b))
+    if (Ts == NULL || !dhkin_double_arg(args[2], "solve_batch", "seed_a", &seed_a) ||
+        !dhkin_double_arg(args[3], "solve_batch", "seed_b", &seed_b))
         return NULL;
     PyArrayObject *Q = dhkin_array_arg(args[4], NULL, "Q", NPY_FLOAT64, 3, s86, true);
     PyArrayObject *valid =
@@ -1237,7 +1239,7 @@ static bool general_chain_args(PyObject *const *args, const char *fname,
     PyArrayObject *c = dhkin_array_arg(args[0], fname, "C", NPY_FLOAT64, 3, c_shape, false);
     PyArrayObject *j = c == NULL ? NULL : dhkin_array_arg(args[2], fname, "joints", NPY_INT64,
                                                           1, j_shape, false);
-    if (j == NULL || !dhkin_double_arg(args[1], scale))
+    if (j == NULL || !dhkin_double_arg(args[1], fname, "scale", scale))
         return false;
     int b = PyObject_IsTrue(args[3]);
     if (b < 0)
@@ -1291,8 +1293,9 @@ static PyObject *py_general_rows(PyObject *self, PyObject *const *args, Py_ssize
                                                            t_shape, false);
     if (t == NULL)
         return NULL;
-    if (!dhkin_double_arg(args[4], &ortho_tol) || !dhkin_double_arg(args[7], &limit_tol) ||
-        !dhkin_double_arg(args[8], &sing_tol))
+    if (!dhkin_double_arg(args[4], fname, "ortho_tol", &ortho_tol) ||
+        !dhkin_double_arg(args[7], fname, "limit_tol", &limit_tol) ||
+        !dhkin_double_arg(args[8], fname, "sing_tol", &sing_tol))
         return NULL;
     const double *T = (const double *)PyArray_DATA(t);
     const double *lower = (const double *)PyArray_DATA(lo);
@@ -1446,7 +1449,7 @@ static PyObject *py_general_assign(PyObject *self, PyObject *const *args, Py_ssi
     a[4] = a[3] ? dhkin_array_arg(args[4], fname, "lower", NPY_FLOAT64, 1, l_shape, false) : NULL;
     a[5] = a[4] ? dhkin_array_arg(args[5], fname, "upper", NPY_FLOAT64, 1, l_shape, false) : NULL;
     double limit_tol;
-    if (a[5] == NULL || !dhkin_double_arg(args[6], &limit_tol))
+    if (a[5] == NULL || !dhkin_double_arg(args[6], fname, "limit_tol", &limit_tol))
         return NULL;
     a[7] = dhkin_array_arg(args[7], fname, "Q", NPY_FLOAT64, 3, r_shape, true);
     a[8] = a[7] ? dhkin_array_arg(args[8], fname, "valid", NPY_BOOL, 2, f_shape, true) : NULL;
@@ -1542,8 +1545,8 @@ static PyObject *py_general_assign(PyObject *self, PyObject *const *args, Py_ssi
 }
 
 static PyObject *py_wrap(PyObject *self, PyObject *arg) {
-    double x = PyFloat_AsDouble(arg);
-    if (x == -1.0 && PyErr_Occurred())
+    double x;
+    if (!dhkin_double_arg(arg, "wrap", "x", &x))
         return NULL;
     return PyFloat_FromDouble(wrap(x));
 }

@@ -426,7 +426,8 @@ static PyObject *py_nelder_mead(PyObject *self, PyObject *const *args, Py_ssize_
         return NULL;
     PyArrayObject *S = dhkin_array_arg(args[1], NULL, "start", NPY_FLOAT64, 1, sshape, false);
     double size, xtol;
-    if (S == NULL || !dhkin_double_arg(args[2], &size) || !dhkin_double_arg(args[6], &xtol))
+    if (S == NULL || !dhkin_double_arg(args[2], "nelder_mead", "size", &size) ||
+        !dhkin_double_arg(args[6], "nelder_mead", "xtol", &xtol))
         return NULL;
     long max_iter = PyLong_AsLong(args[7]);
     if (max_iter == -1 && PyErr_Occurred())
@@ -469,7 +470,7 @@ static PyObject *py_quintic_peaks(PyObject *self, PyObject *const *args, Py_ssiz
         return NULL;
     PyArrayObject *C = dhkin_array_arg(args[0], NULL, "c", NPY_FLOAT64, 1, cshape, false);
     double h;
-    if (C == NULL || !dhkin_double_arg(args[1], &h))
+    if (C == NULL || !dhkin_double_arg(args[1], "quintic_peaks", "h", &h))
         return NULL;
     double pk[3];
     quintic_peaks((const double *)PyArray_DATA(C), h, pk);

@@ -793,7 +793,8 @@ static PyObject *py_via_choices(PyObject *self, PyObject *const *args, Py_ssize_
     npy_intp C = PyArray_DIM(in, 0), m = PyArray_DIM(in, 1), shape[2] = {C, m};
     PyArrayObject *out = arg(args[1], f, "p_out", NPY_FLOAT64, 2, shape, false);
     double current, gain;
-    if (out == NULL || !dhkin_double_arg(args[2], &current) || !dhkin_double_arg(args[3], &gain))
+    if (out == NULL || !dhkin_double_arg(args[2], f, "current", &current) ||
+        !dhkin_double_arg(args[3], f, "gain", &gain))
         return NULL;
     npy_intp cshape[2] = {-1, m};
     PyArrayObject *choices = arg(args[4], f, "choices", NPY_INT64, 2, cshape, true);
@@ -863,8 +864,9 @@ static PyObject *py_via_step(PyObject *self, PyObject *const *args, Py_ssize_t n
     }
     step_t st;
     double current, gain, relevant;
-    if (!via_arguments(args, f, &st) || !dhkin_double_arg(args[5], &current) ||
-        !dhkin_double_arg(args[6], &gain) || !dhkin_double_arg(args[7], &relevant))
+    if (!via_arguments(args, f, &st) || !dhkin_double_arg(args[5], f, "current", &current) ||
+        !dhkin_double_arg(args[6], f, "gain", &gain) ||
+        !dhkin_double_arg(args[7], f, "relevant", &relevant))
         return NULL;
     long tries = PyLong_AsLong(args[8]);
     if (tries == -1 && PyErr_Occurred())
@@ -936,8 +938,10 @@ static PyObject *py_single_move(PyObject *self, PyObject *const *args, Py_ssize_
     }
     single_t s = {n, PyArray_DATA(a[0]), PyArray_DATA(a[1]), PyArray_DATA(a[2]),
                   PyArray_DATA(a[3]), PyArray_DATA(a[4]), PyArray_DATA(a[5]), 0, 0, 0, 0};
-    if (!dhkin_double_arg(args[6], &s.total) || !dhkin_double_arg(args[7], &s.gain) ||
-        !dhkin_double_arg(args[8], &s.safety) || !dhkin_double_arg(args[9], &s.h))
+    if (!dhkin_double_arg(args[6], f, "total", &s.total) ||
+        !dhkin_double_arg(args[7], f, "gain", &s.gain) ||
+        !dhkin_double_arg(args[8], f, "safety", &s.safety) ||
+        !dhkin_double_arg(args[9], f, "h", &s.h))
         return NULL;
     Py_ssize_t joint = PyLong_AsSsize_t(args[10]), move;
     if (joint == -1 && PyErr_Occurred())
@@ -976,7 +980,7 @@ static PyObject *py_chain_choices(PyObject *self, PyObject *const *args, Py_ssiz
     }
     npy_intp segments = PyTuple_GET_SIZE(args[0]), k = segments + 1, n = -1;
     double gain, tie;
-    if (!dhkin_double_arg(args[1], &gain) || !dhkin_double_arg(args[2], &tie))
+    if (!dhkin_double_arg(args[1], f, "gain", &gain) || !dhkin_double_arg(args[2], f, "tie", &tie))
         return NULL;
     long passes[2];
     for (int i = 0; i < 2; i++) {
@@ -1114,7 +1118,7 @@ static PyObject *py_first_bounds(PyObject *self, PyObject *const *args, Py_ssize
     PyArrayObject *d_in = arg(args[5], f, "d_in", NPY_FLOAT64, 1, flat, false);
     PyArrayObject *d_out = d_in == NULL ? NULL : arg(args[6], f, "d_out", NPY_FLOAT64, 1, flat, false);
     double relevant;
-    if (d_out == NULL || !dhkin_double_arg(args[7], &relevant))
+    if (d_out == NULL || !dhkin_double_arg(args[7], f, "relevant", &relevant))
         return NULL;
     PyArrayObject *bounds = arg(args[8], f, "bounds", NPY_FLOAT64, 1, bshape, true);
     if (bounds == NULL)

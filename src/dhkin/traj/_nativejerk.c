@@ -86,9 +86,10 @@ static PyObject *py_shortest_duration(PyObject *self, PyObject *const *args, Py_
         PyErr_Format(PyExc_TypeError, "shortest_duration takes 9 numbers, got %zd", nargs);
         return NULL;
     }
+    static const char *names[9] = {"p0", "v0", "a0", "p1", "v1", "a1", "V", "A", "J"};
     double x[9];
     for (int i = 0; i < 9; i++)
-        if (!dhkin_double_arg(args[i], &x[i]))
+        if (!dhkin_double_arg(args[i], "shortest_duration", names[i], &x[i]))
             return NULL;
     return PyFloat_FromDouble(shortest(x[0], x[1], x[2], x[3], x[4], x[5], x[6], x[7], x[8]));
 }
