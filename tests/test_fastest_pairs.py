@@ -274,6 +274,39 @@ def test_from_five_waypoints_a_restart_is_the_pair_steps_search(
     assert calls == [0]  # the search's pair steps beside steps 2 to 5; the restarts by those
 
 
+def test_a_restart_reuses_the_searchs_whole_box_tables_and_ends_where_it_would_alone(
+    m710: dhkin.Robot,
+) -> None:
+    """A restart given the search's pair-step tables over the whole box ends in the same via
+    states, to the bit, as one that plans every table itself, with fewer joint plans: the rows
+    it takes from them are the ones it would have planned (each keyed by what it depends on)."""
+    from dhkin.traj.fastest import DEFAULT_TOL
+
+    limits = m710.limits()
+    assert limits.velocity is not None and limits.acceleration is not None
+    assert limits.jerk is not None
+    vmax, amax, jmax = limits.velocity, limits.acceleration, limits.jerk
+    rng = np.random.default_rng(34)
+    lo, hi = m710.lower, m710.upper
+    w = np.clip(rng.uniform(0.6 * lo + 0.4 * hi - 0.5, 0.4 * lo + 0.6 * hi + 0.5,
+                            size=(6, m710.n)), lo, hi)  # fmt: skip
+    engine = SegmentEngine(limits)
+    zero = np.zeros(m710.n)
+    rest = np.array([engine.plan(w[i], zero, zero, w[i + 1], zero, zero) for i in range(5)])
+    found = search_module.search(engine, w, vmax, amax, jmax, DEFAULT_TOL, 200, rest)
+    assert found.tables  # the search's whole-box level planned its tables
+    ends, counts = [], []
+    for tables in (None, found.tables):
+        before = engine.joint_count
+        ends.append(search_module.restart(engine, w, vmax, amax, jmax, DEFAULT_TOL, 200,
+                                          found.velocity, found.acceleration,
+                                          np.random.default_rng(0), tables))  # fmt: skip
+        counts.append(engine.joint_count - before)
+    for alone, reused in zip(*ends, strict=True):
+        np.testing.assert_array_equal(reused, alone)
+    assert counts[1] < counts[0]
+
+
 def test_the_rounds_stop_once_one_gains_less_than_round_gain(
     m710: dhkin.Robot, monkeypatch: pytest.MonkeyPatch
 ) -> None:

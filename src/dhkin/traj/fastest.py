@@ -293,7 +293,7 @@ def fastest_plan(
     rng = np.random.default_rng(RESTART_SEED)
     for _ in range(restarts if k > 2 and max_sweeps > 0 else 0):
         V2, A2 = restart(engine, w, vmax, amax, jmax, float(tol_value), int(max_sweeps), V, A,
-                         rng)  # fmt: skip
+                         rng, found.tables)  # fmt: skip
         other = _repaired(engine, w, V2.copy(), A2.copy(), limits)
         if other[0].duration < traj.duration - 1e-12:
             traj, durations, V, A, repairs = other
