@@ -92,8 +92,8 @@ import numpy as np
 from dhkin._validate import FloatArray
 from dhkin.traj._fastest_chain import GAIN, chain_round
 from dhkin.traj._fastest_engine import SegmentEngine
-from dhkin.traj._fastest_pairs import WHOLE_GRID, ZOOMS, Memo, box_grid, pair_levels
-from dhkin.traj._fastest_vias import SAFETY, Vias, _box, _physical, accel_cap
+from dhkin.traj._fastest_pairs import WHOLE_GRID, ZOOMS, box_grid, pair_levels
+from dhkin.traj._fastest_vias import SAFETY, Memo, Vias, _box, _physical, accel_cap
 
 GRID = (9, 5)
 """The grid of step 2 over each joint's box: velocity fractions by acceleration fractions."""

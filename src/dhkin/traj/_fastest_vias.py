@@ -24,6 +24,9 @@ SAFETY = 1.0 - 1e-9
 RELEVANT = 0.8
 """A via step plans a joint for every candidate at first only where its own duration is at
 least this fraction of the slowest joint's in one of the via's two segments."""
+Memo = dict[tuple[str, int, int], tuple[tuple[float, ...], FloatArray]]
+"""The latest row of each table of a level's pair steps (:func:`dhkin.traj._fastest_pairs._tables`),
+by its part, pair and joint, with the states it was planned for."""
 Lists = tuple[list[float], list[float]]
 """A via state as plain floats: its velocities [rad/s] and accelerations [rad/s²]."""
 
@@ -69,7 +72,7 @@ class Vias:
         self._never = [np.inf] * self.n
         self.rows: dict[tuple[object, ...], FloatArray] = {}
         # the pair steps' tables by level (dhkin.traj._fastest_pairs), shared like rows
-        self.pair_tables: dict[tuple[object, ...], dict[tuple[object, ...], FloatArray]] = {}
+        self.pair_tables: dict[tuple[object, ...], Memo] = {}
         self.L = self.states(self.X)
         self.T = np.empty(self.k - 1)
         self.D = np.empty((self.k - 1, self.n))
