@@ -184,13 +184,17 @@ def test_the_pair_choices_follow_the_numpy_rules_to_the_bit(seed: int) -> None:
         if seed % 3 == 0:
             first, middle, last = (np.floor(3 * t) for t in (first, middle, last))
         count = int(rng.integers(1, 6))
-        ours, theirs = (
-            shortest_choices(first, middle, last, count),
-            _pair_numpy(first, middle, last, count),
-        )
-        assert len(ours) == len(theirs)
-        for (t, a, b), (t2, a2, b2) in zip(ours, theirs, strict=True):
-            assert t == t2 and np.array_equal(a, a2) and np.array_equal(b, b2)
+        _assert_the_numpy_choices(first, middle, last, count)
+
+
+def _assert_the_numpy_choices(first: np.ndarray, middle: np.ndarray, last: np.ndarray,
+                              count: int) -> None:  # fmt: skip
+    """The compiled choices are the numpy rules', to the bit: the same sums and states."""
+    ours = shortest_choices(first, middle, last, count)
+    theirs = _pair_numpy(first, middle, last, count)
+    assert len(ours) == len(theirs)
+    for (t, a, b), (t2, a2, b2) in zip(ours, theirs, strict=True):
+        assert t == t2 and np.array_equal(a, a2) and np.array_equal(b, b2)
 
 
 @pytest.mark.parametrize("size", [25, 45])
@@ -202,13 +206,7 @@ def test_the_pair_choices_of_the_searchs_own_sizes_follow_the_numpy_rules(size: 
     for _ in range(12):
         first, middle, last = _tables(rng, (6, size), (6, size, size), (6, size))
         count = int(rng.integers(1, 6))
-        ours, theirs = (
-            shortest_choices(first, middle, last, count),
-            _pair_numpy(first, middle, last, count),
-        )
-        assert len(ours) == len(theirs)
-        for (t, a, b), (t2, a2, b2) in zip(ours, theirs, strict=True):
-            assert t == t2 and np.array_equal(a, a2) and np.array_equal(b, b2)
+        _assert_the_numpy_choices(first, middle, last, count)
 
 
 def test_pair_choices_need_every_joint_to_reach_a_state() -> None:
