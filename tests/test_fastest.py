@@ -115,6 +115,34 @@ def test_table5_certificate_brackets_the_plan(table5_plan, paper_limits: JointLi
     assert 0 < table5_plan.gap == pytest.approx(table5_plan.duration / 1.774 - 1, abs=1e-3)
 
 
+@pytest.mark.parametrize("halves", [1, 2])
+def test_the_bounds_least_times_invert_the_reach_from_below(halves: int) -> None:
+    """The least time of each joint's distance (the certificate's pieces) is ``F``'s inverse
+    from below: ``halves · F(T / halves)`` falls short of the distance, and 1e-9 longer does
+    not (on limits and distances over six decades each); at limits and distances over the whole
+    float range it is still short of the distance wherever it is finite and positive (0, no
+    bound, where ``F`` itself overflows), and 0 for no distance."""
+    from dhkin.traj._fastest_bound import _least_time, _reach
+
+    rng = np.random.default_rng(5 + halves)
+    m = 20_000
+    V, A, J = (10 ** rng.uniform(lo, lo + 6, m) for lo in (-3, -3, -2))
+    D = 10 ** rng.uniform(-6, 3, m)
+    T = _least_time(D, V, A, J, halves)
+    assert np.all(halves * _reach(T / halves, V, A, J) < D)
+    assert np.all(halves * _reach(T * (1 + 1e-9) / halves, V, A, J) >= D)
+    V, A, J, D = (10 ** rng.uniform(-300, 300, m) for _ in range(4))
+    D[:50] = 0.0
+    with np.errstate(all="ignore"):
+        T = _least_time(D, V, A, J, halves)
+        reached = halves * _reach(T / halves, V, A, J)
+    assert np.all(T[:50] == 0.0) and not np.any(np.isnan(T)) and np.all(T >= 0)
+    # 0 s (no bound) where F itself overflows into NaN, else short of the distance
+    sure = np.isfinite(T) & (T > 0)
+    assert sure.sum() > 5_000  # not vacuous: about half the rows are finite, positive bounds
+    assert np.all(reached[sure] < D[sure])
+
+
 @pytest.mark.parametrize("distance", [1e-3, 0.05, 0.3, 1.0, 3.0, 10.0])
 def test_the_lower_bound_is_below_ruckig_s_optimum_from_rest_to_rest(
     distance: float, paper_limits: JointLimits

@@ -13,6 +13,9 @@ import numpy as np
 from dhkin._validate import FloatArray
 
 _BISECTIONS = 80
+_BELOW = 1e-12
+"""The closed-form least time is taken this fraction below, so that rounding never lifts the
+bound above the true least time (it is kept only where ``F`` there is short of the distance)."""
 
 
 def _reach(t: FloatArray, vmax: FloatArray, amax: FloatArray, jmax: FloatArray) -> FloatArray:
@@ -34,9 +37,35 @@ def _reach(t: FloatArray, vmax: FloatArray, amax: FloatArray, jmax: FloatArray) 
 def _least_time(distance: FloatArray, vmax: FloatArray, amax: FloatArray, jmax: FloatArray,
                 halves: int) -> FloatArray:  # fmt: skip
     """The least ``T`` [s] with ``halves · F(T / halves) ≥ distance`` (``halves`` 1 or 2), from
-    below: the lower end of a bisection bracket."""
+    below: ``F`` inverted in closed form on its three pieces (the jerk phase's cube, the
+    acceleration phase's quadratic, the cruise's line), taken a little below (a relative
+    :data:`_BELOW`) and kept only where ``F`` there is short of the distance; elsewhere (not
+    expected: the limits near the float range, where the pieces overflow) the lower end of a
+    bisection bracket."""
     target = distance / halves
-    lo = np.zeros_like(distance)
+    with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+        s1 = amax / jmax  # end of the jerk phase
+        v1 = amax * s1 / 2.0  # speed there
+        short_v = vmax <= v1  # the speed limit comes inside the jerk phase
+        s_cap = np.where(short_v, np.sqrt(2.0 * vmax / jmax), s1 + (vmax - v1) / amax)
+        f_jerk = jmax * np.minimum(s1, s_cap) ** 3 / 6.0  # F at the jerk phase's end (or s_cap)
+        f_cap = _reach(s_cap, vmax, amax, jmax)  # F where the speed limit is reached
+        rest = np.maximum(target - f_jerk, 0.0)  # beyond the jerk phase, before the cruise
+        late = 2.0 * rest / (v1 + np.sqrt(v1 * v1 + 2.0 * amax * rest))  # A/2 x² + v1 x = rest
+        t = np.where(target <= f_jerk, np.cbrt(6.0 * target / jmax),
+                     np.where(target <= f_cap, s1 + late,
+                              s_cap + (target - f_cap) / vmax))  # fmt: skip
+        t = t * (1.0 - _BELOW)
+        doubt = ~(_reach(t, vmax, amax, jmax) < target) & (target > 0)
+    if np.any(doubt):
+        t = np.where(doubt, _bisected(target, vmax, amax, jmax), t)
+    return halves * np.where(target > 0, t, 0.0)
+
+
+def _bisected(target: FloatArray, vmax: FloatArray, amax: FloatArray,
+              jmax: FloatArray) -> FloatArray:  # fmt: skip
+    """The lower end of a bisection bracket of the least ``T`` with ``F(T) ≥ target``."""
+    lo = np.zeros_like(target)
     s_cap = amax / jmax + vmax / amax + np.sqrt(2.0 * vmax / jmax)  # beyond every phase
     hi = s_cap + target / vmax  # F(hi) ≥ v (hi − s_cap) ≥ target
     for _ in range(_BISECTIONS):
@@ -44,7 +73,7 @@ def _least_time(distance: FloatArray, vmax: FloatArray, amax: FloatArray, jmax: 
         short = _reach(mid, vmax, amax, jmax) < target
         lo = np.where(short, mid, lo)
         hi = np.where(short, hi, mid)
-    return halves * lo
+    return lo
 
 
 def segment_bounds(w: FloatArray, vmax: FloatArray, amax: FloatArray,
@@ -53,8 +82,8 @@ def segment_bounds(w: FloatArray, vmax: FloatArray, amax: FloatArray,
     [rad] of any motion within the limits that starts and ends at rest (see the module)."""
     d = np.abs(np.diff(w, axis=0))  # (k − 1, n)
     # Limits near the float range (1e300 rad/s², say) overflow the phase arithmetic: an inf or
-    # a NaN there only ever makes F look larger, so the bisection stays below the true least
-    # time, and a joint whose bound is not finite counts 0 s (a bound still, if a weak one).
+    # a NaN there only ever makes F look larger, so a least time checked against it stays below
+    # the true one, and a joint whose bound is not finite counts 0 s (a bound still, if weak).
     with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
         bound = d / vmax  # an inner segment: at most v at every instant
         k1 = len(d)

@@ -36,8 +36,9 @@ integral of an upper bound on ``|q̇|``:
 
 ``F`` increases strictly, so each condition gives the joint a least duration; the segment lasts at
 least the largest over its joints, and the motion at least the sum over its segments. ``F`` is
-evaluated in closed form and inverted by bisection from below, so the bound is never above the
-true least duration.
+evaluated in closed form and inverted in closed form on its three pieces, taken a relative 1e-12
+below and kept only where ``F`` there is short of the distance (elsewhere, by bisection from
+below), so the bound is never above the true least duration.
 
 The result is represented exactly: every phase of every joint is a cubic in time (constant jerk),
 and the segments' phases are merged into one piecewise-cubic :class:`Trajectory`, so
