@@ -27,7 +27,8 @@ RESTART_SHARE = 1.0
 each restart searches again from a perturbed plan; measured 0.8 of the search at 100 random
 waypoints (12.2 and 17.6 s against 6.8 s for one and two restarts) and 0.6 to 0.8 at 10; at 6
 waypoints four restarts took 5.6 times the search alone (the benchmark's median), 1.15 a
-restart, but a few waypoints cost far less than :data:`SECONDS_PER_WAYPOINT` bounds."""
+restart (4.9 times once a restart reused the search's tables), but a few waypoints cost far less
+than :data:`SECONDS_PER_WAYPOINT` bounds."""
 
 SECONDS_PER_CSV_VALUE = 1.6e-6
 """[s] The measured cost of one number in the CSV files (a row holds ``1 + 4n`` of them; the
