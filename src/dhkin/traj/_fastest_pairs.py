@@ -170,12 +170,29 @@ def pair_step(vias: Vias, m: int, g1: FloatArray, g2: FloatArray, memo: Memo | N
     return False
 
 
+def _level_tables(vias: Vias, shape: tuple[int, int], half: float | None) -> Memo:
+    """The tables of ``vias``' level on grids of ``shape`` (``half`` None: over the whole box),
+    kept for the later rounds."""
+    return vias.pair_tables.setdefault((shape, half), {})
+
+
+def whole_tables(vias: Vias, shared: Memo | None = None) -> Memo:
+    """The tables of ``vias``' level over the whole box (empty before it ran), made ``shared``
+    first if given: another search's through the same waypoints within the same limits (a
+    restart reusing its search's, :func:`dhkin.traj._fastest_search.restart`). Every row is keyed
+    by the states it depends on, and the middle segment's rows over the whole box depend on the
+    waypoints alone, so a search given them plans only its new neighbouring states' rows."""
+    if shared is not None:
+        vias.pair_tables[(WHOLE_GRID, None)] = shared
+    return _level_tables(vias, WHOLE_GRID, None)
+
+
 def _sweeps(vias: Vias, shape: tuple[int, int], half: float | None, budget: int) -> int:
     """Pair steps over the vias until none improves (``half`` None: over the whole box);
     returns the sweeps made."""
     k = vias.k
     whole = box_grid(shape, vias.n) if half is None else None
-    memo = vias.pair_tables.setdefault((shape, half), {})  # kept for the later rounds
+    memo = _level_tables(vias, shape, half)
     active = np.zeros(k, dtype=bool)
     active[1 : k - 2] = True  # the first via of each pair
     sweeps = 0

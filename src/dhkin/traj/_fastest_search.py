@@ -92,7 +92,7 @@ import numpy as np
 from dhkin._validate import FloatArray
 from dhkin.traj._fastest_chain import GAIN, chain_round
 from dhkin.traj._fastest_engine import SegmentEngine
-from dhkin.traj._fastest_pairs import WHOLE_GRID, ZOOMS, box_grid, pair_levels
+from dhkin.traj._fastest_pairs import ZOOMS, box_grid, pair_levels, whole_tables
 from dhkin.traj._fastest_vias import SAFETY, Memo, Vias, _box, _physical, accel_cap
 
 GRID = (9, 5)
@@ -153,7 +153,7 @@ class SearchResult:
     duration before the search [s], the number of sweeps and rounds, the via states of the
     other plan of step 6, longer as searched (the exact check may shorten the better one
     more: the caller checks both), and the pair steps' tables over the whole box
-    (:func:`whole_tables`, for the restarts)."""
+    (:func:`~dhkin.traj._fastest_pairs.whole_tables`, for the restarts)."""
 
     velocity: FloatArray
     acceleration: FloatArray
@@ -161,14 +161,6 @@ class SearchResult:
     sweeps: int
     others: tuple[tuple[FloatArray, FloatArray], ...] = ()
     tables: Memo | None = None
-
-
-def whole_tables(vias: Vias) -> Memo:
-    """The pair steps' tables over the whole box of ``vias``' search (step 6's first level;
-    empty before it), for a restart to reuse (:func:`restart`): every row is keyed by what it
-    depends on, and the middle segment's rows over the whole box depend on the waypoints
-    alone, so a restart's whole-box level plans only its new neighbouring states' rows."""
-    return vias.pair_tables.setdefault((WHOLE_GRID, None), {})
 
 
 def via_step(vias: Vias, m: int, cands: FloatArray, tries: int = 3,
@@ -395,7 +387,8 @@ def restart(engine: SegmentEngine, w: FloatArray, vmax: FloatArray, amax: FloatA
     inner via's box coordinates moved by a normal step of :data:`RESTART_STEP` (drawn from
     ``rng``), then searched from there: from :data:`PAIRS_ALONE` waypoints on by step 6 with its
     rounds, as the search itself does there, reusing and adding to ``tables`` (the search's and
-    the earlier restarts' pair-step tables over the whole box, :func:`whole_tables`; the same
+    the earlier restarts' pair-step tables over the whole box,
+    :func:`~dhkin.traj._fastest_pairs.whole_tables`; the same
     plan as without them: on 6 random sets each of 6 and 10 waypoints with two restarts, 13 %
     fewer joint plans in all); below, by steps 2 to 5 alone (one grid, :data:`COARSE_GRID`; the
     search at four waypoints runs step 6 beside them). Returns the via states it ends in (their
@@ -411,8 +404,7 @@ def restart(engine: SegmentEngine, w: FloatArray, vmax: FloatArray, amax: FloatA
     if not np.isfinite(vias.T.sum()):
         return V, A
     if len(w) >= PAIRS_ALONE:
-        if tables is not None:
-            vias.pair_tables[(WHOLE_GRID, None)] = tables
+        whole_tables(vias, tables)
         _pair_search(vias, tol, max_sweeps, PAIR_ROUNDS)
         return vias.physical(vias.X)
     _grid_steps(vias, max_sweeps, COARSE_GRID)
