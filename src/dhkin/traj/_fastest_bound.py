@@ -18,12 +18,20 @@ _BELOW = 1e-12
 bound above the true least time (it is kept only where ``F`` there is short of the distance)."""
 
 
+def _phases(vmax: FloatArray, amax: FloatArray,
+            jmax: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:  # fmt: skip
+    """The pieces of ``F``: the end ``s1`` [s] of the jerk phase, the speed ``v1`` [rad/s] there,
+    and the instant ``s_cap`` [s] the speed reaches ``v_max`` (inside the jerk phase where
+    ``v_max ≤ v1``)."""
+    s1 = amax / jmax
+    v1 = amax * s1 / 2.0
+    s_cap = np.where(vmax <= v1, np.sqrt(2.0 * vmax / jmax), s1 + (vmax - v1) / amax)
+    return s1, v1, s_cap
+
+
 def _reach(t: FloatArray, vmax: FloatArray, amax: FloatArray, jmax: FloatArray) -> FloatArray:
     """``F(t)`` [rad]: the most a joint can cover in ``t`` [s] from rest (see the module)."""
-    s1 = amax / jmax  # end of the jerk phase
-    v1 = amax * s1 / 2.0  # speed there
-    # the instant r reaches v
-    s_cap = np.where(vmax <= v1, np.sqrt(2.0 * vmax / jmax), s1 + (vmax - v1) / amax)
+    s1, v1, s_cap = _phases(vmax, amax, jmax)
 
     def integral(u: FloatArray) -> FloatArray:  # ∫₀ᵘ r, u ≤ s_cap
         early = jmax * np.minimum(u, s1) ** 3 / 6.0
@@ -44,10 +52,7 @@ def _least_time(distance: FloatArray, vmax: FloatArray, amax: FloatArray, jmax: 
     bisection bracket."""
     target = distance / halves
     with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
-        s1 = amax / jmax  # end of the jerk phase
-        v1 = amax * s1 / 2.0  # speed there
-        short_v = vmax <= v1  # the speed limit comes inside the jerk phase
-        s_cap = np.where(short_v, np.sqrt(2.0 * vmax / jmax), s1 + (vmax - v1) / amax)
+        s1, v1, s_cap = _phases(vmax, amax, jmax)
         f_jerk = jmax * np.minimum(s1, s_cap) ** 3 / 6.0  # F at the jerk phase's end (or s_cap)
         f_cap = _reach(s_cap, vmax, amax, jmax)  # F where the speed limit is reached
         rest = np.maximum(target - f_jerk, 0.0)  # beyond the jerk phase, before the cruise
