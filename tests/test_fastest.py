@@ -712,17 +712,18 @@ def test_restarts_shorten_the_plan_or_keep_it(paper_limits: JointLimits) -> None
     """Perturbed restarts after the search keep a new plan only when its exactly checked
     duration is shorter: never longer than without them, within every limit, still through
     every waypoint, and the same plan again for the same input (their random steps are seeded).
-    On Table 5 they reach 1.8496 s, 0.06 % below the search alone (the benchmark's global
-    search finds 1.8496 s too)."""
+    On Table 5 eight of them reach 1.8489 s, 0.06 % below the search alone's 1.8501 s (the first
+    four gain nothing there, the fifth 0.002 % and the seventh the rest; the benchmark's global
+    search finds 1.8496 s)."""
     w = np.radians(TABLE5_DEG)
     alone = fastest_plan(w, paper_limits)
-    plan = fastest_plan(w, paper_limits, restarts=4)
-    assert plan.duration < alone.duration * (1 - 3e-4)
+    plan = fastest_plan(w, paper_limits, restarts=8)
+    assert plan.duration < alone.duration * (1 - 5e-4)
     assert plan.lower_bound <= plan.duration
     assert check(plan.trajectory, paper_limits).ok
     ends = np.concatenate([[0.0], np.cumsum(plan.segment_durations)])
     assert_boundary_and_continuity(plan.trajectory, w, ends)
-    again = fastest_plan(w, paper_limits, restarts=4)
+    again = fastest_plan(w, paper_limits, restarts=8)
     np.testing.assert_array_equal(again.trajectory.coefficients, plan.trajectory.coefficients)
     assert plan.evaluations > alone.evaluations
     rng = np.random.default_rng(7)  # a set whose first restart ends longer: it is not kept

@@ -197,9 +197,9 @@ def _assert_the_numpy_choices(first: np.ndarray, middle: np.ndarray, last: np.nd
         assert t == t2 and np.array_equal(a, a2) and np.array_equal(b, b2)
 
 
-@pytest.mark.parametrize("size", [25, 45])
+@pytest.mark.parametrize("size", [21, 45])
 def test_the_pair_choices_of_the_searchs_own_sizes_follow_the_numpy_rules(size: int) -> None:
-    """Tables of the search's sizes (6 joints; the zoomed and whole grids' 25 and 45 states),
+    """Tables of the search's sizes (6 joints; the zoomed and whole grids' 21 and 45 states),
     where the choice's bounds by row and column skip most pairs of end durations: the same
     choices as every pair scored."""
     rng = np.random.default_rng(300 + size)

@@ -42,8 +42,17 @@ from dhkin.traj._nativechoice import pair_choices
 
 WHOLE_GRID = (9, 5)
 """Velocity fractions by acceleration fractions of the first level's grid, over the whole box."""
-ZOOM_GRID = (5, 5)
-"""The grid of the later levels, centred on the current state (the centre is a grid point)."""
+ZOOM_GRID = (7, 3)
+"""The grid of the later levels, centred on the current state (the centre is a grid point):
+velocity fractions by acceleration fractions. Finer in velocity and coarser in acceleration than
+the 5 × 5 grid it replaced, it finds shorter plans with fewer joint plans. On the 60 random sets
+each of 4, 6 and 10 waypoints the search was tuned on, 0, 4 and 8 plans ended more than 0.2 %
+above the best known, against 2, 6 and 13 (the mean ratio 1.00065 against 1.00110 at 6
+waypoints, 1.00108 against 1.00156 at 10), with 15, 24 and 31 % fewer joint plans. On 40 sets
+each held out from the tuning (two other seeds), 0, 4 and 5 against 0, 6 and 13, with 27 % fewer
+joint plans at 6 and at 10; with four restarts none of those 120 against 2. Of the other grids
+tried, (9, 3) and (11, 3) did no better for more joint plans, (5, 3) worse for fewer, and
+(3, 5) and (7, 1) much worse."""
 ZOOMS = (0.25, 0.08, 0.03)
 """The later levels' half-widths, in box coordinates."""
 
