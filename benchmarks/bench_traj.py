@@ -35,7 +35,8 @@ grids, more starts and more of them finished, the pair steps with more rounds or
 and with four restarts). A random set's planning time is the least of three runs. Then random
 sets of 20 and 50 waypoints against the wider search alone (no independent search converges
 there), each planned once.
-``--restarts N``: the plans with ``fastest_plan(..., restarts=N)``. ``--quick``: 5 sets a size and
+``--restarts N``: the plans with ``fastest_plan(..., restarts=N)`` (without it, its default: one
+quick restart from 7 to 50 waypoints). ``--quick``: 5 sets a size and
 a smaller search (about two minutes); the default run takes about 15 minutes.
 ``--fastest-only``: only this comparison.
 """
@@ -372,7 +373,7 @@ def wider_search(w: np.ndarray, limits, restarted: float | None = None) -> float
     return min(best, restarted)
 
 
-def _restarted(plan, restarts: int) -> float | None:  # type: ignore[no-untyped-def]
+def _restarted(plan, restarts: int | None) -> float | None:  # type: ignore[no-untyped-def]
     """The duration [s] of ``plan`` if it is the wider search's own run with four restarts
     (``restarts`` 4: the same deterministic plan, not planned twice), else None."""
     return plan.duration if restarts == 4 else None
@@ -389,7 +390,7 @@ def _cost_columns(ratios: list[float], times: list[float], specs: tuple[str, str
             f"{statistics.median(joint_evals):12.0f}")  # fmt: skip
 
 
-def checked_plan(w: np.ndarray, limits, restarts: int, runs: int = 1):  # type: ignore[no-untyped-def]
+def checked_plan(w: np.ndarray, limits, restarts: int | None, runs: int = 1):  # type: ignore[no-untyped-def]
     """``fastest_plan(w, limits, restarts=restarts)`` and its least planning time [s] over
     ``runs`` runs, after its exact check and its certificate (lower bound ≤ duration ≤ stop at
     vias) are asserted."""
@@ -403,12 +404,13 @@ def checked_plan(w: np.ndarray, limits, restarts: int, runs: int = 1):  # type: 
     return plan, min(seconds)
 
 
-def global_search_section(robot: dhkin.Robot, quick: bool, restarts: int = 0) -> None:
+def global_search_section(robot: dhkin.Robot, quick: bool, restarts: int | None = None) -> None:
     limits = robot.limits()
     n = robot.n
     sets_per_size = 5 if quick else 20
     budget = {4: 6_000, 6: 4_000, 10: 2_500} if quick else {4: 30_000, 6: 20_000, 10: 8_000}
-    print(f"\nfastest_plan (restarts={restarts}) against an independent global search "
+    asked = "its default" if restarts is None else restarts
+    print(f"\nfastest_plan (restarts={asked}) against an independent global search "
           "(differential evolution over the via states, ruckig segments, best candidate sampled "
           "at 2 kHz)")  # fmt: skip
     w5 = np.radians(TABLE5_DEG)
@@ -461,7 +463,8 @@ def global_search_section(robot: dhkin.Robot, quick: bool, restarts: int = 0) ->
     many_waypoints_section(robot, quick, restarts)
 
 
-def many_waypoints_section(robot: dhkin.Robot, quick: bool, restarts: int = 0) -> None:
+def many_waypoints_section(robot: dhkin.Robot, quick: bool,
+                           restarts: int | None = None) -> None:  # fmt: skip
     """``fastest_plan`` on random sets of 20 and 50 waypoints against the wider search alone:
     differential evolution over 2 × 6 × 48 via coordinates does not converge in any budget worth
     running, so this best known is the planner's own variants (not independent)."""
@@ -497,8 +500,9 @@ if __name__ == "__main__":
     parser.add_argument("--quick", action="store_true", help="fewer sets, a smaller search")
     parser.add_argument("--fastest-only", action="store_true",
                         help="only fastest_plan against the independent search")  # fmt: skip
-    parser.add_argument("--restarts", type=int, default=0,
-                        help="fastest_plan's restarts in that comparison (default 0)")  # fmt: skip
+    parser.add_argument("--restarts", type=int, default=None,
+                        help="fastest_plan's restarts in that comparison (default: its own "
+                        "default)")  # fmt: skip
     args = parser.parse_args()
     if not args.fastest_only:
         main()

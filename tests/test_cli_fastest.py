@@ -95,6 +95,37 @@ def test_the_report_carries_the_certificate_and_restarts_shorten_the_plan(
     assert reported[2] < reported[0] * (1 - 3e-3)  # measured 0.39 % shorter
 
 
+def test_without_restarts_the_report_says_how_many_the_default_ran(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], m710: dhkin.Robot
+) -> None:
+    """Without ``--restarts`` the command plans as the library does by default: one restart at
+    10 waypoints (none at 6), which its certificate line reports beside the plan it wrote."""
+    lo, hi = m710.lower, m710.upper
+    rng = np.random.default_rng(8)
+    w = np.clip(rng.uniform(0.6 * lo + 0.4 * hi - 0.5, 0.4 * lo + 0.6 * hi + 0.5,
+                            size=(10, m710.n)), lo, hi)  # fmt: skip
+    path = tmp_path / "ten.csv"
+    with path.open("w", newline="") as handle:
+        csv.writer(handle).writerows(np.degrees(w).tolist())
+    with path.open(newline="") as handle:
+        w = np.radians(np.array(list(csv.reader(handle)), dtype=float))
+    six, _ = _six_waypoints(tmp_path, m710)
+    for source, restarts in ((path, 1), (six, 0)):
+        out_dir = tmp_path / source.stem
+        status = cli.main(["plan", "--method", "fastest", "--waypoints", str(source),
+                           "--no-plots", "--out", str(out_dir)])  # fmt: skip
+        out = capsys.readouterr().out
+        assert status == 0
+        found = CERTIFICATE.search(out)
+        assert found is not None, out
+        assert int(found["restarts"]) == restarts
+    plan = fastest_plan(w, m710.limits())
+    assert plan.restarts == 1
+    with (tmp_path / "ten" / "fastest_at_limits.csv").open(newline="") as handle:
+        rows = np.array(list(csv.reader(handle))[1:], dtype=float)
+    assert rows[-1, 0] == pytest.approx(plan.duration, abs=5e-5)
+
+
 @pytest.mark.parametrize(
     ("args", "message"),
     [

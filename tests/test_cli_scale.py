@@ -111,12 +111,20 @@ def test_all_leaves_out_what_is_over_its_cap_and_says_why(
     monkeypatch.setitem(cli.SECONDS_PER_WAYPOINT, "fastest", 6.0)  # a cap of 10
     path, _ = _waypoints(tmp_path, m710, 12)
     status = cli.main(["plan", "--no-plots", "--waypoints", str(path), "--rate", "5",
-                       "--out", str(tmp_path / "o")])  # fmt: skip
+                       "--out", str(tmp_path / "o"), "--restarts", "0"])  # fmt: skip
     out = capsys.readouterr().out
     assert status == 0
     assert ("  fastest: not planned: 12 waypoints would take about 1 min at about 6 s per "
             "waypoint (measured: planning, exact checks, time scaling), more than the 10 it "
             "plans in about a minute") in out  # fmt: skip
+    # by default 12 waypoints get one restart: it counts as one more search
+    status = cli.main(["plan", "--no-plots", "--waypoints", str(path), "--rate", "5",
+                       "--out", str(tmp_path / "o2")])  # fmt: skip
+    out = capsys.readouterr().out
+    assert status == 0
+    assert ("  fastest: not planned: 12 waypoints would take about 2 min at about 12 s per "
+            "waypoint (measured: planning, exact checks, time scaling, with 1 restart), more "
+            "than the 5 it plans in about a minute") in out  # fmt: skip
     for name in ("cubic", "quintic"):  # planned, checked and time-scaled all the same
         assert re.search(rf"^  {name}: (within limits|EXCEEDS)", out, re.M)
         assert len(re.findall(rf"^{name} +\d", out, re.M)) == 2

@@ -708,6 +708,55 @@ def test_judging_by_the_joints_own_durations_changes_no_plan(
     assert full.evaluations > quick.evaluations
 
 
+def test_by_default_a_quick_restart_runs_from_seven_to_fifty_distinct_waypoints(
+    paper_limits: JointLimits, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Without ``restarts`` the plan runs :func:`~dhkin.traj.fastest.auto_restarts`: one restart
+    without the pair steps' later rounds from 7 to 50 distinct waypoints, none at 6 (a repeated
+    waypoint does not count) or at 51, and :attr:`FastestPlan.restarts` says so; asked for, the
+    restarts run every round. On this set of 10 the default restart shortens the plan by more
+    than 0.3 % (measured 0.39 %) and the plan passes the exact check."""
+    import dhkin.traj.fastest as fastest_module
+
+    calls: list[int | None] = []
+    real = fastest_module.restart
+
+    def spied(*args, **kwargs):  # type: ignore[no-untyped-def]
+        calls.append(args[11] if len(args) > 11 else kwargs.get("rounds"))
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(fastest_module, "restart", spied)
+    lo, hi = paper_limits.lower, paper_limits.upper
+    assert lo is not None and hi is not None
+
+    def waypoints(seed: int, k: int) -> np.ndarray:
+        rng = np.random.default_rng(seed)
+        return np.clip(rng.uniform(0.6 * lo + 0.4 * hi - 0.5, 0.4 * lo + 0.6 * hi + 0.5,
+                                   size=(k, 6)), lo, hi)  # fmt: skip
+
+    w = waypoints(8, 10)
+    plan = fastest_plan(w, paper_limits)
+    assert calls == [fastest_module.AUTO_ROUNDS] and plan.restarts == 1
+    assert check(plan.trajectory, paper_limits).ok
+    calls.clear()
+    alone = fastest_plan(w, paper_limits, restarts=0)
+    assert calls == [] and alone.restarts == 0
+    assert plan.duration < alone.duration * (1 - 3e-3)
+    asked = fastest_plan(w, paper_limits, restarts=2)
+    assert calls == [None, None] and asked.restarts == 2
+    six = waypoints(1, 6)
+    for w6 in (six, np.insert(six, 3, six[3], axis=0)):  # 7 rows, 6 distinct waypoints
+        calls.clear()
+        assert fastest_plan(w6, paper_limits).restarts == 0 and calls == []
+    calls.clear()
+    seven = fastest_plan(waypoints(1, 7), paper_limits)
+    assert seven.restarts == 1 and calls == [fastest_module.AUTO_ROUNDS]
+    calls.clear()
+    many = fastest_plan(waypoints(1, 51), paper_limits)
+    assert many.restarts == 0 and calls == []
+    assert [fastest_module.auto_restarts(k) for k in (2, 6, 7, 50, 51)] == [0, 0, 1, 1, 0]
+
+
 def test_restarts_shorten_the_plan_or_keep_it(paper_limits: JointLimits) -> None:
     """Perturbed restarts after the search keep a new plan only when its exactly checked
     duration is shorter: never longer than without them, within every limit, still through

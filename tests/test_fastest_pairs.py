@@ -124,7 +124,7 @@ def test_the_plan_is_the_shortest_of_the_search_s_plans_and_the_pair_steps_give_
     monkeypatch.setattr(search_module, "pair_levels", spied)
     gained = False
     for w in sets:
-        plan = fastest_plan(w, limits)
+        plan = fastest_plan(w, limits, restarts=0)  # the search's plans alone
         assert check(plan.trajectory, limits).ok
         result, pairs = found[-1], paired[-1]
         V_pairs = pairs.physical(pairs.X)[0]

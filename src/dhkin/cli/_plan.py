@@ -40,19 +40,24 @@ def _durations_text(d: np.ndarray) -> str:
 
 def _plan_refusal(name: str, robot: Any, limits: Any, w: np.ndarray, spec: str, named: bool,
                   durations: Any, rate: float,
-                  restarts: int = 0) -> tuple[str, DhkinError] | None:  # fmt: skip
+                  restarts: int | None = None) -> tuple[str, DhkinError] | None:  # fmt: skip
     """Why ``name`` cannot be planned through ``w`` (a sentence for the report and the error
-    to raise when it was asked for by name), or ``None``; ``restarts``: the fastest plan's."""
+    to raise when it was asked for by name), or ``None``; ``restarts``: the fastest plan's
+    (None: its default for ``len(w)`` waypoints)."""
     import numpy as np
 
     from dhkin.limits import joint_label
+    from dhkin.traj.fastest import auto_restarts
 
     k = len(w)
     if name in ("hybrid_353", "time_optimal_353") and k != 4:
         return (f"the 3-5-3 needs exactly 4 waypoints (start, two vias, goal), got {k}",
                 InvalidInputError("--waypoints", spec, f"exactly 4 waypoints for --method "
                                   f"{name} (start, two vias, goal)", f"{k} rows"))  # fmt: skip
-    restarts = restarts if name == "fastest" else 0
+    if name != "fastest":
+        restarts = 0
+    elif restarts is None:
+        restarts = auto_restarts(k)
     cap = waypoint_cap(name, durations, rate, robot.n, restarts)
     if cap is not None and k > cap:
         files = name in ("cubic", "quintic")
@@ -219,7 +224,7 @@ def _cmd_plan(args: argparse.Namespace) -> int:
         print("(|j| is the peak within segments; where the continuity is C1 the acceleration "
               "jumps at the via, an unbounded jerk)")  # fmt: skip
     if result.fastest is not None:
-        print(_certificate(result.fastest, args.restarts))
+        print(_certificate(result.fastest))
     for name, exc in result.unscalable.items():
         print(f"  {name}: not time-scaled: {exc}")
     if scene is not None:
@@ -247,10 +252,12 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     return 0
 
 
-def _certificate(plan: Any, restarts: int) -> str:
+def _certificate(plan: Any) -> str:
     """The fastest plan's certificate, as the report prints it
     (:meth:`~dhkin.traj.fastest.FastestPlan.certificate`), and what its search cost (in segment
-    plans: the report is the same at every run; the command's own time is the clock's)."""
+    plans: the report is the same at every run; the command's own time is the clock's) with how
+    many restarts (``--restarts``, or the default's for the waypoints)."""
+    restarts = plan.restarts
     return (f"  fastest: {plan.certificate()}; searched with {plan.evaluations} segment plans "
             f"and {plan.joint_evaluations} joint plans, {restarts} "
             f"restart{'s' * (restarts != 1)}")  # fmt: skip

@@ -76,7 +76,7 @@ def compare_methods(
     fastest: bool = True,
     *,
     time_optimal: bool = True,
-    fastest_restarts: int = 0,
+    fastest_restarts: int | None = None,
     progress: Callable[[int, int], None] | None = None,
 ) -> Comparison:
     """Plan ``waypoints`` [rad] with each of ``methods`` at ``durations`` [s], check them against
@@ -90,7 +90,8 @@ def compare_methods(
     added to :attr:`Comparison.scaled`; with ``fastest`` (and velocity, acceleration and jerk
     limits) the fastest jerk-limited plan through the vias is (when the waypoints lie in the
     joint range), searched with ``fastest_restarts`` restarts
-    (:func:`~dhkin.traj.fastest.fastest_plan`'s ``restarts``) and kept with its certificate in
+    (:func:`~dhkin.traj.fastest.fastest_plan`'s ``restarts``; None, the default: its default)
+    and kept with its certificate in
     :attr:`Comparison.fastest`. Only what is asked is planned: ``methods=("cubic",),
     fastest=False, time_optimal=False`` plans the cubic and its time scaling, nothing else.
 
@@ -105,7 +106,9 @@ def compare_methods(
     if unknown:
         raise InvalidInputError("methods", unknown, f"names among {', '.join(_PLANNERS)}")
     d = durations_array(durations, len(w) - 1)
-    whole_number(fastest_restarts, "fastest_restarts", "a whole number ≥ 0", minimum=0)
+    if fastest_restarts is not None:
+        whole_number(fastest_restarts, "fastest_restarts", "a whole number ≥ 0 (or None: the "
+                     "default)", minimum=0)  # fmt: skip
     methods = tuple(m for m in methods if m != "hybrid_353" or len(w) == 4)
     inside = (
         limits.lower is None

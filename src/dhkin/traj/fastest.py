@@ -68,6 +68,24 @@ from dhkin.traj.trajectory import Trajectory
 
 RESTART_SEED = 0
 """The seed of the restarts' random steps: the same input gives the same plan."""
+AUTO_RESTARTS = 1
+"""How many restarts :func:`fastest_plan` runs by default from :data:`AUTO_FROM` to
+:data:`AUTO_UNTIL` distinct waypoints (none outside them; :func:`auto_restarts`), each with
+:data:`AUTO_ROUNDS` of the pair steps' later rounds."""
+AUTO_ROUNDS = 0
+"""The pair steps' later rounds in a default restart (a restart asked for by ``restarts`` runs
+:data:`~dhkin.traj._fastest_search.PAIR_ROUNDS`, as the search does): on 100 random sets of 10
+waypoints one restart without them left 2 plans more than 0.2 % above the best known, one with
+them 1, at 231 ms against 274 ms at the median and 383 ms against 568 ms for the slowest (one
+run each, the search alone 155 ms at the median): the rounds are what would take the slowest
+plans of 10 waypoints past half a second."""
+AUTO_FROM = 7
+"""The fewest distinct waypoints the default restart runs for: below, the search alone is within
+0.2 % of the best known on every one of the benchmark's sets of 4 and 6 (and on 97 of 100 more
+of 6), and a restart would about double a plan that is meant to take milliseconds."""
+AUTO_UNTIL = 50
+"""The most distinct waypoints the default restart runs for: beyond, a plan takes seconds and a
+restart about as long again (the benchmark's four sets of 50 were within 0.2 % without it)."""
 DEFAULT_TOL = 1e-2
 """The search stops when its steps are below this fraction of each joint's via states."""
 
@@ -99,6 +117,8 @@ class FastestPlan:
         repeated: the indices of the waypoints equal to the one before them: the same point,
             passed once (their via state is the previous one's, the segment before them lasts
             0 s).
+        restarts: how many perturbed restarts the search ran (``restarts``, or by default
+            :func:`auto_restarts` of the distinct waypoints).
     """
 
     trajectory: Trajectory
@@ -114,6 +134,7 @@ class FastestPlan:
     lower_bound: float = 0.0
     repeated: tuple[int, ...] = ()
     joint_evaluations: int = 0
+    restarts: int = 0
 
     @property
     def duration(self) -> float:
@@ -136,6 +157,16 @@ class FastestPlan:
 
 
 _Engine = SegmentEngine  # the name the package has used
+
+
+def auto_restarts(k: int) -> int:
+    """The restarts :func:`fastest_plan` runs when it is not told how many, for ``k`` distinct
+    waypoints: :data:`AUTO_RESTARTS` from :data:`AUTO_FROM` to :data:`AUTO_UNTIL`, else 0.
+
+    Measured on 100 random sets of 10 waypoints (the benchmark's generator, five seeds), the
+    default restart (:data:`AUTO_ROUNDS`) leaves 2 plans more than 0.2 % above the best known
+    where the search alone leaves 14, at 1.5 times the planning time."""
+    return AUTO_RESTARTS if AUTO_FROM <= k <= AUTO_UNTIL else 0
 
 
 def _limits_of(limits: Any, n: int) -> tuple[FloatArray, FloatArray, FloatArray]:
@@ -209,7 +240,7 @@ def fastest_plan(
     limits: JointLimits,
     tol: float = DEFAULT_TOL,
     max_sweeps: int = 200,
-    restarts: int = 0,
+    restarts: int | None = None,
 ) -> FastestPlan:
     """The shortest jerk-limited motion found through ``waypoints``, with its via states and a
     report of the search (see the module docstring for the method).
@@ -232,7 +263,10 @@ def fastest_plan(
             from five waypoints by the pair steps, as the search there, below by steps over one
             via at a time; :func:`dhkin.traj._fastest_search.restart`), each
             kept if its checked plan is shorter: a shorter plan on many sets, at the cost of
-            about one more search each. 0 (the default): none.
+            about one more search each. ``None`` (the default): :func:`auto_restarts`, one
+            restart from 7 to 50 distinct waypoints (without the pair steps' later rounds,
+            :data:`AUTO_ROUNDS`), none at 2 to 6 or beyond 50; :attr:`FastestPlan.restarts`
+            says how many ran.
 
     Raises:
         InvalidInputError: bad waypoints (a waypoint outside the range names its row and column)
@@ -250,7 +284,9 @@ def fastest_plan(
     if tol_value == 1.0:  # the range is open at both ends
         raise InvalidInputError("tol", tol, "a fraction in (0, 1)")
     whole_number(max_sweeps, "max_sweeps", "a whole number ≥ 0", minimum=0)
-    whole_number(restarts, "restarts", "a whole number ≥ 0", minimum=0)
+    if restarts is not None:
+        whole_number(restarts, "restarts", "a whole number ≥ 0 (or None: the default)",
+                     minimum=0)  # fmt: skip
     if np.all(w == w[0]):
         raise InvalidInputError("waypoints", waypoints, "waypoints that are not all the same")
     new = np.concatenate([[True], np.any(w[1:] != w[:-1], axis=1)])  # not a repeat
@@ -273,6 +309,7 @@ def fastest_plan(
             planning_time=time.perf_counter() - started,
             lower_bound=plan.lower_bound,
             repeated=tuple(int(i) for i in np.flatnonzero(~new)),
+            restarts=plan.restarts,
         )
     engine = _Engine(limits)
     w_lists = w.tolist()
@@ -292,9 +329,11 @@ def fastest_plan(
         if other[0].duration < traj.duration - 1e-12:
             traj, durations, V, A, repairs = other
     rng = np.random.default_rng(RESTART_SEED)
-    for _ in range(restarts if k > 2 and max_sweeps > 0 else 0):
+    count, rounds = (auto_restarts(k), AUTO_ROUNDS) if restarts is None else (restarts, None)
+    count = count if k > 2 and max_sweeps > 0 else 0
+    for _ in range(count):
         V2, A2 = restart(engine, w, vmax, amax, jmax, float(tol_value), int(max_sweeps), V, A,
-                         rng, found.tables)  # fmt: skip
+                         rng, found.tables, rounds)  # fmt: skip
         other = _repaired(engine, w, V2.copy(), A2.copy(), limits)
         if other[0].duration < traj.duration - 1e-12:
             traj, durations, V, A, repairs = other
@@ -311,6 +350,7 @@ def fastest_plan(
         repairs=repairs,
         planning_time=time.perf_counter() - started,
         lower_bound=lower_bound(w, vmax, amax, jmax),
+        restarts=count,
     )
 
 
@@ -377,7 +417,7 @@ def _failing_segments(traj: Trajectory, owner: FloatArray, limits: JointLimits) 
 
 def fastest_through(
     waypoints: Any, limits: JointLimits, tol: float = DEFAULT_TOL, max_sweeps: int = 200,
-    restarts: int = 0,
+    restarts: int | None = None,
 ) -> Trajectory:  # fmt: skip
     """The shortest jerk-limited trajectory found through ``waypoints`` [rad] within ``limits``:
     at rest at both ends, through every waypoint (a repeated one passed once), continuous in
