@@ -80,9 +80,10 @@ them 1, at 231 ms against 274 ms at the median and 383 ms against 568 ms for the
 run each, the search alone 155 ms at the median): the rounds are what would take the slowest
 plans of 10 waypoints past half a second."""
 AUTO_FROM = 7
-"""The fewest distinct waypoints the default restart runs for: below, the search alone is within
-0.2 % of the best known on every one of the benchmark's sets of 4 and 6 (and on 97 of 100 more
-of 6), and a restart would about double a plan that is meant to take milliseconds."""
+"""The fewest distinct waypoints the default restart runs for: below, a plan is meant to take
+milliseconds (50 ms at 4 to 6 waypoints) and a restart would about double it. The search alone
+is within 0.2 % of the best known on every one of the benchmark's 20 sets each of 4 and 6, and
+on 100 and 92 of 100 random sets of 4 and 6 (five seeds; one quick restart: 97 of 100 of 6)."""
 AUTO_UNTIL = 50
 """The most distinct waypoints the default restart runs for: beyond, a plan takes seconds and a
 restart about as long again (the benchmark's four sets of 50 were within 0.2 % without it)."""
@@ -149,7 +150,7 @@ class FastestPlan:
 
     def certificate(self) -> str:
         """The plan's duration beside what certifies it, as the command line and the demo print
-        it: ``1.8507 s (stop at every waypoint 2.7844 s, lower bound 1.7740 s: at most 4.32 %
+        it: ``1.8501 s (stop at every waypoint 2.7844 s, lower bound 1.7740 s: at most 4.29 %
         above the fastest possible)``."""
         bound = (f"lower bound {self.lower_bound:.4f} s: at most {100 * self.gap:.2f} % above "
                  "the fastest possible" if self.lower_bound > 0 else "no lower bound")  # fmt: skip
