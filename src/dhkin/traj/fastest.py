@@ -77,8 +77,8 @@ AUTO_ROUNDS = 0
 :data:`~dhkin.traj._fastest_search.PAIR_ROUNDS`, as the search does): on 100 random sets of 10
 waypoints one restart without them left 2 plans more than 0.2 % above the best known, one with
 them 1, at 231 ms against 274 ms at the median and 383 ms against 568 ms for the slowest (one
-run each, the search alone 155 ms at the median): the rounds are what would take the slowest
-plans of 10 waypoints past half a second."""
+run each): the rounds are what would take the slowest plans of 10 waypoints past half a
+second."""
 AUTO_FROM = 7
 """The fewest distinct waypoints the default restart runs for: below, a plan is meant to take
 milliseconds (50 ms at 4 to 6 waypoints) and a restart would about double it. The search alone
@@ -166,7 +166,8 @@ def auto_restarts(k: int) -> int:
 
     Measured on 100 random sets of 10 waypoints (the benchmark's generator, five seeds), the
     default restart (:data:`AUTO_ROUNDS`) leaves 2 plans more than 0.2 % above the best known
-    where the search alone leaves 14, at 1.5 times the planning time."""
+    where the search alone leaves 14, at 1.6 times the planning time (the benchmark's 20 sets:
+    0.20 s at the median against 0.12 s)."""
     return AUTO_RESTARTS if AUTO_FROM <= k <= AUTO_UNTIL else 0
 
 
