@@ -28,11 +28,17 @@ CERTIFICATE = re.compile(
 def _six_waypoints(tmp_path: Path, robot: dhkin.Robot) -> tuple[Path, np.ndarray]:
     """A random set of 6 waypoints [rad] (the set on which two restarts gain 0.39 %,
     tests/test_fastest_pairs.py) and its CSV file in degrees."""
+    return _random_waypoints(tmp_path / "six.csv", robot, 34, 6)
+
+
+def _random_waypoints(path: Path, robot: dhkin.Robot, seed: int,
+                      k: int) -> tuple[Path, np.ndarray]:  # fmt: skip
+    """``k`` random waypoints [rad] from ``seed`` (the benchmark's generator), written to the
+    CSV file ``path`` in degrees, and read back as the command reads them."""
     lo, hi = robot.lower, robot.upper
-    rng = np.random.default_rng(34)
+    rng = np.random.default_rng(seed)
     w = np.clip(rng.uniform(0.6 * lo + 0.4 * hi - 0.5, 0.4 * lo + 0.6 * hi + 0.5,
-                            size=(6, robot.n)), lo, hi)  # fmt: skip
-    path = tmp_path / "six.csv"
+                            size=(k, robot.n)), lo, hi)  # fmt: skip
     with path.open("w", newline="") as handle:
         csv.writer(handle).writerows(np.degrees(w).tolist())
     with path.open(newline="") as handle:  # what the command reads: the degrees written
@@ -100,15 +106,7 @@ def test_without_restarts_the_report_says_how_many_the_default_ran(
 ) -> None:
     """Without ``--restarts`` the command plans as the library does by default: one restart at
     10 waypoints (none at 6), which its certificate line reports beside the plan it wrote."""
-    lo, hi = m710.lower, m710.upper
-    rng = np.random.default_rng(8)
-    w = np.clip(rng.uniform(0.6 * lo + 0.4 * hi - 0.5, 0.4 * lo + 0.6 * hi + 0.5,
-                            size=(10, m710.n)), lo, hi)  # fmt: skip
-    path = tmp_path / "ten.csv"
-    with path.open("w", newline="") as handle:
-        csv.writer(handle).writerows(np.degrees(w).tolist())
-    with path.open(newline="") as handle:
-        w = np.radians(np.array(list(csv.reader(handle)), dtype=float))
+    path, w = _random_waypoints(tmp_path / "ten.csv", m710, 8, 10)
     six, _ = _six_waypoints(tmp_path, m710)
     for source, restarts in ((path, 1), (six, 0)):
         out_dir = tmp_path / source.stem
