@@ -45,15 +45,15 @@ WHOLE_GRID = (9, 5)
 ZOOM_GRID = (7, 3)
 """The grid of the later levels, centred on the current state (the centre is a grid point):
 velocity fractions by acceleration fractions. Finer in velocity and coarser in acceleration than
-the 5 × 5 grid it replaced, it finds shorter plans with fewer joint plans. On the 60 random sets
-each of 4, 6 and 10 waypoints the search was tuned on, 0, 4 and 8 plans ended more than 0.2 %
-above the best known, against 2, 6 and 13 (the mean ratio 1.00065 against 1.00110 at 6
-waypoints, 1.00108 against 1.00156 at 10), with 15, 24 and 31 % fewer joint plans. On 40 sets
-each held out from the tuning (two other seeds), 0, 4 and 5 against 0, 6 and 13, with 27 % fewer
-joint plans at 6 and at 10; with four restarts none of the 100 sets of 10 of both (the 5 × 5
-grid's four restarts: 1 of the 40 held out). Of the other grids tried, (9, 3) and (11, 3) did
-about as well for more joint plans, (5, 3) worse for fewer, and (3, 5) and (7, 1) much
-worse."""
+the 5 × 5 grid it replaced, it finds shorter plans with fewer joint plans. The search alone, on
+the 60 random sets each of 4, 6 and 10 waypoints it was tuned on: 0, 4 and 8 plans more than
+0.2 % above the best known (the shortest plan any variant tried found), against 2, 7 and 15 (the
+mean ratio 1.00065 against 1.00110 at 6 waypoints, 1.00115 against 1.00163 at 10), with 15, 24
+and 31 % fewer joint plans. On 40 sets each held out from the tuning (two other seeds): 0, 4 and
+6 against 0, 6 and 13, with 27 % fewer joint plans at 6 and at 10; with four restarts, none of
+the 100 sets of 10 of both (the 5 × 5 grid's four restarts: 1 of the 40 held out). Of the other
+grids tried, (9, 3) and (11, 3) did a little worse for more joint plans, (5, 3) worse for
+fewer, and (3, 5) and (7, 1) much worse."""
 ZOOMS = (0.25, 0.08, 0.03)
 """The later levels' half-widths, in box coordinates."""
 

@@ -388,12 +388,11 @@ def restart(engine: SegmentEngine, w: FloatArray, vmax: FloatArray, amax: FloatA
     ``rng``), then searched from there: from :data:`PAIRS_ALONE` waypoints on by step 6 with
     at most ``rounds`` of its later rounds (None: :data:`PAIR_ROUNDS`, as the search itself does
     there), reusing and adding to ``tables`` (the search's and the earlier restarts' pair-step
-    tables over the whole box,
-    :func:`~dhkin.traj._fastest_pairs.whole_tables`; the same
-    plan as without them: on 6 random sets each of 6 and 10 waypoints with two restarts, 13 %
-    fewer joint plans in all); below, by steps 2 to 5 alone (one grid, :data:`COARSE_GRID`; the
-    search at four waypoints runs step 6 beside them). Returns the via states it ends in (their
-    plan may be longer than the one it started from).
+    tables over the whole box, :func:`~dhkin.traj._fastest_pairs.whole_tables`; the same plan as
+    without them: on 6 random sets each of 6 and 10 waypoints with two restarts, 13 % fewer joint
+    plans in all); below, by steps 2 to 5 alone (one grid, :data:`COARSE_GRID`; the search at four
+    waypoints runs step 6 beside them). Returns the via states it ends in (their plan may be
+    longer than the one it started from).
 
     The pair steps' restart is the one that pays: on 7 random sets of 6 and 10 waypoints where
     the search ended 0.2 to 0.4 % above the best known, four restarts by steps 2 to 5 left 4 of

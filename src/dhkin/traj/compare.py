@@ -91,9 +91,9 @@ def compare_methods(
     limits) the fastest jerk-limited plan through the vias is (when the waypoints lie in the
     joint range), searched with ``fastest_restarts`` restarts
     (:func:`~dhkin.traj.fastest.fastest_plan`'s ``restarts``; None, the default: its default)
-    and kept with its certificate in
-    :attr:`Comparison.fastest`. Only what is asked is planned: ``methods=("cubic",),
-    fastest=False, time_optimal=False`` plans the cubic and its time scaling, nothing else.
+    and kept with its certificate in :attr:`Comparison.fastest`. Only what is asked is planned:
+    ``methods=("cubic",), fastest=False, time_optimal=False`` plans the cubic and its time
+    scaling, nothing else.
 
     ``progress``, if given, is called as ``progress(done, total)`` after each step (a method
     planned and checked, a plan time-scaled, the time optimum, the fastest plan), ``total``

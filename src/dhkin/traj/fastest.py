@@ -81,7 +81,8 @@ run each): the rounds are what would take the slowest plans of 10 waypoints past
 second."""
 AUTO_FROM = 7
 """The fewest distinct waypoints the default restart runs for: below, a plan is meant to take
-milliseconds (50 ms at 4 to 6 waypoints) and a restart would about double it. The search alone
+milliseconds (50 ms at 4 to 6 waypoints) and a quick restart takes it 1.6 times as long (106
+against 66 ms at the median on 100 random sets of 6, one run each). The search alone
 is within 0.2 % of the best known on every one of the benchmark's 20 sets each of 4 and 6, and
 on 100 and 92 of 100 random sets of 4 and 6 (five seeds; one quick restart: 97 of 100 of 6)."""
 AUTO_UNTIL = 50
