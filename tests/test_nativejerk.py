@@ -197,12 +197,15 @@ def test_one_row_is_the_batch_s() -> None:
 
 
 @pytest.mark.parametrize("threads", ["1", "2", "5"])
+@pytest.mark.parametrize("size", [511, 513, 2898, 5000])
 def test_a_batch_over_threads_is_the_rows_one_at_a_time(
-    threads: str, monkeypatch: pytest.MonkeyPatch
+    threads: str, size: int, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    """A batch of several chunks (1024 rows each, the last one short) runs over
-    ``DHKIN_NUM_THREADS`` threads: every row the same as alone, NaN rows included."""
-    rows = _rows(8, 5000)
+    """A batch runs over ``DHKIN_NUM_THREADS`` threads in chunks of at least 256 rows, four
+    per thread (511 rows: on the calling thread alone; 513: two chunks; 2 898: the search's
+    typical batch; 5 000: the last chunk short): every row the same as alone, NaN rows
+    included."""
+    rows = _rows(8, size)
     rows[::97, 2] = rows[::97, 7] * 2  # an acceleration beyond its limit: NaN
     monkeypatch.setenv("DHKIN_NUM_THREADS", threads)
     batch = _kernel(rows)

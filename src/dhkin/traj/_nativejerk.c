@@ -7,9 +7,9 @@
  *
  * The kernel (shortest) and how it finds the time-optimal profile are in _jerk.h;
  * tests/test_nativejerk.py compares rows with ruckig's own minimum duration. A batch runs with
- * the GIL released, in chunks of CHUNK rows over the threads of src/dhkin/_threads.h (one per
- * core, or DHKIN_NUM_THREADS): every row is computed alone, so a batch gives the same numbers on
- * any number of threads.
+ * the GIL released over the threads of src/dhkin/_threads.h (one per core, or DHKIN_NUM_THREADS),
+ * in chunks of at least MIN_CHUNK rows, CHUNKS_PER_THREAD of them per thread: every row is
+ * computed alone, so a batch gives the same numbers on any number of threads.
  */
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
@@ -24,12 +24,18 @@
 #include "_jerk.h"
 
 /* ------------------------------------------------------------------ batches */
-#define CHUNK 1024 /* rows per chunk of a batch: a batch of fewer runs on the calling thread */
+#define MIN_CHUNK 256 /* the fewest rows of a chunk: a batch of fewer than two runs on the calling
+                      * thread (a thread's start costs about 40 us, 100 rows' work) */
+#define CHUNKS_PER_THREAD 4 /* the search's typical batch, 2 898 rows (6 joints by two grids of 21
+                             * states), cut in 1 024-row chunks kept one of two threads idle for a
+                             * third of it: 267 ns a row against 192 in four chunks a thread (the
+                             * 582 such batches of 20 plans through 6 waypoints, one run each) */
 
 typedef struct {
     const double *in[9];
     double *out;
     npy_intp m;
+    npy_intp chunk; /* rows a thread takes at a time */
     dhkin_counter next; /* the first row of the next chunk */
 } shortest_job_t;
 
@@ -37,10 +43,10 @@ static void *shortest_worker(void *arg) {
     shortest_job_t *job = arg;
     const double *const *in = job->in;
     for (;;) {
-        npy_intp from = (npy_intp)dhkin_counter_add(&job->next, CHUNK);
+        npy_intp from = (npy_intp)dhkin_counter_add(&job->next, job->chunk);
         if (from >= job->m)
             return NULL;
-        npy_intp to = from + CHUNK < job->m ? from + CHUNK : job->m;
+        npy_intp to = from + job->chunk < job->m ? from + job->chunk : job->m;
         for (npy_intp k = from; k < to; k++)
             job->out[k] = shortest(in[0][k], in[1][k], in[2][k], in[3][k], in[4][k], in[5][k],
                                    in[6][k], in[7][k], in[8][k]);
@@ -74,7 +80,9 @@ static PyObject *py_shortest_durations(PyObject *self, PyObject *const *args, Py
     job.out = (double *)PyArray_DATA((PyArrayObject *)args[9]);
     job.m = m;
     dhkin_counter_init(&job.next, 0);
-    long threads = dhkin_thread_count(0, (long)((m + CHUNK - 1) / CHUNK));
+    long threads = dhkin_thread_count(0, (long)(m / MIN_CHUNK));
+    npy_intp per = (m + CHUNKS_PER_THREAD * threads - 1) / (CHUNKS_PER_THREAD * threads);
+    job.chunk = per > MIN_CHUNK ? per : MIN_CHUNK;
     Py_BEGIN_ALLOW_THREADS
     dhkin_run_threads(shortest_worker, &job, 0, threads); /* one job, shared by every thread */
     Py_END_ALLOW_THREADS
