@@ -373,6 +373,38 @@ def jerk_kernel_calls() -> None:
     out = np.empty(len(big[0]))
     call(S.shortest_durations, *big, out)
     assert not np.isnan(out).any()
+    pair_calls(rng)
+
+
+def pair_calls(rng: np.random.Generator) -> None:
+    """The pair step's tables: grids of the search's size over threads, one joint, nothing
+    needed, hostile numbers, malformed layouts."""
+    n, c1, c2 = 6, 21, 45
+    lim = np.stack([rng.uniform(0.5, 3, n), rng.uniform(1, 10, n), rng.uniform(5, 60, n)])
+    cap = np.minimum(lim[1], np.sqrt(2 * lim[2] * lim[0])) * 0.99
+
+    def grid(c: int) -> tuple[np.ndarray, np.ndarray]:
+        a = rng.uniform(-1, 1, (c, n)) * cap
+        return rng.uniform(-1, 1, (c, n)) * (lim[0] - a * a / (2 * lim[2])) * 0.99, a
+
+    (V1, A1), (V2, A2), (v0, a0), (v3, a3) = grid(c1), grid(c2), grid(1), grid(1)
+    q, ends = rng.uniform(-2, 2, (4, n)), np.concatenate([v0, a0, v3, a3])
+    need = np.ones((3, n), dtype=np.uint8)
+    tables = [np.zeros((n, c1)), np.zeros((n, c1, c2)), np.zeros((n, c2))]
+    good = [q, ends, V1, A1, V2, A2, need, lim, *tables]
+    assert call(S.pair_durations, *good) == n * (c1 + c1 * c2 + c2)
+    assert not any(np.isnan(t).any() for t in tables)
+    call(S.pair_durations, *good[:6], np.zeros_like(need), *good[7:])
+    for i, bad in ((0, np.nan), (1, 1e300), (2, -1e300), (4, np.inf), (7, 0.0), (7, -1.0)):
+        args = [x.copy() for x in good]
+        args[i][..., ::2] = bad
+        call(S.pair_durations, *args)
+    one = [np.ascontiguousarray(x[..., :1]) for x in (q, ends, V1, A1, V2, A2, need, lim)]
+    call(S.pair_durations, *one, np.zeros((1, c1)), np.zeros((1, c1, c2)), np.zeros((1, c2)))
+    call(S.pair_durations, *good[:2], misaligned(V1), *good[3:], raises=TypeError)
+    call(S.pair_durations, *good[:6], need.astype(bool), *good[7:], raises=TypeError)
+    call(S.pair_durations, *good[:10], np.zeros((n, c2 - 1)), raises=TypeError)
+    call(S.pair_durations, *good[:10], raises=TypeError)
 
 
 def choice_calls() -> None:

@@ -13,7 +13,7 @@ import pytest
 
 import dhkin
 from dhkin.traj._fastest_engine import SegmentEngine
-from dhkin.traj._nativejerk import shortest_duration, shortest_durations
+from dhkin.traj._nativejerk import pair_durations, shortest_duration, shortest_durations
 
 SAFETY = 1 - 1e-9
 
@@ -72,6 +72,28 @@ def _kernel(rows: np.ndarray) -> np.ndarray:
     return out
 
 
+def _pair_rows(q: np.ndarray, ends: np.ndarray, V1: np.ndarray, A1: np.ndarray, V2: np.ndarray,
+               A2: np.ndarray, need: np.ndarray,
+               limits: np.ndarray) -> list[np.ndarray]:  # fmt: skip
+    """The rows (p0, v0, a0, p1, v1, a1, V, A, J) of a pair step's three tables, of the joints
+    ``need`` marks in each part, in the tables' order (joint, then grid state at the first via,
+    then at the second): built one by one, as the tables' definition reads."""
+    n, c1, c2 = q.shape[1], len(V1), len(V2)
+    parts: list[list[list[float]]] = [[], [], []]
+    for j in range(n):
+        lim = limits[:, j].tolist()
+        if need[0, j]:
+            parts[0] += [[q[0, j], ends[0, j], ends[1, j], q[1, j], V1[c, j], A1[c, j], *lim]
+                         for c in range(c1)]  # fmt: skip
+        if need[1, j]:
+            parts[1] += [[q[1, j], V1[a, j], A1[a, j], q[2, j], V2[b, j], A2[b, j], *lim]
+                         for a in range(c1) for b in range(c2)]  # fmt: skip
+        if need[2, j]:
+            parts[2] += [[q[2, j], V2[b, j], A2[b, j], q[3, j], ends[2, j], ends[3, j], *lim]
+                         for b in range(c2)]  # fmt: skip
+    return [np.array(rows, dtype=float).reshape(-1, 9) for rows in parts]
+
+
 @pytest.mark.parametrize("seed", range(4))
 def test_the_shortest_duration_is_ruckig_s(seed: int) -> None:
     """On 3000 random rows each (limits, states, distances over four decades) the kernel's
@@ -85,12 +107,12 @@ def test_the_shortest_duration_is_ruckig_s(seed: int) -> None:
 
 
 def test_the_states_of_the_fastest_plan_s_search(m710: dhkin.Robot) -> None:
-    """Single joints the search plans for Table 5 (4000 of about 45 000): the kernel's
-    duration is ruckig's to 1e-9, except the same moving state at both ends (a joint that does
-    not move between two waypoints, passed at the same speed), which it leaves to ruckig; the
-    engine's answer for every row is ruckig's."""
+    """Single joints the search plans for Table 5 (4000 of about 45 000), in batches and in
+    its pair steps' tables: the kernel's duration is ruckig's to 1e-9, except the same moving
+    state at both ends (a joint that does not move between two waypoints, passed at the same
+    speed), which it leaves to ruckig; the engine's answer for every row is ruckig's."""
     seen: list[np.ndarray] = []
-    real = SegmentEngine.joints
+    real, real_pairs = SegmentEngine.joints, SegmentEngine.pair_joints
 
     def kept(self: SegmentEngine, js: np.ndarray, *states: np.ndarray) -> np.ndarray:
         q0, v0, a0, q1, v1, a1 = states
@@ -98,12 +120,20 @@ def test_the_states_of_the_fastest_plan_s_search(m710: dhkin.Robot) -> None:
                                      self._jmax[js]]))  # fmt: skip
         return real(self, js, *states)
 
+    def kept_pairs(
+        self: SegmentEngine, q: np.ndarray, ends: np.ndarray, *grids: np.ndarray
+    ) -> None:
+        V1, A1, V2, A2, need = grids[:5]
+        seen.extend(_pair_rows(q, ends, V1, A1, V2, A2, need, self._limits3))
+        real_pairs(self, q, ends, *grids)
+
     from dhkin.traj.fastest import fastest_plan
 
     w = np.radians([[0, 90, 0, 0, 90, 0], [45, 60, -20, 0, 40, 120], [0, 110, -40, 0, -110, 240],
                     [0, 90, -10, 0, -100, 360]])  # fmt: skip
     with pytest.MonkeyPatch.context() as patch:
         patch.setattr(SegmentEngine, "joints", kept)
+        patch.setattr(SegmentEngine, "pair_joints", kept_pairs)
         fastest_plan(w, m710.limits())
     every = np.concatenate(seen)
     assert len(every) > 20_000
@@ -299,3 +329,97 @@ def test_malformed_arrays_are_refused(change: Callable[[np.ndarray], Any], messa
         with pytest.raises(TypeError, match=f"^shortest_duration: {name} must be a real number, "
                                             "not str$"):  # fmt: skip
             one(*numbers)
+
+
+def _pair_input(seed: int, n: int, c1: int, c2: int) -> tuple[np.ndarray, ...]:
+    """A pair step's input of ``n`` joints: positions ``(4, n)`` [rad], fixed end states
+    ``(4, n)``, grid states ``(c1, n)`` and ``(c2, n)`` inside the feasible set, limits
+    ``(3, n)``."""
+    rng = np.random.default_rng(seed)
+    lim = np.stack([rng.uniform(0.3, 4, n), rng.uniform(0.5, 15, n), rng.uniform(2, 100, n)])
+    q = rng.uniform(-3, 3, (4, n))
+    q[2, 0] = q[1, 0]  # a joint that does not move between the two vias
+
+    def states(c: int) -> tuple[np.ndarray, np.ndarray]:
+        v, a = zip(*(_states(rng, c, *lim[:, j]) for j in range(n)), strict=True)
+        return np.ascontiguousarray(np.array(v).T), np.ascontiguousarray(np.array(a).T)
+
+    (v0, a0), (V1, A1), (V2, A2), (v3, a3) = states(1), states(c1), states(c2), states(1)
+    ends = np.concatenate([v0, a0, v3, a3])
+    return q, ends, V1, A1, V2, A2, lim
+
+
+@pytest.mark.parametrize("threads", ["1", "2", "5"])
+@pytest.mark.parametrize(("n", "c1", "c2"), [(6, 21, 21), (6, 45, 21), (2, 3, 7), (1, 1, 1)])
+def test_a_pair_step_s_tables_are_their_rows_planned_one_by_one(
+    threads: str, n: int, c1: int, c2: int, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """The tables of the joints marked in each part are the batch kernel's durations of their
+    rows, built one by one from the tables' definition (grids of different sizes, so a swapped
+    index shows; over 1, 2 and 5 threads), bit for bit; the unmarked joints' rows are left as
+    they were, and the count is the rows planned."""
+    monkeypatch.setenv("DHKIN_NUM_THREADS", threads)
+    q, ends, V1, A1, V2, A2, lim = _pair_input(n + c1 + c2, n, c1, c2)
+    need = np.ones((3, n), dtype=np.uint8)
+    if n > 1:
+        need[0, 1] = need[1, 0] = need[2, n - 1] = 0
+    tables = [np.full((n, c1), -7.0), np.full((n, c1, c2), -7.0), np.full((n, c2), -7.0)]
+    count = pair_durations(q, ends, V1, A1, V2, A2, need, lim, *tables)
+    rows = _pair_rows(q, ends, V1, A1, V2, A2, need, lim)
+    assert count == sum(len(r) for r in rows)
+    for part, (table, part_rows) in enumerate(zip(tables, rows, strict=True)):
+        marked = need[part].astype(bool)
+        np.testing.assert_array_equal(table[marked].ravel(), _kernel(part_rows))
+        assert (table[~marked] == -7.0).all()
+    assert np.isfinite(np.concatenate([t.ravel() for t in tables])).all()
+    nothing = [np.full_like(t, -7.0) for t in tables]
+    assert pair_durations(q, ends, V1, A1, V2, A2, np.zeros_like(need), lim, *nothing) == 0
+    assert all((t == -7.0).all() for t in nothing)
+
+
+def test_the_engine_s_pair_tables_plan_what_the_kernel_does_not_cover_with_ruckig(
+    m710: dhkin.Robot,
+) -> None:
+    """A fixed end state that must brake (|v| + a²/(2J) above V) leaves its joint's first
+    table to ruckig and the rest to the kernel: every marked row's duration is ruckig's, the
+    count is every row."""
+    limits = m710.limits()
+    engine = SegmentEngine(limits)
+    q, ends, V1, A1, V2, A2, _ = _pair_input(3, 6, 5, 4)
+    lim = engine._limits3
+    for j in range(6):  # the grid states inside this robot's feasible set
+        for X in (V1, A1, V2, A2, ends):
+            X[:, j] *= 0.2
+    ends[0, 1], ends[1, 1] = 0.99 * lim[0, 1], 0.5 * lim[1, 1]  # joint 1 must brake first
+    need = np.ones((3, 6), dtype=np.uint8)
+    need[2, 4] = 0
+    tables = [np.full((6, 5), -7.0), np.full((6, 5, 4), -7.0), np.full((6, 4), -7.0)]
+    engine.pair_joints(q, ends, V1, A1, V2, A2, need, *tables)
+    rows = _pair_rows(q, ends, V1, A1, V2, A2, need, lim)
+    assert np.isnan(_kernel(rows[0])[5:10]).all()  # joint 1's first table: the kernel's NaN
+    for part, (table, part_rows) in enumerate(zip(tables, rows, strict=True)):
+        np.testing.assert_allclose(table[need[part].astype(bool)].ravel(), _ruckig(part_rows),
+                                   rtol=1e-9, atol=1e-12)  # fmt: skip
+    assert tables[2][4].tolist() == [-7.0] * 4
+    assert engine.joint_count == sum(len(r) for r in rows)
+
+
+def test_a_malformed_pair_step_is_refused_by_name() -> None:
+    q, ends, V1, A1, V2, A2, lim = _pair_input(4, 3, 5, 4)
+    need = np.ones((3, 3), dtype=np.uint8)
+    good: list[Any] = [q, ends, V1, A1, V2, A2, need, lim, np.zeros((3, 5)), np.zeros((3, 5, 4)),
+                       np.zeros((3, 4))]  # fmt: skip
+    names = ("q", "ends", "V1", "A1", "V2", "A2", "need", "limits", "first", "middle", "last")
+    call: Any = pair_durations  # called with what its signature refuses
+    for i, name in enumerate(names):
+        for bad in (good[i][..., :-1], good[i].astype(np.float32 if i != 6 else np.int64)):
+            args = list(good)
+            args[i] = bad
+            with pytest.raises(TypeError, match=f"^pair_durations: {name} "):
+                call(*args)
+    ro = np.zeros((3, 4))
+    ro.flags.writeable = False
+    with pytest.raises(TypeError, match="last must be a C-contiguous, writable"):
+        call(*good[:10], ro)
+    with pytest.raises(TypeError, match="11 arrays"):
+        call(*good[:10])

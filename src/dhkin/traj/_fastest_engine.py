@@ -8,9 +8,9 @@ joints' own durations; only one that can shorten the plan is planned whole. Thos
 durations, most of the search's engine work, come from the compiled kernel
 :mod:`dhkin.traj._nativejerk` (the time-optimal profile of one joint in closed form and quartic
 roots, for states inside the feasible set; ruckig's own number to 1e-9 on every state the tests
-draw; :meth:`SegmentEngine.joints`, and inside the compiled steps of
-:mod:`dhkin.traj._nativechoice`), faster than ruckig's first step and without its per-call
-conversions; a state it does not cover is planned by ruckig."""
+draw; :meth:`SegmentEngine.joints`, :meth:`SegmentEngine.pair_joints` for a pair step's tables,
+and inside the compiled steps of :mod:`dhkin.traj._nativechoice`), faster than ruckig's first
+step and without its per-call conversions; a state it does not cover is planned by ruckig."""
 
 from __future__ import annotations
 
@@ -24,7 +24,7 @@ from dhkin.limits import POSITION_TOL, JointLimits
 from dhkin.tolerances import LIMIT_CHECK_RTOL
 
 try:  # built at install
-    from dhkin.traj._nativejerk import shortest_durations
+    from dhkin.traj._nativejerk import pair_durations, shortest_durations
 except ImportError as exc:  # a source tree used without building it
     raise NotBuiltError("dhkin.traj._nativejerk") from exc
 
@@ -52,6 +52,7 @@ class SegmentEngine:
         self.inp.max_jerk = limits.jerk.tolist()
         self.vmax = limits.velocity
         self._amax, self._jmax = limits.acceleration, limits.jerk
+        self._limits3 = np.ascontiguousarray(np.stack([self.vmax, self._amax, self._jmax]))
         self._vmax_list = self.vmax.tolist()  # the range check's plain floats
         # the velocity check's: inside the exact check's rounding tolerance
         self._vmax_check = (self.vmax * (1.0 + LIMIT_CHECK_RTOL / 4)).tolist()
@@ -127,6 +128,37 @@ class SegmentEngine:
             out[missed] = self.ruckig_joints(js[missed], p0[missed], u0[missed], b0[missed],
                                               p1[missed], u1[missed], b1[missed])  # fmt: skip
         return out
+
+    def pair_joints(self, q: FloatArray, ends: FloatArray, V1: FloatArray, A1: FloatArray,
+                    V2: FloatArray, A2: FloatArray, need: np.ndarray, first: FloatArray,
+                    middle: FloatArray, last: FloatArray) -> None:  # fmt: skip
+        """A pair step's tables (:func:`dhkin.traj._fastest_pairs._tables`) for the joints
+        ``need`` ``(3, n)`` marks (one row per part: first, middle, last), written in place in
+        one call of the compiled kernel: ``first[j, c]`` [s] joint ``j``'s own shortest
+        duration from ``(q[0], ends[0], ends[1])`` to ``(q[1], V1[c], A1[c])``,
+        ``middle[j, a, b]`` from ``(q[1], V1[a], A1[a])`` to ``(q[2], V2[b], A2[b])``,
+        ``last[j, b]`` from ``(q[2], V2[b], A2[b])`` to ``(q[3], ends[2], ends[3])`` (``q``
+        ``(4, n)`` [rad], ``ends`` ``(4, n)`` the fixed velocities [rad/s] and accelerations
+        [rad/s²] at the first via and the last, the grid states ``(c, n)``); the rows the
+        kernel does not cover by ruckig (:meth:`joints`' rule). The other joints' rows are left
+        as they were."""
+        self.joint_count += pair_durations(q, ends, V1, A1, V2, A2, need.view(np.uint8),
+                                           self._limits3, first, middle, last)  # fmt: skip
+        if not (np.isnan(first).any() or np.isnan(middle).any() or np.isnan(last).any()):
+            return
+        marks = need.astype(bool)
+        js, c = np.nonzero(np.isnan(first) & marks[0][:, None])
+        if len(js):
+            first[js, c] = self.ruckig_joints(js, q[0, js], ends[0, js], ends[1, js], q[1, js],
+                                              V1[c, js], A1[c, js])  # fmt: skip
+        js, a, b = np.nonzero(np.isnan(middle) & marks[1][:, None, None])
+        if len(js):
+            middle[js, a, b] = self.ruckig_joints(js, q[1, js], V1[a, js], A1[a, js], q[2, js],
+                                                  V2[b, js], A2[b, js])  # fmt: skip
+        js, b = np.nonzero(np.isnan(last) & marks[2][:, None])
+        if len(js):
+            last[js, b] = self.ruckig_joints(js, q[2, js], V2[b, js], A2[b, js], q[3, js],
+                                             ends[2, js], ends[3, js])  # fmt: skip
 
     def ruckig_joints(self, js: np.ndarray, q0: FloatArray, v0: FloatArray, a0: FloatArray,
                        q1: FloatArray, v1: FloatArray, a1: FloatArray) -> FloatArray:  # fmt: skip

@@ -93,13 +93,15 @@ def _tables(vias: Vias, m: int, g1: FloatArray, g2: FloatArray, memo: Memo,
     ``zoomed`` level, a function of the joint's state at the via. So each joint's row is taken
     from ``memo`` when those states are the ones it was planned for (a pair is stepped again
     when a neighbouring pair moved, which seldom changes every joint), and the rows missing
-    from it are planned in one engine call. The memo keeps the latest row of each part, pair and
-    joint alone, so its size is bounded by the waypoints': at 1 000 random waypoints it held
-    198 MB where keeping every row held 486 MB (the process's peak 310 MB against 637 MB), for
-    the same plans (on 180 random sets of 4, 6 and 10 waypoints, with 0.07 to 0.5 % more joint
+    from it are planned in one engine call
+    (:meth:`dhkin.traj._fastest_engine.SegmentEngine.pair_joints`, where the compiled kernel
+    builds each row from the grids: building them in numpy cost 11 to 17 % of the CPU time of 20
+    random plans of 6 waypoints). The memo keeps the latest row of each part, pair and joint
+    alone, so its size is bounded by the waypoints': at 1 000 random waypoints it held 198 MB
+    where keeping every row held 486 MB (the process's peak 310 MB against 637 MB), for the
+    same plans (on 180 random sets of 4, 6 and 10 waypoints, with 0.07 to 0.5 % more joint
     plans: on 20 sets of 6 and of 10, 2 % of the hits had been rows of older states)."""
-    e, n, W, X = vias.engine, vias.n, vias.W, vias.X
-    c1, c2 = len(g1), len(g2)
+    n, X, c1, c2 = vias.n, vias.X, len(g1), len(g2)
     first, middle, last = np.empty((n, c1)), np.empty((n, c1, c2)), np.empty((n, c2))
     x0, x1, x2, x3 = (X[i].T.tolist() for i in (m - 1, m, m + 1, m + 2))  # per joint (r, u)
     need: list[list[int]] = [[], [], []]
@@ -119,29 +121,14 @@ def _tables(vias: Vias, m: int, g1: FloatArray, g2: FloatArray, memo: Memo,
         return first, middle, last
     V1, A1 = vias.physical(g1)
     V2, A2 = vias.physical(g2)
-    (vp, ap), (vn, an) = (np.asarray(vias.L[i]) for i in (m - 1, m + 2))
-    i0, i1, i2 = need
-    J0, J1, J2 = (np.repeat(np.array(js, dtype=int), size)
-                  for js, size in zip(need, (c1, c1 * c2, c2), strict=True))  # fmt: skip
-    # the grid states of each needed joint: at via m by row, at via m + 1 by column
-    rows = [np.repeat(X1[:, i1].T, c2, axis=1).ravel() for X1 in (V1, A1)]
-    cols = [np.tile(X2[:, i1].T, (1, c1)).ravel() for X2 in (V2, A2)]
-    d = e.joints(
-        np.concatenate([J0, J1, J2]),
-        np.concatenate([W[m - 1][J0], W[m][J1], W[m + 1][J2]]),
-        np.concatenate([vp[J0], rows[0], V2[:, i2].T.ravel()]),
-        np.concatenate([ap[J0], rows[1], A2[:, i2].T.ravel()]),
-        np.concatenate([W[m][J0], W[m + 1][J1], W[m + 2][J2]]),
-        np.concatenate([V1[:, i0].T.ravel(), cols[0], vn[J2]]),
-        np.concatenate([A1[:, i0].T.ravel(), cols[1], an[J2]]),
-    )
-    sizes = (c1, c1 * c2, c2)
-    at = 0
+    marks = np.zeros((3, n), dtype=np.uint8)
+    for part, js in enumerate(need):
+        marks[part, js] = 1
+    q, ends = vias.W[m - 1 : m + 3], np.array([*vias.L[m - 1], *vias.L[m + 2]])
+    vias.engine.pair_joints(q, ends, V1, A1, V2, A2, marks, first, middle, last)
     for part, table in enumerate((first, middle, last)):
         for j, (slot, states) in zip(need[part], keys[part], strict=True):
-            table[j] = d[at : at + sizes[part]].reshape(table.shape[1:])
-            at += sizes[part]
-            memo[slot] = (states, table[j].copy())  # a copy: a view would keep all of d
+            memo[slot] = (states, table[j].copy())  # a copy: a view would keep the table
     return first, middle, last
 
 

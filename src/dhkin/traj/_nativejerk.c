@@ -3,7 +3,10 @@
  * shortest_durations  for each row, the least time [s] in which one joint moves from
  *                     (p0, v0, a0) to (p1, v1, a1) [rad, rad/s, rad/s²] with |v| ≤ V, |a| ≤ A,
  *                     |j| ≤ J; NaN where a state is outside the set the kernel covers;
- * shortest_duration   the same for one row, from Python floats.
+ * shortest_duration   the same for one row, from Python floats;
+ * pair_durations      the tables of a pair step over two vias' grids of states
+ *                     (src/dhkin/traj/_fastest_pairs.py): every needed joint's durations in the
+ *                     three segments the two vias bound, written in place.
  *
  * The kernel (shortest) and how it finds the time-optimal profile are in _jerk.h;
  * tests/test_nativejerk.py compares rows with ruckig's own minimum duration. A batch runs with
@@ -89,6 +92,136 @@ static PyObject *py_shortest_durations(PyObject *self, PyObject *const *args, Py
     Py_RETURN_NONE;
 }
 
+/* ------------------------------------------------------------------ a pair step's tables */
+/* The segments around vias m and m + 1: part 0 from the fixed state at via m − 1 to each grid
+ * state at m, part 1 from each grid state at m to each at m + 1, part 2 from each grid state at
+ * m + 1 to the fixed state at m + 2. A task is one needed joint of one part: `count` rows, the
+ * first of them row `offset` of the batch. */
+typedef struct {
+    int part;
+    npy_intp joint, count, offset;
+} pair_task_t;
+
+typedef struct {
+    const double *q, *ends, *V1, *A1, *V2, *A2, *lim; /* (4, n), (4, n), (c1 | c2, n), (3, n) */
+    double *out[3];                                   /* (n, c1), (n, c1, c2), (n, c2) */
+    npy_intp n, c1, c2;
+    const pair_task_t *tasks; /* in row order, ended by a sentinel at row m */
+    npy_intp m, chunk;
+    dhkin_counter next;
+} pair_job_t;
+
+static void pair_row(const pair_job_t *job, const pair_task_t *task, npy_intp c) {
+    const npy_intp n = job->n, j = task->joint;
+    const double *q = job->q, *e = job->ends;
+    const double V = job->lim[j], A = job->lim[n + j], J = job->lim[2 * n + j];
+    double d;
+    if (task->part == 0) {
+        d = shortest(q[j], e[j], e[n + j], q[n + j], job->V1[c * n + j], job->A1[c * n + j], V, A,
+                     J);
+        job->out[0][j * job->c1 + c] = d;
+    } else if (task->part == 1) {
+        npy_intp a = c / job->c2, b = c % job->c2;
+        d = shortest(q[n + j], job->V1[a * n + j], job->A1[a * n + j], q[2 * n + j],
+                     job->V2[b * n + j], job->A2[b * n + j], V, A, J);
+        job->out[1][j * job->c1 * job->c2 + c] = d;
+    } else {
+        d = shortest(q[2 * n + j], job->V2[c * n + j], job->A2[c * n + j], q[3 * n + j],
+                     e[2 * n + j], e[3 * n + j], V, A, J);
+        job->out[2][j * job->c2 + c] = d;
+    }
+}
+
+static void *pair_worker(void *arg) {
+    pair_job_t *job = arg;
+    npy_intp t = 0; /* the task of the chunk's first row: chunks are taken in order */
+    for (;;) {
+        npy_intp from = (npy_intp)dhkin_counter_add(&job->next, job->chunk);
+        if (from >= job->m)
+            return NULL;
+        npy_intp to = from + job->chunk < job->m ? from + job->chunk : job->m;
+        while (job->tasks[t].offset + job->tasks[t].count <= from)
+            t++;
+        for (npy_intp k = from, u = t; k < to; k++) {
+            while (job->tasks[u].offset + job->tasks[u].count <= k)
+                u++;
+            pair_row(job, &job->tasks[u], k - job->tasks[u].offset);
+        }
+    }
+}
+
+static PyObject *py_pair_durations(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
+    static const char *names[11] = {"q",    "ends",   "V1",    "A1",  "V2",  "A2",
+                                    "need", "limits", "first", "middle", "last"};
+    const char *fname = "pair_durations";
+    if (nargs != 11) {
+        PyErr_Format(PyExc_TypeError, "pair_durations takes 11 arrays, got %zd", nargs);
+        return NULL;
+    }
+    PyArrayObject *a[11];
+    a[0] = dhkin_array_arg(args[0], fname, names[0], NPY_FLOAT64, 2, (npy_intp[]){4, -1}, false);
+    if (a[0] == NULL)
+        return NULL;
+    npy_intp n = PyArray_DIM(a[0], 1);
+    a[2] = dhkin_array_arg(args[2], fname, names[2], NPY_FLOAT64, 2, (npy_intp[]){-1, n}, false);
+    a[4] = a[2] == NULL ? NULL
+                        : dhkin_array_arg(args[4], fname, names[4], NPY_FLOAT64, 2,
+                                          (npy_intp[]){-1, n}, false);
+    if (a[4] == NULL)
+        return NULL;
+    npy_intp c1 = PyArray_DIM(a[2], 0), c2 = PyArray_DIM(a[4], 0);
+    const npy_intp shapes[11][3] = {{4, n},  {4, n},  {c1, n}, {c1, n},     {c2, n}, {c2, n},
+                                    {3, n},  {3, n},  {n, c1}, {n, c1, c2}, {n, c2}};
+    const int types[11] = {NPY_FLOAT64, NPY_FLOAT64, NPY_FLOAT64, NPY_FLOAT64,
+                           NPY_FLOAT64, NPY_FLOAT64, NPY_UINT8,   NPY_FLOAT64,
+                           NPY_FLOAT64, NPY_FLOAT64, NPY_FLOAT64};
+    for (int i = 0; i < 11; i++) {
+        a[i] = dhkin_array_arg(args[i], fname, names[i], types[i], i == 9 ? 3 : 2, shapes[i],
+                               i >= 8);
+        if (a[i] == NULL)
+            return NULL;
+    }
+    const unsigned char *need = (const unsigned char *)PyArray_DATA(a[6]);
+    pair_task_t *tasks = PyMem_Malloc(sizeof(pair_task_t) * (size_t)(3 * n + 1));
+    if (tasks == NULL)
+        return PyErr_NoMemory();
+    const npy_intp sizes[3] = {c1, c1 * c2, c2};
+    npy_intp ntasks = 0, m = 0;
+    for (int part = 0; part < 3; part++)
+        for (npy_intp j = 0; j < n; j++)
+            if (need[part * n + j] && sizes[part] > 0) {
+                tasks[ntasks++] = (pair_task_t){part, j, sizes[part], m};
+                m += sizes[part];
+            }
+    tasks[ntasks] = (pair_task_t){0, 0, 0, m}; /* a sentinel: no worker reads past the rows */
+    pair_job_t job = {
+        .q = PyArray_DATA(a[0]),
+        .ends = PyArray_DATA(a[1]),
+        .V1 = PyArray_DATA(a[2]),
+        .A1 = PyArray_DATA(a[3]),
+        .V2 = PyArray_DATA(a[4]),
+        .A2 = PyArray_DATA(a[5]),
+        .lim = PyArray_DATA(a[7]),
+        .out = {PyArray_DATA(a[8]), PyArray_DATA(a[9]), PyArray_DATA(a[10])},
+        .n = n,
+        .c1 = c1,
+        .c2 = c2,
+        .tasks = tasks,
+        .m = m,
+    };
+    dhkin_counter_init(&job.next, 0);
+    long threads = dhkin_thread_count(0, (long)(m / MIN_CHUNK));
+    npy_intp per = (m + CHUNKS_PER_THREAD * threads - 1) / (CHUNKS_PER_THREAD * threads);
+    job.chunk = per > MIN_CHUNK ? per : MIN_CHUNK;
+    if (m > 0) {
+        Py_BEGIN_ALLOW_THREADS
+        dhkin_run_threads(pair_worker, &job, 0, threads);
+        Py_END_ALLOW_THREADS
+    }
+    PyMem_Free(tasks);
+    return PyLong_FromSsize_t((Py_ssize_t)m);
+}
+
 static PyObject *py_shortest_duration(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
     if (nargs != 9) {
         PyErr_Format(PyExc_TypeError, "shortest_duration takes 9 numbers, got %zd", nargs);
@@ -111,6 +244,15 @@ static PyMethodDef methods[] = {
      "time of a jerk-limited motion of one joint from row k's first state to its second within\n"
      "its limits (all (m,) float64; out writable); NaN where a state is not inside\n"
      "|a| <= A, |v| + a^2/(2J) <= V, or no profile was found."},
+    {"pair_durations", (PyCFunction)(void (*)(void))py_pair_durations, METH_FASTCALL,
+     "pair_durations(q, ends, V1, A1, V2, A2, need, limits, first, middle, last) -> int: the\n"
+     "rows of a pair step's tables planned by the kernel of shortest_durations, in place, for the\n"
+     "joints `need` (3, n) uint8 marks per part: first[j, c] from (q[0], ends[0], ends[1]) to\n"
+     "(q[1], V1[c], A1[c]), middle[j, a, b] from (q[1], V1[a], A1[a]) to (q[2], V2[b], A2[b]),\n"
+     "last[j, b] from (q[2], V2[b], A2[b]) to (q[3], ends[2], ends[3]), each joint j's column;\n"
+     "q, ends (4, n), V1, A1 (c1, n), V2, A2 (c2, n), limits (3, n) the velocity, acceleration\n"
+     "and jerk limits; first (n, c1), middle (n, c1, c2), last (n, c2) writable float64. NaN\n"
+     "where the kernel does not cover a row, the other rows untouched; returns the rows planned."},
     {NULL, NULL, 0, NULL},
 };
 

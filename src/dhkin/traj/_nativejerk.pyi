@@ -28,3 +28,17 @@ def shortest_duration(
     J: float,
     /,
 ) -> float: ...
+def pair_durations(
+    q: NDArray[np.float64],
+    ends: NDArray[np.float64],
+    V1: NDArray[np.float64],
+    A1: NDArray[np.float64],
+    V2: NDArray[np.float64],
+    A2: NDArray[np.float64],
+    need: NDArray[np.uint8],
+    limits: NDArray[np.float64],
+    first: NDArray[np.float64],
+    middle: NDArray[np.float64],
+    last: NDArray[np.float64],
+    /,
+) -> int: ...
