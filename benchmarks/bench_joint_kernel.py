@@ -32,18 +32,53 @@ from dhkin.traj._nativejerk import shortest_durations
 from dhkin.traj.fastest import fastest_plan
 
 
+def _pair_rows(q: np.ndarray, ends: np.ndarray, V1: np.ndarray, A1: np.ndarray, V2: np.ndarray,
+               A2: np.ndarray, need: np.ndarray, lim: np.ndarray) -> np.ndarray:  # fmt: skip
+    """``(9, m)`` the rows of a pair step's tables (``SegmentEngine.pair_joints``) of the joints
+    ``need`` marks: from the fixed state to each grid state at the first via, from each there to
+    each at the second, from each there to the fixed state."""
+    c1, c2 = len(V1), len(V2)
+    out = []
+    for j in range(q.shape[1]):
+        V, A, J = lim[:, j]
+        parts = []
+        if need[0, j]:
+            parts.append(([q[0, j]] * c1, [ends[0, j]] * c1, [ends[1, j]] * c1, [q[1, j]] * c1,
+                          V1[:, j], A1[:, j]))  # fmt: skip
+        if need[1, j]:
+            m = c1 * c2
+            parts.append(([q[1, j]] * m, np.repeat(V1[:, j], c2), np.repeat(A1[:, j], c2),
+                          [q[2, j]] * m, np.tile(V2[:, j], c1), np.tile(A2[:, j], c1)))  # fmt: skip
+        if need[2, j]:
+            parts.append(([q[2, j]] * c2, V2[:, j], A2[:, j], [q[3, j]] * c2, [ends[2, j]] * c2,
+                          [ends[3, j]] * c2))  # fmt: skip
+        for part in parts:
+            cols = [np.asarray(c, dtype=float) for c in part]
+            m = len(cols[0])
+            out.append(np.stack([*cols, np.full(m, V), np.full(m, A), np.full(m, J)]))
+    return np.concatenate(out, axis=1) if out else np.empty((9, 0))
+
+
 def search_rows() -> np.ndarray:
-    """``(9, m)`` the rows (p0, v0, a0, p1, v1, a1, V, A, J) two searches ask for."""
+    """``(9, m)`` the rows (p0, v0, a0, p1, v1, a1, V, A, J) two searches ask for, in batches
+    and in their pair steps' tables."""
     robot = dhkin.load("m710ic50_paper")
     limits = robot.limits()
     rows = []
-    real = SegmentEngine.joints
+    real, real_pairs = SegmentEngine.joints, SegmentEngine.pair_joints
 
     def kept(self: SegmentEngine, js: np.ndarray, *states: np.ndarray) -> np.ndarray:
         rows.append(np.stack([*states, self.vmax[js], self._amax[js], self._jmax[js]]))
         return real(self, js, *states)
 
+    def kept_pairs(self: SegmentEngine, q: np.ndarray, ends: np.ndarray,
+                   *grids: np.ndarray) -> None:  # fmt: skip
+        V1, A1, V2, A2, need = grids[:5]
+        rows.append(_pair_rows(q, ends, V1, A1, V2, A2, need, self._limits3))
+        real_pairs(self, q, ends, *grids)
+
     SegmentEngine.joints = kept  # type: ignore[method-assign]
+    SegmentEngine.pair_joints = kept_pairs  # type: ignore[method-assign]
     try:
         rng = np.random.default_rng(3)
         lo, hi = robot.lower, robot.upper
@@ -53,6 +88,7 @@ def search_rows() -> np.ndarray:
             fastest_plan(w, limits)
     finally:
         SegmentEngine.joints = real  # type: ignore[method-assign]
+        SegmentEngine.pair_joints = real_pairs  # type: ignore[method-assign]
     return np.concatenate(rows, axis=1)
 
 
