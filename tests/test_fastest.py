@@ -708,21 +708,21 @@ def test_judging_by_the_joints_own_durations_changes_no_plan(
     assert full.evaluations > quick.evaluations
 
 
-def test_by_default_a_quick_restart_runs_from_seven_to_fifty_distinct_waypoints(
+def test_by_default_one_restart_runs_from_seven_to_fifty_distinct_waypoints(
     paper_limits: JointLimits, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     """Without ``restarts`` the plan runs :func:`~dhkin.traj.fastest.auto_restarts`: one restart
-    without the pair steps' later rounds from 7 to 50 distinct waypoints, none at 6 (a repeated
-    waypoint does not count) or at 51, and :attr:`FastestPlan.restarts` says so; asked for, the
-    restarts run every round. On this set of 10 the default restart shortens the plan by more
-    than 0.3 % (measured 0.39 %) and the plan passes the exact check."""
+    from 7 to 50 distinct waypoints, none at 6 (a repeated waypoint does not count) or at 51, and
+    :attr:`FastestPlan.restarts` says so; it is the restart ``restarts=1`` runs (the same plan).
+    On this set of 10 the default restart shortens the plan by more than 0.3 % (measured
+    0.41 %) and the plan passes the exact check."""
     import dhkin.traj.fastest as fastest_module
 
-    calls: list[int | None] = []
+    calls: list[int] = []
     real = fastest_module.restart
 
     def spied(*args, **kwargs):  # type: ignore[no-untyped-def]
-        calls.append(args[11] if len(args) > 11 else kwargs.get("rounds"))
+        calls.append(len(args) + len(kwargs))
         return real(*args, **kwargs)
 
     monkeypatch.setattr(fastest_module, "restart", spied)
@@ -736,21 +736,25 @@ def test_by_default_a_quick_restart_runs_from_seven_to_fifty_distinct_waypoints(
 
     w = waypoints(8, 10)
     plan = fastest_plan(w, paper_limits)
-    assert calls == [fastest_module.AUTO_ROUNDS] and plan.restarts == 1
+    assert len(calls) == 1 and plan.restarts == 1
     assert check(plan.trajectory, paper_limits).ok
     calls.clear()
     alone = fastest_plan(w, paper_limits, restarts=0)
     assert calls == [] and alone.restarts == 0
     assert plan.duration < alone.duration * (1 - 3e-3)
+    one = fastest_plan(w, paper_limits, restarts=1)
+    assert one.duration == plan.duration and one.restarts == 1
+    np.testing.assert_array_equal(one.trajectory.coefficients, plan.trajectory.coefficients)
+    calls.clear()
     asked = fastest_plan(w, paper_limits, restarts=2)
-    assert calls == [None, None] and asked.restarts == 2
+    assert len(calls) == 2 and asked.restarts == 2
     six = waypoints(1, 6)
     for w6 in (six, np.insert(six, 3, six[3], axis=0)):  # 7 rows, 6 distinct waypoints
         calls.clear()
         assert fastest_plan(w6, paper_limits).restarts == 0 and calls == []
     calls.clear()
     seven = fastest_plan(waypoints(1, 7), paper_limits)
-    assert seven.restarts == 1 and calls == [fastest_module.AUTO_ROUNDS]
+    assert seven.restarts == 1 and len(calls) == 1
     calls.clear()
     many = fastest_plan(waypoints(1, 51), paper_limits)
     assert many.restarts == 0 and calls == []

@@ -381,18 +381,18 @@ def search(engine: SegmentEngine, w: FloatArray, vmax: FloatArray, amax: FloatAr
 
 def restart(engine: SegmentEngine, w: FloatArray, vmax: FloatArray, amax: FloatArray,
             jmax: FloatArray, tol: float, max_sweeps: int, V: FloatArray, A: FloatArray,
-            rng: np.random.Generator, tables: Memo | None = None, rounds: int | None = None,
-            ) -> tuple[FloatArray, FloatArray]:  # fmt: skip
+            rng: np.random.Generator,
+            tables: Memo | None = None) -> tuple[FloatArray, FloatArray]:  # fmt: skip
     """A perturbed restart from the via states ``V``, ``A`` ``(k, n)`` [rad/s], [rad/s²]: every
     inner via's box coordinates moved by a normal step of :data:`RESTART_STEP` (drawn from
     ``rng``), then searched from there: from :data:`PAIRS_ALONE` waypoints on by step 6 with
-    at most ``rounds`` of its later rounds (None: :data:`PAIR_ROUNDS`, as the search itself does
-    there), reusing and adding to ``tables`` (the search's and the earlier restarts' pair-step
-    tables over the whole box, :func:`~dhkin.traj._fastest_pairs.whole_tables`; the same plan as
-    without them: on 6 random sets each of 6 and 10 waypoints with two restarts, 13 % fewer joint
-    plans in all); below, by steps 2 to 5 alone (one grid, :data:`COARSE_GRID`; the search at four
-    waypoints runs step 6 beside them). Returns the via states it ends in (their plan may be
-    longer than the one it started from).
+    its rounds, as the search itself does there, reusing and adding to ``tables`` (the search's
+    and the earlier restarts' pair-step tables over the whole box,
+    :func:`~dhkin.traj._fastest_pairs.whole_tables`; the same plan as without them: on 6 random
+    sets each of 6 and 10 waypoints with two restarts, 13 % fewer joint plans in all); below, by
+    steps 2 to 5 alone (one grid, :data:`COARSE_GRID`; the search at four waypoints runs step 6
+    beside them). Returns the via states it ends in (their plan may be longer than the one it
+    started from).
 
     The pair steps' restart is the one that pays: on 7 random sets of 6 and 10 waypoints where
     the search ended 0.2 to 0.4 % above the best known, four restarts by steps 2 to 5 left 4 of
@@ -405,7 +405,7 @@ def restart(engine: SegmentEngine, w: FloatArray, vmax: FloatArray, amax: FloatA
         return V, A
     if len(w) >= PAIRS_ALONE:
         whole_tables(vias, tables)
-        _pair_search(vias, tol, max_sweeps, PAIR_ROUNDS if rounds is None else rounds)
+        _pair_search(vias, tol, max_sweeps, PAIR_ROUNDS)
         return vias.physical(vias.X)
     _grid_steps(vias, max_sweeps, COARSE_GRID)
     _local(vias, FIRST_STEP, max(COARSE_STEP, tol), max_sweeps)

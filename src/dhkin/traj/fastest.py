@@ -70,21 +70,20 @@ RESTART_SEED = 0
 """The seed of the restarts' random steps: the same input gives the same plan."""
 AUTO_RESTARTS = 1
 """How many restarts :func:`fastest_plan` runs by default from :data:`AUTO_FROM` to
-:data:`AUTO_UNTIL` distinct waypoints (none outside them; :func:`auto_restarts`), each with
-:data:`AUTO_ROUNDS` of the pair steps' later rounds."""
-AUTO_ROUNDS = 0
-"""The pair steps' later rounds in a default restart (a restart asked for by ``restarts`` runs
-:data:`~dhkin.traj._fastest_search.PAIR_ROUNDS`, as the search does): on 100 random sets of 10
-waypoints one restart without them left 2 plans more than 0.2 % above the best known, one with
-them 1, at 231 ms against 274 ms at the median and 383 ms against 568 ms for the slowest (one
-run each): the rounds are what would take the slowest plans of 10 waypoints past half a
-second."""
+:data:`AUTO_UNTIL` distinct waypoints (none outside them; :func:`auto_restarts`), each the same
+as a restart asked for by ``restarts``, with the pair steps' later rounds. On 100 random sets of
+10 waypoints one restart left 1 plan more than 0.2 % above the best known (0.30 % above it),
+one without the later rounds 2 (0.84 %), the search alone 14, at 221 ms against 187 ms at the
+median and 402 ms against 315 ms for the slowest (one run each); on the benchmark's 4 sets of 20
+waypoints it leaves none (the worst 0.12 % above the best known, against 0.27 %), for 30 % more
+time. Without the later rounds the restart was the default while they took the slowest plans of
+10 waypoints past half a second (568 ms, before the kernel's faster batches)."""
 AUTO_FROM = 7
 """The fewest distinct waypoints the default restart runs for: below, a plan is meant to take
-milliseconds (50 ms at 4 to 6 waypoints) and a quick restart takes it 1.6 times as long (106
-against 66 ms at the median on 100 random sets of 6, one run each). The search alone
-is within 0.2 % of the best known on every one of the benchmark's 20 sets each of 4 and 6, and
-on 100 and 92 of 100 random sets of 4 and 6 (five seeds; one quick restart: 97 of 100 of 6)."""
+milliseconds (50 ms at 4 to 6 waypoints) and a restart takes it twice as long (111 against
+54 ms at the median on 100 random sets of 6, one run each). The search alone is within 0.2 % of
+the best known on every one of the benchmark's 20 sets each of 4 and 6, and on 100 and 92 of
+100 random sets of 4 and 6 (five seeds; with one restart 98 of 100 of 6)."""
 AUTO_UNTIL = 50
 """The most distinct waypoints the default restart runs for: beyond, a plan takes seconds and a
 restart about as long again (the benchmark's four sets of 50 were within 0.2 % without it)."""
@@ -166,9 +165,8 @@ def auto_restarts(k: int) -> int:
     waypoints: :data:`AUTO_RESTARTS` from :data:`AUTO_FROM` to :data:`AUTO_UNTIL`, else 0.
 
     Measured on 100 random sets of 10 waypoints (the benchmark's generator, five seeds), the
-    default restart (:data:`AUTO_ROUNDS`) leaves 2 plans more than 0.2 % above the best known
-    where the search alone leaves 14, at 1.6 times the planning time (the benchmark's 20 sets:
-    0.20 s at the median against 0.12 s)."""
+    default restart leaves 1 plan more than 0.2 % above the best known where the search alone
+    leaves 14 (:data:`AUTO_RESTARTS`)."""
     return AUTO_RESTARTS if AUTO_FROM <= k <= AUTO_UNTIL else 0
 
 
@@ -267,9 +265,8 @@ def fastest_plan(
             via at a time; :func:`dhkin.traj._fastest_search.restart`), each
             kept if its checked plan is shorter: a shorter plan on many sets, at the cost of
             about one more search each. ``None`` (the default): :func:`auto_restarts`, one
-            restart from 7 to 50 distinct waypoints (without the pair steps' later rounds,
-            :data:`AUTO_ROUNDS`), none at 2 to 6 or beyond 50; :attr:`FastestPlan.restarts`
-            says how many ran.
+            restart from 7 to 50 distinct waypoints, none at 2 to 6 or beyond 50;
+            :attr:`FastestPlan.restarts` says how many ran.
 
     Raises:
         InvalidInputError: bad waypoints (a waypoint outside the range names its row and column)
@@ -332,11 +329,11 @@ def fastest_plan(
         if other[0].duration < traj.duration - 1e-12:
             traj, durations, V, A, repairs = other
     rng = np.random.default_rng(RESTART_SEED)
-    count, rounds = (auto_restarts(k), AUTO_ROUNDS) if restarts is None else (restarts, None)
+    count = auto_restarts(k) if restarts is None else restarts
     count = count if k > 2 and max_sweeps > 0 else 0
     for _ in range(count):
         V2, A2 = restart(engine, w, vmax, amax, jmax, float(tol_value), int(max_sweeps), V, A,
-                         rng, found.tables, rounds)  # fmt: skip
+                         rng, found.tables)  # fmt: skip
         other = _repaired(engine, w, V2.copy(), A2.copy(), limits)
         if other[0].duration < traj.duration - 1e-12:
             traj, durations, V, A, repairs = other
