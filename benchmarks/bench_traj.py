@@ -36,7 +36,7 @@ and with four restarts). A random set's planning time is the least of three runs
 sets of 20 and 50 waypoints against the wider search alone (no independent search converges
 there), each planned once.
 ``--restarts N``: the plans with ``fastest_plan(..., restarts=N)`` (without it, its default: one
-quick restart from 7 to 50 waypoints). ``--quick``: 5 sets a size and
+restart from 7 to 50 waypoints). ``--quick``: 5 sets a size and
 a smaller search (about two minutes); the default run takes about 15 minutes.
 ``--fastest-only``: only this comparison.
 """
