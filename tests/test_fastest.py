@@ -722,7 +722,7 @@ def test_by_default_one_restart_runs_from_seven_to_fifty_distinct_waypoints(
     real = fastest_module.restart
 
     def spied(*args, **kwargs):  # type: ignore[no-untyped-def]
-        calls.append(len(args) + len(kwargs))
+        calls.append(len(args[1]))  # the waypoints it restarts through
         return real(*args, **kwargs)
 
     monkeypatch.setattr(fastest_module, "restart", spied)
@@ -736,7 +736,7 @@ def test_by_default_one_restart_runs_from_seven_to_fifty_distinct_waypoints(
 
     w = waypoints(8, 10)
     plan = fastest_plan(w, paper_limits)
-    assert len(calls) == 1 and plan.restarts == 1
+    assert calls == [10] and plan.restarts == 1
     assert check(plan.trajectory, paper_limits).ok
     calls.clear()
     alone = fastest_plan(w, paper_limits, restarts=0)
@@ -747,14 +747,14 @@ def test_by_default_one_restart_runs_from_seven_to_fifty_distinct_waypoints(
     np.testing.assert_array_equal(one.trajectory.coefficients, plan.trajectory.coefficients)
     calls.clear()
     asked = fastest_plan(w, paper_limits, restarts=2)
-    assert len(calls) == 2 and asked.restarts == 2
+    assert calls == [10, 10] and asked.restarts == 2
     six = waypoints(1, 6)
     for w6 in (six, np.insert(six, 3, six[3], axis=0)):  # 7 rows, 6 distinct waypoints
         calls.clear()
         assert fastest_plan(w6, paper_limits).restarts == 0 and calls == []
     calls.clear()
     seven = fastest_plan(waypoints(1, 7), paper_limits)
-    assert seven.restarts == 1 and len(calls) == 1
+    assert seven.restarts == 1 and calls == [7]
     calls.clear()
     many = fastest_plan(waypoints(1, 51), paper_limits)
     assert many.restarts == 0 and calls == []

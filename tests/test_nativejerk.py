@@ -232,8 +232,8 @@ def test_a_batch_over_threads_is_the_rows_one_at_a_time(
     threads: str, size: int, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     """A batch runs over ``DHKIN_NUM_THREADS`` threads in chunks of at least 256 rows, four
-    per thread (511 rows: on the calling thread alone; 513: two chunks; 2 898: the search's
-    typical batch; 5 000: the last chunk short): every row the same as alone, NaN rows
+    per thread (511 rows: on the calling thread alone; 513: chunks of 256, 256 and 1; 2 898: the
+    search's typical batch; 5 000: the last chunk short): every row the same as alone, NaN rows
     included."""
     rows = _rows(8, size)
     rows[::97, 2] = rows[::97, 7] * 2  # an acceleration beyond its limit: NaN
@@ -380,9 +380,11 @@ def test_a_pair_step_s_tables_are_their_rows_planned_one_by_one(
 def test_the_engine_s_pair_tables_plan_what_the_kernel_does_not_cover_with_ruckig(
     m710: dhkin.Robot,
 ) -> None:
-    """A fixed end state that must brake (|v| + a²/(2J) above V) leaves its joint's first
-    table to ruckig and the rest to the kernel: every marked row's duration is ruckig's, the
-    count is every row."""
+    """States that must brake (|v| + a²/(2J) above V) leave their rows to ruckig and the rest
+    to the kernel: a fixed end state at the first via (joint 1's first table), a grid state at
+    the first via (joint 2's row 1 of its first table and of its middle one) and one at the
+    second (joint 3's column 2 of its middle table and of its last one). Every marked row's
+    duration is ruckig's, the count is every row."""
     limits = m710.limits()
     engine = SegmentEngine(limits)
     q, ends, V1, A1, V2, A2, _ = _pair_input(3, 6, 5, 4)
@@ -391,12 +393,24 @@ def test_the_engine_s_pair_tables_plan_what_the_kernel_does_not_cover_with_rucki
         for X in (V1, A1, V2, A2, ends):
             X[:, j] *= 0.2
     ends[0, 1], ends[1, 1] = 0.99 * lim[0, 1], 0.5 * lim[1, 1]  # joint 1 must brake first
+    V1[1, 2], A1[1, 2] = 0.99 * lim[0, 2], 0.5 * lim[1, 2]
+    V2[2, 3], A2[2, 3] = -0.99 * lim[0, 3], -0.5 * lim[1, 3]
     need = np.ones((3, 6), dtype=np.uint8)
     need[2, 4] = 0
     tables = [np.full((6, 5), -7.0), np.full((6, 5, 4), -7.0), np.full((6, 4), -7.0)]
     engine.pair_joints(q, ends, V1, A1, V2, A2, need, *tables)
     rows = _pair_rows(q, ends, V1, A1, V2, A2, need, lim)
-    assert np.isnan(_kernel(rows[0])[5:10]).all()  # joint 1's first table: the kernel's NaN
+    missed = [np.isnan(_kernel(r)) for r in rows]  # where the kernel leaves rows to ruckig
+    expected_first = np.zeros((6, 5), dtype=bool)
+    expected_first[1] = True
+    expected_first[2, 1] = True
+    expected_middle = np.zeros((6, 5, 4), dtype=bool)
+    expected_middle[2, 1, :] = expected_middle[3, :, 2] = True
+    expected_last = np.zeros((5, 4), dtype=bool)  # joint 4 not marked: rows of 0, 1, 2, 3, 5
+    expected_last[3, 2] = True
+    np.testing.assert_array_equal(missed[0], expected_first.ravel())
+    np.testing.assert_array_equal(missed[1], expected_middle.ravel())
+    np.testing.assert_array_equal(missed[2], expected_last.ravel())
     for part, (table, part_rows) in enumerate(zip(tables, rows, strict=True)):
         np.testing.assert_allclose(table[need[part].astype(bool)].ravel(), _ruckig(part_rows),
                                    rtol=1e-9, atol=1e-12)  # fmt: skip
@@ -412,10 +426,14 @@ def test_a_malformed_pair_step_is_refused_by_name() -> None:
     names = ("q", "ends", "V1", "A1", "V2", "A2", "need", "limits", "first", "middle", "last")
     call: Any = pair_durations  # called with what its signature refuses
     for i, name in enumerate(names):
-        for bad in (good[i][..., :-1], good[i].astype(np.float32 if i != 6 else np.int64)):
+        # one row fewer where the rows are fixed (positions, ends, marks, limits), else one
+        # joint or state fewer
+        shorter = np.ascontiguousarray(good[i][:-1] if i in (0, 1, 6, 7) else good[i][..., :-1])
+        other = good[i].astype(np.float32 if i != 6 else np.int64)
+        for bad, why in ((shorter, "has the wrong shape"), (other, "must be a C-contiguous")):
             args = list(good)
             args[i] = bad
-            with pytest.raises(TypeError, match=f"^pair_durations: {name} "):
+            with pytest.raises(TypeError, match=f"^pair_durations: {name} {why}"):
                 call(*args)
     ro = np.zeros((3, 4))
     ro.flags.writeable = False
@@ -423,3 +441,5 @@ def test_a_malformed_pair_step_is_refused_by_name() -> None:
         call(*good[:10], ro)
     with pytest.raises(TypeError, match="11 arrays"):
         call(*good[:10])
+    with pytest.raises(TypeError, match="^pair_durations: ends "):  # the first of two named
+        call(good[0], good[1][:-1].copy(), good[2][:-1].copy(), *good[3:])

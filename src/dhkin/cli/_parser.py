@@ -283,8 +283,7 @@ def _plan_arguments(p: argparse.ArgumentParser) -> None:
         default=None,
         help="--method fastest: this many perturbed restarts after its search, each kept if "
         "shorter (a shorter plan on many sets, at about one more search each; the plan and its "
-        "lower bound are reported either way) (default: one, without the later rounds, for 7 "
-        "to 50 waypoints, else none)",
+        "lower bound are reported either way) (default: one for 7 to 50 waypoints, else none)",
     )
     p.add_argument(
         "--durations",

@@ -17,7 +17,8 @@ SECONDS_PER_WAYPOINT = {"cubic": 0.004, "quintic": 0.015, "fastest": 0.06}
 virtual machine, 1 000 random waypoints of the M-710iC/50): planning, exact limit checks, time
 scaling and their metrics (the quintic's exact peaks need polynomial roots of higher degree).
 The whole ``dhkin plan --method fastest`` (its search by the pair steps from 5 waypoints on,
-linear in the waypoints) measured 29 ms per waypoint at 10, 40 to 45 at 100 (the tests' waypoints
+linear in the waypoints) measured 29 ms per waypoint at 10 (with the default's restart then,
+one without the pair steps' later rounds), 40 to 45 at 100 (the tests' waypoints
 and the benchmark's kind) and 45 at 1 000, beside the command's 0.55 s start; its search alone
 38, 35 and 40 ms per waypoint at 100, 200 and 1 000 (the benchmark's random sets); 60 ms bounds
 them. The 3-5-3 and its time optimum take exactly 4 waypoints."""

@@ -159,27 +159,23 @@ static PyObject *py_pair_durations(PyObject *self, PyObject *const *args, Py_ssi
         return NULL;
     }
     PyArrayObject *a[11];
-    a[0] = dhkin_array_arg(args[0], fname, names[0], NPY_FLOAT64, 2, (npy_intp[]){4, -1}, false);
-    if (a[0] == NULL)
-        return NULL;
-    npy_intp n = PyArray_DIM(a[0], 1);
-    a[2] = dhkin_array_arg(args[2], fname, names[2], NPY_FLOAT64, 2, (npy_intp[]){-1, n}, false);
-    a[4] = a[2] == NULL ? NULL
-                        : dhkin_array_arg(args[4], fname, names[4], NPY_FLOAT64, 2,
-                                          (npy_intp[]){-1, n}, false);
-    if (a[4] == NULL)
-        return NULL;
-    npy_intp c1 = PyArray_DIM(a[2], 0), c2 = PyArray_DIM(a[4], 0);
-    const npy_intp shapes[11][3] = {{4, n},  {4, n},  {c1, n}, {c1, n},     {c2, n}, {c2, n},
-                                    {3, n},  {3, n},  {n, c1}, {n, c1, c2}, {n, c2}};
+    npy_intp n = -1, c1 = -1, c2 = -1; /* each taken from the first argument that sets it */
     const int types[11] = {NPY_FLOAT64, NPY_FLOAT64, NPY_FLOAT64, NPY_FLOAT64,
                            NPY_FLOAT64, NPY_FLOAT64, NPY_UINT8,   NPY_FLOAT64,
                            NPY_FLOAT64, NPY_FLOAT64, NPY_FLOAT64};
-    for (int i = 0; i < 11; i++) {
+    for (int i = 0; i < 11; i++) { /* in order: the first bad argument is the one named */
+        const npy_intp shapes[11][3] = {{4, n},  {4, n},  {c1, n}, {c1, n},     {c2, n}, {c2, n},
+                                        {3, n},  {3, n},  {n, c1}, {n, c1, c2}, {n, c2}};
         a[i] = dhkin_array_arg(args[i], fname, names[i], types[i], i == 9 ? 3 : 2, shapes[i],
                                i >= 8);
         if (a[i] == NULL)
             return NULL;
+        if (i == 0)
+            n = PyArray_DIM(a[0], 1);
+        else if (i == 2)
+            c1 = PyArray_DIM(a[2], 0);
+        else if (i == 4)
+            c2 = PyArray_DIM(a[4], 0);
     }
     const unsigned char *need = (const unsigned char *)PyArray_DATA(a[6]);
     pair_task_t *tasks = PyMem_Malloc(sizeof(pair_task_t) * (size_t)(3 * n + 1));
