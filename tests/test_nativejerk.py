@@ -227,14 +227,13 @@ def test_one_row_is_the_batch_s() -> None:
 
 
 @pytest.mark.parametrize("threads", ["1", "2", "5"])
-@pytest.mark.parametrize("size", [511, 513, 2898, 5000])
+@pytest.mark.parametrize("size", [256, 257, 2898, 5000])
 def test_a_batch_over_threads_is_the_rows_one_at_a_time(
     threads: str, size: int, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    """A batch runs over ``DHKIN_NUM_THREADS`` threads in chunks of at least 256 rows, four
-    per thread (511 rows: on the calling thread alone; 513: chunks of 256, 256 and 1; 2 898: the
-    search's typical batch; 5 000: the last chunk short): every row the same as alone, NaN rows
-    included."""
+    """A batch runs over ``DHKIN_NUM_THREADS`` threads in chunks of 256 rows (256 rows: on the
+    calling thread alone; 257: a chunk of 256 and one of 1; 2 898: the search's typical batch;
+    5 000: the last chunk short): every row the same as alone, NaN rows included."""
     rows = _rows(8, size)
     rows[::97, 2] = rows[::97, 7] * 2  # an acceleration beyond its limit: NaN
     monkeypatch.setenv("DHKIN_NUM_THREADS", threads)

@@ -10,9 +10,9 @@
  *
  * The kernel (shortest) and how it finds the time-optimal profile are in _jerk.h;
  * tests/test_nativejerk.py compares rows with ruckig's own minimum duration. A batch runs with
- * the GIL released over the threads of src/dhkin/_threads.h (one per core, or DHKIN_NUM_THREADS),
- * in chunks of at least MIN_CHUNK rows, CHUNKS_PER_THREAD of them per thread: every row is
- * computed alone, so a batch gives the same numbers on any number of threads.
+ * the GIL released, in chunks of CHUNK rows over the threads of src/dhkin/_threads.h (one per
+ * core, or DHKIN_NUM_THREADS): every row is computed alone, so a batch gives the same numbers on
+ * any number of threads.
  */
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
@@ -27,18 +27,19 @@
 #include "_jerk.h"
 
 /* ------------------------------------------------------------------ batches */
-#define MIN_CHUNK 256 /* the fewest rows of a chunk: a batch of fewer than two runs on the calling
-                      * thread (a thread's start costs about 40 us, 100 rows' work) */
-#define CHUNKS_PER_THREAD 4 /* the search's typical batch, 2 898 rows (6 joints by two grids of 21
-                             * states), cut in 1 024-row chunks kept one of two threads idle for a
-                             * third of it: 267 ns a row against 192 in four chunks a thread (the
-                             * 582 such batches of 20 plans through 6 waypoints, one run each) */
+/* Rows per chunk of a batch; a batch of one chunk runs on the calling thread. The search's
+ * typical batch, 2 898 rows (6 joints by two grids of 21 states), in 1 024-row chunks kept one of
+ * two threads idle for a third of it; chunks of 256 balance the threads on any batch (the rows of
+ * a thread's chunks differ in cost): on 2 898 random feasible rows 298 to 338 ns a row against
+ * 379 to 414 in 1 024-row chunks and 356 to 388 in four chunks a thread, on the pair steps' rows
+ * of 5 plans through 6 waypoints 172 to 226 ns against 176 to 248 in four chunks a thread (two
+ * runs, the least of five each); a thread's start costs about 40 us, 100 rows' work. */
+#define CHUNK 256
 
 typedef struct {
     const double *in[9];
     double *out;
     npy_intp m;
-    npy_intp chunk; /* rows a thread takes at a time */
     dhkin_counter next; /* the first row of the next chunk */
 } shortest_job_t;
 
@@ -46,10 +47,10 @@ static void *shortest_worker(void *arg) {
     shortest_job_t *job = arg;
     const double *const *in = job->in;
     for (;;) {
-        npy_intp from = (npy_intp)dhkin_counter_add(&job->next, job->chunk);
+        npy_intp from = (npy_intp)dhkin_counter_add(&job->next, CHUNK);
         if (from >= job->m)
             return NULL;
-        npy_intp to = from + job->chunk < job->m ? from + job->chunk : job->m;
+        npy_intp to = from + CHUNK < job->m ? from + CHUNK : job->m;
         for (npy_intp k = from; k < to; k++)
             job->out[k] = shortest(in[0][k], in[1][k], in[2][k], in[3][k], in[4][k], in[5][k],
                                    in[6][k], in[7][k], in[8][k]);
@@ -83,9 +84,7 @@ static PyObject *py_shortest_durations(PyObject *self, PyObject *const *args, Py
     job.out = (double *)PyArray_DATA((PyArrayObject *)args[9]);
     job.m = m;
     dhkin_counter_init(&job.next, 0);
-    long threads = dhkin_thread_count(0, (long)(m / MIN_CHUNK));
-    npy_intp per = (m + CHUNKS_PER_THREAD * threads - 1) / (CHUNKS_PER_THREAD * threads);
-    job.chunk = per > MIN_CHUNK ? per : MIN_CHUNK;
+    long threads = dhkin_thread_count(0, (long)((m + CHUNK - 1) / CHUNK));
     Py_BEGIN_ALLOW_THREADS
     dhkin_run_threads(shortest_worker, &job, 0, threads); /* one job, shared by every thread */
     Py_END_ALLOW_THREADS
@@ -107,7 +106,7 @@ typedef struct {
     double *out[3];                                   /* (n, c1), (n, c1, c2), (n, c2) */
     npy_intp n, c1, c2;
     const pair_task_t *tasks; /* in row order, ended by a sentinel at row m */
-    npy_intp m, chunk;
+    npy_intp m;
     dhkin_counter next;
 } pair_job_t;
 
@@ -115,37 +114,33 @@ static void pair_row(const pair_job_t *job, const pair_task_t *task, npy_intp c)
     const npy_intp n = job->n, j = task->joint;
     const double *q = job->q, *e = job->ends;
     const double V = job->lim[j], A = job->lim[n + j], J = job->lim[2 * n + j];
-    double d;
     if (task->part == 0) {
-        d = shortest(q[j], e[j], e[n + j], q[n + j], job->V1[c * n + j], job->A1[c * n + j], V, A,
-                     J);
-        job->out[0][j * job->c1 + c] = d;
+        job->out[0][j * job->c1 + c] = shortest(q[j], e[j], e[n + j], q[n + j], job->V1[c * n + j],
+                                                job->A1[c * n + j], V, A, J);
     } else if (task->part == 1) {
         npy_intp a = c / job->c2, b = c % job->c2;
-        d = shortest(q[n + j], job->V1[a * n + j], job->A1[a * n + j], q[2 * n + j],
+        job->out[1][j * job->c1 * job->c2 + c] =
+            shortest(q[n + j], job->V1[a * n + j], job->A1[a * n + j], q[2 * n + j],
                      job->V2[b * n + j], job->A2[b * n + j], V, A, J);
-        job->out[1][j * job->c1 * job->c2 + c] = d;
     } else {
-        d = shortest(q[2 * n + j], job->V2[c * n + j], job->A2[c * n + j], q[3 * n + j],
-                     e[2 * n + j], e[3 * n + j], V, A, J);
-        job->out[2][j * job->c2 + c] = d;
+        job->out[2][j * job->c2 + c] = shortest(q[2 * n + j], job->V2[c * n + j],
+                                                job->A2[c * n + j], q[3 * n + j], e[2 * n + j],
+                                                e[3 * n + j], V, A, J);
     }
 }
 
 static void *pair_worker(void *arg) {
     pair_job_t *job = arg;
-    npy_intp t = 0; /* the task of the chunk's first row: chunks are taken in order */
+    npy_intp t = 0; /* the task of row k: a thread takes its chunks in row order */
     for (;;) {
-        npy_intp from = (npy_intp)dhkin_counter_add(&job->next, job->chunk);
+        npy_intp from = (npy_intp)dhkin_counter_add(&job->next, CHUNK);
         if (from >= job->m)
             return NULL;
-        npy_intp to = from + job->chunk < job->m ? from + job->chunk : job->m;
-        while (job->tasks[t].offset + job->tasks[t].count <= from)
-            t++;
-        for (npy_intp k = from, u = t; k < to; k++) {
-            while (job->tasks[u].offset + job->tasks[u].count <= k)
-                u++;
-            pair_row(job, &job->tasks[u], k - job->tasks[u].offset);
+        npy_intp to = from + CHUNK < job->m ? from + CHUNK : job->m;
+        for (npy_intp k = from; k < to; k++) {
+            while (job->tasks[t].offset + job->tasks[t].count <= k)
+                t++;
+            pair_row(job, &job->tasks[t], k - job->tasks[t].offset);
         }
     }
 }
@@ -206,9 +201,7 @@ static PyObject *py_pair_durations(PyObject *self, PyObject *const *args, Py_ssi
         .m = m,
     };
     dhkin_counter_init(&job.next, 0);
-    long threads = dhkin_thread_count(0, (long)(m / MIN_CHUNK));
-    npy_intp per = (m + CHUNKS_PER_THREAD * threads - 1) / (CHUNKS_PER_THREAD * threads);
-    job.chunk = per > MIN_CHUNK ? per : MIN_CHUNK;
+    long threads = dhkin_thread_count(0, (long)((m + CHUNK - 1) / CHUNK));
     if (m > 0) {
         Py_BEGIN_ALLOW_THREADS
         dhkin_run_threads(pair_worker, &job, 0, threads);
